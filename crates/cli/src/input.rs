@@ -1,0 +1,99 @@
+//! Parsing and checking of command-line numbers, with errors that name the offending value.
+
+use ivf_kinematics::{Robot7, Q7};
+use std::fmt;
+use std::path::Path;
+
+/// A user-input error: printed on stderr, exit code 2.
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl<E: std::error::Error> From<E> for InputError {
+    fn from(e: E) -> Self {
+        InputError(e.to_string())
+    }
+}
+
+/// Parse `text` as exactly `N` comma-separated finite numbers for option `--opt`;
+/// `names` names each entry in errors.
+pub fn parse_list<const N: usize>(
+    opt: &str,
+    text: &str,
+    names: &[&str; N],
+) -> Result<[f64; N], InputError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != N {
+        return Err(InputError(format!(
+            "--{opt} has {} values ({text:?}), expected {N}: {}",
+            parts.len(),
+            names.join(",")
+        )));
+    }
+    let mut out = [0.0; N];
+    for (i, p) in parts.iter().enumerate() {
+        let v: f64 = p
+            .parse()
+            .map_err(|_| InputError(format!("--{opt}: {} = {p:?} is not a number", names[i])))?;
+        if !v.is_finite() {
+            return Err(InputError(format!(
+                "--{opt}: {} = {p} is not finite, expected a finite number",
+                names[i]
+            )));
+        }
+        out[i] = v;
+    }
+    Ok(out)
+}
+
+/// The robot: the KUKA preset or a robot file.
+pub fn load_robot(path: Option<&Path>) -> Result<Robot7, InputError> {
+    match path {
+        None => Ok(ivf_kinematics::kuka_lbr_med7_r800()),
+        Some(p) => Ok(Robot7::from_toml_file(p)?),
+    }
+}
+
+/// Joint positions from `--q`, checked against the robot's limits unless `allow_outside`.
+pub fn parse_q(text: &str, robot: &Robot7, allow_outside: bool) -> Result<Q7, InputError> {
+    let q = Q7::from(parse_list(
+        "q",
+        text,
+        &["q1", "q2", "q3", "q4", "q5", "q6", "q7"],
+    )?);
+    if !allow_outside {
+        robot.check_limits(&q).map_err(|e| {
+            InputError(format!(
+                "--q: {e} (pass --allow-outside-limits to override)"
+            ))
+        })?;
+    }
+    Ok(q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_value() {
+        let kuka = ivf_kinematics::kuka_lbr_med7_r800();
+        let e = parse_q("0,0,0", &kuka, false).unwrap_err().0;
+        assert!(e.contains("3 values") && e.contains("expected 7"), "{e}");
+        let e = parse_q("0,0,x,0,0,0,0", &kuka, false).unwrap_err().0;
+        assert!(e.contains("q3") && e.contains("\"x\""), "{e}");
+        let e = parse_q("0,0,0,NaN,0,0,0", &kuka, false).unwrap_err().0;
+        assert!(e.contains("q4") && e.contains("finite"), "{e}");
+        let e = parse_q("0,0,0,0,0,2.5,0", &kuka, false).unwrap_err().0;
+        assert!(
+            e.contains("A6") && e.contains("2.5") && e.contains("120"),
+            "{e}"
+        );
+        assert!(parse_q("0,0,0,0,0,2.5,0", &kuka, true).is_ok());
+    }
+}

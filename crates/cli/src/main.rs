@@ -1,0 +1,38 @@
+//! `ivf`: the I-VF workbench command line.
+
+mod fk;
+mod input;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// I-VF workbench: kinematics, guidance, IK back-ends and experiments for the KUKA LBR Med 7.
+#[derive(Parser, Debug)]
+#[command(name = "ivf", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// TCP position, rotation, quaternion and Jacobian at a joint configuration.
+    Fk(fk::FkArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let out = match &cli.command {
+        Command::Fk(a) => fk::run(a),
+    };
+    match out {
+        Ok(text) => {
+            println!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

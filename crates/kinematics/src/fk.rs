@@ -1,0 +1,296 @@
+//! Forward kinematics and the geometric Jacobian, into a preallocated [`KinematicsData`].
+
+use crate::frame::Frame;
+use crate::robot::{Robot, Twist};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Preallocated evaluation state for a [`Robot`] (the "Data" of a Model/Data split).
+#[derive(Clone, Debug)]
+pub struct KinematicsData<const N: usize> {
+    /// Link frame `i` (joint `i+1`'s axis is its z axis) in the base frame.
+    pub frames: [Frame; N],
+    /// The TCP pose in the base frame (`p_e`, `R^e`).
+    pub tcp: Frame,
+    /// Geometric Jacobian at the TCP, rows `[v; omega]` in base coordinates
+    /// (LOCAL_WORLD_ALIGNED). Column i: `[z_i x (p_e - p_i); z_i]`.
+    pub jacobian: SMatrix<f64, 6, N>,
+}
+
+impl<const N: usize> Default for KinematicsData<N> {
+    fn default() -> Self {
+        Self {
+            frames: [Frame::identity(); N],
+            tcp: Frame::identity(),
+            jacobian: SMatrix::zeros(),
+        }
+    }
+}
+
+impl<const N: usize> KinematicsData<N> {
+    /// Fresh workspace for `robot`.
+    pub fn new(_robot: &Robot<N>) -> Self {
+        Self::default()
+    }
+}
+
+impl<const N: usize> Robot<N> {
+    /// Every link frame and the TCP pose at `q`.
+    #[inline]
+    pub fn forward_kinematics(&self, q: &SVector<f64, N>, data: &mut KinematicsData<N>) {
+        // Columns of the running rotation and its origin.
+        let (mut x, mut y, mut z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        let mut p = Vector3::zeros();
+        for (i, j) in self.joints().iter().enumerate() {
+            // A = R RotX(alpha): x stays, (y, z) turn by alpha. Exact for the common 0 and
+            // +-90 deg twists, which skips 12 multiplications per joint.
+            let (ay, az) = match self.twists[i] {
+                Twist::Zero => (y, z),
+                Twist::PlusHalfPi => (z, -y),
+                Twist::MinusHalfPi => (-z, y),
+                Twist::General(sa, ca) => (y * ca + z * sa, z * ca - y * sa),
+            };
+            // Origin: p + R (a, 0, 0) + A (0, 0, d).
+            p += x * j.a + az * j.d;
+            // R' = A RotZ(theta).
+            let (st, ct) = (q[i] + j.offset).sin_cos();
+            let nx = x * ct + ay * st;
+            y = ay * ct - x * st;
+            x = nx;
+            z = az;
+            data.frames[i] = Frame {
+                rotation: Matrix3::from_columns(&[x, y, z]),
+                translation: p,
+            };
+        }
+        data.tcp = data.frames[N - 1].compose(&self.tip);
+    }
+
+    /// The TCP Jacobian from the frames of the last [`Robot::forward_kinematics`] call.
+    #[inline]
+    pub fn jacobian_from_frames(&self, data: &mut KinematicsData<N>) {
+        let pe = data.tcp.translation;
+        for i in 0..N {
+            let f = &data.frames[i];
+            let z: Vector3<f64> = f.rotation.column(2).into_owned();
+            let v = z.cross(&(pe - f.translation));
+            let mut col = data.jacobian.column_mut(i);
+            col.fixed_rows_mut::<3>(0).copy_from(&v);
+            col.fixed_rows_mut::<3>(3).copy_from(&z);
+        }
+    }
+
+    /// Forward kinematics and the TCP Jacobian at `q`.
+    #[inline]
+    pub fn fk_jacobian(&self, q: &SVector<f64, N>, data: &mut KinematicsData<N>) {
+        self.forward_kinematics(q, data);
+        self.jacobian_from_frames(data);
+    }
+}
+
+/// Re-express a Jacobian with rows `[v; omega]` in a frame whose axes (base coordinates) are the
+/// columns of `rotation`: `blkdiag(R^T, R^T) J`.
+#[inline]
+pub fn express_in<const N: usize>(
+    rotation: &Matrix3<f64>,
+    jacobian: &SMatrix<f64, 6, N>,
+) -> SMatrix<f64, 6, N> {
+    let rt = rotation.transpose();
+    let mut out = SMatrix::<f64, 6, N>::zeros();
+    out.fixed_rows_mut::<3>(0)
+        .copy_from(&(rt * jacobian.fixed_rows::<3>(0)));
+    out.fixed_rows_mut::<3>(3)
+        .copy_from(&(rt * jacobian.fixed_rows::<3>(3)));
+    out
+}
+
+/// Singular values of a 6xN Jacobian that describe how well it moves the TCP.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Conditioning {
+    /// Smallest of the 6 singular values (0 at a singularity).
+    pub sigma_min: f64,
+    /// Largest singular value.
+    pub sigma_max: f64,
+    /// Yoshikawa's manipulability `sqrt(det(J J^T))`.
+    pub manipulability: f64,
+}
+
+/// Conditioning of `J` from the eigenvalues of `J J^T` (6x6, so N >= 6 gives all six).
+pub fn conditioning<const N: usize>(jacobian: &SMatrix<f64, 6, N>) -> Conditioning {
+    let jjt = jacobian * jacobian.transpose();
+    let eig = jjt.symmetric_eigenvalues();
+    let (mut lo, mut hi, mut prod) = (f64::INFINITY, 0.0f64, 1.0);
+    for &l in eig.iter() {
+        let l = l.max(0.0);
+        lo = lo.min(l);
+        hi = hi.max(l);
+        prod *= l;
+    }
+    Conditioning {
+        sigma_min: lo.sqrt(),
+        sigma_max: hi.sqrt(),
+        manipulability: prod.sqrt(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{kuka_lbr_med7_r800, Robot7};
+    use crate::so3;
+    use proptest::prelude::*;
+
+    type Q = SVector<f64, 7>;
+
+    fn q_within(robot: &Robot7) -> impl Strategy<Value = Q> {
+        let (lo, hi) = (*robot.lower(), *robot.upper());
+        proptest::collection::vec(0.0..1.0f64, 7)
+            .prop_map(move |u| Q::from_fn(|i, _| lo[i] + u[i] * (hi[i] - lo[i])))
+    }
+
+    #[test]
+    fn flange_at_zero_configuration() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut d = KinematicsData::new(&kuka);
+        kuka.fk_jacobian(&Q::zeros(), &mut d);
+        assert!((d.tcp.translation - Vector3::new(0.0, 0.0, 1.266)).norm() < 1e-15);
+        assert!((d.tcp.rotation - Matrix3::identity()).abs().max() < 1e-15);
+    }
+
+    #[test]
+    fn joint_axes_at_zero_configuration() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut d = KinematicsData::new(&kuka);
+        kuka.fk_jacobian(&Q::zeros(), &mut d);
+        let expected = [
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::z(),
+            -Vector3::y(),
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::z(),
+        ];
+        for (i, z) in expected.iter().enumerate() {
+            let axis: Vector3<f64> = d.jacobian.fixed_view::<3, 1>(3, i).into_owned();
+            assert!((axis - z).norm() < 1e-15, "joint {}: {axis:?}", i + 1);
+        }
+        // A4 about -y at the elbow (z = 0.74) moves the flange (z = 1.266) along -x... sign check:
+        // omega = -y, r = (0, 0, 0.526) -> v = omega x r = (-0.526, 0, 0).
+        assert!((d.jacobian[(0, 3)] + 0.526).abs() < 1e-15);
+    }
+
+    #[test]
+    fn express_in_rotates_both_blocks() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut d = KinematicsData::new(&kuka);
+        kuka.fk_jacobian(&Q::from_element(0.3), &mut d);
+        let r = so3::exp(&Vector3::new(0.2, -0.5, 1.0));
+        let jm = express_in(&r, &d.jacobian);
+        let qd = Q::from_fn(|i, _| (i as f64) - 3.0);
+        let twist = d.jacobian * qd;
+        let twist_m = jm * qd;
+        assert!((r * twist_m.fixed_rows::<3>(0) - twist.fixed_rows::<3>(0)).norm() < 1e-12);
+        assert!((r * twist_m.fixed_rows::<3>(3) - twist.fixed_rows::<3>(3)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn conditioning_detects_the_stretched_singularity() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut d = KinematicsData::new(&kuka);
+        kuka.fk_jacobian(&Q::zeros(), &mut d);
+        assert!(conditioning(&d.jacobian).sigma_min < 1e-12);
+        let q = Q::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        kuka.fk_jacobian(&q, &mut d);
+        let c = conditioning(&d.jacobian);
+        assert!(c.sigma_min > 1e-2 && c.manipulability > 0.0 && c.sigma_max >= c.sigma_min);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn jacobian_matches_central_differences(q in q_within(&kuka_lbr_med7_r800())) {
+            let kuka = kuka_lbr_med7_r800();
+            let mut d = KinematicsData::new(&kuka);
+            let (mut dp, mut dm) = (d.clone(), d.clone());
+            kuka.fk_jacobian(&q, &mut d);
+            let h = 1e-5;
+            for i in 0..7 {
+                let mut qp = q;
+                qp[i] += h;
+                let mut qm = q;
+                qm[i] -= h;
+                kuka.forward_kinematics(&qp, &mut dp);
+                kuka.forward_kinematics(&qm, &mut dm);
+                let v = (dp.tcp.translation - dm.tcp.translation) / (2.0 * h);
+                let w = so3::log(&(dp.tcp.rotation * dm.tcp.rotation.transpose())) / (2.0 * h);
+                let col = d.jacobian.column(i);
+                prop_assert!((v - col.fixed_rows::<3>(0)).amax() < 1e-7, "v col {}", i);
+                prop_assert!((w - col.fixed_rows::<3>(3)).amax() < 1e-7, "w col {}", i);
+            }
+        }
+
+        #[test]
+        fn rotations_stay_orthonormal(q in q_within(&kuka_lbr_med7_r800())) {
+            let kuka = kuka_lbr_med7_r800();
+            let mut d = KinematicsData::new(&kuka);
+            kuka.forward_kinematics(&q, &mut d);
+            for f in d.frames.iter().chain(std::iter::once(&d.tcp)) {
+                let r = f.rotation;
+                prop_assert!((r.transpose() * r - Matrix3::identity()).amax() < 1e-12);
+                prop_assert!((r.determinant() - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod general_twist_tests {
+    use super::*;
+    use crate::frame::Frame;
+    use crate::robot::{kuka_lbr_med7_r800, Joint, Robot};
+    use crate::so3::rot_x;
+
+    /// The fast path for 0/+-90 deg twists equals the plain product of link transforms, and so
+    /// does the general path for a robot with odd twists and non-zero `a`.
+    #[test]
+    fn fk_equals_product_of_link_transforms() {
+        let kuka = kuka_lbr_med7_r800();
+        let odd: [Joint; 7] = std::array::from_fn(|i| Joint {
+            alpha: 0.3 * i as f64 - 0.7,
+            a: 0.05 * i as f64,
+            offset: 0.1,
+            ..kuka.joints()[i].clone()
+        });
+        let odd = Robot::new(
+            "odd",
+            odd,
+            *kuka.flange(),
+            Frame::from_translation(Vector3::new(0.0, 0.02, 0.1)),
+        )
+        .unwrap();
+        let q = SVector::<f64, 7>::from_fn(|i, _| 0.4 - 0.17 * i as f64);
+        for robot in [&kuka, &odd] {
+            let mut d = KinematicsData::new(robot);
+            robot.forward_kinematics(&q, &mut d);
+            let mut t = Frame::identity();
+            for (i, j) in robot.joints().iter().enumerate() {
+                let link = Frame {
+                    rotation: rot_x(j.alpha),
+                    translation: Vector3::zeros(),
+                }
+                .compose(&Frame::from_translation(Vector3::new(j.a, 0.0, 0.0)))
+                .compose(&Frame {
+                    rotation: crate::so3::exp(&(Vector3::z() * (q[i] + j.offset))),
+                    translation: Vector3::zeros(),
+                })
+                .compose(&Frame::from_translation(Vector3::new(0.0, 0.0, j.d)));
+                t = t.compose(&link);
+                assert!((t.rotation - d.frames[i].rotation).amax() < 1e-14);
+                assert!((t.translation - d.frames[i].translation).amax() < 1e-14);
+            }
+            let tcp = t.compose(robot.flange()).compose(robot.tool());
+            assert!((tcp.translation - d.tcp.translation).amax() < 1e-14);
+        }
+    }
+}

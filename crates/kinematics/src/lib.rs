@@ -1,0 +1,28 @@
+//! Serial-arm kinematics for the I-VF workbench: a robot model as data (modified DH),
+//! forward kinematics, the geometric Jacobian at the TCP and its conditioning.
+//!
+//! Model/Data split: a [`Robot`] is immutable; every evaluation writes into a preallocated
+//! [`KinematicsData`], so the control loop never allocates.
+//!
+//! ```
+//! use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
+//! let kuka = kuka_lbr_med7_r800();
+//! let mut data = KinematicsData::new(&kuka);
+//! kuka.fk_jacobian(&nalgebra::SVector::<f64, 7>::zeros(), &mut data);
+//! assert!((data.tcp.translation.z - 1.266).abs() < 1e-12);
+//! ```
+
+pub mod alloc_counter;
+mod fk;
+mod frame;
+mod robot;
+pub mod so3;
+
+pub use fk::{conditioning, express_in, Conditioning, KinematicsData};
+pub use frame::{Frame, XyzRpy};
+pub use robot::{
+    kuka_lbr_med7_r800, Joint, JointFile, LimitViolation, ModelError, Robot, Robot7, RobotFile,
+};
+
+/// Joint-space vector of the 7-joint arm.
+pub type Q7 = nalgebra::SVector<f64, 7>;

@@ -1,0 +1,543 @@
+//! The robot model as data: a modified-DH table (Craig), joint limits, flange and tool
+//! transforms, and the TOML robot-file format that describes it.
+
+use crate::frame::{Frame, XyzRpy};
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+use std::path::Path;
+
+/// One revolute joint: its modified-DH parameters and limits (SI units, radians).
+///
+/// Link transform: `T_i = RotX(alpha) TransX(a) RotZ(q_i + offset) TransZ(d)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Joint name, used in error messages (e.g. `A1`).
+    pub name: String,
+    /// `alpha_{i-1}` (rad).
+    pub alpha: f64,
+    /// `a_{i-1}` (m).
+    pub a: f64,
+    /// `d_i` (m).
+    pub d: f64,
+    /// Constant added to the joint angle (rad).
+    pub offset: f64,
+    /// Lower position limit (rad).
+    pub lower: f64,
+    /// Upper position limit (rad).
+    pub upper: f64,
+    /// Velocity limit, symmetric (rad/s).
+    pub velocity: f64,
+}
+
+/// Why a robot description was rejected.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ModelError {
+    /// The file could not be read.
+    #[error("cannot read robot file {path}: {reason}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        reason: String,
+    },
+    /// The TOML did not parse or a field has the wrong type.
+    #[error("robot file is not valid: {0}")]
+    Parse(String),
+    /// The robot has no joint.
+    #[error("robot has no joint: at least one [[joints]] entry is needed")]
+    NoJoints,
+    /// The file describes a different number of joints than the code expects.
+    #[error("robot has {found} joints, expected {expected}")]
+    JointCount {
+        /// Joints in the file.
+        found: usize,
+        /// Joints this model type holds.
+        expected: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{field} is {value}, expected a finite number")]
+    NotFinite {
+        /// Which field (e.g. `joints[2].d`).
+        field: String,
+        /// The value found.
+        value: f64,
+    },
+    /// Position limits are not ordered.
+    #[error("joint {joint}: lower limit {lower} deg is not below upper limit {upper} deg")]
+    LimitsNotOrdered {
+        /// Joint name.
+        joint: String,
+        /// Lower limit (deg).
+        lower: f64,
+        /// Upper limit (deg).
+        upper: f64,
+    },
+    /// A velocity limit is not positive.
+    #[error("joint {joint}: velocity limit {value} deg/s, expected > 0")]
+    BadVelocity {
+        /// Joint name.
+        joint: String,
+        /// The value (deg/s).
+        value: f64,
+    },
+}
+
+/// One joint as written in a robot file (angles in degrees, lengths in metres).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointFile {
+    /// Joint name.
+    pub name: String,
+    /// `alpha_{i-1}` (deg).
+    pub alpha_deg: f64,
+    /// `a_{i-1}` (m).
+    #[serde(default)]
+    pub a: f64,
+    /// `d_i` (m).
+    #[serde(default)]
+    pub d: f64,
+    /// Joint-angle offset (deg).
+    #[serde(default)]
+    pub offset_deg: f64,
+    /// Lower position limit (deg).
+    pub lower_deg: f64,
+    /// Upper position limit (deg).
+    pub upper_deg: f64,
+    /// Velocity limit (deg/s).
+    pub velocity_deg_s: f64,
+}
+
+/// A robot file: the TOML form of [`Robot`]. See `robots/kuka_lbr_med7_r800.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Robot name.
+    pub name: String,
+    /// Flange transform after the last link frame.
+    #[serde(default)]
+    pub flange: XyzRpy,
+    /// Tool (TCP) transform after the flange.
+    #[serde(default)]
+    pub tool: XyzRpy,
+    /// Joints from base to tip.
+    pub joints: Vec<JointFile>,
+}
+
+/// A serial arm of `N` revolute joints. Immutable once built; evaluation state lives in
+/// [`crate::KinematicsData`].
+#[derive(Clone, Debug)]
+pub struct Robot<const N: usize> {
+    /// Robot name.
+    pub name: String,
+    joints: [Joint; N],
+    /// Each joint's twist `alpha`, classified for the forward kinematics.
+    pub(crate) twists: [Twist; N],
+    flange: Frame,
+    tool: Frame,
+    /// `flange * tool`, applied after the last link frame.
+    pub(crate) tip: Frame,
+    lower: SVector<f64, N>,
+    upper: SVector<f64, N>,
+    velocity: SVector<f64, N>,
+}
+
+/// A link twist `alpha`: exact 0 and +-90 deg (the usual values) get cheaper, exact products.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Twist {
+    Zero,
+    PlusHalfPi,
+    MinusHalfPi,
+    /// `(sin alpha, cos alpha)`.
+    General(f64, f64),
+}
+
+impl Twist {
+    fn of(alpha: f64) -> Self {
+        // 1e-12 rad: far below any robot's calibration, far above rounding of a degree value.
+        const TOL: f64 = 1e-12;
+        if alpha.abs() < TOL {
+            Twist::Zero
+        } else if (alpha - FRAC_PI_2).abs() < TOL {
+            Twist::PlusHalfPi
+        } else if (alpha + FRAC_PI_2).abs() < TOL {
+            Twist::MinusHalfPi
+        } else {
+            let (s, c) = alpha.sin_cos();
+            Twist::General(s, c)
+        }
+    }
+}
+
+/// The 7-joint arm the I-VF pipeline is written for.
+pub type Robot7 = Robot<7>;
+
+fn finite(field: impl Into<String>, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::NotFinite {
+            field: field.into(),
+            value,
+        })
+    }
+}
+
+impl<const N: usize> Robot<N> {
+    /// Build a model from joints and transforms, validating every value.
+    pub fn new(
+        name: impl Into<String>,
+        joints: [Joint; N],
+        flange: Frame,
+        tool: Frame,
+    ) -> Result<Self, ModelError> {
+        if N == 0 {
+            return Err(ModelError::NoJoints);
+        }
+        for (i, j) in joints.iter().enumerate() {
+            for (f, v) in [
+                ("alpha", j.alpha),
+                ("a", j.a),
+                ("d", j.d),
+                ("offset", j.offset),
+                ("lower", j.lower),
+                ("upper", j.upper),
+                ("velocity", j.velocity),
+            ] {
+                finite(format!("joints[{i}].{f}"), v)?;
+            }
+            if j.lower >= j.upper {
+                return Err(ModelError::LimitsNotOrdered {
+                    joint: j.name.clone(),
+                    lower: j.lower.to_degrees(),
+                    upper: j.upper.to_degrees(),
+                });
+            }
+            if j.velocity <= 0.0 {
+                return Err(ModelError::BadVelocity {
+                    joint: j.name.clone(),
+                    value: j.velocity.to_degrees(),
+                });
+            }
+        }
+        for (what, f) in [("flange", &flange), ("tool", &tool)] {
+            for v in f.rotation.iter().chain(f.translation.iter()) {
+                finite(what, *v)?;
+            }
+        }
+        Ok(Self {
+            name: name.into(),
+            twists: std::array::from_fn(|i| Twist::of(joints[i].alpha)),
+            lower: SVector::from_fn(|i, _| joints[i].lower),
+            upper: SVector::from_fn(|i, _| joints[i].upper),
+            velocity: SVector::from_fn(|i, _| joints[i].velocity),
+            tip: flange.compose(&tool),
+            joints,
+            flange,
+            tool,
+        })
+    }
+
+    /// The joints, base to tip.
+    pub fn joints(&self) -> &[Joint; N] {
+        &self.joints
+    }
+
+    /// Flange transform after the last link frame.
+    pub fn flange(&self) -> &Frame {
+        &self.flange
+    }
+
+    /// Tool (TCP) transform after the flange.
+    pub fn tool(&self) -> &Frame {
+        &self.tool
+    }
+
+    /// The same robot with another tool transform.
+    pub fn with_tool(mut self, tool: Frame) -> Self {
+        self.tool = tool;
+        self.tip = self.flange.compose(&tool);
+        self
+    }
+
+    /// Lower position limits (rad).
+    pub fn lower(&self) -> &SVector<f64, N> {
+        &self.lower
+    }
+
+    /// Upper position limits (rad).
+    pub fn upper(&self) -> &SVector<f64, N> {
+        &self.upper
+    }
+
+    /// Velocity limits (rad/s).
+    pub fn velocity_limits(&self) -> &SVector<f64, N> {
+        &self.velocity
+    }
+
+    /// Build from a parsed robot file.
+    pub fn from_file_data(file: &RobotFile) -> Result<Self, ModelError> {
+        if file.joints.is_empty() {
+            return Err(ModelError::NoJoints);
+        }
+        if file.joints.len() != N {
+            return Err(ModelError::JointCount {
+                found: file.joints.len(),
+                expected: N,
+            });
+        }
+        for (what, t) in [("flange", &file.flange), ("tool", &file.tool)] {
+            for (k, v) in t.xyz.iter().chain(t.rpy.iter()).enumerate() {
+                let name = if k < 3 { "xyz" } else { "rpy" };
+                finite(format!("{what}.{name}[{}]", k % 3), *v)?;
+            }
+        }
+        for (i, j) in file.joints.iter().enumerate() {
+            for (f, v) in [
+                ("alpha_deg", j.alpha_deg),
+                ("a", j.a),
+                ("d", j.d),
+                ("offset_deg", j.offset_deg),
+                ("lower_deg", j.lower_deg),
+                ("upper_deg", j.upper_deg),
+                ("velocity_deg_s", j.velocity_deg_s),
+            ] {
+                finite(format!("joints[{i}] ({}).{f}", j.name), v)?;
+            }
+        }
+        let joints = std::array::from_fn(|i| {
+            let j = &file.joints[i];
+            Joint {
+                name: j.name.clone(),
+                alpha: j.alpha_deg.to_radians(),
+                a: j.a,
+                d: j.d,
+                offset: j.offset_deg.to_radians(),
+                lower: j.lower_deg.to_radians(),
+                upper: j.upper_deg.to_radians(),
+                velocity: j.velocity_deg_s.to_radians(),
+            }
+        });
+        Self::new(
+            file.name.clone(),
+            joints,
+            file.flange.to_frame(),
+            file.tool.to_frame(),
+        )
+    }
+
+    /// Parse and validate a robot file's text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
+        let file: RobotFile = toml::from_str(text).map_err(|e| ModelError::Parse(e.to_string()))?;
+        Self::from_file_data(&file)
+    }
+
+    /// Read, parse and validate a robot file.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            ModelError::Parse(m) => ModelError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// The robot-file form of this model. Flange and tool are written through roll-pitch-yaw,
+    /// which represents any rotation.
+    pub fn to_file_data(&self) -> RobotFile {
+        let xyzrpy = |f: &Frame| {
+            let (r, p, y) = nalgebra::Rotation3::from_matrix_unchecked(f.rotation).euler_angles();
+            XyzRpy {
+                xyz: f.translation.into(),
+                rpy: [r, p, y],
+            }
+        };
+        RobotFile {
+            name: self.name.clone(),
+            flange: xyzrpy(&self.flange),
+            tool: xyzrpy(&self.tool),
+            joints: self
+                .joints
+                .iter()
+                .map(|j| JointFile {
+                    name: j.name.clone(),
+                    alpha_deg: j.alpha.to_degrees(),
+                    a: j.a,
+                    d: j.d,
+                    offset_deg: j.offset.to_degrees(),
+                    lower_deg: j.lower.to_degrees(),
+                    upper_deg: j.upper.to_degrees(),
+                    velocity_deg_s: j.velocity.to_degrees(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The robot file text for this model.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(&self.to_file_data()).expect("a RobotFile always serialises")
+    }
+
+    /// Check `q` against the position limits; the error names the first joint outside them.
+    pub fn check_limits(&self, q: &SVector<f64, N>) -> Result<(), LimitViolation> {
+        for i in 0..N {
+            let v = q[i];
+            if !v.is_finite() || v < self.lower[i] || v > self.upper[i] {
+                return Err(LimitViolation {
+                    joint: self.joints[i].name.clone(),
+                    index: i,
+                    value: v,
+                    lower: self.lower[i],
+                    upper: self.upper[i],
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A joint position outside its limits (or not finite).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "joint {joint} (q{n}) = {value:.4} rad ({deg:.2} deg) is outside its limits [{lo:.2}, {hi:.2}] deg",
+    n = index + 1, deg = value.to_degrees(), lo = lower.to_degrees(), hi = upper.to_degrees()
+)]
+pub struct LimitViolation {
+    /// Joint name.
+    pub joint: String,
+    /// Zero-based joint index.
+    pub index: usize,
+    /// The value (rad).
+    pub value: f64,
+    /// Lower limit (rad).
+    pub lower: f64,
+    /// Upper limit (rad).
+    pub upper: f64,
+}
+
+/// The KUKA LBR Med 7 R800 (kinematics of the LBR iiwa 7 R800), values of `ivf-math.md`.
+/// Tool: identity after the flange (ours).
+pub fn kuka_lbr_med7_r800() -> Robot7 {
+    let alpha = [
+        0.0, -FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2,
+    ];
+    let d = [0.340, 0.0, 0.400, 0.0, 0.400, 0.0, 0.0];
+    let limit_deg = [170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 175.0];
+    let vel_deg = [98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0];
+    let joints = std::array::from_fn(|i| Joint {
+        name: format!("A{}", i + 1),
+        alpha: alpha[i],
+        a: 0.0,
+        d: d[i],
+        offset: 0.0,
+        lower: -f64::to_radians(limit_deg[i]),
+        upper: f64::to_radians(limit_deg[i]),
+        velocity: f64::to_radians(vel_deg[i]),
+    });
+    Robot::new(
+        "KUKA LBR Med 7 R800",
+        joints,
+        Frame::from_translation(nalgebra::Vector3::new(0.0, 0.0, 0.126)),
+        Frame::identity(),
+    )
+    .expect("the preset is valid")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robot_file_round_trips() {
+        let kuka = kuka_lbr_med7_r800().with_tool(
+            XyzRpy {
+                xyz: [0.01, -0.02, 0.1],
+                rpy: [0.1, -0.2, 0.3],
+            }
+            .to_frame(),
+        );
+        let text = kuka.to_toml_string();
+        let back = Robot7::from_toml_str(&text).unwrap();
+        assert_eq!(back.name, kuka.name);
+        for (a, b) in back.joints().iter().zip(kuka.joints()) {
+            assert_eq!(a.name, b.name);
+            for (x, y) in [
+                (a.alpha, b.alpha),
+                (a.d, b.d),
+                (a.lower, b.lower),
+                (a.velocity, b.velocity),
+            ] {
+                assert!((x - y).abs() < 1e-12);
+            }
+        }
+        assert!((back.tool().rotation - kuka.tool().rotation).abs().max() < 1e-12);
+        assert!(
+            (back.tool().translation - kuka.tool().translation)
+                .abs()
+                .max()
+                < 1e-15
+        );
+    }
+
+    #[test]
+    fn shipped_robot_file_matches_preset() {
+        let text = include_str!("../../../robots/kuka_lbr_med7_r800.toml");
+        let file = Robot7::from_toml_str(text).unwrap();
+        let preset = kuka_lbr_med7_r800();
+        assert_eq!(file.name, preset.name);
+        assert!((file.lower() - preset.lower()).abs().max() < 1e-12);
+        assert!((file.tip.translation - preset.tip.translation).abs().max() < 1e-15);
+    }
+
+    fn edited(from: &str, to: &str) -> Result<Robot7, ModelError> {
+        let text = include_str!("../../../robots/kuka_lbr_med7_r800.toml");
+        assert!(text.contains(from), "{from} not in\n{text}");
+        Robot7::from_toml_str(&text.replacen(from, to, 1))
+    }
+
+    #[test]
+    fn bad_robot_files_are_rejected_with_their_reason() {
+        let e = edited("lower_deg = -120.0", "lower_deg = 130.0").unwrap_err();
+        assert!(
+            matches!(e, ModelError::LimitsNotOrdered { ref joint, .. } if joint == "A2"),
+            "{e}"
+        );
+        let e = edited("velocity_deg_s = 98.0", "velocity_deg_s = -1.0").unwrap_err();
+        assert!(
+            e.to_string().contains("A1") && e.to_string().contains("velocity"),
+            "{e}"
+        );
+        let e = edited("d = 0.34", "d = nan").unwrap_err();
+        assert!(e.to_string().contains("joints[0] (A1).d"), "{e}");
+        let e = edited("d = 0.34", "d = \"x\"").unwrap_err();
+        assert!(matches!(e, ModelError::Parse(_)), "{e}");
+        let e = edited("alpha_deg", "alpha_degrees").unwrap_err();
+        assert!(matches!(e, ModelError::Parse(_)), "{e}");
+        let e = Robot7::from_toml_str("name = \"x\"\njoints = []\n").unwrap_err();
+        assert_eq!(e, ModelError::NoJoints);
+        let one = "name = \"x\"\n[[joints]]\nname = \"J\"\nalpha_deg = 0\nlower_deg = -1\nupper_deg = 1\nvelocity_deg_s = 1\n";
+        assert_eq!(
+            Robot7::from_toml_str(one).unwrap_err(),
+            ModelError::JointCount {
+                found: 1,
+                expected: 7
+            }
+        );
+        assert!(Robot::<1>::from_toml_str(one).is_ok());
+    }
+
+    #[test]
+    fn limit_violation_names_joint_value_and_limit() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut q = SVector::<f64, 7>::zeros();
+        q[3] = 2.2;
+        let e = kuka.check_limits(&q).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("A4") && msg.contains("126.05") && msg.contains("120.00"),
+            "{msg}"
+        );
+    }
+}
