@@ -1,0 +1,342 @@
+//! The intuition factor beta, eq. (8), with its gradient (analytic or numeric, eq. 9) and Hessian.
+//!
+//! `beta = acos(u . eta_g)`, with `u` the axis of `R^d (R^e)^T` and `eta_g` the direction to the
+//! target. The analytic gradient follows `docs/ivf-math.md`:
+//! `d cos/d p_e = -(I - eta eta^T) u / dist`,
+//! `d cos/d alpha = -(Jr^{-1}(phi) - u u^T)^T eta / theta` (alpha: base-frame rotation increment),
+//! `grad beta(q) = -(J_v^T d cos/d p_e + J_w^T d cos/d alpha) / sin(beta)`.
+
+use crate::cone::AT_TARGET;
+use ivf_kinematics::{so3, Frame, KinematicsData, Robot7, Q7};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+use std::f64::consts::PI;
+
+/// Target pose `(p_g, R^d)` in the base frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    /// Target position `p_g` (m).
+    pub position: Vector3<f64>,
+    /// Target orientation `R^d`.
+    pub rotation: Matrix3<f64>,
+}
+
+impl Target {
+    /// A target from a position and a rotation vector (rad, base frame).
+    pub fn from_rotation_vector(position: Vector3<f64>, rotvec: Vector3<f64>) -> Self {
+        Self { position, rotation: so3::exp(&rotvec) }
+    }
+}
+
+/// Angle (rad) within which the orientation counts as reached (`theta -> 0`) or as a half turn
+/// (`theta -> pi`, where the axis `u` has no sign): beta is undefined there. (ours)
+pub const THETA_TOL: f64 = 1e-6;
+/// `sin(beta)` below which `grad beta` (which divides by it) is undefined. (ours)
+pub const SIN_BETA_TOL: f64 = 1e-9;
+
+/// Why beta or its derivatives are undefined at a pose.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum BetaUndefined {
+    /// `theta = 0`: the orientation is at the target, the rotation axis `u` is undefined.
+    #[error("beta undefined: orientation at target (theta = {theta:.3e} rad)")]
+    AtTargetOrientation {
+        /// Remaining rotation angle.
+        theta: f64,
+    },
+    /// `theta = pi`: the rotation axis has no sign.
+    #[error("beta undefined: half turn from the target orientation (theta = pi - {0:.3e} rad)", PI - theta)]
+    HalfTurn {
+        /// Remaining rotation angle.
+        theta: f64,
+    },
+    /// The TCP is at the target position: `eta_g` is undefined.
+    #[error("beta undefined: TCP at the target position (distance {dist:.3e} m)")]
+    AtTargetPosition {
+        /// Distance to the target.
+        dist: f64,
+    },
+    /// `sin(beta) = 0`: the gradient of `acos` is unbounded.
+    #[error("beta gradient undefined: beta = {beta_deg:.6} deg (sin beta = 0)")]
+    Aligned {
+        /// beta (deg).
+        beta_deg: f64,
+    },
+}
+
+/// beta and the quantities its gradient needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BetaValue {
+    /// beta (rad), in `[0, pi]`.
+    pub beta: f64,
+    /// Rotation vector `phi = theta u = log(R^d (R^e)^T)`.
+    pub phi: Vector3<f64>,
+    /// Rotation angle `theta = |phi|`.
+    pub theta: f64,
+    /// Unit rotation axis `u`.
+    pub u: Vector3<f64>,
+    /// `eta_g`.
+    pub eta: Vector3<f64>,
+    /// `|p_g - p_e|`.
+    pub dist: f64,
+}
+
+/// beta at a TCP pose, eq. (8).
+pub fn beta(tcp: &Frame, target: &Target) -> Result<BetaValue, BetaUndefined> {
+    let phi = so3::log(&(target.rotation * tcp.rotation.transpose()));
+    let theta = phi.norm();
+    if theta < THETA_TOL {
+        return Err(BetaUndefined::AtTargetOrientation { theta });
+    }
+    if theta > PI - THETA_TOL {
+        return Err(BetaUndefined::HalfTurn { theta });
+    }
+    let d = target.position - tcp.translation;
+    let dist = d.norm();
+    if dist < AT_TARGET {
+        return Err(BetaUndefined::AtTargetPosition { dist });
+    }
+    let (u, eta) = (phi / theta, d / dist);
+    let beta = u.dot(&eta).clamp(-1.0, 1.0).acos();
+    Ok(BetaValue { beta, phi, theta, u, eta, dist })
+}
+
+/// How `grad beta(q)` is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradientMethod {
+    /// Closed form through the Jacobian (this module's doc).
+    #[default]
+    Analytic,
+    /// Central differences of `beta(q)`, 14 FK evaluations (the paper's eq. 9).
+    Numeric,
+}
+
+impl GradientMethod {
+    /// Every method with its name.
+    pub const ALL: [(&'static str, GradientMethod); 2] =
+        [("analytic", GradientMethod::Analytic), ("numeric", GradientMethod::Numeric)];
+
+    /// Look a method up by name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, m)| *m)
+    }
+
+    /// The method's name.
+    pub fn name(&self) -> &'static str {
+        Self::ALL.iter().find(|(_, m)| m == self).map(|(n, _)| *n).unwrap_or("?")
+    }
+}
+
+/// beta with its joint-space gradient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BetaGradient {
+    /// beta (rad).
+    pub beta: f64,
+    /// `d beta / d q`.
+    pub grad: Q7,
+}
+
+/// Step (rad) of the numeric gradient: `(3 eps)^(1/3) ~ 7e-6` balances the `h^2` truncation
+/// error of central differences against the `eps/h` rounding error for a function of order 1.
+pub const NUMERIC_GRADIENT_STEP: f64 = 6e-6;
+/// Step (rad) for the Hessian, by central differences of the analytic gradient (same balance).
+pub const HESSIAN_STEP: f64 = 1e-5;
+
+/// Analytic gradient from the TCP pose and Jacobian (rows `[v; omega]`, base frame) at `q`.
+pub fn gradient_analytic(tcp: &Frame, jacobian: &SMatrix<f64, 6, 7>, target: &Target) -> Result<BetaGradient, BetaUndefined> {
+    let b = beta(tcp, target)?;
+    let sin_b = b.beta.sin();
+    if sin_b < SIN_BETA_TOL {
+        return Err(BetaUndefined::Aligned { beta_deg: b.beta.to_degrees() });
+    }
+    let cos_u_eta = b.u.dot(&b.eta);
+    let dcos_dp = -(b.u - b.eta * cos_u_eta) / b.dist;
+    // Jr^{-1}(phi) = I + [phi]/2 + (1/theta^2 - (1 + cos)/(2 theta sin)) [phi]^2
+    let (st, ct) = b.theta.sin_cos();
+    let k = 1.0 / (b.theta * b.theta) - (1.0 + ct) / (2.0 * b.theta * st);
+    let ph = so3::hat(&b.phi);
+    let jr_inv = Matrix3::identity() + ph * 0.5 + ph * ph * k;
+    let dcos_da = -(jr_inv - b.u * b.u.transpose()).transpose() * b.eta / b.theta;
+    let jv = jacobian.fixed_rows::<3>(0);
+    let jw = jacobian.fixed_rows::<3>(3);
+    let grad = -(jv.transpose() * dcos_dp + jw.transpose() * dcos_da) / sin_b;
+    Ok(BetaGradient { beta: b.beta, grad })
+}
+
+/// Numeric gradient: central differences of `beta(q)` with [`NUMERIC_GRADIENT_STEP`].
+/// `scratch` is FK workspace that this overwrites.
+pub fn gradient_numeric(robot: &Robot7, q: &Q7, target: &Target, scratch: &mut KinematicsData<7>) -> Result<BetaGradient, BetaUndefined> {
+    robot.forward_kinematics(q, scratch);
+    let b0 = beta(&scratch.tcp, target)?;
+    if b0.beta.sin() < SIN_BETA_TOL {
+        return Err(BetaUndefined::Aligned { beta_deg: b0.beta.to_degrees() });
+    }
+    let h = NUMERIC_GRADIENT_STEP;
+    let mut grad = Q7::zeros();
+    for i in 0..7 {
+        let mut qp = *q;
+        qp[i] += h;
+        robot.forward_kinematics(&qp, scratch);
+        let bp = beta(&scratch.tcp, target)?.beta;
+        qp[i] = q[i] - h;
+        robot.forward_kinematics(&qp, scratch);
+        let bm = beta(&scratch.tcp, target)?.beta;
+        grad[i] = (bp - bm) / (2.0 * h);
+    }
+    Ok(BetaGradient { beta: b0.beta, grad })
+}
+
+/// The gradient by the chosen method. `kin` holds FK and Jacobian at `q` (read by the analytic
+/// method); `scratch` is overwritten by the numeric one.
+pub fn gradient(
+    method: GradientMethod,
+    robot: &Robot7,
+    q: &Q7,
+    kin: &KinematicsData<7>,
+    target: &Target,
+    scratch: &mut KinematicsData<7>,
+) -> Result<BetaGradient, BetaUndefined> {
+    match method {
+        GradientMethod::Analytic => gradient_analytic(&kin.tcp, &kin.jacobian, target),
+        GradientMethod::Numeric => gradient_numeric(robot, q, target, scratch),
+    }
+}
+
+/// Hessian `H_beta` of eq. (14): central differences of the analytic gradient, symmetrised.
+pub fn hessian(robot: &Robot7, q: &Q7, target: &Target, scratch: &mut KinematicsData<7>) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
+    // The centre must be defined too: its neighbours can be defined where it is not.
+    robot.fk_jacobian(q, scratch);
+    gradient_analytic(&scratch.tcp, &scratch.jacobian, target)?;
+    let h = HESSIAN_STEP;
+    let mut hess = SMatrix::<f64, 7, 7>::zeros();
+    for i in 0..7 {
+        let mut qp = *q;
+        qp[i] += h;
+        robot.fk_jacobian(&qp, scratch);
+        let gp = gradient_analytic(&scratch.tcp, &scratch.jacobian, target)?.grad;
+        qp[i] = q[i] - h;
+        robot.fk_jacobian(&qp, scratch);
+        let gm = gradient_analytic(&scratch.tcp, &scratch.jacobian, target)?.grad;
+        hess.set_column(i, &((gp - gm) / (2.0 * h)));
+    }
+    Ok((hess + hess.transpose()) * 0.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ivf_kinematics::kuka_lbr_med7_r800;
+    use proptest::prelude::*;
+
+    /// A random state away from the undefined sets: q within limits, a target 5-50 cm away and
+    /// 0.2 to pi-0.2 rad off in orientation, with sin(beta) > 0.1.
+    fn state() -> impl Strategy<Value = (Q7, Target)> {
+        (
+            proptest::collection::vec(-1.0..1.0f64, 7),
+            (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+            0.05..0.5f64,
+            (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+            0.2..(PI - 0.2),
+        )
+            .prop_filter_map("beta near 0 or pi, or degenerate direction", |(qv, d, dist, r, theta)| {
+                let kuka = kuka_lbr_med7_r800();
+                let q = Q7::from_fn(|i, _| qv[i] * kuka.upper()[i] * 0.95);
+                let (d, r) = (Vector3::new(d.0, d.1, d.2), Vector3::new(r.0, r.1, r.2));
+                if d.norm() < 0.1 || r.norm() < 0.1 {
+                    return None;
+                }
+                let mut kin = KinematicsData::new(&kuka);
+                kuka.forward_kinematics(&q, &mut kin);
+                let target = Target {
+                    position: kin.tcp.translation + d.normalize() * dist,
+                    rotation: so3::exp(&(r.normalize() * theta)) * kin.tcp.rotation,
+                };
+                let b = beta(&kin.tcp, &target).ok()?;
+                (b.beta.sin() > 0.1).then_some((q, target))
+            })
+    }
+
+    fn rel_diff(a: &Q7, b: &Q7) -> f64 {
+        (a - b).amax() / a.amax().max(1.0)
+    }
+
+    #[test]
+    fn beta_is_the_angle_between_axis_and_direction() {
+        let tcp = Frame::identity();
+        let target = Target::from_rotation_vector(Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.0, 0.5));
+        assert!((beta(&tcp, &target).unwrap().beta.to_degrees() - 90.0).abs() < 1e-12);
+        let target = Target::from_rotation_vector(Vector3::new(0.3, 0.0, 0.3), Vector3::new(0.0, 0.0, 0.5));
+        assert!((beta(&tcp, &target).unwrap().beta.to_degrees() - 45.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn undefined_sets_are_reported_not_nan() {
+        let kuka = kuka_lbr_med7_r800();
+        let q = Q7::from_column_slice(&[0.1, 0.5, 0.0, -1.0, 0.2, 0.6, 0.0]);
+        let mut kin = KinematicsData::new(&kuka);
+        let mut scratch = kin.clone();
+        kuka.fk_jacobian(&q, &mut kin);
+        let p = kin.tcp.translation;
+        let r = kin.tcp.rotation;
+        let u = Vector3::new(0.0, 0.0, 1.0);
+        let cases = [
+            (Target { position: p + Vector3::x() * 0.1, rotation: r }, "orientation"),
+            (Target { position: p, rotation: so3::exp(&(u * 0.5)) * r }, "position"),
+            (Target { position: p + u * 0.1, rotation: so3::exp(&(u * 0.5)) * r }, "aligned"),
+            (Target { position: p + Vector3::x() * 0.1, rotation: so3::exp(&(u * PI)) * r }, "half turn"),
+        ];
+        for (t, what) in cases {
+            for m in [GradientMethod::Analytic, GradientMethod::Numeric] {
+                let res = gradient(m, &kuka, &q, &kin, &t, &mut scratch);
+                assert!(res.is_err(), "{what} with {m:?}: {res:?}");
+            }
+            assert!(hessian(&kuka, &q, &t, &mut scratch).is_err(), "{what}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        #[test]
+        fn analytic_gradient_matches_numeric((q, target) in state()) {
+            let kuka = kuka_lbr_med7_r800();
+            let mut kin = KinematicsData::new(&kuka);
+            let mut scratch = kin.clone();
+            kuka.fk_jacobian(&q, &mut kin);
+            let a = gradient(GradientMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
+            let n = gradient(GradientMethod::Numeric, &kuka, &q, &kin, &target, &mut scratch).unwrap();
+            prop_assert!((a.beta - n.beta).abs() < 1e-15);
+            prop_assert!(rel_diff(&a.grad, &n.grad) < 1e-6, "analytic {:?} numeric {:?}", a.grad, n.grad);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn hessian_is_symmetric_and_matches_differences_of_the_gradient((q, target) in state()) {
+            let kuka = kuka_lbr_med7_r800();
+            let mut scratch = KinematicsData::new(&kuka);
+            let h = hessian(&kuka, &q, &target, &mut scratch).unwrap();
+            prop_assert!((h - h.transpose()).amax() == 0.0);
+            // Independent check: second differences of beta itself, a different step and formula.
+            let b = |q: &Q7, s: &mut KinematicsData<7>| {
+                kuka.forward_kinematics(q, s);
+                beta(&s.tcp, &target).unwrap().beta
+            };
+            let e = 1e-4;
+            let scale = h.amax().max(1.0);
+            for i in 0..7 {
+                for j in 0..7 {
+                    let mut qs = [q; 4];
+                    qs[0][i] += e; qs[0][j] += e;
+                    qs[1][i] += e; qs[1][j] -= e;
+                    qs[2][i] -= e; qs[2][j] += e;
+                    qs[3][i] -= e; qs[3][j] -= e;
+                    let f: Vec<f64> = qs.iter().map(|x| b(x, &mut scratch)).collect();
+                    let fd = (f[0] - f[1] - f[2] + f[3]) / (4.0 * e * e);
+                    prop_assert!((fd - h[(i, j)]).abs() < 1e-4 * scale, "H[{},{}] = {} vs {}", i, j, h[(i, j)], fd);
+                }
+            }
+        }
+    }
+}
