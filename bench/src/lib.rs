@@ -16,3 +16,66 @@ pub fn sample_configurations(n: usize) -> Vec<Q7> {
         })
         .collect()
 }
+
+use ivf_guidance::{beta, Target};
+use ivf_kinematics::{kuka_lbr_med7_r800, so3, KinematicsData};
+use nalgebra::Vector3;
+
+/// A state of the I-VF pipeline for benchmarks: configuration, fixture start, target, wrench.
+#[derive(Clone, Copy, Debug)]
+pub struct BenchState {
+    /// Joint positions.
+    pub q: Q7,
+    /// Fixture start position.
+    pub start: Vector3<f64>,
+    /// Target pose.
+    pub target: Target,
+    /// Operator force (N).
+    pub force: Vector3<f64>,
+    /// Operator torque (N m).
+    pub torque: Vector3<f64>,
+}
+
+/// `n` deterministic states where beta and its gradient are defined: targets 10-40 cm away,
+/// 20-100 deg off in orientation, forces of 5-15 N roughly toward the target.
+pub fn sample_states(n: usize) -> Vec<BenchState> {
+    let kuka = kuka_lbr_med7_r800();
+    let mut kin = KinematicsData::new(&kuka);
+    let g = 0.754_877_666_246_692_7_f64;
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0usize;
+    for q in sample_configurations(4 * n + 16) {
+        if out.len() == n {
+            break;
+        }
+        k += 1;
+        let u = |j: usize| ((k as f64) * g * (j as f64 + 1.3)).fract();
+        kuka.forward_kinematics(&q, &mut kin);
+        let dir = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+        let axis = Vector3::new(u(3) - 0.5, u(4) - 0.5, u(5) - 0.5);
+        if dir.norm() < 0.1 || axis.norm() < 0.1 {
+            continue;
+        }
+        let p = kin.tcp.translation;
+        let target = Target {
+            position: p + dir.normalize() * (0.1 + 0.3 * u(6)),
+            rotation: so3::exp(&(axis.normalize() * (0.35 + 1.4 * u(7)))) * kin.tcp.rotation,
+        };
+        let Ok(b) = beta::beta(&kin.tcp, &target) else {
+            continue;
+        };
+        if b.beta.sin() < 0.1 {
+            continue;
+        }
+        let to = target.position - p;
+        out.push(BenchState {
+            q,
+            start: p - to * (0.2 * u(8)),
+            target,
+            force: to.normalize() * (5.0 + 10.0 * u(9))
+                + Vector3::new(u(10) - 0.5, u(11) - 0.5, 0.0) * 4.0,
+            torque: axis.normalize() * 0.5 + Vector3::new(0.0, 0.0, u(12) - 0.5) * 0.4,
+        });
+    }
+    out
+}

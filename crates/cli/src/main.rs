@@ -2,6 +2,8 @@
 
 mod fk;
 mod input;
+mod inspect;
+mod state;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -18,12 +20,15 @@ struct Cli {
 enum Command {
     /// TCP position, rotation, quaternion and Jacobian at a joint configuration.
     Fk(fk::FkArgs),
+    /// Guidance frame, cone, force regulation, damping, velocities and beta with its derivatives.
+    Inspect(state::StateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let out = match &cli.command {
         Command::Fk(a) => fk::run(a),
+        Command::Inspect(a) => inspect::run(a),
     };
     match out {
         Ok(text) => {

@@ -16,7 +16,13 @@ pub fn preferred_direction(r_e: &Matrix3<f64>, r_d: &Matrix3<f64>) -> Vector3<f6
 /// the isotropic `c c_tau tau`); `[g]` is even in `g`, so the sign flip of the log map at
 /// `theta = pi` leaves it continuous.
 #[inline]
-pub fn rotational_admittance(g: &Vector3<f64>, tau: &Vector3<f64>, c: f64, c_tau: f64, theta_reg: f64) -> Vector3<f64> {
+pub fn rotational_admittance(
+    g: &Vector3<f64>,
+    tau: &Vector3<f64>,
+    c: f64,
+    c_tau: f64,
+    theta_reg: f64,
+) -> Vector3<f64> {
     let along = g * (g.dot(tau) / (g.norm_squared() + theta_reg * theta_reg));
     // ([g] + c_tau (I - [g])) tau = c_tau tau + (1 - c_tau) [g] tau
     (tau * c_tau + along * (1.0 - c_tau)) * c
@@ -24,7 +30,13 @@ pub fn rotational_admittance(g: &Vector3<f64>, tau: &Vector3<f64>, c: f64, c_tau
 
 /// The two parts of eq. (4) that Fig. 4(b) plots: `omega_D = c [g] tau` and
 /// `omega_nD = c c_tau <g> tau`.
-pub fn split(g: &Vector3<f64>, tau: &Vector3<f64>, c: f64, c_tau: f64, theta_reg: f64) -> (Vector3<f64>, Vector3<f64>) {
+pub fn split(
+    g: &Vector3<f64>,
+    tau: &Vector3<f64>,
+    c: f64,
+    c_tau: f64,
+    theta_reg: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
     let along = g * (g.dot(tau) / (g.norm_squared() + theta_reg * theta_reg));
     (along * c, (tau - along) * (c * c_tau))
 }

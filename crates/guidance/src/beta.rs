@@ -9,6 +9,7 @@
 use crate::cone::AT_TARGET;
 use ivf_kinematics::{so3, Frame, KinematicsData, Robot7, Q7};
 use nalgebra::{Matrix3, SMatrix, Vector3};
+
 use std::f64::consts::PI;
 
 /// Target pose `(p_g, R^d)` in the base frame.
@@ -23,7 +24,10 @@ pub struct Target {
 impl Target {
     /// A target from a position and a rotation vector (rad, base frame).
     pub fn from_rotation_vector(position: Vector3<f64>, rotvec: Vector3<f64>) -> Self {
-        Self { position, rotation: so3::exp(&rotvec) }
+        Self {
+            position,
+            rotation: so3::exp(&rotvec),
+        }
     }
 }
 
@@ -81,8 +85,13 @@ pub struct BetaValue {
 
 /// beta at a TCP pose, eq. (8).
 pub fn beta(tcp: &Frame, target: &Target) -> Result<BetaValue, BetaUndefined> {
-    let phi = so3::log(&(target.rotation * tcp.rotation.transpose()));
-    let theta = phi.norm();
+    beta_parts(tcp, target).map(|(b, _, _)| b)
+}
+
+/// beta with `sin(theta)` and `cos(theta)`, which the analytic gradient reuses.
+fn beta_parts(tcp: &Frame, target: &Target) -> Result<(BetaValue, f64, f64), BetaUndefined> {
+    let log = so3::log_with_angle(&(target.rotation * tcp.rotation.transpose()));
+    let (phi, theta) = (log.phi, log.theta);
     if theta < THETA_TOL {
         return Err(BetaUndefined::AtTargetOrientation { theta });
     }
@@ -96,7 +105,18 @@ pub fn beta(tcp: &Frame, target: &Target) -> Result<BetaValue, BetaUndefined> {
     }
     let (u, eta) = (phi / theta, d / dist);
     let beta = u.dot(&eta).clamp(-1.0, 1.0).acos();
-    Ok(BetaValue { beta, phi, theta, u, eta, dist })
+    Ok((
+        BetaValue {
+            beta,
+            phi,
+            theta,
+            u,
+            eta,
+            dist,
+        },
+        log.sin_theta,
+        log.cos_theta,
+    ))
 }
 
 /// How `grad beta(q)` is computed.
@@ -112,8 +132,10 @@ pub enum GradientMethod {
 
 impl GradientMethod {
     /// Every method with its name.
-    pub const ALL: [(&'static str, GradientMethod); 2] =
-        [("analytic", GradientMethod::Analytic), ("numeric", GradientMethod::Numeric)];
+    pub const ALL: [(&'static str, GradientMethod); 2] = [
+        ("analytic", GradientMethod::Analytic),
+        ("numeric", GradientMethod::Numeric),
+    ];
 
     /// Look a method up by name.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -122,7 +144,11 @@ impl GradientMethod {
 
     /// The method's name.
     pub fn name(&self) -> &'static str {
-        Self::ALL.iter().find(|(_, m)| m == self).map(|(n, _)| *n).unwrap_or("?")
+        Self::ALL
+            .iter()
+            .find(|(_, m)| m == self)
+            .map(|(n, _)| *n)
+            .unwrap_or("?")
     }
 }
 
@@ -142,33 +168,47 @@ pub const NUMERIC_GRADIENT_STEP: f64 = 6e-6;
 pub const HESSIAN_STEP: f64 = 1e-5;
 
 /// Analytic gradient from the TCP pose and Jacobian (rows `[v; omega]`, base frame) at `q`.
-pub fn gradient_analytic(tcp: &Frame, jacobian: &SMatrix<f64, 6, 7>, target: &Target) -> Result<BetaGradient, BetaUndefined> {
-    let b = beta(tcp, target)?;
-    let sin_b = b.beta.sin();
+pub fn gradient_analytic(
+    tcp: &Frame,
+    jacobian: &SMatrix<f64, 6, 7>,
+    target: &Target,
+) -> Result<BetaGradient, BetaUndefined> {
+    let (b, st, ct) = beta_parts(tcp, target)?;
+    let cos_b = b.u.dot(&b.eta).clamp(-1.0, 1.0);
+    let sin_b = (1.0 - cos_b * cos_b).sqrt();
     if sin_b < SIN_BETA_TOL {
-        return Err(BetaUndefined::Aligned { beta_deg: b.beta.to_degrees() });
+        return Err(BetaUndefined::Aligned {
+            beta_deg: b.beta.to_degrees(),
+        });
     }
-    let cos_u_eta = b.u.dot(&b.eta);
-    let dcos_dp = -(b.u - b.eta * cos_u_eta) / b.dist;
-    // Jr^{-1}(phi) = I + [phi]/2 + (1/theta^2 - (1 + cos)/(2 theta sin)) [phi]^2
-    let (st, ct) = b.theta.sin_cos();
+    let dcos_dp = -(b.u - b.eta * cos_b) / b.dist;
+    // Jr^{-1}(phi)^T eta = eta - (phi x eta)/2 + k phi x (phi x eta), since [phi]^T = -[phi];
+    // k = 1/theta^2 - (1 + cos)/(2 theta sin). Minus u (u^T eta), over theta, negated.
     let k = 1.0 / (b.theta * b.theta) - (1.0 + ct) / (2.0 * b.theta * st);
-    let ph = so3::hat(&b.phi);
-    let jr_inv = Matrix3::identity() + ph * 0.5 + ph * ph * k;
-    let dcos_da = -(jr_inv - b.u * b.u.transpose()).transpose() * b.eta / b.theta;
-    let jv = jacobian.fixed_rows::<3>(0);
-    let jw = jacobian.fixed_rows::<3>(3);
-    let grad = -(jv.transpose() * dcos_dp + jw.transpose() * dcos_da) / sin_b;
+    let pxe = b.phi.cross(&b.eta);
+    let jt_eta = b.eta - pxe * 0.5 + b.phi.cross(&pxe) * k;
+    let dcos_da = -(jt_eta - b.u * cos_b) / b.theta;
+    let dcos = nalgebra::Vector6::new(
+        dcos_dp.x, dcos_dp.y, dcos_dp.z, dcos_da.x, dcos_da.y, dcos_da.z,
+    );
+    let grad = -(jacobian.transpose() * dcos) / sin_b;
     Ok(BetaGradient { beta: b.beta, grad })
 }
 
 /// Numeric gradient: central differences of `beta(q)` with [`NUMERIC_GRADIENT_STEP`].
 /// `scratch` is FK workspace that this overwrites.
-pub fn gradient_numeric(robot: &Robot7, q: &Q7, target: &Target, scratch: &mut KinematicsData<7>) -> Result<BetaGradient, BetaUndefined> {
+pub fn gradient_numeric(
+    robot: &Robot7,
+    q: &Q7,
+    target: &Target,
+    scratch: &mut KinematicsData<7>,
+) -> Result<BetaGradient, BetaUndefined> {
     robot.forward_kinematics(q, scratch);
     let b0 = beta(&scratch.tcp, target)?;
     if b0.beta.sin() < SIN_BETA_TOL {
-        return Err(BetaUndefined::Aligned { beta_deg: b0.beta.to_degrees() });
+        return Err(BetaUndefined::Aligned {
+            beta_deg: b0.beta.to_degrees(),
+        });
     }
     let h = NUMERIC_GRADIENT_STEP;
     let mut grad = Q7::zeros();
@@ -182,7 +222,10 @@ pub fn gradient_numeric(robot: &Robot7, q: &Q7, target: &Target, scratch: &mut K
         let bm = beta(&scratch.tcp, target)?.beta;
         grad[i] = (bp - bm) / (2.0 * h);
     }
-    Ok(BetaGradient { beta: b0.beta, grad })
+    Ok(BetaGradient {
+        beta: b0.beta,
+        grad,
+    })
 }
 
 /// The gradient by the chosen method. `kin` holds FK and Jacobian at `q` (read by the analytic
@@ -202,7 +245,12 @@ pub fn gradient(
 }
 
 /// Hessian `H_beta` of eq. (14): central differences of the analytic gradient, symmetrised.
-pub fn hessian(robot: &Robot7, q: &Q7, target: &Target, scratch: &mut KinematicsData<7>) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
+pub fn hessian(
+    robot: &Robot7,
+    q: &Q7,
+    target: &Target,
+    scratch: &mut KinematicsData<7>,
+) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
     // The centre must be defined too: its neighbours can be defined where it is not.
     robot.fk_jacobian(q, scratch);
     gradient_analytic(&scratch.tcp, &scratch.jacobian, target)?;
@@ -237,22 +285,25 @@ mod tests {
             (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
             0.2..(PI - 0.2),
         )
-            .prop_filter_map("beta near 0 or pi, or degenerate direction", |(qv, d, dist, r, theta)| {
-                let kuka = kuka_lbr_med7_r800();
-                let q = Q7::from_fn(|i, _| qv[i] * kuka.upper()[i] * 0.95);
-                let (d, r) = (Vector3::new(d.0, d.1, d.2), Vector3::new(r.0, r.1, r.2));
-                if d.norm() < 0.1 || r.norm() < 0.1 {
-                    return None;
-                }
-                let mut kin = KinematicsData::new(&kuka);
-                kuka.forward_kinematics(&q, &mut kin);
-                let target = Target {
-                    position: kin.tcp.translation + d.normalize() * dist,
-                    rotation: so3::exp(&(r.normalize() * theta)) * kin.tcp.rotation,
-                };
-                let b = beta(&kin.tcp, &target).ok()?;
-                (b.beta.sin() > 0.1).then_some((q, target))
-            })
+            .prop_filter_map(
+                "beta near 0 or pi, or degenerate direction",
+                |(qv, d, dist, r, theta)| {
+                    let kuka = kuka_lbr_med7_r800();
+                    let q = Q7::from_fn(|i, _| qv[i] * kuka.upper()[i] * 0.95);
+                    let (d, r) = (Vector3::new(d.0, d.1, d.2), Vector3::new(r.0, r.1, r.2));
+                    if d.norm() < 0.1 || r.norm() < 0.1 {
+                        return None;
+                    }
+                    let mut kin = KinematicsData::new(&kuka);
+                    kuka.forward_kinematics(&q, &mut kin);
+                    let target = Target {
+                        position: kin.tcp.translation + d.normalize() * dist,
+                        rotation: so3::exp(&(r.normalize() * theta)) * kin.tcp.rotation,
+                    };
+                    let b = beta(&kin.tcp, &target).ok()?;
+                    (b.beta.sin() > 0.1).then_some((q, target))
+                },
+            )
     }
 
     fn rel_diff(a: &Q7, b: &Q7) -> f64 {
@@ -262,9 +313,11 @@ mod tests {
     #[test]
     fn beta_is_the_angle_between_axis_and_direction() {
         let tcp = Frame::identity();
-        let target = Target::from_rotation_vector(Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.0, 0.5));
+        let target =
+            Target::from_rotation_vector(Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.0, 0.5));
         assert!((beta(&tcp, &target).unwrap().beta.to_degrees() - 90.0).abs() < 1e-12);
-        let target = Target::from_rotation_vector(Vector3::new(0.3, 0.0, 0.3), Vector3::new(0.0, 0.0, 0.5));
+        let target =
+            Target::from_rotation_vector(Vector3::new(0.3, 0.0, 0.3), Vector3::new(0.0, 0.0, 0.5));
         assert!((beta(&tcp, &target).unwrap().beta.to_degrees() - 45.0).abs() < 1e-12);
     }
 
@@ -279,10 +332,34 @@ mod tests {
         let r = kin.tcp.rotation;
         let u = Vector3::new(0.0, 0.0, 1.0);
         let cases = [
-            (Target { position: p + Vector3::x() * 0.1, rotation: r }, "orientation"),
-            (Target { position: p, rotation: so3::exp(&(u * 0.5)) * r }, "position"),
-            (Target { position: p + u * 0.1, rotation: so3::exp(&(u * 0.5)) * r }, "aligned"),
-            (Target { position: p + Vector3::x() * 0.1, rotation: so3::exp(&(u * PI)) * r }, "half turn"),
+            (
+                Target {
+                    position: p + Vector3::x() * 0.1,
+                    rotation: r,
+                },
+                "orientation",
+            ),
+            (
+                Target {
+                    position: p,
+                    rotation: so3::exp(&(u * 0.5)) * r,
+                },
+                "position",
+            ),
+            (
+                Target {
+                    position: p + u * 0.1,
+                    rotation: so3::exp(&(u * 0.5)) * r,
+                },
+                "aligned",
+            ),
+            (
+                Target {
+                    position: p + Vector3::x() * 0.1,
+                    rotation: so3::exp(&(u * PI)) * r,
+                },
+                "half turn",
+            ),
         ];
         for (t, what) in cases {
             for m in [GradientMethod::Analytic, GradientMethod::Numeric] {

@@ -32,13 +32,24 @@ pub enum ConeError {
 
 impl Cone {
     /// The fixture created with the TCP at `start` (`p_i`) and the target at `apex` (`p_g`).
-    pub fn new(start: &Vector3<f64>, apex: &Vector3<f64>, half_angle: f64) -> Result<Self, ConeError> {
+    pub fn new(
+        start: &Vector3<f64>,
+        apex: &Vector3<f64>,
+        half_angle: f64,
+    ) -> Result<Self, ConeError> {
         let d = apex - start;
         let dist = d.norm();
-        if !(dist > 1e-6) {
-            return Err(ConeError::StartAtTarget { start: (*start).into(), dist });
+        if dist.is_nan() || dist <= 1e-6 {
+            return Err(ConeError::StartAtTarget {
+                start: (*start).into(),
+                dist,
+            });
         }
-        Ok(Self { apex: *apex, axis: d / dist, tan_half_angle: half_angle.tan() })
+        Ok(Self {
+            apex: *apex,
+            axis: d / dist,
+            tan_half_angle: half_angle.tan(),
+        })
     }
 }
 
@@ -70,7 +81,12 @@ impl GuidanceFrame {
     /// Evaluate eq. (1) at `p_e`. `previous` is the last step's frame, used where the formula is
     /// undefined or turns too fast (on the axis within `axis_hold_radius`, at the target), so the
     /// frame never flips between two nearby steps and never becomes NaN.
-    pub fn evaluate(cone: &Cone, p_e: &Vector3<f64>, previous: Option<&GuidanceFrame>, axis_hold_radius: f64) -> Self {
+    pub fn evaluate(
+        cone: &Cone,
+        p_e: &Vector3<f64>,
+        previous: Option<&GuidanceFrame>,
+        axis_hold_radius: f64,
+    ) -> Self {
         let to_target = cone.apex - p_e;
         let dist_target = to_target.norm();
         let s = cone.axis.dot(&to_target);
@@ -91,7 +107,15 @@ impl GuidanceFrame {
             .or_else(|| previous.and_then(|f| orthonormal_part(&f.delta, &eta)))
             .unwrap_or_else(|| fallback_orthogonal(&eta));
         let h = eta.cross(&delta);
-        Self { eta, delta, h, radius, e, dist_axis, dist_target }
+        Self {
+            eta,
+            delta,
+            h,
+            radius,
+            e,
+            dist_axis,
+            dist_target,
+        }
     }
 }
 
@@ -121,12 +145,20 @@ mod tests {
     use super::*;
 
     fn cone() -> Cone {
-        Cone::new(&Vector3::new(0.5, 0.0, 0.6), &Vector3::new(0.5, 0.3, 0.4), 15f64.to_radians()).unwrap()
+        Cone::new(
+            &Vector3::new(0.5, 0.0, 0.6),
+            &Vector3::new(0.5, 0.3, 0.4),
+            15f64.to_radians(),
+        )
+        .unwrap()
     }
 
     fn assert_orthonormal(f: &GuidanceFrame) {
         let r = f.rotation();
-        assert!((r.transpose() * r - Matrix3::identity()).amax() < 1e-12, "{r}");
+        assert!(
+            (r.transpose() * r - Matrix3::identity()).amax() < 1e-12,
+            "{r}"
+        );
         assert!((r.determinant() - 1.0).abs() < 1e-12);
     }
 
@@ -145,7 +177,12 @@ mod tests {
     #[test]
     fn finite_on_the_axis_and_at_the_target() {
         let c = cone();
-        for p in [c.apex - c.axis * 0.1, c.apex, c.apex + c.axis * 1e-12, c.apex + c.axis * 0.1] {
+        for p in [
+            c.apex - c.axis * 0.1,
+            c.apex,
+            c.apex + c.axis * 1e-12,
+            c.apex + c.axis * 0.1,
+        ] {
             let f = GuidanceFrame::evaluate(&c, &p, None, 1e-4);
             assert_orthonormal(&f);
             let again = GuidanceFrame::evaluate(&c, &p, Some(&f), 1e-4);

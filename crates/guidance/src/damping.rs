@@ -8,13 +8,23 @@ use nalgebra::Vector3;
 /// `1/d^2 = u_x^2/a_x^2 + (u_y^2 + u_z^2)/d_mid^2`, `u = f_r/|f_r|`, `u_x = u . eta_g`.
 /// `f_r = 0` has no direction; it returns `d_mid` (ours), which multiplies a zero force.
 #[inline]
-pub fn ellipsoid_damping(frame: &GuidanceFrame, f_r: &Vector3<f64>, d_min: f64, d_mid: f64, d_max: f64) -> f64 {
+pub fn ellipsoid_damping(
+    frame: &GuidanceFrame,
+    f_r: &Vector3<f64>,
+    d_min: f64,
+    d_mid: f64,
+    d_max: f64,
+) -> f64 {
     let n2 = f_r.norm_squared();
     if n2 == 0.0 {
         return d_mid;
     }
     let ux2 = frame.eta.dot(f_r).powi(2) / n2;
-    let ax = if frame.eta.dot(f_r) >= 0.0 { d_min } else { d_max };
+    let ax = if frame.eta.dot(f_r) >= 0.0 {
+        d_min
+    } else {
+        d_max
+    };
     let inv2 = ux2 / (ax * ax) + (1.0 - ux2).max(0.0) / (d_mid * d_mid);
     1.0 / inv2.sqrt()
 }
@@ -32,7 +42,9 @@ mod tests {
         assert!((d(f.eta) - 100.0).abs() < 1e-9);
         assert!((d(-f.eta * 3.0) - 3000.0).abs() < 1e-9);
         assert!((d(f.delta) - 548.0).abs() < 1e-9);
-        assert!((d(f.h + f.eta) - 1.0 / (0.5f64 / 1e4 + 0.5 / 548.0f64.powi(2)).sqrt()).abs() < 1e-9);
+        assert!(
+            (d(f.h + f.eta) - 1.0 / (0.5f64 / 1e4 + 0.5 / 548.0f64.powi(2)).sqrt()).abs() < 1e-9
+        );
         for k in 0..1000 {
             let a = k as f64 * 0.00628;
             let v = f.eta * a.cos() + f.delta * a.sin();

@@ -34,7 +34,12 @@ pub struct RegulatedForce {
 
 /// Regulate the operator's force `f_u` (base frame) by the cone.
 #[inline]
-pub fn regulate(frame: &GuidanceFrame, f_u: &Vector3<f64>, eps_r: f64, rule: CpRule) -> RegulatedForce {
+pub fn regulate(
+    frame: &GuidanceFrame,
+    f_u: &Vector3<f64>,
+    eps_r: f64,
+    rule: CpRule,
+) -> RegulatedForce {
     let (fe, fd, fh) = (frame.eta.dot(f_u), frame.delta.dot(f_u), frame.h.dot(f_u));
     // delta points to the axis, so f.delta < 0 pushes outward.
     let c_a = boundary_gain(frame.radius, frame.dist_axis, eps_r, fd < 0.0);

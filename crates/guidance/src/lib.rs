@@ -32,8 +32,15 @@ pub struct Fixture {
 
 impl Fixture {
     /// The fixture created with the TCP at `start` (`p_i`).
-    pub fn new(start: &Vector3<f64>, target: Target, params: &GuidanceParams) -> Result<Self, ConeError> {
-        Ok(Self { cone: Cone::new(start, &target.position, params.cone_half_angle())?, target })
+    pub fn new(
+        start: &Vector3<f64>,
+        target: Target,
+        params: &GuidanceParams,
+    ) -> Result<Self, ConeError> {
+        Ok(Self {
+            cone: Cone::new(start, &target.position, params.cone_half_angle())?,
+            target,
+        })
     }
 }
 
@@ -57,7 +64,14 @@ pub struct GuidanceOutput {
 impl GuidanceOutput {
     /// `xdot_vf = [v; omega]` in base coordinates.
     pub fn xdot_vf(&self) -> Vector6<f64> {
-        Vector6::new(self.v.x, self.v.y, self.v.z, self.omega.x, self.omega.y, self.omega.z)
+        Vector6::new(
+            self.v.x,
+            self.v.y,
+            self.v.z,
+            self.omega.x,
+            self.omega.y,
+            self.omega.z,
+        )
     }
 }
 
@@ -80,7 +94,11 @@ pub struct GuidanceState {
 
 impl Guidance {
     /// Validate `params` and create the fixture at `start`.
-    pub fn new(params: GuidanceParams, start: &Vector3<f64>, target: Target) -> Result<Self, GuidanceError> {
+    pub fn new(
+        params: GuidanceParams,
+        start: &Vector3<f64>,
+        target: Target,
+    ) -> Result<Self, GuidanceError> {
         params.validate()?;
         let fixture = Fixture::new(start, target, &params)?;
         Ok(Self { params, fixture })
@@ -88,21 +106,39 @@ impl Guidance {
 
     /// Guidance frame only (eq. 1), updating `state`.
     pub fn frame(&self, state: &mut GuidanceState, p_e: &Vector3<f64>) -> GuidanceFrame {
-        let f = GuidanceFrame::evaluate(&self.fixture.cone, p_e, state.previous.as_ref(), self.params.axis_hold_radius);
+        let f = GuidanceFrame::evaluate(
+            &self.fixture.cone,
+            p_e,
+            state.previous.as_ref(),
+            self.params.axis_hold_radius,
+        );
         state.previous = Some(f);
         f
     }
 
     /// Eq. (1)-(5) at the TCP pose for the operator's force `f_u` and torque `tau` (base frame).
     /// Finite for any finite input.
-    pub fn evaluate(&self, state: &mut GuidanceState, tcp: &Frame, f_u: &Vector3<f64>, tau: &Vector3<f64>) -> GuidanceOutput {
+    pub fn evaluate(
+        &self,
+        state: &mut GuidanceState,
+        tcp: &Frame,
+        f_u: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> GuidanceOutput {
         let p = &self.params;
         let frame = self.frame(state, &tcp.translation);
         let force = force::regulate(&frame, f_u, p.eps_r, p.cp_rule);
         let damping = damping::ellipsoid_damping(&frame, &force.f_r, p.d_min, p.d_mid(), p.d_max);
         let g = admittance::preferred_direction(&tcp.rotation, &self.fixture.target.rotation);
         let omega = admittance::rotational_admittance(&g, tau, p.c, p.c_tau, p.theta_reg);
-        GuidanceOutput { frame, force, damping, v: force.f_r / damping, g, omega }
+        GuidanceOutput {
+            frame,
+            force,
+            damping,
+            v: force.f_r / damping,
+            g,
+            omega,
+        }
     }
 }
 
@@ -124,13 +160,20 @@ mod tests {
     use nalgebra::Matrix3;
 
     fn guidance(rule: CpRule) -> Guidance {
-        let params = GuidanceParams { cp_rule: rule, ..Default::default() };
-        let target = Target::from_rotation_vector(Vector3::new(0.5, 0.2, 0.3), Vector3::new(0.2, 0.4, -0.3));
+        let params = GuidanceParams {
+            cp_rule: rule,
+            ..Default::default()
+        };
+        let target =
+            Target::from_rotation_vector(Vector3::new(0.5, 0.2, 0.3), Vector3::new(0.2, 0.4, -0.3));
         Guidance::new(params, &Vector3::new(0.4, -0.1, 0.6), target).unwrap()
     }
 
     fn tcp_at(p: Vector3<f64>) -> Frame {
-        Frame { rotation: Matrix3::identity(), translation: p }
+        Frame {
+            rotation: Matrix3::identity(),
+            translation: p,
+        }
     }
 
     #[test]
@@ -150,8 +193,15 @@ mod tests {
                     let mut st = GuidanceState::default();
                     let f_dir = radial * 2.0 + Vector3::new(0.3, -0.2, 0.1) * (k % 3) as f64;
                     let out = gd.evaluate(&mut st, &tcp_at(p), &(f_dir * 10.0), &Vector3::zeros());
-                    assert!(out.frame.delta.dot(&(f_dir)) < 0.0, "force must push outward");
-                    assert!(out.v.dot(&out.frame.delta) >= -1e-15, "outward v at s={s} extra={extra}: {}", out.v.dot(&out.frame.delta));
+                    assert!(
+                        out.frame.delta.dot(&(f_dir)) < 0.0,
+                        "force must push outward"
+                    );
+                    assert!(
+                        out.v.dot(&out.frame.delta) >= -1e-15,
+                        "outward v at s={s} extra={extra}: {}",
+                        out.v.dot(&out.frame.delta)
+                    );
                 }
             }
         }
@@ -163,18 +213,39 @@ mod tests {
         let t = gd.fixture.target;
         let cone = gd.fixture.cone;
         let poses = [
-            Frame { rotation: t.rotation, translation: t.position },                         // at target
-            Frame { rotation: Matrix3::identity(), translation: cone.apex - cone.axis * 0.1 }, // on the axis
-            Frame { rotation: so3::exp(&Vector3::new(0.0, 0.0, std::f64::consts::PI)) * t.rotation, translation: t.position + Vector3::x() * 0.1 },
-            Frame { rotation: t.rotation, translation: cone.apex + cone.axis * 0.1 },        // behind the apex
+            Frame {
+                rotation: t.rotation,
+                translation: t.position,
+            }, // at target
+            Frame {
+                rotation: Matrix3::identity(),
+                translation: cone.apex - cone.axis * 0.1,
+            }, // on the axis
+            Frame {
+                rotation: so3::exp(&Vector3::new(0.0, 0.0, std::f64::consts::PI)) * t.rotation,
+                translation: t.position + Vector3::x() * 0.1,
+            },
+            Frame {
+                rotation: t.rotation,
+                translation: cone.apex + cone.axis * 0.1,
+            }, // behind the apex
         ];
-        let wrenches = [(Vector3::zeros(), Vector3::zeros()), (Vector3::new(5.0, -3.0, 1.0), Vector3::new(0.2, 0.1, -0.4))];
+        let wrenches = [
+            (Vector3::zeros(), Vector3::zeros()),
+            (Vector3::new(5.0, -3.0, 1.0), Vector3::new(0.2, 0.1, -0.4)),
+        ];
         for pose in &poses {
             for (f, tau) in &wrenches {
                 let mut st = GuidanceState::default();
                 for _ in 0..2 {
                     let out = gd.evaluate(&mut st, pose, f, tau);
-                    let all = out.xdot_vf().iter().chain(out.frame.eta.iter()).chain(out.frame.delta.iter()).copied().collect::<Vec<_>>();
+                    let all = out
+                        .xdot_vf()
+                        .iter()
+                        .chain(out.frame.eta.iter())
+                        .chain(out.frame.delta.iter())
+                        .copied()
+                        .collect::<Vec<_>>();
                     assert!(all.iter().all(|x| x.is_finite()), "{out:?}");
                     assert!(out.damping.is_finite() && out.force.c_a.is_finite());
                 }
@@ -207,7 +278,12 @@ mod tests {
     fn zero_force_gives_zero_velocity() {
         let gd = guidance(CpRule::Paper);
         let mut st = GuidanceState::default();
-        let out = gd.evaluate(&mut st, &tcp_at(Vector3::new(0.45, 0.0, 0.5)), &Vector3::zeros(), &Vector3::zeros());
+        let out = gd.evaluate(
+            &mut st,
+            &tcp_at(Vector3::new(0.45, 0.0, 0.5)),
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+        );
         assert_eq!(out.xdot_vf(), Vector6::zeros());
     }
 }

@@ -18,7 +18,8 @@ pub enum CpRule {
 
 impl CpRule {
     /// Every rule with its name.
-    pub const ALL: [(&'static str, CpRule); 2] = [("paper", CpRule::Paper), ("ungated", CpRule::Ungated)];
+    pub const ALL: [(&'static str, CpRule); 2] =
+        [("paper", CpRule::Paper), ("ungated", CpRule::Ungated)];
 
     /// Look a rule up by name.
     pub fn from_name(name: &str) -> Result<Self, ParamError> {
@@ -119,7 +120,8 @@ pub(crate) fn check(field: &str, value: f64, ok: bool, expected: &str) -> Result
 impl GuidanceParams {
     /// `d_mid`, defaulted to `sqrt(d_min d_max)` (ours).
     pub fn d_mid(&self) -> f64 {
-        self.d_mid.unwrap_or_else(|| (self.d_min * self.d_max).sqrt())
+        self.d_mid
+            .unwrap_or_else(|| (self.d_min * self.d_max).sqrt())
     }
 
     /// Cone half-angle (rad).
@@ -130,15 +132,35 @@ impl GuidanceParams {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ParamError> {
         check("c", self.c, self.c > 0.0, "a finite number > 0")?;
-        check("c_tau", self.c_tau, self.c_tau > 0.0 && self.c_tau <= 1.0, "0 < c_tau <= 1")?;
+        check(
+            "c_tau",
+            self.c_tau,
+            self.c_tau > 0.0 && self.c_tau <= 1.0,
+            "0 < c_tau <= 1",
+        )?;
         let a = self.cone_half_angle_deg;
-        check("cone_half_angle_deg", a, a > 0.0 && a < 90.0, "an angle in (0, 90) deg")?;
+        check(
+            "cone_half_angle_deg",
+            a,
+            a > 0.0 && a < 90.0,
+            "an angle in (0, 90) deg",
+        )?;
         check("eps_r", self.eps_r, self.eps_r > 0.0, "a length > 0 (m)")?;
-        check("d_min", self.d_min, self.d_min > 0.0, "a damping > 0 (N s/m)")?;
+        check(
+            "d_min",
+            self.d_min,
+            self.d_min > 0.0,
+            "a damping > 0 (N s/m)",
+        )?;
         let dm = self.d_mid();
         check("d_mid", dm, dm >= self.d_min, "d_min <= d_mid")?;
         check("d_max", self.d_max, self.d_max >= dm, "d_mid <= d_max")?;
-        check("theta_reg", self.theta_reg, self.theta_reg > 0.0, "an angle > 0 (rad)")?;
+        check(
+            "theta_reg",
+            self.theta_reg,
+            self.theta_reg > 0.0,
+            "an angle > 0 (rad)",
+        )?;
         let h = self.axis_hold_radius;
         check("axis_hold_radius", h, h >= 0.0, "a length >= 0 (m)")?;
         Ok(())

@@ -41,16 +41,41 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
 /// At `theta = pi` the sign of `u` is arbitrary; it is chosen so that the result is continuous
 /// when approached from `theta < pi` along the sign of `vee(R - R^T)`.
 pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
+    log_with_angle(r).phi
+}
+
+/// The logarithm with the angle and its sine and cosine, which callers of the log map often
+/// need next (they come for free here).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LogResult {
+    /// Rotation vector `theta u`.
+    pub phi: Vector3<f64>,
+    /// `theta` in `[0, pi]`.
+    pub theta: f64,
+    /// `sin(theta)`.
+    pub sin_theta: f64,
+    /// `cos(theta)`.
+    pub cos_theta: f64,
+}
+
+/// [`log`], returning also `theta`, `sin(theta)` and `cos(theta)`.
+pub fn log_with_angle(r: &Matrix3<f64>) -> LogResult {
     let cos_t = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let s = vee_skew(r); // = sin(theta) u
     let sin_t = s.norm();
     let theta = sin_t.atan2(cos_t);
+    let out = |phi| LogResult {
+        phi,
+        theta,
+        sin_theta: sin_t,
+        cos_theta: cos_t,
+    };
     if theta < 1e-6 {
         // theta / sin(theta) = 1 + theta^2/6 + O(theta^4)
-        return s * (1.0 + theta * theta / 6.0);
+        return out(s * (1.0 + theta * theta / 6.0));
     }
     if theta < std::f64::consts::PI - 1e-3 {
-        return s * (theta / sin_t);
+        return out(s * (theta / sin_t));
     }
     // Near a half turn: (R + R^T)/2 - cos(theta) I = (1 - cos theta) u u^T. Read u from the
     // column with the largest diagonal entry, then fix its sign with sin(theta) u.
@@ -65,13 +90,13 @@ pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
     let mut u: Vector3<f64> = sym.column(col).into_owned();
     let n = u.norm();
     if n == 0.0 {
-        return Vector3::zeros();
+        return out(Vector3::zeros());
     }
     u /= n;
     if u.dot(&s) < 0.0 {
         u = -u;
     }
-    u * theta
+    out(u * theta)
 }
 
 /// Geodesic angle between two rotations, in `[0, pi]`.
