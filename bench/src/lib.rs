@@ -43,12 +43,11 @@ pub fn sample_states(n: usize) -> Vec<BenchState> {
     let mut kin = KinematicsData::new(&kuka);
     let g = 0.754_877_666_246_692_7_f64;
     let mut out = Vec::with_capacity(n);
-    let mut k = 0usize;
-    for q in sample_configurations(4 * n + 16) {
+    for (k, q) in sample_configurations(4 * n + 16).into_iter().enumerate() {
         if out.len() == n {
             break;
         }
-        k += 1;
+        let k = k + 1;
         let u = |j: usize| ((k as f64) * g * (j as f64 + 1.3)).fract();
         kuka.forward_kinematics(&q, &mut kin);
         let dir = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
