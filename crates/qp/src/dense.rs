@@ -1,0 +1,546 @@
+//! Our dense QP solver for small strictly convex problems: the dual active-set method of
+//! Goldfarb & Idnani (Math. Programming 27, 1983), written from the paper.
+//!
+//! Everything lives on the stack (fixed-size nalgebra types and arrays), a solve makes no heap
+//! allocation, iterations are bounded, and each solve first tries the previous solve's active
+//! set (kept only if it is dual feasible, so the result is the same as a cold start).
+//!
+//! With `P = L L'`, the method keeps `J = L^{-T} Q` and an upper-triangular `R` such that
+//! `J' N = [R; 0]` for the active normals `N`. Adding a constraint appends a column to `R` after
+//! Givens rotations of `J`'s trailing columns; dropping one restores `R` by rotations too.
+
+use crate::problem::{QpProblem, QpSolution, QpSolver, QpStatus};
+use nalgebra::{SMatrix, SVector};
+use std::time::{Duration, Instant};
+
+/// Settings of the dense solver, with defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DenseSettings {
+    /// Most active-set changes per solve (adds and drops).
+    pub max_iter: u32,
+    /// Constraint violation below which a constraint counts as satisfied, relative to
+    /// `1 + |bound|`.
+    pub primal_tol: f64,
+    /// Try the previous solve's active set first.
+    pub warm_start: bool,
+    /// Measure the solve's wall time (two clock reads).
+    pub measure_time: bool,
+}
+
+impl Default for DenseSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 200,
+            primal_tol: 1e-12,
+            warm_start: true,
+            measure_time: true,
+        }
+    }
+}
+
+impl DenseSettings {
+    /// Builder: `max_iter`.
+    pub fn max_iter(mut self, v: u32) -> Self {
+        self.max_iter = v;
+        self
+    }
+    /// Builder: `warm_start`.
+    pub fn warm_start(mut self, v: bool) -> Self {
+        self.warm_start = v;
+        self
+    }
+    /// Builder: `measure_time`.
+    pub fn measure_time(mut self, v: bool) -> Self {
+        self.measure_time = v;
+        self
+    }
+}
+
+/// One active constraint: candidate index (rows `0..M`, then bounds `M..M+N`) and side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+struct Active {
+    index: usize,
+    /// `true`: the upper side (`-n'x >= -u`), else the lower side (`n'x >= l`).
+    upper: bool,
+    equality: bool,
+}
+
+/// The Goldfarb-Idnani solver with its preallocated state. `N` variables, `M` rows.
+#[derive(Clone, Debug)]
+pub struct DenseSolver<const N: usize, const M: usize> {
+    /// Settings.
+    pub settings: DenseSettings,
+    j: SMatrix<f64, N, N>,
+    r: SMatrix<f64, N, N>,
+    active: [Active; N],
+    mult: [f64; N],
+    n_active: usize,
+    x: SVector<f64, N>,
+    iterations: u32,
+    previous: [Active; N],
+    n_previous: usize,
+}
+
+enum Step {
+    Added,
+    /// A redundant equality that already holds.
+    Skipped,
+    Infeasible,
+    /// A warm-start add that would break dual feasibility.
+    Rejected,
+    MaxIter,
+}
+
+impl<const N: usize, const M: usize> Default for DenseSolver<N, M> {
+    fn default() -> Self {
+        Self::new(DenseSettings::default())
+    }
+}
+
+impl<const N: usize, const M: usize> DenseSolver<N, M> {
+    /// A solver with `settings`.
+    pub fn new(settings: DenseSettings) -> Self {
+        Self {
+            settings,
+            j: SMatrix::zeros(),
+            r: SMatrix::zeros(),
+            active: [Active::default(); N],
+            mult: [0.0; N],
+            n_active: 0,
+            x: SVector::zeros(),
+            iterations: 0,
+            previous: [Active::default(); N],
+            n_previous: 0,
+        }
+    }
+
+    /// Forget the warm-start active set.
+    pub fn reset(&mut self) {
+        self.n_previous = 0;
+    }
+
+    /// Normal `n` and bound `b` of candidate `c` on one side, as `n'x >= b`.
+    #[inline]
+    fn constraint(p: &QpProblem<N, M>, c: Active) -> (SVector<f64, N>, f64) {
+        let (n, lo, hi) = if c.index < M {
+            (p.a.row(c.index).transpose(), p.l[c.index], p.u[c.index])
+        } else {
+            let k = c.index - M;
+            let mut e = SVector::zeros();
+            e[k] = 1.0;
+            (e, p.lb[k], p.ub[k])
+        };
+        if c.upper {
+            (-n, -hi)
+        } else {
+            (n, lo)
+        }
+    }
+
+    /// Value `n'x` of candidate `i` (unsigned) and its bounds.
+    #[inline]
+    fn row_value(p: &QpProblem<N, M>, x: &SVector<f64, N>, i: usize) -> (f64, f64, f64) {
+        if i < M {
+            (p.a.row(i).dot(&x.transpose()), p.l[i], p.u[i])
+        } else {
+            let k = i - M;
+            (x[k], p.lb[k], p.ub[k])
+        }
+    }
+
+    fn is_active(&self, i: usize) -> bool {
+        self.active[..self.n_active].iter().any(|a| a.index == i)
+    }
+
+    /// Add constraint `c`, taking partial steps (and dropping constraints) as needed.
+    /// `forced`: a warm-start add, which must be a full step with a non-negative multiplier.
+    fn add(&mut self, p: &QpProblem<N, M>, mut c: Active, forced: bool) -> Step {
+        let mut u_new = 0.0;
+        loop {
+            if self.iterations >= self.settings.max_iter {
+                return Step::MaxIter;
+            }
+            let (np, bp) = Self::constraint(p, c);
+            let s = np.dot(&self.x) - bp;
+            if c.equality && s > 0.0 && u_new == 0.0 {
+                // Approach an equality from the side it is violated on.
+                c.upper = !c.upper;
+                continue;
+            }
+            let q = self.n_active;
+            let d = self.j.transpose() * np;
+            // Primal direction z = J2 d2, dual direction r = R^{-1} d1.
+            let mut z = SVector::<f64, N>::zeros();
+            for k in q..N {
+                z += self.j.column(k) * d[k];
+            }
+            let mut r = [0.0; N];
+            for i in (0..q).rev() {
+                let mut acc = d[i];
+                for k in i + 1..q {
+                    acc -= self.r[(i, k)] * r[k];
+                }
+                r[i] = acc / self.r[(i, i)];
+            }
+            // Partial step: the first active inequality whose multiplier reaches zero.
+            let (mut t1, mut drop) = (f64::INFINITY, usize::MAX);
+            for k in 0..q {
+                if !self.active[k].equality && r[k] > 0.0 {
+                    let t = self.mult[k] / r[k];
+                    if t < t1 {
+                        t1 = t;
+                        drop = k;
+                    }
+                }
+            }
+            let zn = z.dot(&np);
+            let scale = np.norm_squared().max(1e-300);
+            let t2 = if zn > 1e-14 * scale {
+                -s / zn
+            } else {
+                f64::INFINITY
+            };
+            if forced && (!t2.is_finite() || t2 < -1e-12 || t1 < t2) {
+                return Step::Rejected;
+            }
+            if !t2.is_finite() {
+                if c.equality && s.abs() <= self.settings.primal_tol * (1.0 + bp.abs()) {
+                    return Step::Skipped;
+                }
+                if !t1.is_finite() {
+                    return Step::Infeasible;
+                }
+                // Step in the dual only, then drop the blocking constraint.
+                for k in 0..q {
+                    self.mult[k] -= t1 * r[k];
+                }
+                u_new += t1;
+                self.drop(drop);
+                self.iterations += 1;
+                continue;
+            }
+            let t = t1.min(t2).max(0.0);
+            self.x += z * t;
+            for k in 0..q {
+                self.mult[k] -= t * r[k];
+            }
+            u_new += t;
+            self.iterations += 1;
+            if t2 <= t1 {
+                self.append(d, c, u_new);
+                return Step::Added;
+            }
+            self.drop(drop);
+        }
+    }
+
+    /// Append a constraint whose `d = J'n` is given: rotate `d`'s tail into one entry.
+    fn append(&mut self, mut d: SVector<f64, N>, c: Active, mult: f64) {
+        let q = self.n_active;
+        for k in (q + 1..N).rev() {
+            let (a, b) = (d[k - 1], d[k]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = a.hypot(b);
+            let (cs, sn) = (a / h, b / h);
+            d[k - 1] = h;
+            d[k] = 0.0;
+            for i in 0..N {
+                let (ja, jb) = (self.j[(i, k - 1)], self.j[(i, k)]);
+                self.j[(i, k - 1)] = cs * ja + sn * jb;
+                self.j[(i, k)] = -sn * ja + cs * jb;
+            }
+        }
+        for i in 0..=q {
+            self.r[(i, q)] = d[i];
+        }
+        self.active[q] = c;
+        self.mult[q] = mult;
+        self.n_active += 1;
+    }
+
+    /// Drop active constraint `k`, restoring `R` to upper-triangular form.
+    fn drop(&mut self, k: usize) {
+        let q = self.n_active;
+        for col in k..q - 1 {
+            for i in 0..N {
+                self.r[(i, col)] = self.r[(i, col + 1)];
+            }
+            self.active[col] = self.active[col + 1];
+            self.mult[col] = self.mult[col + 1];
+        }
+        for i in 0..N {
+            self.r[(i, q - 1)] = 0.0;
+        }
+        self.n_active -= 1;
+        for col in k..self.n_active {
+            let (a, b) = (self.r[(col, col)], self.r[(col + 1, col)]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = a.hypot(b);
+            let (cs, sn) = (a / h, b / h);
+            for c2 in col..self.n_active {
+                let (ra, rb) = (self.r[(col, c2)], self.r[(col + 1, c2)]);
+                self.r[(col, c2)] = cs * ra + sn * rb;
+                self.r[(col + 1, c2)] = -sn * ra + cs * rb;
+            }
+            self.r[(col + 1, col)] = 0.0;
+            for i in 0..N {
+                let (ja, jb) = (self.j[(i, col)], self.j[(i, col + 1)]);
+                self.j[(i, col)] = cs * ja + sn * jb;
+                self.j[(i, col + 1)] = -sn * ja + cs * jb;
+            }
+        }
+    }
+
+    /// Unconstrained minimiser and `J = L^{-T}`; `false` if `P` is not positive definite.
+    fn start(&mut self, p: &QpProblem<N, M>, l: &SMatrix<f64, N, N>) {
+        // L^{-1} by forward substitution, column by column.
+        let mut linv = SMatrix::<f64, N, N>::zeros();
+        for c in 0..N {
+            for i in c..N {
+                let mut acc = if i == c { 1.0 } else { 0.0 };
+                for k in c..i {
+                    acc -= l[(i, k)] * linv[(k, c)];
+                }
+                linv[(i, c)] = acc / l[(i, i)];
+            }
+        }
+        self.j = linv.transpose();
+        self.r = SMatrix::zeros();
+        self.n_active = 0;
+        // x = -P^{-1} q = -J J' q
+        self.x = -(self.j * (self.j.transpose() * p.q));
+    }
+
+    fn solve_inner(&mut self, p: &QpProblem<N, M>) -> QpStatus {
+        self.iterations = 0;
+        if p.validate().is_err() {
+            return QpStatus::InvalidInput;
+        }
+        let Some(chol) = p.p.cholesky() else {
+            return QpStatus::NonConvex;
+        };
+        let l = chol.l();
+        self.start(p, &l);
+        // Equalities first: they are always active.
+        for i in 0..M + N {
+            let (_, lo, hi) = Self::row_value(p, &self.x, i);
+            if lo == hi {
+                match self.add(
+                    p,
+                    Active {
+                        index: i,
+                        upper: false,
+                        equality: true,
+                    },
+                    false,
+                ) {
+                    Step::Added | Step::Skipped => {}
+                    Step::Infeasible | Step::Rejected => return QpStatus::PrimalInfeasible,
+                    Step::MaxIter => return QpStatus::MaxIterations,
+                }
+            }
+        }
+        // Warm start: re-add the previous inequalities as full steps; keep them only if dual
+        // feasible all the way, else start again from the equalities.
+        if self.settings.warm_start && self.n_previous > 0 {
+            let (j0, r0, x0, a0, m0, q0, it0) = (
+                self.j,
+                self.r,
+                self.x,
+                self.active,
+                self.mult,
+                self.n_active,
+                self.iterations,
+            );
+            let mut ok = true;
+            for k in 0..self.n_previous {
+                let c = self.previous[k];
+                let (_, lo, hi) = Self::row_value(p, &self.x, c.index);
+                if lo == hi
+                    || (if c.upper { hi } else { lo }).is_infinite()
+                    || self.is_active(c.index)
+                {
+                    continue;
+                }
+                if !matches!(self.add(p, c, true), Step::Added) {
+                    ok = false;
+                    break;
+                }
+            }
+            if !ok {
+                (
+                    self.j,
+                    self.r,
+                    self.x,
+                    self.active,
+                    self.mult,
+                    self.n_active,
+                ) = (j0, r0, x0, a0, m0, q0);
+                self.iterations = it0;
+            }
+        }
+        loop {
+            // The most violated inactive inequality.
+            let mut worst = (0.0, usize::MAX, false);
+            for i in 0..M + N {
+                if self.is_active(i) {
+                    continue;
+                }
+                let (v, lo, hi) = Self::row_value(p, &self.x, i);
+                let tol = self.settings.primal_tol;
+                let below = lo - v - tol * (1.0 + lo.abs());
+                let above = v - hi - tol * (1.0 + hi.abs());
+                if below > worst.0 {
+                    worst = (below, i, false);
+                }
+                if above > worst.0 {
+                    worst = (above, i, true);
+                }
+            }
+            if worst.1 == usize::MAX {
+                return QpStatus::Solved;
+            }
+            match self.add(
+                p,
+                Active {
+                    index: worst.1,
+                    upper: worst.2,
+                    equality: false,
+                },
+                false,
+            ) {
+                Step::Added | Step::Skipped => {}
+                Step::Infeasible | Step::Rejected => return QpStatus::PrimalInfeasible,
+                Step::MaxIter => return QpStatus::MaxIterations,
+            }
+        }
+    }
+
+    /// Multipliers in OSQP's convention from the active set.
+    fn multipliers(&self) -> (SVector<f64, M>, SVector<f64, N>) {
+        let mut y = SVector::<f64, M>::zeros();
+        let mut z = SVector::<f64, N>::zeros();
+        for k in 0..self.n_active {
+            let a = self.active[k];
+            // GI: P x + q = sum u_k n_k; the upper side has n = -a, so its y is +u.
+            let v = if a.upper { self.mult[k] } else { -self.mult[k] };
+            if a.index < M {
+                y[a.index] += v;
+            } else {
+                z[a.index - M] += v;
+            }
+        }
+        (y, z)
+    }
+}
+
+impl<const N: usize, const M: usize> QpSolver<N, M> for DenseSolver<N, M> {
+    fn name(&self) -> &'static str {
+        "dense"
+    }
+
+    fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M> {
+        let t0 = self.settings.measure_time.then(Instant::now);
+        let status = self.solve_inner(problem);
+        let solve_time = t0.map_or(Duration::ZERO, |t| t.elapsed());
+        if status != QpStatus::Solved {
+            self.n_previous = 0;
+            return QpSolution::failed(status, self.iterations, solve_time);
+        }
+        self.previous = self.active;
+        self.n_previous = self.n_active;
+        let (y, z) = self.multipliers();
+        QpSolution {
+            status,
+            x: self.x,
+            y,
+            z,
+            iterations: self.iterations,
+            solve_time,
+            residuals: problem.residuals(&self.x, &y, &z),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Vector2};
+
+    #[test]
+    fn solves_a_textbook_problem() {
+        // min (x0-1)^2 + (x1-2.5)^2 s.t. x0 - 2x1 >= -2, -x0 - 2x1 >= -6, -x0 + 2x1 >= -2, x >= 0
+        // (Nocedal & Wright, Example 16.4): solution (1.4, 1.7).
+        let p = Matrix2::new(2.0, 0.0, 0.0, 2.0);
+        let q = Vector2::new(-2.0, -5.0);
+        let a = SMatrix::<f64, 3, 2>::new(1.0, -2.0, -1.0, -2.0, -1.0, 2.0);
+        let l = nalgebra::Vector3::new(-2.0, -6.0, -2.0);
+        let u = nalgebra::Vector3::from_element(f64::INFINITY);
+        let mut prob = QpProblem::new(p, q, a, l, u);
+        prob.lb = Vector2::zeros();
+        let mut s = DenseSolver::<2, 3>::default();
+        for _ in 0..2 {
+            let sol = s.solve(&prob);
+            assert_eq!(sol.status, QpStatus::Solved);
+            assert!((sol.x - Vector2::new(1.4, 1.7)).amax() < 1e-12, "{}", sol.x);
+            assert!(sol.residuals.dual < 1e-12 && sol.residuals.primal < 1e-12);
+        }
+    }
+
+    #[test]
+    fn infeasible_and_nonconvex_are_reported() {
+        let p = Matrix2::identity();
+        let a = SMatrix::<f64, 2, 2>::new(1.0, 1.0, 1.0, 1.0);
+        let prob = QpProblem::new(
+            p,
+            Vector2::zeros(),
+            a,
+            Vector2::new(1.0, -1.0),
+            Vector2::new(1.0, -1.0),
+        );
+        assert_eq!(
+            DenseSolver::<2, 2>::default().solve(&prob).status,
+            QpStatus::PrimalInfeasible
+        );
+        let mut prob2 = QpProblem::new(
+            p,
+            Vector2::zeros(),
+            a,
+            Vector2::new(1.0, 3.0),
+            Vector2::new(2.0, 4.0),
+        );
+        assert_eq!(
+            DenseSolver::<2, 2>::default().solve(&prob2).status,
+            QpStatus::PrimalInfeasible
+        );
+        prob2.p = Matrix2::new(1.0, 0.0, 0.0, -1.0);
+        assert_eq!(
+            DenseSolver::<2, 2>::default().solve(&prob2).status,
+            QpStatus::NonConvex
+        );
+        prob2.p = Matrix2::new(1.0, 0.0, 0.0, f64::NAN);
+        assert_eq!(
+            DenseSolver::<2, 2>::default().solve(&prob2).status,
+            QpStatus::InvalidInput
+        );
+    }
+
+    #[test]
+    fn redundant_equalities_are_accepted() {
+        let a = SMatrix::<f64, 2, 2>::new(1.0, 1.0, 2.0, 2.0);
+        let prob = QpProblem::new(
+            Matrix2::identity(),
+            Vector2::zeros(),
+            a,
+            Vector2::new(1.0, 2.0),
+            Vector2::new(1.0, 2.0),
+        );
+        let sol = DenseSolver::<2, 2>::default().solve(&prob);
+        assert_eq!(sol.status, QpStatus::Solved);
+        assert!((sol.x - Vector2::new(0.5, 0.5)).amax() < 1e-12);
+    }
+}

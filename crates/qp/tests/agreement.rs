@@ -1,0 +1,107 @@
+//! Every solver returns the same solution on random feasible QPs, and an error status on
+//! infeasible or non-convex ones.
+mod common;
+
+use common::{random_problem, Rng};
+use ivf_qp::{
+    ClarabelSettings, ClarabelSolver, DenseSolver, OsqpSettings, OsqpSolver, QpSolver, QpStatus,
+};
+
+#[test]
+fn solvers_agree_on_random_problems() {
+    let mut rng = Rng(7);
+    let mut dense = DenseSolver::<7, 6>::default();
+    let mut clarabel = ClarabelSolver::<7, 6>::new(ClarabelSettings::default());
+    let mut osqp = OsqpSolver::<7, 6>::new(OsqpSettings::validation());
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..1000 {
+        let prob = random_problem(&mut rng, k % 2 == 1);
+        let d = dense.solve(&prob);
+        assert_eq!(d.status, QpStatus::Solved, "problem {k}");
+        assert!(
+            d.residuals.primal < 1e-9
+                && d.residuals.dual < 1e-9
+                && d.residuals.complementarity < 1e-9,
+            "problem {k}: {:?}",
+            d.residuals
+        );
+        let scale = d.x.amax().max(1.0);
+        for (name, other) in [
+            ("clarabel", clarabel.solve(&prob)),
+            ("osqp", osqp.solve(&prob)),
+        ] {
+            assert_eq!(other.status, QpStatus::Solved, "{name} on problem {k}");
+            let diff = (other.x - d.x).amax() / scale;
+            assert!(diff < 1e-6, "{name} differs by {diff:e} on problem {k}");
+            if name == "clarabel" {
+                worst.0 = worst.0.max(diff)
+            } else {
+                worst.1 = worst.1.max(diff)
+            }
+        }
+        worst.2 = worst.2.max(d.residuals.dual.max(d.residuals.primal));
+    }
+    eprintln!(
+        "worst relative diff: clarabel {:.2e}, osqp {:.2e}; worst dense KKT residual {:.2e}",
+        worst.0, worst.1, worst.2
+    );
+}
+
+#[test]
+fn warm_start_gives_the_cold_answer() {
+    let mut rng = Rng(11);
+    let mut warm = DenseSolver::<7, 6>::default();
+    let mut cold = DenseSolver::<7, 6>::new(ivf_qp::DenseSettings::default().warm_start(false));
+    let base = random_problem(&mut rng, true);
+    for k in 0..300 {
+        // A slowly drifting sequence, as in a control loop.
+        let mut prob = base.clone();
+        let t = k as f64 * 0.01;
+        prob.q += nalgebra::SVector::<f64, 7>::from_fn(|i, _| (t + i as f64).sin() * 0.5);
+        let (w, c) = (warm.solve(&prob), cold.solve(&prob));
+        assert_eq!((w.status, c.status), (QpStatus::Solved, QpStatus::Solved));
+        assert!((w.x - c.x).amax() < 1e-10, "step {k}");
+    }
+}
+
+#[test]
+fn infeasible_and_nonconvex_are_never_solved() {
+    let mut rng = Rng(3);
+    let solvers: Vec<Box<dyn QpSolver<7, 6>>> = vec![
+        Box::new(DenseSolver::<7, 6>::default()),
+        Box::new(ClarabelSolver::<7, 6>::new(ClarabelSettings::default())),
+        Box::new(OsqpSolver::<7, 6>::new(OsqpSettings::validation())),
+    ];
+    for mut s in solvers {
+        for k in 0..50 {
+            let mut prob = random_problem(&mut rng, true);
+            match k % 3 {
+                // Row 0 equal to row 3 with another right-hand side.
+                0 => {
+                    let r = prob.a.row(0).into_owned();
+                    prob.a.set_row(3, &r);
+                    prob.l[3] = prob.l[0] + 1.0;
+                    prob.u[3] = prob.l[3];
+                }
+                // Bounds that exclude every point of the equality rows' affine set... via x0 bounds.
+                1 => {
+                    prob.lb[0] = 5.0;
+                    prob.ub[0] = 6.0;
+                    prob.a.fill_row(0, 0.0);
+                    prob.a[(0, 0)] = 1.0;
+                    prob.l[0] = 0.0;
+                    prob.u[0] = 0.0;
+                }
+                _ => prob.p[(2, 2)] = -3.0 - prob.p.amax() * 10.0,
+            }
+            let sol = s.solve(&prob);
+            assert_ne!(
+                sol.status,
+                QpStatus::Solved,
+                "{} solved bad problem {k} (case {})",
+                s.name(),
+                k % 3
+            );
+        }
+    }
+}
