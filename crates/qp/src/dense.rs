@@ -420,6 +420,37 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
         }
     }
 
+    /// Recompute `x` and the multipliers from the final active set in closed form,
+    /// `x = J1 R^{-T} b_A - J2 J2' q`, `u = R^{-1} J1' (P x + q)`, instead of keeping the sum
+    /// of the steps: it removes the rounding error the steps accumulate on ill-conditioned `P`.
+    fn finalize(&mut self, p: &QpProblem<N, M>) {
+        let q = self.n_active;
+        let mut w = [0.0; N];
+        for i in 0..q {
+            let (_, b) = Self::constraint(p, self.active[i]);
+            let mut acc = b;
+            for k in 0..i {
+                acc -= self.r[(k, i)] * w[k];
+            }
+            w[i] = acc / self.r[(i, i)];
+        }
+        let jq = self.j.transpose() * p.q;
+        let mut x = SVector::<f64, N>::zeros();
+        for k in 0..N {
+            let c = if k < q { w[k] } else { -jq[k] };
+            x += self.j.column(k) * c;
+        }
+        self.x = x;
+        let g = self.j.transpose() * (p.p * x + p.q);
+        for i in (0..q).rev() {
+            let mut acc = g[i];
+            for k in i + 1..q {
+                acc -= self.r[(i, k)] * self.mult[k];
+            }
+            self.mult[i] = acc / self.r[(i, i)];
+        }
+    }
+
     /// Multipliers in OSQP's convention from the active set.
     fn multipliers(&self) -> (SVector<f64, M>, SVector<f64, N>) {
         let mut y = SVector::<f64, M>::zeros();
@@ -451,6 +482,7 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for DenseSolver<N, M> {
             self.n_previous = 0;
             return QpSolution::failed(status, self.iterations, solve_time);
         }
+        self.finalize(problem);
         self.previous = self.active;
         self.n_previous = self.n_active;
         let (y, z) = self.multipliers();

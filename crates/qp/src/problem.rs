@@ -155,8 +155,11 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
         }
         let dual = (self.p * x + self.q + self.a.transpose() * y + z).amax();
         // Complementarity: a multiplier may be non-zero only at the bound its sign points to.
+        // Equalities (lo == hi) have no complementarity condition.
         let gap = |v: f64, mult: f64, lo: f64, hi: f64| {
-            if mult > 0.0 {
+            if lo == hi {
+                0.0
+            } else if mult > 0.0 {
                 mult * (hi - v).abs()
             } else {
                 -mult * (v - lo).abs()

@@ -1,0 +1,120 @@
+//! The beta term of eq. (9)-(14): whether it acts, its sign, gradient and Hessian.
+
+use crate::settings::{BetaRule, IkSettings};
+use ivf_guidance::{beta, BetaUndefined, Target};
+use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use nalgebra::{SMatrix, Vector3};
+
+/// Why the beta term is or is not acting at a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BetaTermState {
+    /// It acts.
+    Active,
+    /// The scheme has no beta term (e.g. `vf`) or `k = 0`.
+    Disabled,
+    /// Contact gate: the operator does not touch the handle.
+    NoContact,
+    /// beta or its gradient is undefined here.
+    Undefined(BetaUndefined),
+}
+
+impl BetaTermState {
+    /// Short name for tables.
+    pub fn name(&self) -> &'static str {
+        match self {
+            BetaTermState::Active => "active",
+            BetaTermState::Disabled => "disabled",
+            BetaTermState::NoContact => "no_contact",
+            BetaTermState::Undefined(_) => "undefined",
+        }
+    }
+}
+
+/// The objective `k phi(q)` that the beta term maximises, linearised: `grad = k grad phi`,
+/// `hess = k H phi` (zero unless the Hessian is on).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BetaTerm {
+    /// State.
+    pub state: BetaTermState,
+    /// beta at the step (rad), where defined.
+    pub beta: Option<f64>,
+    /// `k grad phi`: classical `zeta`, and `-F` of the QP.
+    pub grad: Q7,
+    /// `k H phi` (zero when the Hessian is off or the term is inactive).
+    pub hess: SMatrix<f64, 7, 7>,
+}
+
+impl BetaTerm {
+    fn inactive(state: BetaTermState, beta: Option<f64>) -> Self {
+        Self {
+            state,
+            beta,
+            grad: Q7::zeros(),
+            hess: SMatrix::zeros(),
+        }
+    }
+}
+
+/// Whether the operator touches the handle (contact gate, ours from Sec. III-C).
+pub fn in_contact(settings: &IkSettings, force: &Vector3<f64>, torque: &Vector3<f64>) -> bool {
+    force.norm() >= settings.contact_force || torque.norm() >= settings.contact_torque
+}
+
+/// Evaluate the beta term. `kin` holds FK and Jacobian at `q`; `scratch` is overwritten.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    settings: &IkSettings,
+    enabled: bool,
+    robot: &Robot7,
+    q: &Q7,
+    kin: &KinematicsData<7>,
+    target: &Target,
+    contact: bool,
+    scratch: &mut KinematicsData<7>,
+) -> BetaTerm {
+    let beta_now = beta::beta(&kin.tcp, target).ok().map(|b| b.beta);
+    if !enabled || settings.k == 0.0 {
+        return BetaTerm::inactive(BetaTermState::Disabled, beta_now);
+    }
+    if !contact {
+        return BetaTerm::inactive(BetaTermState::NoContact, beta_now);
+    }
+    let g = match beta::gradient(settings.gradient, robot, q, kin, target, scratch) {
+        Ok(g) => g,
+        Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
+    };
+    let hb = if settings.hessian {
+        match beta::hessian(robot, q, target, scratch) {
+            Ok(h) => Some(h),
+            Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
+        }
+    } else {
+        None
+    };
+    let b = g.beta;
+    let k = settings.k;
+    let (grad, hess) = match settings.beta_rule {
+        BetaRule::BangBang => {
+            let s = if b < std::f64::consts::FRAC_PI_2 {
+                k
+            } else {
+                -k
+            };
+            (g.grad * s, hb.map_or(SMatrix::zeros(), |h| h * s))
+        }
+        BetaRule::Smooth => {
+            // phi = -cos^2 beta: grad = sin(2b) grad b, H = sin(2b) H_b + 2 cos(2b) grad grad'.
+            let (s2, c2) = (2.0 * b).sin_cos();
+            let h = hb.map_or(SMatrix::zeros(), |h| {
+                (h * s2 + g.grad * g.grad.transpose() * (2.0 * c2)) * k
+            });
+            (g.grad * (k * s2), h)
+        }
+    };
+    BetaTerm {
+        state: BetaTermState::Active,
+        beta: Some(b),
+        grad,
+        hess,
+    }
+}

@@ -1,0 +1,194 @@
+//! The I-VF QP, eq. (12)-(16): `min 1/2 qdot' Q~ qdot + F' qdot` subject to
+//! `xdot' - mu B xdot_dmax <= J_m qdot <= xdot' + mu B xdot_dmax` and optional joint limits.
+
+use crate::beta_term::BetaTerm;
+use crate::settings::{IkSettings, MuRule};
+use ivf_guidance::force::boundary_gain;
+use ivf_guidance::GuidanceOutput;
+use ivf_kinematics::{express_in, KinematicsData, Robot7, Q7};
+use ivf_qp::QpProblem;
+use nalgebra::{SMatrix, SymmetricEigen, Vector6};
+
+/// Rows of `J_m` that are equalities: `v_eta` and the three angular rows (eq. 16, `B`).
+pub const EQUALITY_ROWS: [usize; 4] = [0, 3, 4, 5];
+/// Rows of `J_m` with intervals: `v_delta`, `v_h`.
+pub const INTERVAL_ROWS: [usize; 2] = [1, 2];
+
+/// The task rows in the guidance frame: `J_m`, `xdot_vf'` and the interval half-widths.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskRows {
+    /// `J_m = blkdiag(R_vf', R_vf') J`, eq. (10).
+    pub jm: SMatrix<f64, 6, 7>,
+    /// `xdot_vf' = blkdiag(R_vf', R_vf') xdot_vf`.
+    pub xdot: Vector6<f64>,
+    /// `mu` of eq. (13) (the symmetric rule's value).
+    pub mu: f64,
+    /// Lower bounds of `J_m qdot`.
+    pub lower: Vector6<f64>,
+    /// Upper bounds of `J_m qdot`.
+    pub upper: Vector6<f64>,
+}
+
+impl TaskRows {
+    /// Build the rows for a guidance output and Jacobian.
+    pub fn new(settings: &IkSettings, out: &GuidanceOutput, kin: &KinematicsData<7>) -> Self {
+        let r = out.frame.rotation();
+        let jm = express_in(&r, &kin.jacobian);
+        let v = r.transpose() * out.v;
+        let w = r.transpose() * out.omega;
+        let xdot = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        let f = &out.frame;
+        let outward = xdot[1] < 0.0;
+        let mu = boundary_gain(f.radius, f.dist_axis, settings.mu_eps, outward);
+        let width = settings.xdot_dmax;
+        let (mut lower, mut upper) = (xdot, xdot);
+        match settings.mu_rule {
+            MuRule::Symmetric => {
+                for i in INTERVAL_ROWS {
+                    lower[i] -= mu * width;
+                    upper[i] += mu * width;
+                }
+            }
+            MuRule::OneSided => {
+                let g = boundary_gain(f.radius, f.dist_axis, settings.mu_eps, true);
+                lower[1] -= g * width;
+                upper[1] += width;
+                lower[2] -= g * width;
+                upper[2] += g * width;
+            }
+        }
+        Self {
+            jm,
+            xdot,
+            mu,
+            lower,
+            upper,
+        }
+    }
+
+    /// Largest violation of the equality rows by `qdot`.
+    pub fn equality_residual(&self, qdot: &Q7) -> f64 {
+        let t = self.jm * qdot;
+        EQUALITY_ROWS
+            .iter()
+            .map(|&i| (t[i] - self.xdot[i]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Smallest distance of the delta/h rows from their bounds (negative: violated).
+    pub fn bound_margin(&self, qdot: &Q7) -> f64 {
+        let t = self.jm * qdot;
+        INTERVAL_ROWS
+            .iter()
+            .map(|&i| (t[i] - self.lower[i]).min(self.upper[i] - t[i]))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Joint-velocity bounds from velocity limits and the position limits reached within one period.
+pub fn joint_velocity_bounds(robot: &Robot7, q: &Q7, period: f64) -> (Q7, Q7) {
+    let vmax = robot.velocity_limits();
+    let mut lb = Q7::zeros();
+    let mut ub = Q7::zeros();
+    for i in 0..7 {
+        lb[i] = (-vmax[i]).max((robot.lower()[i] - q[i]) / period);
+        ub[i] = vmax[i].min((robot.upper()[i] - q[i]) / period);
+        // Beyond a limit: allow motion back only.
+        if lb[i] > ub[i] {
+            if q[i] > robot.upper()[i] {
+                (lb[i], ub[i]) = (-vmax[i], 0.0);
+            } else {
+                (lb[i], ub[i]) = (0.0, vmax[i]);
+            }
+        }
+    }
+    (lb, ub)
+}
+
+/// What convexification did to `Q~`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Convexification {
+    /// Whether eigenvalues were clipped.
+    pub clipped: bool,
+    /// Smallest eigenvalue of `Q~` before clipping (computed only when the Cholesky test fails).
+    pub min_eigenvalue: Option<f64>,
+}
+
+/// Make `p` positive definite with eigenvalues at least `floor`: a Cholesky test first (cheap),
+/// eigenvalue clipping only when it fails.
+pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
+    let shifted = *p - SMatrix::<f64, 7, 7>::identity() * floor;
+    if shifted.cholesky().is_some() {
+        return Convexification::default();
+    }
+    let eig = SymmetricEigen::new(*p);
+    let min = eig.eigenvalues.min();
+    let clipped = eig.eigenvalues.map(|l| l.max(floor));
+    *p = eig.eigenvectors
+        * SMatrix::<f64, 7, 7>::from_diagonal(&clipped)
+        * eig.eigenvectors.transpose();
+    *p = (*p + p.transpose()) * 0.5;
+    Convexification {
+        clipped: true,
+        min_eigenvalue: Some(min),
+    }
+}
+
+/// Build the QP of eq. (14)-(16) into `qp`. Returns what convexification did.
+pub fn build_qp(
+    settings: &IkSettings,
+    robot: &Robot7,
+    q: &Q7,
+    rows: &TaskRows,
+    term: &BetaTerm,
+    qp: &mut QpProblem<7, 6>,
+) -> Convexification {
+    // Q~ = Q - (k/T) T^2 H phi = Q - T (k H phi);  F = -(k/T) T grad phi = -(k grad phi).
+    qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight)) - term.hess * settings.period;
+    let conv = if settings.hessian {
+        convexify(&mut qp.p, settings.convexify_floor)
+    } else {
+        Convexification::default()
+    };
+    qp.q = -term.grad;
+    qp.a = rows.jm;
+    qp.l = rows.lower;
+    qp.u = rows.upper;
+    if settings.joint_limits {
+        (qp.lb, qp.ub) = joint_velocity_bounds(robot, q, settings.period);
+    } else {
+        qp.lb = Q7::from_element(f64::NEG_INFINITY);
+        qp.ub = Q7::from_element(f64::INFINITY);
+    }
+    conv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn convexify_clips_only_when_needed() {
+        let mut p = SMatrix::<f64, 7, 7>::identity();
+        assert!(!convexify(&mut p, 1e-6).clipped);
+        p[(3, 3)] = -0.5;
+        p[(3, 4)] = 0.2;
+        p[(4, 3)] = 0.2;
+        let c = convexify(&mut p, 1e-6);
+        assert!(c.clipped && c.min_eigenvalue.unwrap() < -0.5);
+        assert!(p.cholesky().is_some());
+        assert!(SymmetricEigen::new(p).eigenvalues.min() >= 1e-6 - 1e-12);
+    }
+
+    #[test]
+    fn joint_bounds_respect_position_and_velocity_limits() {
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
+        let mut q = Q7::zeros();
+        q[1] = robot.upper()[1] - 1e-4;
+        q[2] = robot.upper()[2] + 0.01; // outside: may only come back
+        let (lb, ub) = joint_velocity_bounds(&robot, &q, 1e-3);
+        assert!((ub[1] - 0.1).abs() < 1e-9 && lb[1] == -robot.velocity_limits()[1]);
+        assert!(ub[2] == 0.0 && lb[2] < 0.0);
+        assert!(ub[0] == robot.velocity_limits()[0]);
+    }
+}

@@ -1,0 +1,159 @@
+//! Back-end settings with the (ours) defaults the paper does not give.
+
+use ivf_guidance::GradientMethod;
+use serde::{Deserialize, Serialize};
+
+/// How `mu` of eq. (13) scales the delta/h bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MuRule {
+    /// The paper: one `mu` (gated by `xdot_delta < 0`) on both sides of the delta and h rows.
+    #[default]
+    Symmetric,
+    /// Cone-safe: only the outward side (`delta` velocity < 0) and the `h` rows shrink near the
+    /// boundary, by the position-only gain; the inward side keeps its full width.
+    OneSided,
+}
+
+/// How the sign and size of the beta term follow beta.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BetaRule {
+    /// The paper: maximise `s beta` with `s = +1` below 90 deg, `-1` above (chatters at 90).
+    #[default]
+    BangBang,
+    /// Maximise `-cos^2(beta)`: gradient `sin(2 beta) grad beta`, zero at 90 deg.
+    Smooth,
+}
+
+/// Settings shared by every back-end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IkSettings {
+    /// Control period `T` (s). (ours: 1 ms)
+    pub period: f64,
+    /// Gain `|k|` of the beta term: classical `zeta = k grad`, and the QP's eq. (14) coefficient
+    /// is `k / T` so that both move beta equally fast when unconstrained. (ours: 0.2)
+    pub k: f64,
+    /// Diagonal of `Q` (joint-velocity weight). (ours: identity)
+    pub q_weight: [f64; 7],
+    /// `xdot_dmax`: largest delta/h velocity for beta adjustment (m/s), eq. (12). (ours: 0.05)
+    pub xdot_dmax: f64,
+    /// Boundary-layer width `eps` of `mu`, eq. (13) (m). (ours: 0.01, as `eps_r`)
+    pub mu_eps: f64,
+    /// `mu` rule.
+    pub mu_rule: MuRule,
+    /// Beta sign rule.
+    pub beta_rule: BetaRule,
+    /// Gradient of beta.
+    pub gradient: GradientMethod,
+    /// Use `H_beta` in `Q~` (eq. 14).
+    pub hessian: bool,
+    /// Joint position and velocity limits as bounds on `qdot` (the paper has none).
+    pub joint_limits: bool,
+    /// Contact gate: force (N) from which the operator counts as touching the handle. (ours: 0.3,
+    /// the paper's "even 0.3 N")
+    pub contact_force: f64,
+    /// Contact gate: torque (N m) from which the operator counts as touching. (ours: 0.03)
+    pub contact_torque: f64,
+    /// Smallest eigenvalue allowed in `Q~`; below it eigenvalues are clipped. (ours: 1e-6)
+    pub convexify_floor: f64,
+    /// Damped pseudo-inverse: manipulability below which damping starts. (ours: 0.02)
+    pub manipulability_threshold: f64,
+    /// Damped pseudo-inverse: largest damping `lambda_0`. (ours: 0.05)
+    pub max_damping: f64,
+}
+
+impl Default for IkSettings {
+    fn default() -> Self {
+        Self {
+            period: 1e-3,
+            k: 0.2,
+            q_weight: [1.0; 7],
+            xdot_dmax: 0.05,
+            mu_eps: 0.01,
+            mu_rule: MuRule::Symmetric,
+            beta_rule: BetaRule::BangBang,
+            gradient: GradientMethod::Analytic,
+            hessian: false,
+            joint_limits: false,
+            contact_force: 0.3,
+            contact_torque: 0.03,
+            convexify_floor: 1e-6,
+            manipulability_threshold: 0.02,
+            max_damping: 0.05,
+        }
+    }
+}
+
+/// A rejected setting.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("IK setting {field} = {value}: expected {expected}")]
+pub struct SettingsError {
+    /// Field name.
+    pub field: &'static str,
+    /// The value.
+    pub value: String,
+    /// What is accepted.
+    pub expected: &'static str,
+}
+
+impl IkSettings {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let check = |field, v: f64, ok: bool, expected| {
+            if v.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(SettingsError {
+                    field,
+                    value: v.to_string(),
+                    expected,
+                })
+            }
+        };
+        check("period", self.period, self.period > 0.0, "a period > 0 (s)")?;
+        check("k", self.k, self.k >= 0.0, "a gain >= 0")?;
+        for w in self.q_weight {
+            check("q_weight", w, w > 0.0, "weights > 0")?;
+        }
+        check(
+            "xdot_dmax",
+            self.xdot_dmax,
+            self.xdot_dmax >= 0.0,
+            "a speed >= 0 (m/s)",
+        )?;
+        check("mu_eps", self.mu_eps, self.mu_eps > 0.0, "a length > 0 (m)")?;
+        check(
+            "contact_force",
+            self.contact_force,
+            self.contact_force >= 0.0,
+            "a force >= 0 (N)",
+        )?;
+        check(
+            "contact_torque",
+            self.contact_torque,
+            self.contact_torque >= 0.0,
+            "a torque >= 0 (N m)",
+        )?;
+        check(
+            "convexify_floor",
+            self.convexify_floor,
+            self.convexify_floor > 0.0,
+            "a value > 0",
+        )?;
+        check(
+            "manipulability_threshold",
+            self.manipulability_threshold,
+            self.manipulability_threshold >= 0.0,
+            "a value >= 0",
+        )?;
+        check(
+            "max_damping",
+            self.max_damping,
+            self.max_damping >= 0.0,
+            "a value >= 0",
+        )?;
+        Ok(())
+    }
+}
