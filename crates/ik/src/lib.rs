@@ -163,7 +163,8 @@ impl BackendKind {
     }
 }
 
-/// The solver behind a QP back-end.
+/// The solver behind a QP back-end. The dense solver (the hot path) is kept inline.
+#[allow(clippy::large_enum_variant)]
 enum Solver {
     None,
     Dense(DenseSolver<7, 6>),
