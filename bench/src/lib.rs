@@ -78,3 +78,82 @@ pub fn sample_states(n: usize) -> Vec<BenchState> {
     }
     out
 }
+
+pub mod report;
+
+use ivf_guidance::{Guidance, GuidanceParams, GuidanceState};
+use ivf_ik::scenario::{random_state, StateKind};
+use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, StepInput};
+use ivf_qp::QpProblem;
+use rand::SeedableRng;
+
+/// `n` I-VF QPs from the pipeline (general states, contact, beta defined), with or without joint
+/// limits: the problems the control loop solves.
+pub fn pipeline_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
+    let robot = kuka_lbr_med7_r800();
+    let params = GuidanceParams::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let settings = IkSettings {
+        joint_limits,
+        ..Default::default()
+    };
+    let mut backend = Backend::new(BackendKind::QpDense, &robot, settings).expect("valid settings");
+    let mut kin = KinematicsData::new(&robot);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let s = random_state(&mut rng, &robot, &params, StateKind::General);
+        let g = Guidance::new(params.clone(), &s.start, s.target).expect("valid fixture");
+        robot.fk_jacobian(&s.q, &mut kin);
+        let go = g.evaluate(&mut GuidanceState::default(), &kin.tcp, &s.force, &s.torque);
+        let o = backend.step(&StepInput {
+            q: &s.q,
+            kin: &kin,
+            guidance: &go,
+            target: &s.target,
+            force: &s.force,
+            torque: &s.torque,
+            beta_enabled: true,
+        });
+        if o.diagnostics.status.is_solved()
+            && o.diagnostics.beta_term == ivf_ik::BetaTermState::Active
+        {
+            out.push(backend.last_problem().expect("a QP back-end").clone());
+        }
+    }
+    out
+}
+
+/// `n` consecutive QPs of a closed-loop run (`q += qdot T` with the dense back-end) under a
+/// constant push toward the target: the sequence a warm start is meant for.
+pub fn trajectory_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
+    let robot = kuka_lbr_med7_r800();
+    let params = GuidanceParams::default();
+    let settings = IkSettings {
+        joint_limits,
+        ..Default::default()
+    };
+    let period = settings.period;
+    let mut backend = Backend::new(BackendKind::QpDense, &robot, settings).expect("valid settings");
+    let s = sample_states(1)[0];
+    let g = Guidance::new(params, &s.start, s.target).expect("valid fixture");
+    let mut kin = KinematicsData::new(&robot);
+    let mut gs = GuidanceState::default();
+    let mut q = s.q;
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        robot.fk_jacobian(&q, &mut kin);
+        let go = g.evaluate(&mut gs, &kin.tcp, &s.force, &s.torque);
+        let o = backend.step(&StepInput {
+            q: &q,
+            kin: &kin,
+            guidance: &go,
+            target: &s.target,
+            force: &s.force,
+            torque: &s.torque,
+            beta_enabled: true,
+        });
+        out.push(backend.last_problem().expect("a QP back-end").clone());
+        q += o.qdot * period;
+    }
+    out
+}

@@ -242,7 +242,7 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            let h = (a * a + b * b).sqrt(); // not hypot: 4x slower, and entries here are O(1)
             let (cs, sn) = (a / h, b / h);
             d[k - 1] = h;
             d[k] = 0.0;
@@ -279,7 +279,7 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            let h = (a * a + b * b).sqrt(); // not hypot: 4x slower, and entries here are O(1)
             let (cs, sn) = (a / h, b / h);
             for c2 in col..self.n_active {
                 let (ra, rb) = (self.r[(col, c2)], self.r[(col + 1, c2)]);
@@ -295,24 +295,42 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
         }
     }
 
-    /// Unconstrained minimiser and `J = L^{-T}`; `false` if `P` is not positive definite.
-    fn start(&mut self, p: &QpProblem<N, M>, l: &SMatrix<f64, N, N>) {
-        // L^{-1} by forward substitution, column by column.
-        let mut linv = SMatrix::<f64, N, N>::zeros();
-        for c in 0..N {
-            for i in c..N {
-                let mut acc = if i == c { 1.0 } else { 0.0 };
-                for k in c..i {
-                    acc -= l[(i, k)] * linv[(k, c)];
+    /// `J = L^{-T}` with `P = L L'`, and the unconstrained minimiser `x = -J J' q`.
+    /// A diagonal `P` (the I-VF QP with the Hessian off) skips the factorisation.
+    /// Returns `false` if `P` is not positive definite.
+    fn start(&mut self, p: &QpProblem<N, M>) -> bool {
+        let diagonal = (0..N).all(|c| (0..N).all(|i| i == c || p.p[(i, c)] == 0.0));
+        if diagonal {
+            self.j = SMatrix::zeros();
+            for i in 0..N {
+                let d = p.p[(i, i)];
+                if d.is_nan() || d <= 0.0 {
+                    return false;
                 }
-                linv[(i, c)] = acc / l[(i, i)];
+                self.j[(i, i)] = 1.0 / d.sqrt();
             }
+        } else {
+            let Some(chol) = p.p.cholesky() else {
+                return false;
+            };
+            let l = chol.l();
+            // L^{-1} by forward substitution, column by column.
+            let mut linv = SMatrix::<f64, N, N>::zeros();
+            for c in 0..N {
+                for i in c..N {
+                    let mut acc = if i == c { 1.0 } else { 0.0 };
+                    for k in c..i {
+                        acc -= l[(i, k)] * linv[(k, c)];
+                    }
+                    linv[(i, c)] = acc / l[(i, i)];
+                }
+            }
+            self.j = linv.transpose();
         }
-        self.j = linv.transpose();
         self.r = SMatrix::zeros();
         self.n_active = 0;
-        // x = -P^{-1} q = -J J' q
         self.x = -(self.j * (self.j.transpose() * p.q));
+        true
     }
 
     fn solve_inner(&mut self, p: &QpProblem<N, M>) -> QpStatus {
@@ -320,11 +338,9 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
         if p.validate().is_err() {
             return QpStatus::InvalidInput;
         }
-        let Some(chol) = p.p.cholesky() else {
+        if !self.start(p) {
             return QpStatus::NonConvex;
-        };
-        let l = chol.l();
-        self.start(p, &l);
+        }
         // Equalities first: they are always active.
         for i in 0..M + N {
             let (_, lo, hi) = Self::row_value(p, &self.x, i);
@@ -391,6 +407,9 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
                     continue;
                 }
                 let (v, lo, hi) = Self::row_value(p, &self.x, i);
+                if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+                    continue;
+                }
                 let tol = self.settings.primal_tol;
                 let below = lo - v - tol * (1.0 + lo.abs());
                 let above = v - hi - tol * (1.0 + hi.abs());

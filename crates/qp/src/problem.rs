@@ -83,9 +83,17 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
 
     /// Check finiteness, bound order and symmetry.
     pub fn validate(&self) -> Result<(), ProblemError> {
-        let finite = |field, it: &mut dyn Iterator<Item = f64>| {
-            for (index, value) in it.enumerate() {
+        // Plain loops over the column-major storage: this runs before every solve.
+        fn finite(
+            field: &'static str,
+            v: &[f64],
+            rows: usize,
+            cols: usize,
+        ) -> Result<(), ProblemError> {
+            for (k, &value) in v.iter().enumerate() {
                 if !value.is_finite() {
+                    // Report the row-major index.
+                    let index = (k % rows) * cols + k / rows;
                     return Err(ProblemError::NotFinite {
                         field,
                         index,
@@ -94,18 +102,31 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
                 }
             }
             Ok(())
-        };
-        finite("P", &mut self.p.transpose().iter().copied())?;
-        finite("q", &mut self.q.iter().copied())?;
-        finite("A", &mut self.a.transpose().iter().copied())?;
-        let not_nan = |field, v: &[f64]| match v.iter().position(|x| x.is_nan()) {
-            Some(index) => Err(ProblemError::NotFinite {
-                field,
-                index,
-                value: f64::NAN,
-            }),
-            None => Ok(()),
-        };
+        }
+        // Fast path: a NaN or infinity anywhere makes the sum non-finite (the sum of finite
+        // values overflows only near 1e308, and then the exact loops below decide).
+        let sum: f64 = self
+            .p
+            .as_slice()
+            .iter()
+            .chain(self.q.as_slice())
+            .chain(self.a.as_slice())
+            .sum();
+        if !sum.is_finite() {
+            finite("P", self.p.as_slice(), N, N)?;
+            finite("q", self.q.as_slice(), N, 1)?;
+            finite("A", self.a.as_slice(), M, N)?;
+        }
+        fn not_nan(field: &'static str, v: &[f64]) -> Result<(), ProblemError> {
+            match v.iter().position(|x| x.is_nan()) {
+                Some(index) => Err(ProblemError::NotFinite {
+                    field,
+                    index,
+                    value: f64::NAN,
+                }),
+                None => Ok(()),
+            }
+        }
         not_nan("l", self.l.as_slice())?;
         not_nan("u", self.u.as_slice())?;
         not_nan("lb", self.lb.as_slice())?;
@@ -130,8 +151,15 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
                 });
             }
         }
-        let asym = (self.p - self.p.transpose()).amax();
-        if asym > 1e-12 * self.p.amax().max(1.0) {
+        let (mut asym, mut big) = (0.0f64, 1.0f64);
+        for c in 0..N {
+            big = big.max(self.p[(c, c)].abs());
+            for r in 0..c {
+                asym = asym.max((self.p[(r, c)] - self.p[(c, r)]).abs());
+                big = big.max(self.p[(r, c)].abs());
+            }
+        }
+        if asym > 1e-12 * big {
             return Err(ProblemError::NotSymmetric { asym });
         }
         Ok(())

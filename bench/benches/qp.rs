@@ -1,0 +1,85 @@
+//! QP solvers on I-VF problems from the pipeline. Targets for our dense solver: <= 1 us median
+//! for the paper's QP (no joint limits), <= 2 us with joint limits.
+#![allow(missing_docs)]
+use criterion::{criterion_group, Criterion};
+use ivf_bench::{
+    pipeline_problems,
+    report::{print_recorded, record},
+    trajectory_problems,
+};
+use ivf_qp::clarabel_qp::UpdateMode;
+use ivf_qp::{
+    ClarabelSettings, ClarabelSolver, DenseSettings, DenseSolver, OsqpSettings, OsqpSolver,
+    QpSolver,
+};
+use std::hint::black_box;
+
+fn bench_solver(
+    c: &mut Criterion,
+    name: &str,
+    probs: &[ivf_qp::QpProblem<7, 6>],
+    solver: &mut dyn QpSolver<7, 6>,
+) {
+    let mut k = 0;
+    c.benchmark_group("qp").bench_function(name, |b| {
+        record(name);
+        b.iter(|| {
+            k = (k + 1) % probs.len();
+            black_box(solver.solve(black_box(&probs[k])))
+        })
+    });
+}
+
+fn qp(c: &mut Criterion) {
+    for (lim, jl) in [("paper", false), ("joint-limits", true)] {
+        for (set, probs) in [
+            ("random", pipeline_problems(64, jl)),
+            ("trajectory", trajectory_problems(1000, jl)),
+        ] {
+            let id = |s: &str| format!("{s} / {lim} / {set}");
+            let dense = DenseSettings::default().measure_time(false);
+            bench_solver(c, &id("dense warm"), &probs, &mut DenseSolver::new(dense));
+            bench_solver(
+                c,
+                &id("dense cold"),
+                &probs,
+                &mut DenseSolver::new(dense.warm_start(false)),
+            );
+            bench_solver(
+                c,
+                &id("clarabel update"),
+                &probs,
+                &mut ClarabelSolver::new(ClarabelSettings::default()),
+            );
+            bench_solver(
+                c,
+                &id("clarabel rebuild"),
+                &probs,
+                &mut ClarabelSolver::new(ClarabelSettings {
+                    mode: UpdateMode::Rebuild,
+                    ..Default::default()
+                }),
+            );
+            bench_solver(
+                c,
+                &id("osqp 1e-9"),
+                &probs,
+                &mut OsqpSolver::new(OsqpSettings::validation()),
+            );
+            bench_solver(
+                c,
+                &id("osqp 1e-6"),
+                &probs,
+                &mut OsqpSolver::new(OsqpSettings::default()),
+            );
+        }
+    }
+}
+
+criterion_group!(benches, qp);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    print_recorded("qp", Some("dense warm / paper / trajectory"));
+}
