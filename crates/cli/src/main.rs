@@ -4,6 +4,7 @@ mod fk;
 mod input;
 mod inspect;
 mod state;
+mod step;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -22,6 +23,10 @@ enum Command {
     Fk(fk::FkArgs),
     /// Guidance frame, cone, force regulation, damping, velocities and beta with its derivatives.
     Inspect(state::StateArgs),
+    /// One control step through an IK back-end: qdot, diagnostics and (with --json) the QP.
+    Step(step::StepArgs),
+    /// List the IK back-ends.
+    Backends,
 }
 
 fn main() -> ExitCode {
@@ -29,6 +34,8 @@ fn main() -> ExitCode {
     let out = match &cli.command {
         Command::Fk(a) => fk::run(a),
         Command::Inspect(a) => inspect::run(a),
+        Command::Step(a) => step::run(a),
+        Command::Backends => Ok(step::backends()),
     };
     match out {
         Ok(text) => {

@@ -8,6 +8,7 @@
 pub mod clarabel_qp;
 mod convex;
 pub mod dense;
+pub mod io;
 pub mod osqp_qp;
 mod problem;
 
