@@ -1,5 +1,6 @@
 //! `ivf`: the I-VF workbench command line.
 
+mod export;
 mod fk;
 mod input;
 mod inspect;
@@ -27,6 +28,8 @@ enum Command {
     Step(step::StepArgs),
     /// List the IK back-ends.
     Backends,
+    /// Export I-VF QP instances (JSON with metadata and Rust solutions, and qpsolvers .npz).
+    ExportProblems(export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => inspect::run(a),
         Command::Step(a) => step::run(a),
         Command::Backends => Ok(step::backends()),
+        Command::ExportProblems(a) => export::run(a),
     };
     match out {
         Ok(text) => {

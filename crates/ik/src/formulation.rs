@@ -146,7 +146,15 @@ pub fn build_qp(
     // Q~ = Q - (k/T) T^2 H phi = Q - T (k H phi);  F = -(k/T) T grad phi = -(k grad phi).
     qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight)) - term.hess * settings.period;
     let conv = if settings.hessian {
-        convexify(&mut qp.p, settings.convexify_floor)
+        convexify(
+            &mut qp.p,
+            settings.convexify_floor
+                * settings
+                    .q_weight
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min),
+        )
     } else {
         Convexification::default()
     };

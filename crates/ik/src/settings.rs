@@ -56,7 +56,10 @@ pub struct IkSettings {
     pub contact_force: f64,
     /// Contact gate: torque (N m) from which the operator counts as touching. (ours: 0.03)
     pub contact_torque: f64,
-    /// Smallest eigenvalue allowed in `Q~`; below it eigenvalues are clipped. (ours: 1e-6)
+    /// Smallest eigenvalue allowed in `Q~`, as a fraction of the smallest `Q` weight; below it
+    /// eigenvalues are clipped. (ours: 0.1. A tiny floor leaves a direction with almost no cost,
+    /// and where it reaches the elbow self-motion, which no constraint bounds, `qdot` runs away
+    /// and the QP is ill-conditioned for every solver.)
     pub convexify_floor: f64,
     /// Damped pseudo-inverse: manipulability below which damping starts. (ours: 0.02)
     pub manipulability_threshold: f64,
@@ -79,7 +82,7 @@ impl Default for IkSettings {
             joint_limits: false,
             contact_force: 0.3,
             contact_torque: 0.03,
-            convexify_floor: 1e-6,
+            convexify_floor: 0.1,
             manipulability_threshold: 0.02,
             max_damping: 0.05,
         }

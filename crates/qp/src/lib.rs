@@ -9,6 +9,7 @@ pub mod clarabel_qp;
 mod convex;
 pub mod dense;
 pub mod io;
+pub mod npz;
 pub mod osqp_qp;
 mod problem;
 

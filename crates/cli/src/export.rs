@@ -1,0 +1,201 @@
+//! `ivf export-problems`: QP instances from the I-VF pipeline, as JSON (our schema, with
+//! metadata and every Rust solver's solution) and as qpsolvers `.npz` files.
+
+use crate::input::InputError;
+use crate::inspect::mat_json;
+use clap::Args;
+use ivf_guidance::{beta, GradientMethod, Guidance, GuidanceParams, GuidanceState};
+use ivf_ik::scenario::{random_state, IvfState, StateKind};
+use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, MuRule, StepInput};
+use ivf_kinematics::{kuka_lbr_med7_r800, so3, KinematicsData};
+use ivf_qp::{
+    ClarabelSettings, ClarabelSolver, DenseSolver, OsqpSettings, OsqpSolver, QpProblem, QpSolver,
+};
+use rand::SeedableRng;
+use serde_json::{json, Value};
+use std::path::PathBuf;
+
+/// Arguments of `ivf export-problems`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// Number of problems.
+    #[arg(long, default_value_t = 300)]
+    pub count: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "problems/ivf_reference")]
+    pub out: PathBuf,
+}
+
+/// Back-end options of problem `k`: every combination appears in turn.
+fn options(k: usize) -> IkSettings {
+    IkSettings {
+        gradient: if k % 2 == 0 {
+            GradientMethod::Analytic
+        } else {
+            GradientMethod::Numeric
+        },
+        hessian: k % 4 >= 2,
+        joint_limits: k % 8 >= 4,
+        mu_rule: if k % 16 >= 8 {
+            MuRule::OneSided
+        } else {
+            MuRule::Symmetric
+        },
+        ..Default::default()
+    }
+}
+
+fn solution_json<const N: usize, const M: usize>(s: &ivf_qp::QpSolution<N, M>) -> Value {
+    let solved = s.status.is_solved();
+    json!({
+        "status": s.status.name(),
+        "x": solved.then(|| mat_json(&s.x)),
+        "y": solved.then(|| mat_json(&s.y)),
+        "z": solved.then(|| mat_json(&s.z)),
+        "iterations": s.iterations,
+        "solve_time_us": s.solve_time.as_secs_f64() * 1e6,
+        "primal_residual": s.residuals.primal,
+        "dual_residual": s.residuals.dual,
+    })
+}
+
+/// The JSON document of one problem.
+pub fn problem_document(
+    name: &str,
+    state: &IvfState,
+    source: &str,
+    settings: &IkSettings,
+    qp: &QpProblem<7, 6>,
+    beta_deg: Option<f64>,
+    beta_term: &str,
+) -> Value {
+    let mut doc = ivf_qp::io::to_json(qp);
+    let sols = [
+        ("dense", DenseSolver::<7, 6>::default().solve(qp)),
+        (
+            "clarabel",
+            ClarabelSolver::<7, 6>::new(ClarabelSettings::default()).solve(qp),
+        ),
+        (
+            "osqp",
+            OsqpSolver::<7, 6>::new(OsqpSettings::validation()).solve(qp),
+        ),
+    ];
+    let solutions: serde_json::Map<String, Value> = sols
+        .iter()
+        .map(|(n, s)| (n.to_string(), solution_json(s)))
+        .collect();
+    let obj = doc.as_object_mut().expect("to_json returns an object");
+    obj.insert("schema".into(), json!("ivf-qp/1"));
+    obj.insert("name".into(), json!(name));
+    obj.insert(
+        "metadata".into(),
+        json!({
+            "robot": "KUKA LBR Med 7 R800",
+            "source": source,
+            "kind": state.kind.name(),
+            "q": mat_json(&state.q),
+            "start": mat_json(&state.start),
+            "target": { "position": mat_json(&state.target.position), "rotation_vector": mat_json(&so3::log(&state.target.rotation)) },
+            "force": mat_json(&state.force),
+            "torque": mat_json(&state.torque),
+            "beta_deg": beta_deg,
+            "beta_term": beta_term,
+            "options": {
+                "gradient": settings.gradient.name(),
+                "hessian": settings.hessian,
+                "joint_limits": settings.joint_limits,
+                "mu_rule": match settings.mu_rule { MuRule::Symmetric => "symmetric", MuRule::OneSided => "one-sided" },
+                "k": settings.k,
+                "period": settings.period,
+                "xdot_dmax": settings.xdot_dmax,
+            },
+        }),
+    );
+    obj.insert("solutions".into(), Value::Object(solutions));
+    doc
+}
+
+/// Build the QP of `state` with `settings`; `None` when the beta term is undefined there.
+pub fn problem_of(
+    state: &IvfState,
+    settings: &IkSettings,
+) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), InputError> {
+    let robot = kuka_lbr_med7_r800();
+    let guidance = Guidance::new(GuidanceParams::default(), &state.start, state.target)?;
+    let mut kin = KinematicsData::new(&robot);
+    robot.fk_jacobian(&state.q, &mut kin);
+    let out = guidance.evaluate(
+        &mut GuidanceState::default(),
+        &kin.tcp,
+        &state.force,
+        &state.torque,
+    );
+    let mut b = Backend::new(BackendKind::QpDense, &robot, settings.clone())?;
+    let o = b.step(&StepInput {
+        q: &state.q,
+        kin: &kin,
+        guidance: &out,
+        target: &state.target,
+        force: &state.force,
+        torque: &state.torque,
+        beta_enabled: true,
+    });
+    let beta_deg = beta::beta(&kin.tcp, &state.target)
+        .ok()
+        .map(|b| b.beta.to_degrees());
+    Ok((
+        b.last_problem().cloned().expect("a QP back-end"),
+        beta_deg,
+        o.diagnostics.beta_term.name(),
+    ))
+}
+
+fn write(
+    dir: &std::path::Path,
+    name: &str,
+    doc: &Value,
+    qp: &QpProblem<7, 6>,
+) -> Result<(), InputError> {
+    let json_path = dir.join(format!("{name}.json"));
+    std::fs::write(
+        &json_path,
+        serde_json::to_string(doc).expect("serialisable"),
+    )
+    .map_err(|e| InputError(format!("cannot write {}: {e}", json_path.display())))?;
+    let npz_path = dir.join("npz").join(format!("{name}.npz"));
+    let f = std::fs::File::create(&npz_path)
+        .map_err(|e| InputError(format!("cannot write {}: {e}", npz_path.display())))?;
+    ivf_qp::npz::write_npz(qp, f)
+        .map_err(|e| InputError(format!("cannot write {}: {e}", npz_path.display())))
+}
+
+/// Run `ivf export-problems`: random states over the workspace (cycling through the state kinds
+/// and back-end options).
+pub fn run(args: &ExportArgs) -> Result<String, InputError> {
+    if args.count == 0 {
+        return Err(InputError("--count 0: expected at least 1 problem".into()));
+    }
+    std::fs::create_dir_all(args.out.join("npz"))
+        .map_err(|e| InputError(format!("cannot create {}: {e}", args.out.display())))?;
+    let robot = kuka_lbr_med7_r800();
+    let params = GuidanceParams::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    for k in 0..args.count {
+        let state = random_state(&mut rng, &robot, &params, StateKind::ALL[k % 4]);
+        let settings = options(k / 4);
+        let (qp, beta_deg, term) = problem_of(&state, &settings)?;
+        let name = format!("ivf_{:05}", k);
+        let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
+        write(&args.out, &name, &doc, &qp)?;
+    }
+    Ok(format!(
+        "wrote {} problems to {} (JSON) and {}/npz (qpsolvers .npz)",
+        args.count,
+        args.out.display(),
+        args.out.display()
+    ))
+}
