@@ -32,7 +32,7 @@ pub struct ExportArgs {
 /// Back-end options of problem `k`: every combination appears in turn.
 fn options(k: usize) -> IkSettings {
     IkSettings {
-        gradient: if k % 2 == 0 {
+        gradient: if k.is_multiple_of(2) {
             GradientMethod::Analytic
         } else {
             GradientMethod::Numeric
