@@ -1,5 +1,6 @@
 //! `ivf`: the I-VF workbench command line.
 
+mod experiment;
 mod export;
 mod fk;
 mod input;
@@ -30,6 +31,8 @@ enum Command {
     Backends,
     /// Export I-VF QP instances (JSON with metadata and Rust solutions, and qpsolvers .npz).
     ExportProblems(export::ExportArgs),
+    /// Run an experiment (exp1, exp2, paper, or a file) with simulated operators.
+    Experiment(experiment::ExperimentArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Step(a) => step::run(a),
         Command::Backends => Ok(step::backends()),
         Command::ExportProblems(a) => export::run(a),
+        Command::Experiment(a) => experiment::run(a),
     };
     match out {
         Ok(text) => {

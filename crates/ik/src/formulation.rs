@@ -30,8 +30,16 @@ pub struct TaskRows {
 }
 
 impl TaskRows {
-    /// Build the rows for a guidance output and Jacobian.
-    pub fn new(settings: &IkSettings, out: &GuidanceOutput, kin: &KinematicsData<7>) -> Self {
+    /// Build the rows for a guidance output and Jacobian. The delta/h intervals exist for the
+    /// beta adjustment only: with the beta term inactive they close (`xdot_vf` is tracked
+    /// exactly), so a scheme without beta term, or an operator not in contact, gets exactly the
+    /// fixture's velocity.
+    pub fn new(
+        settings: &IkSettings,
+        out: &GuidanceOutput,
+        kin: &KinematicsData<7>,
+        beta_active: bool,
+    ) -> Self {
         let r = out.frame.rotation();
         let jm = express_in(&r, &kin.jacobian);
         let v = r.transpose() * out.v;
@@ -40,7 +48,7 @@ impl TaskRows {
         let f = &out.frame;
         let outward = xdot[1] < 0.0;
         let mu = boundary_gain(f.radius, f.dist_axis, settings.mu_eps, outward);
-        let width = settings.xdot_dmax;
+        let width = if beta_active { settings.xdot_dmax } else { 0.0 };
         let (mut lower, mut upper) = (xdot, xdot);
         match settings.mu_rule {
             MuRule::Symmetric => {

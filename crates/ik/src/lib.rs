@@ -264,7 +264,12 @@ impl IkBackend for Backend {
             contact,
             &mut self.scratch,
         );
-        let rows = TaskRows::new(s, input.guidance, input.kin);
+        let rows = TaskRows::new(
+            s,
+            input.guidance,
+            input.kin,
+            term.state == BetaTermState::Active,
+        );
         let mut diag = StepDiagnostics {
             beta_before: term.beta,
             beta_term: term.state,

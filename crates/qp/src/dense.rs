@@ -89,6 +89,8 @@ enum Step {
     /// A warm-start add that would break dual feasibility.
     Rejected,
     MaxIter,
+    /// A step length or multiplier became non-finite.
+    Numerical,
 }
 
 impl<const N: usize, const M: usize> Default for DenseSolver<N, M> {
@@ -163,8 +165,10 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
             let (np, bp) = Self::constraint(p, c);
             let s = np.dot(&self.x) - bp;
             if c.equality && s > 0.0 && u_new == 0.0 {
-                // Approach an equality from the side it is violated on.
+                // Approach an equality from the side it is violated on (counted, so that no
+                // path through this loop is unbounded).
                 c.upper = !c.upper;
+                self.iterations += 1;
                 continue;
             }
             let q = self.n_active;
@@ -193,6 +197,9 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
                     }
                 }
             }
+            if r[..q].iter().any(|v| !v.is_finite()) || !s.is_finite() {
+                return Step::Numerical;
+            }
             let zn = z.dot(&np);
             let scale = np.norm_squared().max(1e-300);
             let t2 = if zn > 1e-14 * scale {
@@ -210,6 +217,9 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
                 if !t1.is_finite() {
                     return Step::Infeasible;
                 }
+                if drop == usize::MAX {
+                    return Step::Numerical;
+                }
                 // Step in the dual only, then drop the blocking constraint.
                 for k in 0..q {
                     self.mult[k] -= t1 * r[k];
@@ -218,6 +228,9 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
                 self.drop(drop);
                 self.iterations += 1;
                 continue;
+            }
+            if t2.is_nan() || (t1 < t2 && drop == usize::MAX) {
+                return Step::Numerical;
             }
             let t = t1.min(t2).max(0.0);
             self.x += z * t;
@@ -357,6 +370,7 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
                     Step::Added | Step::Skipped => {}
                     Step::Infeasible | Step::Rejected => return QpStatus::PrimalInfeasible,
                     Step::MaxIter => return QpStatus::MaxIterations,
+                    Step::Numerical => return QpStatus::NumericalError,
                 }
             }
         }
@@ -435,6 +449,7 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
                 Step::Added | Step::Skipped => {}
                 Step::Infeasible | Step::Rejected => return QpStatus::PrimalInfeasible,
                 Step::MaxIter => return QpStatus::MaxIterations,
+                Step::Numerical => return QpStatus::NumericalError,
             }
         }
     }

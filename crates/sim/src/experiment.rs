@@ -1,0 +1,258 @@
+//! Experiments as data: a TOML file names the schemes, the subjects, the start configuration,
+//! the target (by path length, rotation and initial beta), the success thresholds and any
+//! overrides of the operator population, guidance parameters and IK settings.
+
+use crate::operator::Population;
+use crate::scheme::Scheme;
+use ivf_guidance::{GuidanceParams, Target};
+use ivf_ik::IkSettings;
+use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The target, relative to the TCP pose at `q0`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Direction from the start to the target position (base frame; normalised).
+    pub direction: [f64; 3],
+    /// Path length, start to target (m).
+    pub distance_m: f64,
+    /// Rotation from the start to the target orientation (deg).
+    pub rotation_deg: f64,
+    /// Initial beta: angle between the rotation axis and the direction (deg).
+    pub beta0_deg: f64,
+    /// A vector that, with `direction`, spans the plane of the rotation axis (default: base z).
+    #[serde(default = "default_hint")]
+    pub axis_hint: [f64; 3],
+}
+
+fn default_hint() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// When a trial counts as a success (true errors at the end, no time-out).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Success {
+    /// Largest final position error (mm).
+    pub position_mm: f64,
+    /// Largest final orientation error (deg).
+    pub orientation_deg: f64,
+}
+
+/// An experiment file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Name (output file stem).
+    pub name: String,
+    /// What it reproduces.
+    #[serde(default)]
+    pub description: String,
+    /// Schemes compared.
+    pub schemes: Vec<Scheme>,
+    /// Subjects drawn from the population.
+    pub subjects: usize,
+    /// Trials per subject and scheme.
+    pub trials: usize,
+    /// Seed of the subject draws and of every trial's noise.
+    pub seed: u64,
+    /// Time-out per trial (s).
+    pub timeout_s: f64,
+    /// Start configuration (rad).
+    pub q0: [f64; 7],
+    /// Target.
+    pub target: TargetSpec,
+    /// Success thresholds.
+    pub success: Success,
+    /// The paper's reported figures for this experiment, printed beside ours.
+    #[serde(default)]
+    pub paper: Vec<String>,
+    /// Operator population (defaults: `docs/operator-model.md`).
+    #[serde(default)]
+    pub operator: Population,
+    /// Guidance parameter overrides.
+    #[serde(default)]
+    pub guidance: GuidanceParams,
+    /// IK settings overrides.
+    #[serde(default)]
+    pub ik: IkSettings,
+}
+
+/// A rejected experiment file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("experiment {source_name}: {message}")]
+pub struct ExperimentError {
+    /// File or built-in name.
+    pub source_name: String,
+    /// What is wrong, naming the field.
+    pub message: String,
+}
+
+/// The built-in experiments: `exp1` (invisible target, I-VF vs S-VF) and `exp2` (puzzle
+/// placement, I-VF vs VF vs Adm), from `experiments/`.
+pub const BUILTIN: [(&str, &str); 2] = [
+    ("exp1", include_str!("../../../experiments/exp1.toml")),
+    ("exp2", include_str!("../../../experiments/exp2.toml")),
+];
+
+impl Experiment {
+    /// Parse and validate experiment text; `source_name` names it in errors.
+    pub fn from_toml_str(
+        text: &str,
+        source_name: &str,
+        robot: &Robot7,
+    ) -> Result<Self, ExperimentError> {
+        let err = |message: String| ExperimentError {
+            source_name: source_name.into(),
+            message,
+        };
+        let e: Experiment = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        e.validate(robot).map_err(err)?;
+        Ok(e)
+    }
+
+    /// A built-in experiment by name, or a file.
+    pub fn load(name_or_path: &str, robot: &Robot7) -> Result<Self, ExperimentError> {
+        if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::from_toml_str(text, name_or_path, robot);
+        }
+        let text =
+            std::fs::read_to_string(Path::new(name_or_path)).map_err(|e| ExperimentError {
+                source_name: name_or_path.into(),
+                message: format!(
+                    "not a built-in experiment (exp1, exp2, paper) and not a readable file: {e}"
+                ),
+            })?;
+        Self::from_toml_str(&text, name_or_path, robot)
+    }
+
+    fn validate(&self, robot: &Robot7) -> Result<(), String> {
+        let pos = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{field} = {v}: expected a finite number > 0"))
+            }
+        };
+        if self.schemes.is_empty() {
+            return Err("schemes = []: expected at least one of ivf, svf, vf, adm".into());
+        }
+        if self.subjects == 0 || self.trials == 0 {
+            return Err(format!(
+                "subjects = {}, trials = {}: expected at least 1 each",
+                self.subjects, self.trials
+            ));
+        }
+        pos("timeout_s", self.timeout_s)?;
+        let q = Q7::from(self.q0);
+        robot.check_limits(&q).map_err(|e| format!("q0: {e}"))?;
+        let t = &self.target;
+        let d = Vector3::from(t.direction);
+        if !(d.iter().all(|x| x.is_finite()) && d.norm() > 1e-9) {
+            return Err(format!(
+                "target.direction = {:?}: expected a non-zero finite vector",
+                t.direction
+            ));
+        }
+        pos("target.distance_m", t.distance_m)?;
+        if !(t.rotation_deg.is_finite() && t.rotation_deg > 0.0 && t.rotation_deg < 180.0) {
+            return Err(format!(
+                "target.rotation_deg = {}: expected an angle in (0, 180)",
+                t.rotation_deg
+            ));
+        }
+        if !(t.beta0_deg.is_finite() && (0.0..=180.0).contains(&t.beta0_deg)) {
+            return Err(format!(
+                "target.beta0_deg = {}: expected an angle in [0, 180]",
+                t.beta0_deg
+            ));
+        }
+        let h = Vector3::from(t.axis_hint);
+        if !(h.iter().all(|x| x.is_finite()) && d.normalize().cross(&h).norm() > 1e-6) {
+            return Err(format!("target.axis_hint = {:?}: expected a finite vector not parallel to target.direction", t.axis_hint));
+        }
+        pos("success.position_mm", self.success.position_mm)?;
+        pos("success.orientation_deg", self.success.orientation_deg)?;
+        self.operator.validate()?;
+        self.guidance
+            .validate()
+            .map_err(|e| format!("guidance: {e}"))?;
+        self.ik.validate().map_err(|e| format!("ik: {e}"))?;
+        Ok(())
+    }
+
+    /// Start configuration.
+    pub fn q0(&self) -> Q7 {
+        Q7::from(self.q0)
+    }
+
+    /// The target pose from the TCP pose at `q0`.
+    pub fn target_pose(&self, robot: &Robot7) -> Target {
+        let mut kin = KinematicsData::new(robot);
+        robot.forward_kinematics(&self.q0(), &mut kin);
+        let t = &self.target;
+        let eta = Vector3::from(t.direction).normalize();
+        let hint = Vector3::from(t.axis_hint);
+        let side = (hint - eta * eta.dot(&hint)).normalize();
+        let b = t.beta0_deg.to_radians();
+        let axis = eta * b.cos() + side * b.sin();
+        Target {
+            position: kin.tcp.translation + eta * t.distance_m,
+            rotation: so3::exp(&(axis * t.rotation_deg.to_radians())) * kin.tcp.rotation,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ivf_guidance::beta::beta;
+    use ivf_kinematics::kuka_lbr_med7_r800;
+
+    #[test]
+    fn builtins_parse_and_exp2_starts_at_54_deg() {
+        let robot = kuka_lbr_med7_r800();
+        for (name, _) in BUILTIN {
+            Experiment::load(name, &robot).unwrap();
+        }
+        let e = Experiment::load("exp2", &robot).unwrap();
+        let mut kin = KinematicsData::new(&robot);
+        robot.forward_kinematics(&e.q0(), &mut kin);
+        let b = beta(&kin.tcp, &e.target_pose(&robot))
+            .unwrap()
+            .beta
+            .to_degrees();
+        assert!((b - 54.0).abs() < 1e-9, "{b}");
+    }
+
+    #[test]
+    fn bad_files_name_the_field() {
+        let robot = kuka_lbr_med7_r800();
+        let base = BUILTIN[1].1;
+        let cases = [
+            ("subjects = 10", "subjects = 0", "subjects"),
+            ("beta0_deg = 54.0", "beta0_deg = 200.0", "target.beta0_deg"),
+            (
+                "distance_m = 0.55",
+                "distance_m = -1.0",
+                "target.distance_m",
+            ),
+            ("timeout_s = 60.0", "timeout_s = 60.0\nbogus = 1", "bogus"),
+            (
+                "schemes = [\"ivf\", \"vf\", \"adm\"]",
+                "schemes = [\"ivf\", \"magic\"]",
+                "magic",
+            ),
+            ("q0 = [-0.5,", "q0 = [-3.5,", "q0"),
+        ];
+        for (from, to, needle) in cases {
+            assert!(base.contains(from), "{from}");
+            let e =
+                Experiment::from_toml_str(&base.replacen(from, to, 1), "t", &robot).unwrap_err();
+            assert!(e.to_string().contains(needle), "{needle}: {e}");
+        }
+    }
+}

@@ -1,0 +1,276 @@
+//! One closed-loop trial: a kinematic robot at period `T` (`q += qdot T`, joint limits enforced
+//! and clipping counted), the guidance layer of a scheme, an IK back-end and an operator.
+//! Everything is allocated at set-up; the step loop does not allocate.
+
+use crate::operator::{Operator, Phase, Subject};
+use crate::scheme::Scheme;
+use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState, Target};
+use ivf_ik::{Backend, BackendError, BackendKind, IkBackend, IkSettings, StepInput};
+use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
+use nalgebra::{Vector3, Vector6};
+use rand::Rng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Everything a trial needs besides the subject.
+#[derive(Clone, Debug)]
+pub struct TrialSetup {
+    /// Scheme.
+    pub scheme: Scheme,
+    /// IK back-end.
+    pub backend: BackendKind,
+    /// IK settings.
+    pub ik: IkSettings,
+    /// Guidance parameters.
+    pub guidance: GuidanceParams,
+    /// Start configuration.
+    pub q0: Q7,
+    /// Target pose.
+    pub target: Target,
+    /// Time-out (s).
+    pub timeout_s: f64,
+    /// Success thresholds: position (m), orientation (rad).
+    pub success: (f64, f64),
+    /// Record the per-step state.
+    pub record: bool,
+}
+
+/// Per-trial metrics (one CSV row; columns documented in `docs/experiments.md`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrialMetrics {
+    /// Scheme name.
+    pub scheme: String,
+    /// Back-end name.
+    pub backend: String,
+    /// Subject index.
+    pub subject: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// Final errors within the thresholds, and no time-out.
+    pub success: bool,
+    /// The operator never judged the target reached.
+    pub timed_out: bool,
+    /// Time to the operator's stop (s).
+    pub time_s: f64,
+    /// Final position error (mm).
+    pub position_error_mm: f64,
+    /// Final orientation error (deg).
+    pub orientation_error_deg: f64,
+    /// TCP path length (m).
+    pub path_length_m: f64,
+    /// Work done by the operator's wrench on the robot (J).
+    pub energy_j: f64,
+    /// Mean beta over the last 10 % of the path (deg).
+    pub beta_last10_mean_deg: f64,
+    /// Standard deviation of beta over the last 10 % of the path (deg).
+    pub beta_last10_sd_deg: f64,
+    /// beta at the start (deg).
+    pub beta_initial_deg: f64,
+    /// Largest distance outside the cone (mm; 0 when never outside; NaN for Adm).
+    pub max_cone_violation_mm: f64,
+    /// Control steps in which a joint limit clipped the update.
+    pub joint_clipping_steps: u64,
+    /// Control steps whose solver did not return a solution.
+    pub solver_failures: u64,
+    /// Mean compute time of a control step (us): FK, guidance, IK.
+    pub step_time_mean_us: f64,
+    /// Largest compute time of a control step (us).
+    pub step_time_max_us: f64,
+}
+
+/// One recorded step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TrajectoryRow {
+    /// Time (s).
+    pub t: f64,
+    /// Joint positions.
+    pub q: [f64; 7],
+    /// TCP position (m).
+    pub p: [f64; 3],
+    /// TCP orientation as a rotation vector (rad).
+    pub r: [f64; 3],
+    /// Force (N).
+    pub f: [f64; 3],
+    /// Torque (N m).
+    pub tau: [f64; 3],
+    /// Commanded linear velocity (m/s).
+    pub v: [f64; 3],
+    /// Commanded angular velocity (rad/s).
+    pub omega: [f64; 3],
+    /// beta (deg; NaN where undefined).
+    pub beta_deg: f64,
+    /// Cone radius at the TCP (m).
+    pub cone_radius: f64,
+    /// Distance to the cone axis (m).
+    pub dist_axis: f64,
+}
+
+/// A finished trial.
+#[derive(Clone, Debug)]
+pub struct TrialResult {
+    /// Metrics.
+    pub metrics: TrialMetrics,
+    /// Per-step state, when recorded.
+    pub trajectory: Vec<TrajectoryRow>,
+}
+
+/// Run a trial. `rng` drives the operator's noise.
+pub fn run_trial<R: Rng>(
+    robot: &Robot7,
+    setup: &TrialSetup,
+    subject: Subject,
+    ids: (usize, usize),
+    rng: &mut R,
+) -> Result<TrialResult, BackendError> {
+    let dt = setup.ik.period;
+    let mut backend = Backend::new(setup.backend, robot, setup.ik.clone())?;
+    let mut kin = KinematicsData::new(robot);
+    robot.forward_kinematics(&setup.q0, &mut kin);
+    let guidance = Guidance::new(setup.guidance.clone(), &kin.tcp.translation, setup.target)
+        .expect("target away from the start: checked by the experiment");
+    let mut gs = GuidanceState::default();
+    let mut op = Operator::new(subject, setup.scheme, dt, rng);
+    let max_steps = (setup.timeout_s / dt).ceil() as usize;
+    // Preallocated records: (path length so far, beta) per step, and the trajectory.
+    let mut betas: Vec<(f64, f64)> = Vec::with_capacity(max_steps + 1);
+    let mut trajectory = Vec::with_capacity(if setup.record { max_steps + 1 } else { 0 });
+    let mut q = setup.q0;
+    let beta_initial =
+        beta::beta(&kin.tcp, &setup.target).map_or(f64::NAN, |b| b.beta.to_degrees());
+    let (mut path, mut energy, mut cone_viol) = (0.0, 0.0, 0.0f64);
+    let (mut clipping, mut failures) = (0u64, 0u64);
+    let (mut t_sum, mut t_max) = (0.0f64, 0.0f64);
+    let mut speed = 0.0;
+    let mut steps = 0usize;
+    let mut timed_out = true;
+    while steps < max_steps {
+        let t = steps as f64 * dt;
+        let t0 = Instant::now();
+        robot.fk_jacobian(&q, &mut kin);
+        let (f, tau) = op.step(
+            t,
+            dt,
+            &kin.tcp,
+            speed,
+            &setup.target.position,
+            &setup.target.rotation,
+            rng,
+        );
+        if op.phase == Phase::Done {
+            timed_out = false;
+            break;
+        }
+        let mut out = guidance.evaluate(&mut gs, &kin.tcp, &f, &tau);
+        setup
+            .scheme
+            .apply(&mut out, &setup.guidance, op.svf_mode(), &f, &tau);
+        let step = backend.step(&StepInput {
+            q: &q,
+            kin: &kin,
+            guidance: &out,
+            target: &setup.target,
+            force: &f,
+            torque: &tau,
+            beta_enabled: setup.scheme.beta_enabled(),
+        });
+        let elapsed = t0.elapsed().as_secs_f64() * 1e6;
+        t_sum += elapsed;
+        t_max = t_max.max(elapsed);
+        if !step.diagnostics.status.is_solved() {
+            failures += 1;
+        }
+        // Kinematic robot: integrate, enforce the joint limits.
+        let mut qn = q + step.qdot * dt;
+        let mut clipped = false;
+        for i in 0..7 {
+            let c = qn[i].clamp(robot.lower()[i], robot.upper()[i]);
+            clipped |= c != qn[i];
+            qn[i] = c;
+        }
+        clipping += clipped as u64;
+        let twist: Vector6<f64> = kin.jacobian * ((qn - q) / dt);
+        let v: Vector3<f64> = twist.fixed_rows::<3>(0).into_owned();
+        let w: Vector3<f64> = twist.fixed_rows::<3>(3).into_owned();
+        speed = v.norm();
+        path += speed * dt;
+        energy += (f.dot(&v) + tau.dot(&w)) * dt;
+        let b = step
+            .diagnostics
+            .beta_before
+            .map_or(f64::NAN, f64::to_degrees);
+        betas.push((path, b));
+        if setup.scheme.has_cone() {
+            cone_viol = cone_viol.max(out.frame.dist_axis - out.frame.radius);
+        }
+        if setup.record {
+            trajectory.push(TrajectoryRow {
+                t,
+                q: q.into(),
+                p: kin.tcp.translation.into(),
+                r: so3::log(&kin.tcp.rotation).into(),
+                f: f.into(),
+                tau: tau.into(),
+                v: out.v.into(),
+                omega: out.omega.into(),
+                beta_deg: b,
+                cone_radius: out.frame.radius,
+                dist_axis: out.frame.dist_axis,
+            });
+        }
+        q = qn;
+        steps += 1;
+    }
+    robot.forward_kinematics(&q, &mut kin);
+    let pos_err = (setup.target.position - kin.tcp.translation).norm();
+    let ori_err = so3::angle_between(&kin.tcp.rotation, &setup.target.rotation);
+    let last: Vec<f64> = betas
+        .iter()
+        .filter(|(s, b)| *s >= 0.9 * path && b.is_finite())
+        .map(|(_, b)| *b)
+        .collect();
+    let (mean, sd) = mean_sd(&last);
+    let metrics = TrialMetrics {
+        scheme: setup.scheme.name().into(),
+        backend: setup.backend.name().into(),
+        subject: ids.0,
+        trial: ids.1,
+        success: !timed_out && pos_err <= setup.success.0 && ori_err <= setup.success.1,
+        timed_out,
+        time_s: steps as f64 * dt,
+        position_error_mm: pos_err * 1e3,
+        orientation_error_deg: ori_err.to_degrees(),
+        path_length_m: path,
+        energy_j: energy,
+        beta_last10_mean_deg: mean,
+        beta_last10_sd_deg: sd,
+        beta_initial_deg: beta_initial,
+        max_cone_violation_mm: if setup.scheme.has_cone() {
+            cone_viol.max(0.0) * 1e3
+        } else {
+            f64::NAN
+        },
+        joint_clipping_steps: clipping,
+        solver_failures: failures,
+        step_time_mean_us: if steps > 0 { t_sum / steps as f64 } else { 0.0 },
+        step_time_max_us: t_max,
+    };
+    Ok(TrialResult {
+        metrics,
+        trajectory,
+    })
+}
+
+/// Mean and sample standard deviation (NaN for an empty slice).
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
