@@ -113,7 +113,7 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         ("beta last 10% mean (deg)", |m| m.beta_last10_mean_deg),
         ("beta last 10% sd (deg)", |m| m.beta_last10_sd_deg),
         ("max cone violation (mm)", |m| m.max_cone_violation_mm),
-        ("step compute mean (us)", |m| m.step_time_mean_us),
+        ("step compute mean (us)", |m| m.timing.step_time_mean_us),
     ];
     let mut s = format!(
         "\n== {} ({}): {} subjects x {} trials, simulated operators\n",
@@ -226,6 +226,29 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
         let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
         let csv_path = args.out.join(format!("{}.csv", e.name));
         write_csv(&csv_path, &rows)?;
+        #[derive(serde::Serialize)]
+        struct TimingRow<'a> {
+            scheme: &'a str,
+            backend: &'a str,
+            subject: usize,
+            trial: usize,
+            step_time_mean_us: f64,
+            step_time_max_us: f64,
+            steps: usize,
+        }
+        let timing_path = args.out.join(format!("{}_timing.csv", e.name));
+        write_csv(
+            &timing_path,
+            rows.iter().map(|m| TimingRow {
+                scheme: &m.scheme,
+                backend: &m.backend,
+                subject: m.subject,
+                trial: m.trial,
+                step_time_mean_us: m.timing.step_time_mean_us,
+                step_time_max_us: m.timing.step_time_max_us,
+                steps: m.timing.steps,
+            }),
+        )?;
         if args.trajectories {
             let dir = args.out.join(format!("{}_trajectories", e.name));
             std::fs::create_dir_all(&dir)
@@ -242,7 +265,11 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             }
         }
         report += &summary(e, &rows);
-        report += &format!("rows: {}\n", csv_path.display());
+        report += &format!(
+            "rows: {} (compute times: {})\n",
+            csv_path.display(),
+            timing_path.display()
+        );
     }
     bar.finish_and_clear();
     Ok(report)

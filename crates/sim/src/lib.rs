@@ -16,4 +16,4 @@ pub use experiment::{Experiment, ExperimentError};
 pub use operator::{Population, Subject};
 pub use runner::run_experiment;
 pub use scheme::Scheme;
-pub use trial::{run_trial, TrialMetrics, TrialResult, TrialSetup};
+pub use trial::{run_trial, StepTiming, TrialMetrics, TrialResult, TrialSetup};

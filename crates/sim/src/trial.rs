@@ -72,10 +72,20 @@ pub struct TrialMetrics {
     pub joint_clipping_steps: u64,
     /// Control steps whose solver did not return a solution.
     pub solver_failures: u64,
-    /// Mean compute time of a control step (us): FK, guidance, IK.
+    /// Compute time (wall clock, so not reproducible: kept out of the CSV of metrics).
+    #[serde(skip)]
+    pub timing: StepTiming,
+}
+
+/// Compute time of the control steps of a trial (FK, guidance, IK), in microseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StepTiming {
+    /// Mean.
     pub step_time_mean_us: f64,
-    /// Largest compute time of a control step (us).
+    /// Largest.
     pub step_time_max_us: f64,
+    /// Control steps.
+    pub steps: usize,
 }
 
 /// One recorded step.
@@ -223,12 +233,14 @@ pub fn run_trial<R: Rng>(
     robot.forward_kinematics(&q, &mut kin);
     let pos_err = (setup.target.position - kin.tcp.translation).norm();
     let ori_err = so3::angle_between(&kin.tcp.rotation, &setup.target.rotation);
-    let last: Vec<f64> = betas
-        .iter()
-        .filter(|(s, b)| *s >= 0.9 * path && b.is_finite())
-        .map(|(_, b)| *b)
-        .collect();
-    let (mean, sd) = mean_sd(&last);
+    // Two passes over the record instead of collecting: no allocation after set-up.
+    let last = || {
+        betas
+            .iter()
+            .filter(|(s, b)| *s >= 0.9 * path && b.is_finite())
+            .map(|(_, b)| *b)
+    };
+    let (mean, sd) = mean_sd(last);
     let metrics = TrialMetrics {
         scheme: setup.scheme.name().into(),
         backend: setup.backend.name().into(),
@@ -251,8 +263,11 @@ pub fn run_trial<R: Rng>(
         },
         joint_clipping_steps: clipping,
         solver_failures: failures,
-        step_time_mean_us: if steps > 0 { t_sum / steps as f64 } else { 0.0 },
-        step_time_max_us: t_max,
+        timing: StepTiming {
+            step_time_mean_us: if steps > 0 { t_sum / steps as f64 } else { 0.0 },
+            step_time_max_us: t_max,
+            steps,
+        },
     };
     Ok(TrialResult {
         metrics,
@@ -260,15 +275,16 @@ pub fn run_trial<R: Rng>(
     })
 }
 
-/// Mean and sample standard deviation (NaN for an empty slice).
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
+/// Mean and sample standard deviation of the values an iterator yields (NaN when none), in
+/// two passes and without collecting them.
+pub fn mean_sd<I: Iterator<Item = f64>>(values: impl Fn() -> I) -> (f64, f64) {
+    let (n, sum) = values().fold((0usize, 0.0), |(n, s), x| (n + 1, s + x));
+    if n == 0 {
         return (f64::NAN, f64::NAN);
     }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+    let m = sum / n as f64;
+    let var = if n > 1 {
+        values().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64
     } else {
         0.0
     };

@@ -1,0 +1,189 @@
+//! Closed-loop properties: the cone holds under the QP back-ends, no contact no motion, the same
+//! seed gives the same rows whatever the thread count, and every scheme reaches the target when
+//! the operator is noise-free.
+
+use ivf_guidance::{Guidance, GuidanceParams, GuidanceState};
+use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, StepInput};
+use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
+use ivf_sim::operator::Subject;
+use ivf_sim::trial::{run_trial, TrialSetup};
+use ivf_sim::{run_experiment, Experiment, Scheme};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+
+/// Stated tolerance: a simulated trial leaves the fixture-created cone by at most this (mm).
+/// What remains is the discretisation of one control step at the boundary.
+const CONE_TOLERANCE_MM: f64 = 0.5;
+
+fn setup(e: &Experiment, scheme: Scheme, backend: BackendKind) -> TrialSetup {
+    let robot = kuka_lbr_med7_r800();
+    TrialSetup {
+        scheme,
+        backend,
+        ik: e.ik.clone(),
+        guidance: e.guidance.clone(),
+        q0: e.q0(),
+        target: e.target_pose(&robot),
+        timeout_s: e.timeout_s,
+        success: (
+            e.success.position_mm * 1e-3,
+            e.success.orientation_deg.to_radians(),
+        ),
+        record: false,
+    }
+}
+
+#[test]
+fn the_cone_holds_under_every_qp_backend() {
+    let robot = kuka_lbr_med7_r800();
+    let mut e = Experiment::load("exp2", &robot).unwrap();
+    e.subjects = 2;
+    e.trials = 1;
+    for backend in [
+        BackendKind::QpDense,
+        BackendKind::QpClarabel,
+        BackendKind::QpOsqp,
+    ] {
+        for scheme in [Scheme::Ivf, Scheme::Vf] {
+            for (s, subject) in ivf_sim::runner::subjects(&e).into_iter().enumerate() {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s as u64);
+                let r = run_trial(
+                    &robot,
+                    &setup(&e, scheme, backend),
+                    subject,
+                    (s, 0),
+                    &mut rng,
+                )
+                .unwrap();
+                let m = &r.metrics;
+                assert!(
+                    m.max_cone_violation_mm <= CONE_TOLERANCE_MM,
+                    "{} {} subject {s}: left the cone by {} mm",
+                    backend.name(),
+                    scheme.name(),
+                    m.max_cone_violation_mm
+                );
+                // ADMM at eps 1e-9 occasionally stops short (max iterations or inaccurate); the
+                // step then commands zero velocity. Our dense solver and Clarabel never fail here.
+                let allowed = if backend == BackendKind::QpOsqp {
+                    m.timing.steps as u64 / 1000
+                } else {
+                    0
+                };
+                assert!(
+                    m.solver_failures <= allowed,
+                    "{} {}: {} solver failures in {} steps",
+                    backend.name(),
+                    scheme.name(),
+                    m.solver_failures,
+                    m.timing.steps
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn no_contact_no_motion_in_closed_loop() {
+    let robot = kuka_lbr_med7_r800();
+    let e = Experiment::load("exp2", &robot).unwrap();
+    let target = e.target_pose(&robot);
+    let mut kin = KinematicsData::new(&robot);
+    for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm] {
+        for backend in [BackendKind::Classical, BackendKind::QpDense] {
+            let mut b = Backend::new(backend, &robot, IkSettings::default()).unwrap();
+            let mut q = e.q0();
+            robot.forward_kinematics(&q, &mut kin);
+            let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, target).unwrap();
+            let mut gs = GuidanceState::default();
+            let zero = Vector3::zeros();
+            for _ in 0..2000 {
+                robot.fk_jacobian(&q, &mut kin);
+                let mut out = g.evaluate(&mut gs, &kin.tcp, &zero, &zero);
+                scheme.apply(
+                    &mut out,
+                    &g.params,
+                    ivf_sim::scheme::SvfMode::Translate,
+                    &zero,
+                    &zero,
+                );
+                let o = b.step(&StepInput {
+                    q: &q,
+                    kin: &kin,
+                    guidance: &out,
+                    target: &target,
+                    force: &zero,
+                    torque: &zero,
+                    beta_enabled: scheme.beta_enabled(),
+                });
+                q += o.qdot * 1e-3;
+            }
+            assert!(
+                (q - e.q0()).amax() < 1e-12,
+                "{} {}: moved by {}",
+                scheme.name(),
+                backend.name(),
+                (q - e.q0()).amax()
+            );
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_rows_whatever_the_thread_count() {
+    let robot = kuka_lbr_med7_r800();
+    let mut e = Experiment::load("exp1", &robot).unwrap();
+    e.subjects = 3;
+    e.trials = 2;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run_experiment(&e, &robot, BackendKind::QpDense, false, &|| {}).unwrap())
+            .into_iter()
+            .map(|r| r.metrics)
+            .collect::<Vec<_>>()
+    };
+    // Compute times are wall clock: the only columns allowed to differ (they are not in the CSV).
+    let untimed = |v: Vec<ivf_sim::TrialMetrics>| {
+        v.into_iter()
+            .map(|m| ivf_sim::TrialMetrics {
+                timing: Default::default(),
+                ..m
+            })
+            .collect::<Vec<_>>()
+    };
+    let (one, two) = (untimed(run(1)), untimed(run(2)));
+    assert_eq!(one.len(), 12);
+    assert_eq!(one, two);
+    // And the subjects differ from each other (the seed is used).
+    assert_ne!(one[0].time_s, one[2].time_s);
+}
+
+#[test]
+fn every_scheme_reaches_the_target_without_noise() {
+    let robot = kuka_lbr_med7_r800();
+    let e = Experiment::load("exp2", &robot).unwrap();
+    let quiet = e.operator.noise_free();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let mut subject = Subject::draw(&quiet, &mut rng);
+    // The population's mean subject.
+    subject.reaction_delay = quiet.reaction_delay.mean;
+    subject.muscle_lag = quiet.muscle_lag.mean;
+    subject.max_force = quiet.max_force.mean;
+    subject.push_gain = quiet.push_gain.mean;
+    subject.twist_gain = quiet.twist_gain.mean;
+    for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm] {
+        let r = run_trial(
+            &robot,
+            &setup(&e, scheme, BackendKind::QpDense),
+            subject,
+            (0, 0),
+            &mut rng,
+        )
+        .unwrap();
+        let m = &r.metrics;
+        assert!(m.success, "{}: {m:?}", scheme.name());
+    }
+}
