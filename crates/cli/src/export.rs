@@ -27,6 +27,10 @@ pub struct ExportArgs {
     /// Output folder.
     #[arg(long, default_value = "problems/ivf_reference")]
     pub out: PathBuf,
+    /// Also export this many states sampled along closed-loop runs (exp1 and exp2, every
+    /// scheme's first subject, qp-dense), evenly spaced in time.
+    #[arg(long, default_value_t = 0)]
+    pub closed_loop: usize,
 }
 
 /// Back-end options of problem `k`: every combination appears in turn.
@@ -192,10 +196,74 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
         let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
         write(&args.out, &name, &doc, &qp)?;
     }
+    let closed = closed_loop_states(args.closed_loop, args.seed)?;
+    for (k, state) in closed.iter().enumerate() {
+        let settings = options(k);
+        let (qp, beta_deg, term) = problem_of(state, &settings)?;
+        let name = format!("ivf_cl_{:05}", k);
+        let doc = problem_document(&name, state, "closed_loop", &settings, &qp, beta_deg, term);
+        write(&args.out, &name, &doc, &qp)?;
+    }
     Ok(format!(
-        "wrote {} problems to {} (JSON) and {}/npz (qpsolvers .npz)",
+        "wrote {} random and {} closed-loop problems to {} (JSON) and {}/npz (qpsolvers .npz)",
         args.count,
+        closed.len(),
         args.out.display(),
         args.out.display()
     ))
+}
+
+/// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,
+/// qp-dense), evenly spaced in time.
+fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> {
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let robot = kuka_lbr_med7_r800();
+    let mut runs = Vec::new();
+    for name in ["exp1", "exp2"] {
+        let e = ivf_sim::Experiment::load(name, &robot)?;
+        let subject = ivf_sim::runner::subjects(&e)[0];
+        let target = e.target_pose(&robot);
+        let mut kin = KinematicsData::new(&robot);
+        robot.forward_kinematics(&e.q0(), &mut kin);
+        for &scheme in &e.schemes {
+            let setup = ivf_sim::TrialSetup {
+                scheme,
+                backend: BackendKind::QpDense,
+                ik: e.ik.clone(),
+                guidance: e.guidance.clone(),
+                q0: e.q0(),
+                target,
+                timeout_s: e.timeout_s,
+                success: (
+                    e.success.position_mm * 1e-3,
+                    e.success.orientation_deg.to_radians(),
+                ),
+                record: true,
+            };
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
+            runs.push((r.trajectory, kin.tcp.translation, target));
+        }
+    }
+    let per = n.div_ceil(runs.len());
+    let mut out = Vec::with_capacity(n);
+    for (traj, start, target) in &runs {
+        for i in 0..per {
+            if out.len() == n || traj.is_empty() {
+                break;
+            }
+            let row = &traj[i * (traj.len() - 1) / per];
+            out.push(IvfState {
+                kind: StateKind::General,
+                q: ivf_kinematics::Q7::from(row.q),
+                start: *start,
+                target: *target,
+                force: nalgebra::Vector3::from(row.f),
+                torque: nalgebra::Vector3::from(row.tau),
+            });
+        }
+    }
+    Ok(out)
 }
