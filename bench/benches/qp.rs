@@ -60,6 +60,16 @@ fn qp(c: &mut Criterion) {
                     ..Default::default()
                 }),
             );
+            #[cfg(feature = "faer")]
+            bench_solver(
+                c,
+                &id("clarabel-faer update"),
+                &probs,
+                &mut ClarabelSolver::new(ClarabelSettings {
+                    direct_solve_method: "faer",
+                    ..Default::default()
+                }),
+            );
             bench_solver(
                 c,
                 &id("osqp 1e-9"),
