@@ -5,7 +5,7 @@ use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{median_ns, record};
 use ivf_ik::BackendKind;
 use ivf_kinematics::kuka_lbr_med7_r800;
-use ivf_sim::trial::{run_trial, TrialSetup};
+use ivf_sim::trial::run_trial;
 use ivf_sim::{Experiment, Scheme};
 use rand::SeedableRng;
 use std::hint::black_box;
@@ -31,20 +31,7 @@ fn sim(c: &mut Criterion) {
             BackendKind::QpClarabel,
             BackendKind::QpOsqp,
         ] {
-            let setup = TrialSetup {
-                scheme,
-                backend,
-                ik: e.ik.clone(),
-                guidance: e.guidance.clone(),
-                q0: e.q0(),
-                target: e.target_pose(&robot),
-                timeout_s: e.timeout_s,
-                success: (
-                    e.success.position_mm * 1e-3,
-                    e.success.orientation_deg.to_radians(),
-                ),
-                record: false,
-            };
+            let setup = e.trial_setup(&robot, scheme, backend, false);
             let name = format!("{} / {}", scheme.name(), backend.name());
             let trial = || {
                 run_trial(

@@ -228,20 +228,7 @@ fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> 
         let mut kin = KinematicsData::new(&robot);
         robot.forward_kinematics(&e.q0(), &mut kin);
         for &scheme in &e.schemes {
-            let setup = ivf_sim::TrialSetup {
-                scheme,
-                backend: BackendKind::QpDense,
-                ik: e.ik.clone(),
-                guidance: e.guidance.clone(),
-                q0: e.q0(),
-                target,
-                timeout_s: e.timeout_s,
-                success: (
-                    e.success.position_mm * 1e-3,
-                    e.success.orientation_deg.to_radians(),
-                ),
-                record: true,
-            };
+            let setup = e.trial_setup(&robot, scheme, BackendKind::QpDense, true);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
             runs.push((r.trajectory, kin.tcp.translation, target));

@@ -189,6 +189,30 @@ impl Experiment {
         Q7::from(self.q0)
     }
 
+    /// The set-up of one trial of this experiment.
+    pub fn trial_setup(
+        &self,
+        robot: &Robot7,
+        scheme: Scheme,
+        backend: ivf_ik::BackendKind,
+        record: bool,
+    ) -> crate::trial::TrialSetup {
+        crate::trial::TrialSetup {
+            scheme,
+            backend,
+            ik: self.ik.clone(),
+            guidance: self.guidance.clone(),
+            q0: self.q0(),
+            target: self.target_pose(robot),
+            timeout_s: self.timeout_s,
+            success: (
+                self.success.position_mm * 1e-3,
+                self.success.orientation_deg.to_radians(),
+            ),
+            record,
+        }
+    }
+
     /// The target pose from the TCP pose at `q0`.
     pub fn target_pose(&self, robot: &Robot7) -> Target {
         let mut kin = KinematicsData::new(robot);

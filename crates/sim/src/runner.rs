@@ -3,7 +3,7 @@
 
 use crate::experiment::Experiment;
 use crate::operator::Subject;
-use crate::trial::{run_trial, TrialResult, TrialSetup};
+use crate::trial::{run_trial, TrialResult};
 use ivf_ik::{BackendError, BackendKind};
 use ivf_kinematics::Robot7;
 use rand::SeedableRng;
@@ -43,7 +43,6 @@ pub fn run_experiment(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialResult>, BackendError> {
     let people = subjects(e);
-    let target = e.target_pose(robot);
     let mut jobs = Vec::new();
     for (k, scheme) in e.schemes.iter().enumerate() {
         for s in 0..e.subjects {
@@ -54,20 +53,7 @@ pub fn run_experiment(
     }
     jobs.par_iter()
         .map(|&(k, scheme, s, t)| {
-            let setup = TrialSetup {
-                scheme,
-                backend,
-                ik: e.ik.clone(),
-                guidance: e.guidance.clone(),
-                q0: e.q0(),
-                target,
-                timeout_s: e.timeout_s,
-                success: (
-                    e.success.position_mm * 1e-3,
-                    e.success.orientation_deg.to_radians(),
-                ),
-                record,
-            };
+            let setup = e.trial_setup(robot, scheme, backend, record);
             let mut rng =
                 ChaCha8Rng::seed_from_u64(derive_seed(e.seed, 2 + k as u64, s as u64, t as u64));
             let r = run_trial(robot, &setup, people[s], (s, t), &mut rng);

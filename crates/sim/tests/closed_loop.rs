@@ -16,21 +16,7 @@ use rand::SeedableRng;
 const CONE_TOLERANCE_MM: f64 = 0.5;
 
 fn setup(e: &Experiment, scheme: Scheme, backend: BackendKind) -> TrialSetup {
-    let robot = kuka_lbr_med7_r800();
-    TrialSetup {
-        scheme,
-        backend,
-        ik: e.ik.clone(),
-        guidance: e.guidance.clone(),
-        q0: e.q0(),
-        target: e.target_pose(&robot),
-        timeout_s: e.timeout_s,
-        success: (
-            e.success.position_mm * 1e-3,
-            e.success.orientation_deg.to_radians(),
-        ),
-        record: false,
-    }
+    e.trial_setup(&kuka_lbr_med7_r800(), scheme, backend, false)
 }
 
 #[test]

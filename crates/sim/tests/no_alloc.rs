@@ -18,15 +18,9 @@ fn trial_steps_do_not_allocate() {
     for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Adm] {
         let count = |timeout_s: f64| {
             let setup = TrialSetup {
-                scheme,
-                backend: BackendKind::QpDense,
-                ik: e.ik.clone(),
-                guidance: e.guidance.clone(),
-                q0: e.q0(),
-                target: e.target_pose(&robot),
                 timeout_s,
                 success: (0.005, 0.1),
-                record: false,
+                ..e.trial_setup(&robot, scheme, BackendKind::QpDense, false)
             };
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
             let (r, n) =
