@@ -93,6 +93,18 @@ enum Step {
     Numerical,
 }
 
+impl Step {
+    /// The solve's status when this step ends it, `None` when the solve goes on.
+    fn failure(self) -> Option<QpStatus> {
+        match self {
+            Step::Added | Step::Skipped => None,
+            Step::Infeasible | Step::Rejected => Some(QpStatus::PrimalInfeasible),
+            Step::MaxIter => Some(QpStatus::MaxIterations),
+            Step::Numerical => Some(QpStatus::NumericalError),
+        }
+    }
+}
+
 impl<const N: usize, const M: usize> Default for DenseSolver<N, M> {
     fn default() -> Self {
         Self::new(DenseSettings::default())
@@ -358,19 +370,19 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
         for i in 0..M + N {
             let (_, lo, hi) = Self::row_value(p, &self.x, i);
             if lo == hi {
-                match self.add(
-                    p,
-                    Active {
-                        index: i,
-                        upper: false,
-                        equality: true,
-                    },
-                    false,
-                ) {
-                    Step::Added | Step::Skipped => {}
-                    Step::Infeasible | Step::Rejected => return QpStatus::PrimalInfeasible,
-                    Step::MaxIter => return QpStatus::MaxIterations,
-                    Step::Numerical => return QpStatus::NumericalError,
+                if let Some(status) = self
+                    .add(
+                        p,
+                        Active {
+                            index: i,
+                            upper: false,
+                            equality: true,
+                        },
+                        false,
+                    )
+                    .failure()
+                {
+                    return status;
                 }
             }
         }
@@ -437,19 +449,19 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
             if worst.1 == usize::MAX {
                 return QpStatus::Solved;
             }
-            match self.add(
-                p,
-                Active {
-                    index: worst.1,
-                    upper: worst.2,
-                    equality: false,
-                },
-                false,
-            ) {
-                Step::Added | Step::Skipped => {}
-                Step::Infeasible | Step::Rejected => return QpStatus::PrimalInfeasible,
-                Step::MaxIter => return QpStatus::MaxIterations,
-                Step::Numerical => return QpStatus::NumericalError,
+            if let Some(status) = self
+                .add(
+                    p,
+                    Active {
+                        index: worst.1,
+                        upper: worst.2,
+                        equality: false,
+                    },
+                    false,
+                )
+                .failure()
+            {
+                return status;
             }
         }
     }
