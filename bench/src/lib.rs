@@ -102,18 +102,9 @@ pub fn pipeline_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
         let s = random_state(&mut rng, &robot, &params, StateKind::General);
-        let g = Guidance::new(params.clone(), &s.start, s.target).expect("valid fixture");
-        robot.fk_jacobian(&s.q, &mut kin);
-        let go = g.evaluate(&mut GuidanceState::default(), &kin.tcp, &s.force, &s.torque);
-        let o = backend.step(&StepInput {
-            q: &s.q,
-            kin: &kin,
-            guidance: &go,
-            target: &s.target,
-            force: &s.force,
-            torque: &s.torque,
-            beta_enabled: true,
-        });
+        let o = s
+            .step(&robot, &params, &mut backend, &mut kin)
+            .expect("valid fixture");
         if o.diagnostics.status.is_solved()
             && o.diagnostics.beta_term == ivf_ik::BetaTermState::Active
         {

@@ -4,9 +4,9 @@
 use crate::input::InputError;
 use crate::inspect::mat_json;
 use clap::Args;
-use ivf_guidance::{beta, GradientMethod, Guidance, GuidanceParams, GuidanceState};
+use ivf_guidance::{beta, GradientMethod, GuidanceParams};
 use ivf_ik::scenario::{random_state, IvfState, StateKind};
-use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, MuRule, StepInput};
+use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, MuRule};
 use ivf_kinematics::{kuka_lbr_med7_r800, so3, KinematicsData};
 use ivf_qp::{
     ClarabelSettings, ClarabelSolver, DenseSolver, OsqpSettings, OsqpSolver, QpProblem, QpSolver,
@@ -129,25 +129,9 @@ pub fn problem_of(
     settings: &IkSettings,
 ) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), InputError> {
     let robot = kuka_lbr_med7_r800();
-    let guidance = Guidance::new(GuidanceParams::default(), &state.start, state.target)?;
     let mut kin = KinematicsData::new(&robot);
-    robot.fk_jacobian(&state.q, &mut kin);
-    let out = guidance.evaluate(
-        &mut GuidanceState::default(),
-        &kin.tcp,
-        &state.force,
-        &state.torque,
-    );
     let mut b = Backend::new(BackendKind::QpDense, &robot, settings.clone())?;
-    let o = b.step(&StepInput {
-        q: &state.q,
-        kin: &kin,
-        guidance: &out,
-        target: &state.target,
-        force: &state.force,
-        torque: &state.torque,
-        beta_enabled: true,
-    });
+    let o = state.step(&robot, &GuidanceParams::default(), &mut b, &mut kin)?;
     let beta_deg = beta::beta(&kin.tcp, &state.target)
         .ok()
         .map(|b| b.beta.to_degrees());

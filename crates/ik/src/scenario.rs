@@ -2,7 +2,8 @@
 //! wrench, drawn by seed over the workspace and in the hard places (cone boundary, target,
 //! singular configurations).
 
-use ivf_guidance::{GuidanceParams, Target};
+use crate::{Backend, IkBackend, StepInput, StepOutput};
+use ivf_guidance::{Guidance, GuidanceError, GuidanceParams, GuidanceState, Target};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
 use rand::Rng;
@@ -56,6 +57,36 @@ pub struct IvfState {
     pub force: Vector3<f64>,
     /// Operator torque (N m).
     pub torque: Vector3<f64>,
+}
+
+impl IvfState {
+    /// One control step of `backend` at this state, with the fixture created at `start` and a
+    /// fresh guidance state. `kin` is overwritten with FK and Jacobian at `q`.
+    pub fn step(
+        &self,
+        robot: &Robot7,
+        params: &GuidanceParams,
+        backend: &mut Backend,
+        kin: &mut KinematicsData<7>,
+    ) -> Result<StepOutput, GuidanceError> {
+        let guidance = Guidance::new(params.clone(), &self.start, self.target)?;
+        robot.fk_jacobian(&self.q, kin);
+        let out = guidance.evaluate(
+            &mut GuidanceState::default(),
+            &kin.tcp,
+            &self.force,
+            &self.torque,
+        );
+        Ok(backend.step(&StepInput {
+            q: &self.q,
+            kin,
+            guidance: &out,
+            target: &self.target,
+            force: &self.force,
+            torque: &self.torque,
+            beta_enabled: true,
+        }))
+    }
 }
 
 fn unit<R: Rng>(rng: &mut R) -> Vector3<f64> {

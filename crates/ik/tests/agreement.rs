@@ -2,9 +2,9 @@
 //! gradient and Hessian options; with and without joint limits) every QP back-end returns the
 //! same `qdot`, and our dense solver's KKT residuals are below 1e-9.
 
-use ivf_guidance::{Guidance, GuidanceParams, GuidanceState};
+use ivf_guidance::GuidanceParams;
 use ivf_ik::scenario::{random_state, StateKind};
-use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, StepInput};
+use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
 use ivf_qp::{DenseSolver, QpSolver, QpStatus};
 use rand::SeedableRng;
@@ -31,18 +31,6 @@ fn qp_backends_agree_on_random_ivf_problems() {
             k: 0.2 * (1 + k % 7) as f64,
             ..Default::default()
         };
-        let guidance = Guidance::new(params.clone(), &s.start, s.target).unwrap();
-        robot.fk_jacobian(&s.q, &mut kin);
-        let out = guidance.evaluate(&mut GuidanceState::default(), &kin.tcp, &s.force, &s.torque);
-        let input = StepInput {
-            q: &s.q,
-            kin: &kin,
-            guidance: &out,
-            target: &s.target,
-            force: &s.force,
-            torque: &s.torque,
-            beta_enabled: true,
-        };
         let mut results = Vec::new();
         for kind_b in [
             BackendKind::QpDense,
@@ -50,7 +38,7 @@ fn qp_backends_agree_on_random_ivf_problems() {
             BackendKind::QpOsqp,
         ] {
             let mut b = Backend::new(kind_b, &robot, settings.clone()).unwrap();
-            let o = b.step(&input);
+            let o = s.step(&robot, &params, &mut b, &mut kin).unwrap();
             results.push((kind_b.name(), o, b.last_problem().cloned().unwrap()));
         }
         let (_, dense, prob) = &results[0];
