@@ -9,7 +9,7 @@ use ivf_bench::{
 };
 use ivf_qp::clarabel_qp::UpdateMode;
 use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, DenseSettings, DenseSolver, OsqpSettings, OsqpSolver,
+    ClarabelSettings, ClarabelSolver, GoldfarbIdnaniSettings, GoldfarbIdnani, OsqpSettings, OsqpSolver,
     QpSolver,
 };
 use std::hint::black_box;
@@ -37,13 +37,13 @@ fn qp(c: &mut Criterion) {
             ("trajectory", trajectory_problems(1000, jl)),
         ] {
             let id = |s: &str| format!("{s} / {lim} / {set}");
-            let dense = DenseSettings::default().measure_time(false);
-            bench_solver(c, &id("dense warm"), &probs, &mut DenseSolver::new(dense));
+            let dense = GoldfarbIdnaniSettings::default().measure_time(false);
+            bench_solver(c, &id("dense warm"), &probs, &mut GoldfarbIdnani::new(dense));
             bench_solver(
                 c,
                 &id("dense cold"),
                 &probs,
-                &mut DenseSolver::new(dense.warm_start(false)),
+                &mut GoldfarbIdnani::new(dense.warm_start(false)),
             );
             bench_solver(
                 c,

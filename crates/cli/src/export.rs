@@ -9,7 +9,7 @@ use ivf_ik::scenario::{random_state, IvfState, StateKind};
 use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, MuRule};
 use ivf_kinematics::{kuka_lbr_med7_r800, so3, KinematicsData};
 use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, DenseSolver, OsqpSettings, OsqpSolver, QpProblem, QpSolver,
+    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, OsqpSettings, OsqpSolver, QpProblem, QpSolver,
 };
 use rand::SeedableRng;
 use serde_json::{json, Value};
@@ -78,7 +78,7 @@ pub fn problem_document(
 ) -> Value {
     let mut doc = ivf_qp::io::to_json(qp);
     let sols = [
-        ("dense", DenseSolver::<7, 6>::default().solve(qp)),
+        ("dense", GoldfarbIdnani::<7, 6>::default().solve(qp)),
         (
             "clarabel",
             ClarabelSolver::<7, 6>::new(ClarabelSettings::default()).solve(qp),

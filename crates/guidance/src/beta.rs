@@ -34,8 +34,27 @@ impl Target {
 /// Angle (rad) within which the orientation counts as reached (`theta -> 0`) or as a half turn
 /// (`theta -> pi`, where the axis `u` has no sign): beta is undefined there. (ours)
 pub const THETA_TOL: f64 = 1e-6;
-/// `sin(beta)` below which `grad beta` (which divides by it) is undefined. (ours)
-pub const SIN_BETA_TOL: f64 = 1e-9;
+/// `sin(beta)` below which `grad beta` (which divides by it) is undefined: within 0.06 deg of
+/// 0 or 180 deg. It bounds `|grad beta|` by `1e3 |J| (1/dist + 1/theta)`; a smaller value let
+/// the gradient reach 1e9 where the rotation axis passes through the target. (ours)
+pub const SIN_BETA_TOL: f64 = 1e-3;
+
+/// `theta` below which [`jr_inv_coefficient`] uses its series (the closed form cancels).
+const SERIES_THETA: f64 = 1e-2;
+
+/// The coefficient `k(theta) = 1/theta^2 - (1 + cos theta) / (2 theta sin theta)` of the inverse
+/// right Jacobian of SO(3), `Jr^-1(phi) = I + [phi]/2 + k [phi]^2`. Both terms grow as
+/// `1/theta^2` and cancel to 1/12 as `theta -> 0`, so below [`SERIES_THETA`] it is the series
+/// `1/12 + theta^2/720 + theta^4/30240` (as Pinocchio's `Jlog3`); its first omitted term,
+/// `theta^6/1209600`, is below 1e-18 there.
+pub fn jr_inv_coefficient(theta: f64, sin_theta: f64, cos_theta: f64) -> f64 {
+    if theta < SERIES_THETA {
+        let t2 = theta * theta;
+        1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 / 30240.0)
+    } else {
+        1.0 / (theta * theta) - (1.0 + cos_theta) / (2.0 * theta * sin_theta)
+    }
+}
 
 /// Why beta or its derivatives are undefined at a pose.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -120,7 +139,9 @@ fn beta_parts(tcp: &Frame, target: &Target) -> Result<(BetaValue, f64, f64), Bet
 }
 
 /// How `grad beta(q)` is computed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum GradientMethod {
     /// Closed form through the Jacobian (this module's doc).
@@ -130,27 +151,7 @@ pub enum GradientMethod {
     Numeric,
 }
 
-impl GradientMethod {
-    /// Every method with its name.
-    pub const ALL: [(&'static str, GradientMethod); 2] = [
-        ("analytic", GradientMethod::Analytic),
-        ("numeric", GradientMethod::Numeric),
-    ];
-
-    /// Look a method up by name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, m)| *m)
-    }
-
-    /// The method's name.
-    pub fn name(&self) -> &'static str {
-        Self::ALL
-            .iter()
-            .find(|(_, m)| m == self)
-            .map(|(n, _)| *n)
-            .unwrap_or("?")
-    }
-}
+crate::option_names!(GradientMethod);
 
 /// beta with its joint-space gradient.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,9 +183,9 @@ pub fn gradient_analytic(
         });
     }
     let dcos_dp = -(b.u - b.eta * cos_b) / b.dist;
-    // Jr^{-1}(phi)^T eta = eta - (phi x eta)/2 + k phi x (phi x eta), since [phi]^T = -[phi];
-    // k = 1/theta^2 - (1 + cos)/(2 theta sin). Minus u (u^T eta), over theta, negated.
-    let k = 1.0 / (b.theta * b.theta) - (1.0 + ct) / (2.0 * b.theta * st);
+    // Jr^{-1}(phi)^T eta = eta - (phi x eta)/2 + k phi x (phi x eta), since [phi]^T = -[phi].
+    // Minus u (u^T eta), over theta, negated.
+    let k = jr_inv_coefficient(b.theta, st, ct);
     let pxe = b.phi.cross(&b.eta);
     let jt_eta = b.eta - pxe * 0.5 + b.phi.cross(&pxe) * k;
     let dcos_da = -(jt_eta - b.u * cos_b) / b.theta;
@@ -251,6 +252,17 @@ pub fn hessian(
     target: &Target,
     scratch: &mut KinematicsData<7>,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
+    let h = gradient_differences(robot, q, target, scratch)?;
+    Ok((h + h.transpose()) * 0.5)
+}
+
+/// Column `i`: central difference of the analytic gradient along `q_i` (not symmetrised).
+fn gradient_differences(
+    robot: &Robot7,
+    q: &Q7,
+    target: &Target,
+    scratch: &mut KinematicsData<7>,
+) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
     // The centre must be defined too: its neighbours can be defined where it is not.
     robot.fk_jacobian(q, scratch);
     gradient_analytic(&scratch.tcp, &scratch.jacobian, target)?;
@@ -266,7 +278,7 @@ pub fn hessian(
         let gm = gradient_analytic(&scratch.tcp, &scratch.jacobian, target)?.grad;
         hess.set_column(i, &((gp - gm) / (2.0 * h)));
     }
-    Ok((hess + hess.transpose()) * 0.5)
+    Ok(hess)
 }
 
 #[cfg(test)]
@@ -370,6 +382,43 @@ mod tests {
         }
     }
 
+    #[test]
+    fn jr_inv_coefficient_is_accurate_at_small_and_large_angles() {
+        // Reference: the series to theta^6 for small angles (error < theta^8 / 47900160), and
+        // 1/theta^2 - cot(theta/2) / (2 theta) (the same function, another formula) for large.
+        for theta in [1e-8, 1e-6, 1e-4, 1e-3, 5e-3, 9.9e-3] {
+            let t2: f64 = theta * theta;
+            let reference = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 * t2 * t2 / 1209600.0;
+            let k = jr_inv_coefficient(theta, theta.sin(), theta.cos());
+            assert!((k - reference).abs() < 1e-15, "theta {theta}: {k} vs {reference}");
+        }
+        for theta in [0.0100001, 0.1, 1.0, 2.0, 3.0] {
+            let reference = 1.0 / (theta * theta) - 1.0 / ((theta / 2.0_f64).tan() * 2.0 * theta);
+            let k = jr_inv_coefficient(theta, theta.sin(), theta.cos());
+            assert!((k - reference).abs() < 1e-11, "theta {theta}: {k} vs {reference}");
+        }
+    }
+
+    #[test]
+    fn the_gradient_is_bounded_near_alignment() {
+        // The rotation axis tilted by `tilt` from the direction to the target: beta = tilt.
+        let tcp = Frame::identity();
+        let jacobian = SMatrix::<f64, 6, 7>::from_fn(|i, j| if i == j % 6 { 1.0 } else { 0.1 });
+        for tilt in [1e-6f64, 1e-4, 5e-4] {
+            let axis = Vector3::new(tilt.cos(), tilt.sin(), 0.0);
+            let target = Target::from_rotation_vector(Vector3::new(0.2, 0.0, 0.0), axis * 0.5);
+            let res = gradient_analytic(&tcp, &jacobian, &target);
+            assert!(matches!(res, Err(BetaUndefined::Aligned { .. })), "tilt {tilt}: {res:?}");
+        }
+        // Just outside the tolerance the gradient exists and obeys the stated bound.
+        let tilt = 2e-3f64;
+        let axis = Vector3::new(tilt.cos(), tilt.sin(), 0.0);
+        let target = Target::from_rotation_vector(Vector3::new(0.2, 0.0, 0.0), axis * 0.5);
+        let g = gradient_analytic(&tcp, &jacobian, &target).unwrap();
+        let bound = jacobian.norm() * (1.0 / 0.2 + 1.0 / 0.5) * 4.0 / SIN_BETA_TOL;
+        assert!(g.grad.norm() < bound, "{} >= {bound}", g.grad.norm());
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(3000))]
 
@@ -381,7 +430,14 @@ mod tests {
             kuka.fk_jacobian(&q, &mut kin);
             let a = gradient(GradientMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
             let n = gradient(GradientMethod::Numeric, &kuka, &q, &kin, &target, &mut scratch).unwrap();
-            prop_assert!((a.beta - n.beta).abs() < 1e-15);
+            // beta itself against an independent construction: nalgebra's axis-angle of the
+            // rotation still to go, and the direction to the target.
+            kuka.forward_kinematics(&q, &mut scratch);
+            let rel = nalgebra::Rotation3::from_matrix_unchecked(target.rotation * scratch.tcp.rotation.transpose());
+            let (axis, _) = rel.axis_angle().unwrap();
+            let eta = (target.position - scratch.tcp.translation).normalize();
+            let reference = axis.dot(&eta).clamp(-1.0, 1.0).acos();
+            prop_assert!((a.beta - reference).abs() < 1e-9, "{} vs {}", a.beta, reference);
             prop_assert!(rel_diff(&a.grad, &n.grad) < 1e-6, "analytic {:?} numeric {:?}", a.grad, n.grad);
         }
     }
@@ -393,8 +449,11 @@ mod tests {
         fn hessian_is_symmetric_and_matches_differences_of_the_gradient((q, target) in state()) {
             let kuka = kuka_lbr_med7_r800();
             let mut scratch = KinematicsData::new(&kuka);
+            // The raw differences of a true gradient field are symmetric up to the differencing
+            // error: a wrong analytic gradient would not be.
+            let raw = gradient_differences(&kuka, &q, &target, &mut scratch).unwrap();
+            prop_assert!((raw - raw.transpose()).amax() < 1e-5 * raw.amax().max(1.0), "{}", raw - raw.transpose());
             let h = hessian(&kuka, &q, &target, &mut scratch).unwrap();
-            prop_assert!((h - h.transpose()).amax() == 0.0);
             // Independent check: second differences of beta itself, a different step and formula.
             let b = |q: &Q7, s: &mut KinematicsData<7>| {
                 kuka.forward_kinematics(q, s);

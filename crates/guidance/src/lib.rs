@@ -3,7 +3,7 @@
 //! factor beta with its gradient and Hessian.
 //!
 //! One concept per module: [`cone`] (fixture and guidance frame, eq. 1), [`force`] (eq. 2-3),
-//! [`admittance`] (eq. 4), [`damping`] (eq. 5), [`beta`] (eq. 8-9), [`params`].
+//! [`admittance`] (eq. 4), [`damping`] (eq. 5), [`beta`] (eq. 8-9), [`params`], [`options`] (option names).
 //! Conventions: `docs/ivf-math.md`.
 
 pub mod admittance;
@@ -11,6 +11,7 @@ pub mod beta;
 pub mod cone;
 pub mod damping;
 pub mod force;
+pub mod options;
 pub mod params;
 
 pub use beta::{BetaGradient, BetaUndefined, BetaValue, GradientMethod, Target};

@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// How the preferred-direction coefficient `c_p` of eq. (2) is computed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum CpRule {
     /// The paper's literal rule: like `c_a` with the force condition dropped, so motion toward the
@@ -16,24 +16,7 @@ pub enum CpRule {
     Ungated,
 }
 
-impl CpRule {
-    /// Every rule with its name.
-    pub const ALL: [(&'static str, CpRule); 2] =
-        [("paper", CpRule::Paper), ("ungated", CpRule::Ungated)];
-
-    /// Look a rule up by name.
-    pub fn from_name(name: &str) -> Result<Self, ParamError> {
-        Self::ALL
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, r)| *r)
-            .ok_or_else(|| ParamError::Invalid {
-                field: "cp_rule".into(),
-                value: name.into(),
-                expected: "one of paper, ungated".into(),
-            })
-    }
-}
+crate::option_names!(CpRule);
 
 /// Parameters of the guidance layer. Field docs say which come from the paper.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -217,6 +200,11 @@ mod tests {
         assert!(e.to_string().contains("damping"), "{e}");
         let p = GuidanceParams::from_toml_str("c = 0.7\ncp_rule = \"ungated\"").unwrap();
         assert_eq!((p.c, p.cp_rule), (0.7, CpRule::Ungated));
-        assert!(CpRule::from_name("x").is_err());
+    }
+
+    #[test]
+    fn cp_rule_names_agree_on_the_command_line_and_in_files() {
+        crate::options::serde_names_match::<CpRule>().unwrap();
+        assert_eq!(CpRule::Ungated.to_string(), "ungated");
     }
 }

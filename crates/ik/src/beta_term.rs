@@ -45,7 +45,7 @@ pub struct BetaTerm {
 }
 
 impl BetaTerm {
-    fn inactive(state: BetaTermState, beta: Option<f64>) -> Self {
+    pub(crate) fn inactive(state: BetaTermState, beta: Option<f64>) -> Self {
         Self {
             state,
             beta,
@@ -83,7 +83,7 @@ pub fn evaluate(
         Ok(g) => g,
         Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
     };
-    let hb = if settings.hessian {
+    let hb = if settings.hessian.is_on() {
         match beta::hessian(robot, q, target, scratch) {
             Ok(h) => Some(h),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),

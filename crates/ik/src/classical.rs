@@ -2,18 +2,31 @@
 //! `qdot = J^+ xdot_vf + N zeta`, `N = I - pinv(J'_m) J'_m`, `zeta = k grad beta`.
 
 use crate::settings::IkSettings;
+use crate::{finish, prepare, safety, IkBackend, StepDiagnostics, StepInput, StepOutput};
+use ivf_kinematics::{KinematicsData, Robot7};
+use ivf_qp::{QpProblem, QpStatus};
 use nalgebra::{SMatrix, SVector};
+use std::time::Instant;
 
 /// Damping `lambda^2` of a pseudo-inverse from the manipulability `w` (Nakamura & Hanafusa
 /// 1986): 0 above `w0`, growing to `lambda_0^2` as `w -> 0`.
-pub fn damping(settings: &IkSettings, w: f64) -> f64 {
+pub fn pinv_lambda_sq(settings: &IkSettings, w: f64) -> f64 {
     let w0 = settings.manipulability_threshold;
     if w >= w0 || w0 == 0.0 {
         0.0
     } else {
         let x = 1.0 - w / w0;
-        settings.max_damping * settings.max_damping * x * x
+        settings.pinv_lambda_max * settings.pinv_lambda_max * x * x
     }
+}
+
+/// The damped pseudo-inverse could not be formed: `J J' + lambda^2 I` has no Cholesky factor
+/// (a non-finite Jacobian).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("damped pseudo-inverse failed: J J' + {lambda_sq:e} I is not positive definite")]
+pub struct PinvError {
+    /// The damping that was tried.
+    pub lambda_sq: f64,
 }
 
 /// Damped pseudo-inverse `J' (J J' + lambda^2 I)^{-1}` of an `R x 7` matrix, with `lambda`
@@ -21,36 +34,99 @@ pub fn damping(settings: &IkSettings, w: f64) -> f64 {
 pub fn damped_pinv<const R: usize>(
     settings: &IkSettings,
     j: &SMatrix<f64, R, 7>,
-) -> (SMatrix<f64, 7, R>, f64) {
+) -> Result<(SMatrix<f64, 7, R>, f64), PinvError> {
     let jjt = j * j.transpose();
     // det(J J') from its Cholesky factor; a failed factorisation means rank deficient: w = 0.
     let w = jjt
         .cholesky()
         .map_or(0.0, |c| c.l().diagonal().iter().product::<f64>());
-    let mut lambda2 = damping(settings, w);
+    let mut lambda_sq = pinv_lambda_sq(settings, w);
     // Rank-deficient with no damping configured: add the least damping that keeps it finite.
-    if w == 0.0 && lambda2 == 0.0 {
-        lambda2 = 1e-12;
+    if w == 0.0 && lambda_sq == 0.0 {
+        lambda_sq = 1e-12;
     }
-    let m = jjt + SMatrix::<f64, R, R>::identity() * lambda2;
-    let inv = m.cholesky().map_or(SMatrix::zeros(), |c| c.inverse());
-    (j.transpose() * inv, lambda2)
+    let m = jjt + SMatrix::<f64, R, R>::identity() * lambda_sq;
+    let inv = m.cholesky().ok_or(PinvError { lambda_sq })?.inverse();
+    Ok((j.transpose() * inv, lambda_sq))
 }
 
-/// `qdot` of eq. (7) with `zeta` (already `k grad phi`).
+/// `qdot` of eq. (7) with `zeta` (already `k grad phi`), and `lambda^2` of `J^+`.
 pub fn classical_qdot(
     settings: &IkSettings,
     j: &SMatrix<f64, 6, 7>,
     jm: &SMatrix<f64, 6, 7>,
     xdot_vf: &SVector<f64, 6>,
     zeta: &SVector<f64, 7>,
-) -> (SVector<f64, 7>, f64) {
-    let (jp, lambda2) = damped_pinv(settings, j);
+) -> Result<(SVector<f64, 7>, f64), PinvError> {
+    let (jp, lambda_sq) = damped_pinv(settings, j)?;
     // J'_m: rows eta, omega_x', omega_y', omega_z' of J_m.
     let jm4 = SMatrix::<f64, 4, 7>::from_rows(&[jm.row(0), jm.row(3), jm.row(4), jm.row(5)]);
-    let (jm4p, _) = damped_pinv(settings, &jm4);
+    let (jm4p, _) = damped_pinv(settings, &jm4)?;
     let n = SMatrix::<f64, 7, 7>::identity() - jm4p * jm4;
-    (jp * xdot_vf + n * zeta, lambda2)
+    Ok((jp * xdot_vf + n * zeta, lambda_sq))
+}
+
+/// The classical projector as a back-end. Without inequality constraints it meets the joint
+/// limits (when on) by scaling `qdot` into the one-period bounds.
+pub struct Classical {
+    robot: Robot7,
+    settings: IkSettings,
+    scratch: KinematicsData<7>,
+}
+
+impl Classical {
+    /// Set up for `robot` with validated `settings`.
+    pub fn new(robot: &Robot7, settings: IkSettings) -> Self {
+        Self {
+            robot: robot.clone(),
+            scratch: KinematicsData::new(robot),
+            settings,
+        }
+    }
+}
+
+impl IkBackend for Classical {
+    fn name(&self) -> &'static str {
+        "classical"
+    }
+
+    fn step(&mut self, input: &StepInput<'_>) -> StepOutput {
+        let s = &self.settings;
+        let (term, rows) = prepare(s, &self.robot, input, &mut self.scratch);
+        let mut diag = StepDiagnostics::new(&term, &rows);
+        let t0 = Instant::now();
+        let raw = classical_qdot(
+            s,
+            &input.kin.jacobian,
+            &rows.jm,
+            &input.guidance.xdot_vf(),
+            &term.grad,
+        );
+        diag.solve_time = t0.elapsed();
+        let raw = match raw {
+            Ok((qd, lambda_sq)) => {
+                diag.pinv_lambda_sq = lambda_sq;
+                Some(if s.joint_limits {
+                    safety::fit_joint_bounds(&self.robot, input.q, s.period, &qd)
+                } else {
+                    qd
+                })
+            }
+            Err(e) => {
+                diag.pinv_lambda_sq = e.lambda_sq;
+                diag.status = QpStatus::NumericalError;
+                None
+            }
+        };
+        finish(&self.robot, &rows, raw, diag)
+    }
+
+    fn last_problem(&self) -> Option<&QpProblem<7, 6>> {
+        None
+    }
+
+    /// The projector keeps no state between steps.
+    fn reset(&mut self) {}
 }
 
 #[cfg(test)]
@@ -70,7 +146,7 @@ mod tests {
         let jm = ivf_kinematics::express_in(&r, &kin.jacobian);
         let s = IkSettings::default();
         let zeta = Q7::from_fn(|i, _| 0.1 * (i as f64 - 3.0));
-        let (qd, l2) = classical_qdot(&s, &kin.jacobian, &jm, &SVector::zeros(), &zeta);
+        let (qd, l2) = classical_qdot(&s, &kin.jacobian, &jm, &SVector::zeros(), &zeta).unwrap();
         assert_eq!(l2, 0.0);
         let t = jm * qd;
         for i in [0, 3, 4, 5] {
@@ -82,18 +158,33 @@ mod tests {
         );
         // The task part tracks xdot_vf exactly away from singularities.
         let x = SVector::<f64, 6>::from_column_slice(&[0.01, -0.02, 0.03, 0.1, 0.0, -0.1]);
-        let (qd, _) = classical_qdot(&s, &kin.jacobian, &jm, &x, &Q7::zeros());
+        let (qd, _) = classical_qdot(&s, &kin.jacobian, &jm, &x, &Q7::zeros()).unwrap();
         assert!((kin.jacobian * qd - x).amax() < 1e-12);
     }
 
     #[test]
-    fn finite_at_a_singularity() {
+    fn damping_bounds_qdot_at_a_singularity() {
+        // At q = 0 the arm is stretched (rank 4); with damping the task part obeys
+        // |J' (J J' + l^2 I)^-1 x| <= |x| / (2 l), and N = I - pinv(J'm) J'm has norm <= 1.
         let kuka = kuka_lbr_med7_r800();
         let mut kin = KinematicsData::new(&kuka);
         kuka.fk_jacobian(&Q7::zeros(), &mut kin);
         let s = IkSettings::default();
-        let x = SVector::<f64, 6>::from_column_slice(&[0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
-        let (qd, l2) = classical_qdot(&s, &kin.jacobian, &kin.jacobian, &x, &Q7::from_element(0.1));
-        assert!(l2 > 0.0 && qd.iter().all(|v| v.is_finite()) && qd.amax() < 100.0);
+        let x = SVector::<f64, 6>::from_column_slice(&[0.0, 0.3, 0.1, 0.2, 0.0, 0.0]);
+        let zeta = Q7::from_element(0.1);
+        let (qd, l2) = classical_qdot(&s, &kin.jacobian, &kin.jacobian, &x, &zeta).unwrap();
+        assert!((l2 - s.pinv_lambda_max.powi(2)).abs() < 1e-12, "{l2}");
+        let bound = x.norm() / (2.0 * l2.sqrt()) + zeta.norm();
+        assert!(qd.norm() <= bound * (1.0 + 1e-9), "{} > {bound}", qd.norm());
+    }
+
+    #[test]
+    fn a_failed_factorisation_is_reported() {
+        let mut j = SMatrix::<f64, 6, 7>::identity();
+        j[(2, 3)] = f64::NAN;
+        let e = damped_pinv(&IkSettings::default(), &j).unwrap_err();
+        assert!(e.lambda_sq > 0.0, "{e:?}");
+        let s = IkSettings::default();
+        assert!(classical_qdot(&s, &j, &j, &SVector::zeros(), &Q7::zeros()).is_err());
     }
 }

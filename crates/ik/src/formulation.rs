@@ -153,7 +153,7 @@ pub fn build_qp(
 ) -> Convexification {
     // Q~ = Q - (k/T) T^2 H phi = Q - T (k H phi);  F = -(k/T) T grad phi = -(k grad phi).
     qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight)) - term.hess * settings.period;
-    let conv = if settings.hessian {
+    let conv = if settings.hessian.is_on() {
         convexify(
             &mut qp.p,
             settings.convexify_floor

@@ -1,10 +1,11 @@
 //! Back-end settings with the (ours) defaults the paper does not give.
 
+use clap::ValueEnum;
 use ivf_guidance::GradientMethod;
 use serde::{Deserialize, Serialize};
 
 /// How `mu` of eq. (13) scales the delta/h bounds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum MuRule {
     /// The paper: one `mu` (gated by `xdot_delta < 0`) on both sides of the delta and h rows.
@@ -16,7 +17,7 @@ pub enum MuRule {
 }
 
 /// How the sign and size of the beta term follow beta.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum BetaRule {
     /// The paper: maximise `s beta` with `s = +1` below 90 deg, `-1` above (chatters at 90).
@@ -25,6 +26,26 @@ pub enum BetaRule {
     /// Maximise `-cos^2(beta)`: gradient `sin(2 beta) grad beta`, zero at 90 deg.
     Smooth,
 }
+
+/// Whether the Hessian of beta enters the QP cost `Q~` (eq. 14).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Hessian {
+    /// `Q~ = Q` (first-order beta term).
+    #[default]
+    Off,
+    /// `Q~ = Q - k T H_beta`, convexified when not positive definite.
+    On,
+}
+
+impl Hessian {
+    /// Whether it is on.
+    pub fn is_on(self) -> bool {
+        self == Hessian::On
+    }
+}
+
+ivf_guidance::option_names!(MuRule, BetaRule, Hessian);
 
 /// Settings shared by every back-end.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -47,8 +68,8 @@ pub struct IkSettings {
     pub beta_rule: BetaRule,
     /// Gradient of beta.
     pub gradient: GradientMethod,
-    /// Use `H_beta` in `Q~` (eq. 14).
-    pub hessian: bool,
+    /// `H_beta` in `Q~` (eq. 14).
+    pub hessian: Hessian,
     /// Joint position and velocity limits as bounds on `qdot` (the paper has none).
     pub joint_limits: bool,
     /// Contact gate: force (N) from which the operator counts as touching the handle. (ours: 0.3,
@@ -63,8 +84,9 @@ pub struct IkSettings {
     pub convexify_floor: f64,
     /// Damped pseudo-inverse: manipulability below which damping starts. (ours: 0.02)
     pub manipulability_threshold: f64,
-    /// Damped pseudo-inverse: largest damping `lambda_0`. (ours: 0.05)
-    pub max_damping: f64,
+    /// Damped pseudo-inverse: largest damping `lambda_0` (same unit as the Jacobian's entries).
+    /// (ours: 0.05)
+    pub pinv_lambda_max: f64,
 }
 
 impl Default for IkSettings {
@@ -78,13 +100,13 @@ impl Default for IkSettings {
             mu_rule: MuRule::Symmetric,
             beta_rule: BetaRule::BangBang,
             gradient: GradientMethod::Analytic,
-            hessian: false,
+            hessian: Hessian::Off,
             joint_limits: false,
             contact_force: 0.3,
             contact_torque: 0.03,
             convexify_floor: 0.1,
             manipulability_threshold: 0.02,
-            max_damping: 0.05,
+            pinv_lambda_max: 0.05,
         }
     }
 }
@@ -152,9 +174,9 @@ impl IkSettings {
             "a value >= 0",
         )?;
         check(
-            "max_damping",
-            self.max_damping,
-            self.max_damping >= 0.0,
+            "pinv_lambda_max",
+            self.pinv_lambda_max,
+            self.pinv_lambda_max >= 0.0,
             "a value >= 0",
         )?;
         Ok(())

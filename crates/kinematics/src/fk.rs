@@ -1,7 +1,7 @@
 //! Forward kinematics and the geometric Jacobian, into a preallocated [`KinematicsData`].
 
 use crate::frame::Frame;
-use crate::robot::{Robot, Twist};
+use crate::robot::{Robot, LinkTwistAngle};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Preallocated evaluation state for a [`Robot`] (the "Data" of a Model/Data split).
@@ -43,11 +43,11 @@ impl<const N: usize> Robot<N> {
         for (i, j) in self.joints().iter().enumerate() {
             // A = R RotX(alpha): x stays, (y, z) turn by alpha. Exact for the common 0 and
             // +-90 deg twists, which skips 12 multiplications per joint.
-            let (ay, az) = match self.twists[i] {
-                Twist::Zero => (y, z),
-                Twist::PlusHalfPi => (z, -y),
-                Twist::MinusHalfPi => (-z, y),
-                Twist::General(sa, ca) => (y * ca + z * sa, z * ca - y * sa),
+            let (ay, az) = match self.link_twists[i] {
+                LinkTwistAngle::Zero => (y, z),
+                LinkTwistAngle::PlusHalfPi => (z, -y),
+                LinkTwistAngle::MinusHalfPi => (-z, y),
+                LinkTwistAngle::General(sa, ca) => (y * ca + z * sa, z * ca - y * sa),
             };
             // Origin: p + R (a, 0, 0) + A (0, 0, d).
             p += x * j.a + az * j.d;
@@ -114,21 +114,20 @@ pub struct Conditioning {
     pub manipulability: f64,
 }
 
-/// Conditioning of `J` from the eigenvalues of `J J^T` (6x6, so N >= 6 gives all six).
+/// Conditioning of `J` from its singular values (an SVD of `J` itself: the eigenvalues of
+/// `J J^T` would square the condition number and lose the small singular values to rounding).
+/// For `N < 6` the missing singular values are zero.
 pub fn conditioning<const N: usize>(jacobian: &SMatrix<f64, 6, N>) -> Conditioning {
-    let jjt = jacobian * jacobian.transpose();
-    let eig = jjt.symmetric_eigenvalues();
-    let (mut lo, mut hi, mut prod) = (f64::INFINITY, 0.0f64, 1.0);
-    for &l in eig.iter() {
-        let l = l.max(0.0);
-        lo = lo.min(l);
-        hi = hi.max(l);
-        prod *= l;
+    // A diagnostic, not on the control path: a dynamic SVD keeps it generic in N.
+    let sv = nalgebra::DMatrix::from_column_slice(6, N, jacobian.as_slice()).singular_values();
+    let mut sigma = [0.0f64; 6];
+    for (k, &v) in sv.iter().enumerate() {
+        sigma[k] = v;
     }
     Conditioning {
-        sigma_min: lo.sqrt(),
-        sigma_max: hi.sqrt(),
-        manipulability: prod.sqrt(),
+        sigma_min: sigma.iter().copied().fold(f64::INFINITY, f64::min),
+        sigma_max: sigma.iter().copied().fold(0.0, f64::max),
+        manipulability: sigma.iter().product(),
     }
 }
 
@@ -202,7 +201,31 @@ mod tests {
         let q = Q::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         kuka.fk_jacobian(&q, &mut d);
         let c = conditioning(&d.jacobian);
-        assert!(c.sigma_min > 1e-2 && c.manipulability > 0.0 && c.sigma_max >= c.sigma_min);
+        assert!(c.sigma_min > 1e-2 && c.manipulability > 0.0);
+    }
+
+    #[test]
+    fn conditioning_resolves_small_singular_values() {
+        // J = U diag(s) V' with known singular values down to 1e-10: through eig(J J^T) the
+        // smallest would be lost (1e-20 is below the rounding of entries of order 1).
+        let u = crate::so3::exp(&nalgebra::Vector3::new(0.3, -0.5, 0.2));
+        let v = crate::so3::exp(&nalgebra::Vector3::new(-0.1, 0.7, 0.4));
+        let s = [2.0, 1.0, 0.5, 1e-3, 1e-6, 1e-10];
+        let mut uu = SMatrix::<f64, 6, 6>::zeros();
+        uu.fixed_view_mut::<3, 3>(0, 0).copy_from(&u);
+        uu.fixed_view_mut::<3, 3>(3, 3).copy_from(&v);
+        let mut vv = SMatrix::<f64, 7, 7>::identity();
+        vv.fixed_view_mut::<3, 3>(1, 1).copy_from(&v.transpose());
+        let mut sd = SMatrix::<f64, 6, 7>::zeros();
+        for (k, &x) in s.iter().enumerate() {
+            sd[(k, k)] = x;
+        }
+        let j = uu * sd * vv.transpose();
+        let c = conditioning(&j);
+        assert!((c.sigma_min / 1e-10 - 1.0).abs() < 1e-4, "sigma_min {}", c.sigma_min);
+        assert!((c.sigma_max - 2.0).abs() < 1e-12);
+        let prod: f64 = s.iter().product();
+        assert!((c.manipulability / prod - 1.0).abs() < 1e-4);
     }
 
     proptest! {

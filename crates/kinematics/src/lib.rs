@@ -12,7 +12,6 @@
 //! assert!((data.tcp.translation.z - 1.266).abs() < 1e-12);
 //! ```
 
-pub mod alloc_counter;
 mod fk;
 mod frame;
 mod robot;

@@ -55,6 +55,16 @@ pub enum ModelError {
         /// Joints this model type holds.
         expected: usize,
     },
+    /// A flange or tool rotation is not a rotation matrix.
+    #[error("{field}.rotation is not a rotation: |R'R - I| = {orthonormality_error:e}, det R = {det}; expected an orthonormal matrix with det +1 (to 1e-9)")]
+    NotARotation {
+        /// `flange` or `tool`.
+        field: String,
+        /// Largest entry of `R'R - I`.
+        orthonormality_error: f64,
+        /// Determinant.
+        det: f64,
+    },
     /// A value is NaN or infinite.
     #[error("{field} is {value}, expected a finite number")]
     NotFinite {
@@ -132,7 +142,7 @@ pub struct Robot<const N: usize> {
     pub name: String,
     joints: [Joint; N],
     /// Each joint's twist `alpha`, classified for the forward kinematics.
-    pub(crate) twists: [Twist; N],
+    pub(crate) link_twists: [LinkTwistAngle; N],
     flange: Frame,
     tool: Frame,
     /// `flange * tool`, applied after the last link frame.
@@ -144,7 +154,7 @@ pub struct Robot<const N: usize> {
 
 /// A link twist `alpha`: exact 0 and +-90 deg (the usual values) get cheaper, exact products.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Twist {
+pub(crate) enum LinkTwistAngle {
     Zero,
     PlusHalfPi,
     MinusHalfPi,
@@ -152,19 +162,19 @@ pub(crate) enum Twist {
     General(f64, f64),
 }
 
-impl Twist {
+impl LinkTwistAngle {
     fn of(alpha: f64) -> Self {
         // 1e-12 rad: far below any robot's calibration, far above rounding of a degree value.
         const TOL: f64 = 1e-12;
         if alpha.abs() < TOL {
-            Twist::Zero
+            LinkTwistAngle::Zero
         } else if (alpha - FRAC_PI_2).abs() < TOL {
-            Twist::PlusHalfPi
+            LinkTwistAngle::PlusHalfPi
         } else if (alpha + FRAC_PI_2).abs() < TOL {
-            Twist::MinusHalfPi
+            LinkTwistAngle::MinusHalfPi
         } else {
             let (s, c) = alpha.sin_cos();
-            Twist::General(s, c)
+            LinkTwistAngle::General(s, c)
         }
     }
 }
@@ -179,6 +189,23 @@ fn finite(field: impl Into<String>, value: f64) -> Result<(), ModelError> {
         Err(ModelError::NotFinite {
             field: field.into(),
             value,
+        })
+    }
+}
+
+/// Tolerance of the rotation check of flange and tool.
+const ROTATION_TOL: f64 = 1e-9;
+
+fn check_rotation(field: &str, r: &nalgebra::Matrix3<f64>) -> Result<(), ModelError> {
+    let orthonormality_error = (r.transpose() * r - nalgebra::Matrix3::identity()).amax();
+    let det = r.determinant();
+    if orthonormality_error <= ROTATION_TOL && (det - 1.0).abs() <= ROTATION_TOL {
+        Ok(())
+    } else {
+        Err(ModelError::NotARotation {
+            field: field.into(),
+            orthonormality_error,
+            det,
         })
     }
 }
@@ -224,10 +251,11 @@ impl<const N: usize> Robot<N> {
             for v in f.rotation.iter().chain(f.translation.iter()) {
                 finite(what, *v)?;
             }
+            check_rotation(what, &f.rotation)?;
         }
         Ok(Self {
             name: name.into(),
-            twists: std::array::from_fn(|i| Twist::of(joints[i].alpha)),
+            link_twists: std::array::from_fn(|i| LinkTwistAngle::of(joints[i].alpha)),
             lower: SVector::from_fn(|i, _| joints[i].lower),
             upper: SVector::from_fn(|i, _| joints[i].upper),
             velocity: SVector::from_fn(|i, _| joints[i].velocity),
@@ -253,11 +281,15 @@ impl<const N: usize> Robot<N> {
         &self.tool
     }
 
-    /// The same robot with another tool transform.
-    pub fn with_tool(mut self, tool: Frame) -> Self {
+    /// The same robot with another tool transform (checked as in [`Robot::new`]).
+    pub fn with_tool(mut self, tool: Frame) -> Result<Self, ModelError> {
+        for v in tool.rotation.iter().chain(tool.translation.iter()) {
+            finite("tool", *v)?;
+        }
+        check_rotation("tool", &tool.rotation)?;
         self.tool = tool;
         self.tip = self.flange.compose(&tool);
-        self
+        Ok(self)
     }
 
     /// Lower position limits (rad).
@@ -457,7 +489,8 @@ mod tests {
                 rpy: [0.1, -0.2, 0.3],
             }
             .to_frame(),
-        );
+        )
+        .unwrap();
         let text = kuka.to_toml_string();
         let back = Robot7::from_toml_str(&text).unwrap();
         assert_eq!(back.name, kuka.name);
@@ -526,6 +559,31 @@ mod tests {
             }
         );
         assert!(Robot::<1>::from_toml_str(one).is_ok());
+    }
+
+    #[test]
+    fn flange_and_tool_must_be_rotations() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut sheared = Frame::identity();
+        sheared.rotation[(0, 1)] = 0.01;
+        let e = kuka.clone().with_tool(sheared).unwrap_err();
+        assert!(
+            matches!(e, ModelError::NotARotation { ref field, orthonormality_error, .. }
+                if field == "tool" && orthonormality_error > 0.009),
+            "{e}"
+        );
+        let mut mirrored = Frame::identity();
+        mirrored.rotation[(2, 2)] = -1.0;
+        let e = Robot7::new("m", kuka.joints().clone(), mirrored, Frame::identity()).unwrap_err();
+        assert!(
+            matches!(e, ModelError::NotARotation { ref field, det, .. } if field == "flange" && det < 0.0),
+            "{e}"
+        );
+        let turned = Frame {
+            rotation: crate::so3::exp(&nalgebra::Vector3::new(0.1, 0.2, 0.3)),
+            translation: nalgebra::Vector3::new(0.0, 0.0, 0.1),
+        };
+        assert!(kuka.with_tool(turned).is_ok());
     }
 
     #[test]

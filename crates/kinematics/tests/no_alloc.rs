@@ -1,5 +1,5 @@
 //! FK and Jacobian do not touch the heap.
-use ivf_kinematics::alloc_counter::{count_allocations, CountingAllocator};
+use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Q7};
 
 #[global_allocator]

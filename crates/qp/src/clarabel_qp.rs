@@ -208,6 +208,12 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for ClarabelSolver<N, M> {
         }
     }
 
+    /// Drop the Clarabel solver (its factorisation and iterates): the next solve rebuilds it.
+    fn reset(&mut self) {
+        self.solver = None;
+        self.layout.clear();
+    }
+
     fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M> {
         let t0 = Instant::now();
         if problem.validate().is_err() {

@@ -1,19 +1,26 @@
 //! QP solvers behind one interface ([`QpSolver`]) for problems of the form
 //! `min 1/2 x'Px + q'x  s.t.  l <= Ax <= u,  lb <= x <= ub`:
-//! our dense Goldfarb-Idnani solver ([`dense`]), Clarabel ([`clarabel_qp`]) and OSQP ([`osqp_qp`]).
+//! our dense Goldfarb-Idnani dual active-set solver ([`goldfarb_idnani`]), Clarabel
+//! ([`clarabel_qp`]) and, with the `osqp` feature (its C sources build with cmake), OSQP.
 //!
 //! Problem data ([`QpProblem`]) is kept apart from solver state; every solver returns a
-//! [`QpSolution`] with status, iterations, solve time and KKT residuals.
+//! [`QpSolution`] with status, iterations, solve time and KKT residuals. File formats (our JSON
+//! schema and qpsolvers' `.npz`) are behind the `io` feature, so the solver core depends on
+//! nalgebra and the solvers only.
 
 pub mod clarabel_qp;
 mod convex;
-pub mod dense;
+pub mod goldfarb_idnani;
+#[cfg(feature = "io")]
 pub mod io;
+#[cfg(feature = "io")]
 pub mod npz;
+#[cfg(feature = "osqp")]
 pub mod osqp_qp;
 mod problem;
 
 pub use clarabel_qp::{ClarabelSettings, ClarabelSolver};
-pub use dense::{DenseSettings, DenseSolver};
+pub use goldfarb_idnani::{GoldfarbIdnani, GoldfarbIdnaniSettings};
+#[cfg(feature = "osqp")]
 pub use osqp_qp::{OsqpSettings, OsqpSolver};
 pub use problem::{ProblemError, QpProblem, QpSolution, QpSolver, QpStatus, Residuals};

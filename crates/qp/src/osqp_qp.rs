@@ -161,6 +161,12 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for OsqpSolver<N, M> {
         "osqp"
     }
 
+    /// Drop the OSQP workspace (factorisation and warm-start iterates): the next solve sets up
+    /// a new one.
+    fn reset(&mut self) {
+        self.problem = None;
+    }
+
     fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M> {
         let t0 = Instant::now();
         if problem.validate().is_err() {

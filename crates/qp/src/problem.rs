@@ -167,12 +167,22 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
 
     /// KKT residuals of `(x, y, z)` with `P x + q + A'y + z = 0` (OSQP's sign convention:
     /// `y_i > 0` at an upper bound, `< 0` at a lower one; `z` likewise for variable bounds).
+    /// A non-finite entry in `x`, `y` or `z` gives infinite residuals: such a point is never
+    /// "solved", however the arithmetic would round it.
     pub fn residuals(
         &self,
         x: &SVector<f64, N>,
         y: &SVector<f64, M>,
         z: &SVector<f64, N>,
     ) -> Residuals {
+        let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
+        if !(finite(x.as_slice()) && finite(y.as_slice()) && finite(z.as_slice())) {
+            return Residuals {
+                primal: f64::INFINITY,
+                dual: f64::INFINITY,
+                complementarity: f64::INFINITY,
+            };
+        }
         let ax = self.a * x;
         let mut primal = 0.0f64;
         for i in 0..M {
@@ -183,9 +193,11 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
         }
         let dual = (self.p * x + self.q + self.a.transpose() * y + z).amax();
         // Complementarity: a multiplier may be non-zero only at the bound its sign points to.
-        // Equalities (lo == hi) have no complementarity condition.
+        // Equalities (lo == hi) have no complementarity condition; a zero multiplier has none
+        // either (and must not form 0 * inf at an infinite bound). A non-zero multiplier at an
+        // infinite bound gives an infinite gap.
         let gap = |v: f64, mult: f64, lo: f64, hi: f64| {
-            if lo == hi {
+            if lo == hi || mult == 0.0 {
                 0.0
             } else if mult > 0.0 {
                 mult * (hi - v).abs()
@@ -200,10 +212,13 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
         for i in 0..N {
             comp = comp.max(gap(x[i], z[i], self.lb[i], self.ub[i]));
         }
+        // Overflow (inf - inf) gives NaN, which f64::max would drop: report it as infinite.
+        let nan_inf = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+        let ax_ok = finite(ax.as_slice());
         Residuals {
-            primal: primal.max(0.0),
-            dual,
-            complementarity: comp,
+            primal: if ax_ok { nan_inf(primal.max(0.0)) } else { f64::INFINITY },
+            dual: nan_inf(dual),
+            complementarity: if ax_ok { nan_inf(comp) } else { f64::INFINITY },
         }
     }
 
@@ -225,8 +240,7 @@ pub struct Residuals {
 }
 
 /// How a solve ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QpStatus {
     /// Solved to the solver's tolerances.
     Solved,
@@ -308,4 +322,51 @@ pub trait QpSolver<const N: usize, const M: usize> {
     fn name(&self) -> &'static str;
     /// Solve `problem`, reusing state from earlier calls where possible.
     fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M>;
+    /// Forget every warm-start state (active set, iterates, factorisations), so that the next
+    /// solve is the same as the first solve of a new solver.
+    fn reset(&mut self);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Vector1, Vector2};
+
+    /// `min 1/2 |x|^2 - x0  s.t.  x0 + x1 <= 1` (one row, no lower bound), `x0 >= 0`.
+    fn one_row() -> QpProblem<2, 1> {
+        let mut p = QpProblem::new(
+            Matrix2::identity(),
+            Vector2::new(-1.0, 0.0),
+            SMatrix::<f64, 1, 2>::new(1.0, 1.0),
+            Vector1::new(f64::NEG_INFINITY),
+            Vector1::new(1.0),
+        );
+        p.lb = Vector2::new(0.0, f64::NEG_INFINITY);
+        p
+    }
+
+    #[test]
+    fn a_non_finite_point_has_infinite_residuals() {
+        let p = one_row();
+        let (y, z) = (Vector1::zeros(), Vector2::zeros());
+        for bad in [f64::NAN, f64::INFINITY] {
+            let r = p.residuals(&Vector2::new(bad, 0.0), &y, &z);
+            assert!(r.primal.is_infinite() && r.dual.is_infinite(), "{bad}: {r:?}");
+            assert!(r.complementarity.is_infinite());
+            let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::new(bad), &z);
+            assert!(r.dual.is_infinite(), "{bad}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn zero_multiplier_at_an_infinite_bound_is_complementary() {
+        let p = one_row();
+        // The optimum (1, 0): the row is inactive, so y = 0 against l = -inf, and z = 0.
+        let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::zeros(), &Vector2::zeros());
+        assert_eq!(r.complementarity, 0.0);
+        assert_eq!(r.dual, 0.0);
+        // A negative multiplier points at l = -inf: no bound to be active at.
+        let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::new(-0.5), &Vector2::zeros());
+        assert!(r.complementarity.is_infinite(), "{r:?}");
+    }
 }

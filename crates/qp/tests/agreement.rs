@@ -1,16 +1,16 @@
 //! Every solver returns the same solution on random feasible QPs, and an error status on
 //! infeasible or non-convex ones.
-mod common;
 
-use common::{random_problem, Rng};
+
+use ivf_testkit::qp::{random_problem, Rng};
 use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, DenseSolver, OsqpSettings, OsqpSolver, QpSolver, QpStatus,
+    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, OsqpSettings, OsqpSolver, QpSolver, QpStatus,
 };
 
 #[test]
 fn solvers_agree_on_random_problems() {
     let mut rng = Rng(7);
-    let mut dense = DenseSolver::<7, 6>::default();
+    let mut dense = GoldfarbIdnani::<7, 6>::default();
     let mut clarabel = ClarabelSolver::<7, 6>::new(ClarabelSettings::default());
     let mut osqp = OsqpSolver::<7, 6>::new(OsqpSettings::validation());
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
@@ -50,8 +50,8 @@ fn solvers_agree_on_random_problems() {
 #[test]
 fn warm_start_gives_the_cold_answer() {
     let mut rng = Rng(11);
-    let mut warm = DenseSolver::<7, 6>::default();
-    let mut cold = DenseSolver::<7, 6>::new(ivf_qp::DenseSettings::default().warm_start(false));
+    let mut warm = GoldfarbIdnani::<7, 6>::default();
+    let mut cold = GoldfarbIdnani::<7, 6>::new(ivf_qp::GoldfarbIdnaniSettings::default().warm_start(false));
     let base = random_problem(&mut rng, true);
     for k in 0..300 {
         // A slowly drifting sequence, as in a control loop.
@@ -68,7 +68,7 @@ fn warm_start_gives_the_cold_answer() {
 fn infeasible_and_nonconvex_are_never_solved() {
     let mut rng = Rng(3);
     let solvers: Vec<Box<dyn QpSolver<7, 6>>> = vec![
-        Box::new(DenseSolver::<7, 6>::default()),
+        Box::new(GoldfarbIdnani::<7, 6>::default()),
         Box::new(ClarabelSolver::<7, 6>::new(ClarabelSettings::default())),
         Box::new(OsqpSolver::<7, 6>::new(OsqpSettings::validation())),
     ];

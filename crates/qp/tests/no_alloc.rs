@@ -1,9 +1,9 @@
 //! A dense solve makes no heap allocation.
-mod common;
 
-use common::{random_problem, Rng};
-use ivf_kinematics::alloc_counter::{count_allocations, CountingAllocator};
-use ivf_qp::{DenseSolver, QpSolver, QpStatus};
+
+use ivf_testkit::qp::{random_problem, Rng};
+use ivf_testkit::alloc::{count_allocations, CountingAllocator};
+use ivf_qp::{GoldfarbIdnani, QpSolver, QpStatus};
 
 #[global_allocator]
 static ALLOC: CountingAllocator = CountingAllocator;
@@ -14,7 +14,7 @@ fn dense_solve_does_not_allocate() {
     let problems: Vec<_> = (0..200)
         .map(|k| random_problem(&mut rng, k % 2 == 0))
         .collect();
-    let mut solver = DenseSolver::<7, 6>::default();
+    let mut solver = GoldfarbIdnani::<7, 6>::default();
     let (solved, n) = count_allocations(|| {
         problems
             .iter()

@@ -1,7 +1,7 @@
 //! The closed loop allocates at set-up only: a trial three times as long makes the same number
 //! of allocations.
 use ivf_ik::BackendKind;
-use ivf_kinematics::alloc_counter::{count_allocations, CountingAllocator};
+use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::{run_trial, TrialSetup};
 use ivf_sim::{Experiment, Scheme};

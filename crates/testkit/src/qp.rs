@@ -1,12 +1,14 @@
-//! Random strictly convex QPs for the tests (deterministic: SplitMix64).
-#![allow(dead_code)]
+//! Random strictly convex QPs shaped like the I-VF QP (7 variables, 4 equality and 2 interval
+//! rows), deterministic by seed (SplitMix64, so the QP tests need no `rand`).
 
 use ivf_qp::QpProblem;
 use nalgebra::{SMatrix, SVector};
 
+/// SplitMix64: a tiny deterministic generator.
 pub struct Rng(pub u64);
 
 impl Rng {
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -14,9 +16,11 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
+    /// Uniform in `[0, 1)`.
     pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
+    /// Uniform in `[lo, hi)`.
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.uniform()
     }

@@ -2,11 +2,12 @@
 //! gradient and Hessian options; with and without joint limits) every QP back-end returns the
 //! same `qdot`, and our dense solver's KKT residuals are below 1e-9.
 
+use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::GuidanceParams;
-use ivf_ik::scenario::{random_state, StateKind};
-use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings};
-use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
-use ivf_qp::{DenseSolver, QpSolver, QpStatus};
+use ivf_ik::{Hessian, IkSettings};
+use ivf_kinematics::kuka_lbr_med7_r800;
+use ivf_qp::{GoldfarbIdnani, QpSolver, QpStatus};
+use ivf_testkit::{random_state, StateKind};
 use rand::SeedableRng;
 
 #[test]
@@ -14,7 +15,6 @@ fn qp_backends_agree_on_random_ivf_problems() {
     let robot = kuka_lbr_med7_r800();
     let params = GuidanceParams::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
-    let mut kin = KinematicsData::new(&robot);
     let (mut compared, mut infeasible, mut worst, mut worst_kkt) = (0, 0, 0.0f64, 0.0f64);
     let mut by_kind = [0usize; 4];
     for k in 0..1200 {
@@ -26,24 +26,34 @@ fn qp_backends_agree_on_random_ivf_problems() {
             } else {
                 ivf_guidance::GradientMethod::Analytic
             },
-            hessian: k % 5 == 0,
+            hessian: if k % 5 == 0 { Hessian::On } else { Hessian::Off },
             joint_limits: k % 2 == 1,
             k: 0.2 * (1 + k % 7) as f64,
             ..Default::default()
         };
         let mut results = Vec::new();
         for kind_b in [
-            BackendKind::QpDense,
+            BackendKind::QpGoldfarbIdnani,
             BackendKind::QpClarabel,
             BackendKind::QpOsqp,
         ] {
-            let mut b = Backend::new(kind_b, &robot, settings.clone()).unwrap();
-            let o = s.step(&robot, &params, &mut b, &mut kin).unwrap();
-            results.push((kind_b.name(), o, b.last_problem().cloned().unwrap()));
+            let c = Controller::for_fixture(
+                &robot,
+                params.clone(),
+                &s.start,
+                s.target,
+                Scheme::Ivf,
+                kind_b,
+                settings.clone(),
+            )
+            .unwrap();
+            let mut ws = c.workspace();
+            let o = c.step(&mut ws, &s.q, &s.force, &s.torque).unwrap();
+            results.push((kind_b.name(), o, ws.last_problem().cloned().unwrap()));
         }
         let (_, dense, prob) = &results[0];
         // KKT residuals straight from the solver.
-        let sol = DenseSolver::<7, 6>::default().solve(prob);
+        let sol = GoldfarbIdnani::<7, 6>::default().solve(prob);
         assert_eq!(sol.status, dense.diagnostics.status);
         if sol.status != QpStatus::Solved {
             infeasible += 1;

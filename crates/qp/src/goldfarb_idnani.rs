@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 /// Settings of the dense solver, with defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DenseSettings {
+pub struct GoldfarbIdnaniSettings {
     /// Most active-set changes per solve (adds and drops).
     pub max_iter: u32,
     /// Constraint violation below which a constraint counts as satisfied, relative to
@@ -27,7 +27,7 @@ pub struct DenseSettings {
     pub measure_time: bool,
 }
 
-impl Default for DenseSettings {
+impl Default for GoldfarbIdnaniSettings {
     fn default() -> Self {
         Self {
             max_iter: 200,
@@ -38,7 +38,7 @@ impl Default for DenseSettings {
     }
 }
 
-impl DenseSettings {
+impl GoldfarbIdnaniSettings {
     /// Builder: `max_iter`.
     pub fn max_iter(mut self, v: u32) -> Self {
         self.max_iter = v;
@@ -67,9 +67,9 @@ struct Active {
 
 /// The Goldfarb-Idnani solver with its preallocated state. `N` variables, `M` rows.
 #[derive(Clone, Debug)]
-pub struct DenseSolver<const N: usize, const M: usize> {
+pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     /// Settings.
-    pub settings: DenseSettings,
+    pub settings: GoldfarbIdnaniSettings,
     j: SMatrix<f64, N, N>,
     r: SMatrix<f64, N, N>,
     active: [Active; N],
@@ -105,15 +105,15 @@ impl Step {
     }
 }
 
-impl<const N: usize, const M: usize> Default for DenseSolver<N, M> {
+impl<const N: usize, const M: usize> Default for GoldfarbIdnani<N, M> {
     fn default() -> Self {
-        Self::new(DenseSettings::default())
+        Self::new(GoldfarbIdnaniSettings::default())
     }
 }
 
-impl<const N: usize, const M: usize> DenseSolver<N, M> {
+impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// A solver with `settings`.
-    pub fn new(settings: DenseSettings) -> Self {
+    pub fn new(settings: GoldfarbIdnaniSettings) -> Self {
         Self {
             settings,
             j: SMatrix::zeros(),
@@ -126,11 +126,6 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
             previous: [Active::default(); N],
             n_previous: 0,
         }
-    }
-
-    /// Forget the warm-start active set.
-    pub fn reset(&mut self) {
-        self.n_previous = 0;
     }
 
     /// Normal `n` and bound `b` of candidate `c` on one side, as `n'x >= b`.
@@ -515,9 +510,14 @@ impl<const N: usize, const M: usize> DenseSolver<N, M> {
     }
 }
 
-impl<const N: usize, const M: usize> QpSolver<N, M> for DenseSolver<N, M> {
+impl<const N: usize, const M: usize> QpSolver<N, M> for GoldfarbIdnani<N, M> {
     fn name(&self) -> &'static str {
-        "dense"
+        "goldfarb-idnani"
+    }
+
+    /// Forget the warm-start active set.
+    fn reset(&mut self) {
+        self.n_previous = 0;
     }
 
     fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M> {
@@ -560,7 +560,7 @@ mod tests {
         let u = nalgebra::Vector3::from_element(f64::INFINITY);
         let mut prob = QpProblem::new(p, q, a, l, u);
         prob.lb = Vector2::zeros();
-        let mut s = DenseSolver::<2, 3>::default();
+        let mut s = GoldfarbIdnani::<2, 3>::default();
         for _ in 0..2 {
             let sol = s.solve(&prob);
             assert_eq!(sol.status, QpStatus::Solved);
@@ -581,7 +581,7 @@ mod tests {
             Vector2::new(1.0, -1.0),
         );
         assert_eq!(
-            DenseSolver::<2, 2>::default().solve(&prob).status,
+            GoldfarbIdnani::<2, 2>::default().solve(&prob).status,
             QpStatus::PrimalInfeasible
         );
         let mut prob2 = QpProblem::new(
@@ -592,17 +592,17 @@ mod tests {
             Vector2::new(2.0, 4.0),
         );
         assert_eq!(
-            DenseSolver::<2, 2>::default().solve(&prob2).status,
+            GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
             QpStatus::PrimalInfeasible
         );
         prob2.p = Matrix2::new(1.0, 0.0, 0.0, -1.0);
         assert_eq!(
-            DenseSolver::<2, 2>::default().solve(&prob2).status,
+            GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
             QpStatus::NonConvex
         );
         prob2.p = Matrix2::new(1.0, 0.0, 0.0, f64::NAN);
         assert_eq!(
-            DenseSolver::<2, 2>::default().solve(&prob2).status,
+            GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
             QpStatus::InvalidInput
         );
     }
@@ -617,7 +617,7 @@ mod tests {
             Vector2::new(1.0, 2.0),
             Vector2::new(1.0, 2.0),
         );
-        let sol = DenseSolver::<2, 2>::default().solve(&prob);
+        let sol = GoldfarbIdnani::<2, 2>::default().solve(&prob);
         assert_eq!(sol.status, QpStatus::Solved);
         assert!((sol.x - Vector2::new(0.5, 0.5)).amax() < 1e-12);
     }

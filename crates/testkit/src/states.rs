@@ -1,16 +1,14 @@
 //! Random I-VF states for tests, problem export and benchmarks: a configuration, a fixture and a
 //! wrench, drawn by seed over the workspace and in the hard places (cone boundary, target,
-//! singular configurations).
+//! singular configurations). The one generator of the workspace.
 
-use crate::{Backend, IkBackend, StepInput, StepOutput};
-use ivf_guidance::{Guidance, GuidanceError, GuidanceParams, GuidanceState, Target};
+use ivf_guidance::{GuidanceParams, Target};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 
 /// Where a state is drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StateKind {
     /// Anywhere in the workspace, the TCP inside or outside the cone.
     General,
@@ -23,7 +21,7 @@ pub enum StateKind {
 }
 
 impl StateKind {
-    /// Every kind, in the order [`random_state`] cycles through them.
+    /// Every kind, in the order [`random_states`] cycles through them.
     pub const ALL: [StateKind; 4] = [
         StateKind::General,
         StateKind::NearBoundary,
@@ -57,36 +55,6 @@ pub struct IvfState {
     pub force: Vector3<f64>,
     /// Operator torque (N m).
     pub torque: Vector3<f64>,
-}
-
-impl IvfState {
-    /// One control step of `backend` at this state, with the fixture created at `start` and a
-    /// fresh guidance state. `kin` is overwritten with FK and Jacobian at `q`.
-    pub fn step(
-        &self,
-        robot: &Robot7,
-        params: &GuidanceParams,
-        backend: &mut Backend,
-        kin: &mut KinematicsData<7>,
-    ) -> Result<StepOutput, GuidanceError> {
-        let guidance = Guidance::new(params.clone(), &self.start, self.target)?;
-        robot.fk_jacobian(&self.q, kin);
-        let out = guidance.evaluate(
-            &mut GuidanceState::default(),
-            &kin.tcp,
-            &self.force,
-            &self.torque,
-        );
-        Ok(backend.step(&StepInput {
-            q: &self.q,
-            kin,
-            guidance: &out,
-            target: &self.target,
-            force: &self.force,
-            torque: &self.torque,
-            beta_enabled: true,
-        }))
-    }
 }
 
 fn unit<R: Rng>(rng: &mut R) -> Vector3<f64> {
@@ -167,11 +135,23 @@ pub fn random_state<R: Rng>(
     }
 }
 
+/// `n` states from `seed`, state `k` of kind `StateKind::ALL[k % 4]`.
+pub fn random_states(
+    seed: u64,
+    n: usize,
+    robot: &Robot7,
+    params: &GuidanceParams,
+) -> Vec<IvfState> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|k| random_state(&mut rng, robot, params, StateKind::ALL[k % 4]))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use ivf_guidance::{Guidance, GuidanceState};
-    use rand::SeedableRng;
 
     #[test]
     fn near_boundary_states_are_near_the_boundary() {

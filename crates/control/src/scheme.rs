@@ -1,0 +1,124 @@
+//! The four guidance schemes compared in the paper (Sec. IV): what acts between the guidance
+//! layer and the IK back-end.
+
+use ivf_guidance::{GuidanceOutput, GuidanceParams};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// A guidance scheme.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// I-VF: translational and rotational VF at once, with beta maintained.
+    Ivf,
+    /// S-VF: the same VF, translation and rotation one at a time (mode switch).
+    Svf,
+    /// VF: translational and rotational VF at once, no beta term.
+    Vf,
+    /// Adm: isotropic admittance, constant damping `d_min`, no cone.
+    Adm,
+}
+
+ivf_guidance::option_names!(Scheme);
+
+/// S-VF's active mode (the operator's switch; ignored by the other schemes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SvfMode {
+    /// Translation only.
+    #[default]
+    Translate,
+    /// Rotation only.
+    Rotate,
+}
+
+impl Scheme {
+    /// Whether the beta term acts.
+    pub fn beta_enabled(&self) -> bool {
+        *self == Scheme::Ivf
+    }
+
+    /// Whether the cone constrains the motion.
+    pub fn has_cone(&self) -> bool {
+        *self != Scheme::Adm
+    }
+
+    /// Turn the fixture's output into this scheme's velocity command.
+    pub fn apply(
+        &self,
+        out: &mut GuidanceOutput,
+        params: &GuidanceParams,
+        mode: SvfMode,
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+    ) {
+        match self {
+            Scheme::Ivf | Scheme::Vf => {}
+            Scheme::Svf => match mode {
+                SvfMode::Translate => out.omega = Vector3::zeros(),
+                SvfMode::Rotate => out.v = Vector3::zeros(),
+            },
+            Scheme::Adm => {
+                out.damping = params.d_min;
+                out.v = force / params.d_min;
+                out.omega = torque * params.c;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn names_agree_on_the_command_line_and_in_files() {
+        ivf_guidance::options::serde_names_match::<Scheme>().unwrap();
+        let names: Vec<String> = Scheme::value_variants().iter().map(Scheme::name).collect();
+        assert_eq!(names, ["ivf", "svf", "vf", "adm"]);
+    }
+
+    #[test]
+    fn each_scheme_shapes_the_command_as_the_paper_says() {
+        let params = GuidanceParams::default();
+        let target = ivf_guidance::Target::from_rotation_vector(
+            Vector3::new(0.3, 0.0, 0.0),
+            Vector3::new(0.0, 0.4, 0.2),
+        );
+        let g = ivf_guidance::Guidance::new(params.clone(), &Vector3::zeros(), target).unwrap();
+        let (f, tau) = (Vector3::new(3.0, 0.5, -1.0), Vector3::new(0.0, 0.2, 0.1));
+        let tcp = ivf_kinematics::Frame::from_translation(Vector3::new(0.05, 0.001, 0.0));
+        let base = g.evaluate(&mut Default::default(), &tcp, &f, &tau);
+        assert!(base.v.norm() > 0.0 && base.omega.norm() > 0.0 && base.damping != params.d_min);
+        let run = |s: Scheme, mode| {
+            let mut out = base;
+            s.apply(&mut out, &params, mode, &f, &tau);
+            out
+        };
+        for s in [Scheme::Ivf, Scheme::Vf] {
+            assert_eq!(run(s, SvfMode::Rotate), base, "{s}: the fixture's command unchanged");
+        }
+        let t = run(Scheme::Svf, SvfMode::Translate);
+        assert_eq!((t.v, t.omega), (base.v, Vector3::zeros()));
+        let r = run(Scheme::Svf, SvfMode::Rotate);
+        assert_eq!((r.v, r.omega), (Vector3::zeros(), base.omega));
+        let a = run(Scheme::Adm, SvfMode::Translate);
+        assert_eq!(a.damping, params.d_min);
+        assert!((a.v - f / params.d_min).amax() < 1e-15);
+        assert!((a.omega - tau * params.c).amax() < 1e-15);
+        assert!(Scheme::Ivf.beta_enabled() && !Scheme::Vf.beta_enabled());
+        assert!(!Scheme::Adm.has_cone() && Scheme::Svf.has_cone());
+    }
+}
