@@ -2,14 +2,14 @@
 //! Targets: beta + analytic gradient <= 100 ns beyond FK + Jacobian, >= 10x cheaper than numeric.
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 use criterion::{criterion_group, criterion_main, Criterion};
-use ivf_bench::sample_states;
+use ivf_bench::active_states;
 use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
 use std::hint::black_box;
 
 fn guidance(c: &mut Criterion) {
     let kuka = kuka_lbr_med7_r800();
-    let states = sample_states(32);
+    let states = active_states(32);
     let mut kins: Vec<KinematicsData<7>> = states
         .iter()
         .map(|s| {

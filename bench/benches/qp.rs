@@ -8,10 +8,7 @@ use ivf_bench::{
     trajectory_problems,
 };
 use ivf_qp::clarabel_qp::UpdateMode;
-use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, GoldfarbIdnaniSettings, GoldfarbIdnani, OsqpSettings, OsqpSolver,
-    QpSolver,
-};
+use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings, QpSolver};
 use std::hint::black_box;
 
 fn bench_solver(
@@ -38,10 +35,10 @@ fn qp(c: &mut Criterion) {
         ] {
             let id = |s: &str| format!("{s} / {lim} / {set}");
             let dense = GoldfarbIdnaniSettings::default().measure_time(false);
-            bench_solver(c, &id("dense warm"), &probs, &mut GoldfarbIdnani::new(dense));
+            bench_solver(c, &id("goldfarb-idnani warm"), &probs, &mut GoldfarbIdnani::new(dense));
             bench_solver(
                 c,
-                &id("dense cold"),
+                &id("goldfarb-idnani cold"),
                 &probs,
                 &mut GoldfarbIdnani::new(dense.warm_start(false)),
             );
@@ -70,18 +67,22 @@ fn qp(c: &mut Criterion) {
                     ..Default::default()
                 }),
             );
-            bench_solver(
-                c,
-                &id("osqp 1e-9"),
-                &probs,
-                &mut OsqpSolver::new(OsqpSettings::validation()),
-            );
-            bench_solver(
-                c,
-                &id("osqp 1e-6"),
-                &probs,
-                &mut OsqpSolver::new(OsqpSettings::default()),
-            );
+            #[cfg(feature = "osqp")]
+            {
+                use ivf_qp::{OsqpSettings, OsqpSolver};
+                bench_solver(
+                    c,
+                    &id("osqp 1e-9"),
+                    &probs,
+                    &mut OsqpSolver::new(OsqpSettings::validation()),
+                );
+                bench_solver(
+                    c,
+                    &id("osqp 1e-6"),
+                    &probs,
+                    &mut OsqpSolver::new(OsqpSettings::default()),
+                );
+            }
         }
     }
 }
@@ -91,5 +92,5 @@ criterion_group!(benches, qp);
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
-    print_recorded("qp", Some("dense warm / paper / trajectory"));
+    print_recorded("qp", Some("goldfarb-idnani warm / paper / trajectory"));
 }

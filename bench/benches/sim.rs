@@ -3,10 +3,10 @@
 #![allow(missing_docs)]
 use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{median_ns, record};
-use ivf_ik::BackendKind;
+use ivf_control::{BackendKind, Scheme};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::run_trial;
-use ivf_sim::{Experiment, Scheme};
+use ivf_sim::Experiment;
 use rand::SeedableRng;
 use std::hint::black_box;
 use std::sync::Mutex;
@@ -25,14 +25,15 @@ fn sim(c: &mut Criterion) {
     ] {
         let e = Experiment::load(exp, &robot).expect("built-in experiment");
         let subject = ivf_sim::runner::subjects(&e)[0];
-        for backend in [
+        let backends = [
             BackendKind::Classical,
-            BackendKind::QpDense,
+            BackendKind::QpGoldfarbIdnani,
             BackendKind::QpClarabel,
             BackendKind::QpOsqp,
-        ] {
+        ];
+        for backend in backends.into_iter().filter(|b| b.available()) {
             let setup = e.trial_setup(&robot, scheme, backend, false);
-            let name = format!("{} / {}", scheme.name(), backend.name());
+            let name = format!("{scheme} / {backend}");
             let trial = || {
                 run_trial(
                     &robot,

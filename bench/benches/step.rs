@@ -1,88 +1,71 @@
-//! The full control step (FK, Jacobian, guidance, beta with its gradient, formulation, solve)
-//! for every back-end and option. Target: qp-dense, analytic, Hessian off <= 2 us median
-//! (a numpy + Pinocchio + qpsolvers step takes about 400 us here).
+//! The full control step, `Controller::step` (FK, Jacobian, guidance, scheme, beta with its
+//! gradient, formulation, solve), for every back-end and option. Target: qp-goldfarb-idnani,
+//! analytic, Hessian off <= 2 us median (a numpy + Pinocchio + qpsolvers step takes about
+//! 400 us here).
 #![allow(missing_docs)]
+use clap::ValueEnum;
 use criterion::{criterion_group, Criterion};
 use ivf_bench::{
+    active_states, controller,
     report::{print_recorded, record},
-    sample_states,
 };
-use ivf_guidance::{GradientMethod, Guidance, GuidanceParams, GuidanceState};
-use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, StepInput};
-use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
+use ivf_control::{BackendKind, Scheme};
+use ivf_guidance::GradientMethod;
+use ivf_ik::{Hessian, IkSettings};
 use std::hint::black_box;
 
+/// Every available back-end; the QP ones with every gradient and Hessian option.
 fn variants() -> Vec<(String, BackendKind, IkSettings)> {
-    let mut v = vec![(
-        "classical / analytic".to_string(),
-        BackendKind::Classical,
-        IkSettings::default(),
-    )];
-    for kind in [
-        BackendKind::QpDense,
-        BackendKind::QpClarabel,
-        BackendKind::QpOsqp,
-    ] {
-        for g in [GradientMethod::Analytic, GradientMethod::Numeric] {
-            for h in [false, true] {
-                let name = format!(
-                    "{} / {} / hessian {}",
-                    kind.name(),
-                    g.name(),
-                    if h { "on" } else { "off" }
-                );
-                v.push((
-                    name,
-                    kind,
-                    IkSettings {
-                        gradient: g,
-                        hessian: h,
-                        ..Default::default()
-                    },
-                ));
+    let mut v = Vec::new();
+    for &kind in BackendKind::value_variants()
+        .iter()
+        .filter(|k| k.available() && **k != BackendKind::QpClarabelFaer)
+    {
+        for &g in GradientMethod::value_variants() {
+            let hessians: &[Hessian] = if kind.is_qp() {
+                Hessian::value_variants()
+            } else {
+                &[Hessian::Off] // the projector has no cost to put it in
+            };
+            for &h in hessians {
+                let name = if kind.is_qp() {
+                    format!("{kind} / {g} / hessian {h}")
+                } else {
+                    format!("{kind} / {g}")
+                };
+                let ik = IkSettings {
+                    gradient: g,
+                    hessian: h,
+                    ..Default::default()
+                };
+                v.push((name, kind, ik));
             }
         }
     }
-    v.push((
-        "classical / numeric".to_string(),
-        BackendKind::Classical,
-        IkSettings {
-            gradient: GradientMethod::Numeric,
-            ..Default::default()
-        },
-    ));
     v
 }
 
 fn step(c: &mut Criterion) {
-    let robot = kuka_lbr_med7_r800();
-    let states = sample_states(32);
-    let guides: Vec<Guidance> = states
-        .iter()
-        .map(|s| Guidance::new(GuidanceParams::default(), &s.start, s.target).unwrap())
-        .collect();
+    let states = active_states(32);
     let mut g = c.benchmark_group("step");
-    for (name, kind, settings) in variants() {
-        let mut backend = Backend::new(kind, &robot, settings).unwrap();
-        let mut kin = KinematicsData::new(&robot);
-        let mut gs = GuidanceState::default();
+    for (name, kind, ik) in variants() {
+        // One controller and workspace per state (each has its own fixture), set up once.
+        let mut loops: Vec<_> = states
+            .iter()
+            .map(|s| {
+                let c = controller(s, Scheme::Ivf, kind, ik.clone());
+                let ws = c.workspace();
+                (c, ws)
+            })
+            .collect();
         let mut k = 0;
         g.bench_function(&name, |b| {
             record(&name);
             b.iter(|| {
                 k = (k + 1) % states.len();
                 let s = &states[k];
-                robot.fk_jacobian(black_box(&s.q), &mut kin);
-                let out = guides[k].evaluate(&mut gs, &kin.tcp, &s.force, &s.torque);
-                black_box(backend.step(&StepInput {
-                    q: &s.q,
-                    kin: &kin,
-                    guidance: &out,
-                    target: &s.target,
-                    force: &s.force,
-                    torque: &s.torque,
-                    beta_enabled: true,
-                }))
+                let (c, ws) = &mut loops[k];
+                black_box(c.step(ws, black_box(&s.q), &s.force, &s.torque))
             })
         });
     }
@@ -94,5 +77,5 @@ criterion_group!(benches, step);
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
-    print_recorded("step", Some("qp-dense / analytic / hessian off"));
+    print_recorded("step", Some("qp-goldfarb-idnani / analytic / hessian off"));
 }

@@ -4,13 +4,12 @@
 use crate::input::InputError;
 use crate::inspect::mat_json;
 use clap::Args;
+use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::{beta, GradientMethod, GuidanceParams};
-use ivf_ik::scenario::{random_state, IvfState, StateKind};
-use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, MuRule};
-use ivf_kinematics::{kuka_lbr_med7_r800, so3, KinematicsData};
-use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, OsqpSettings, OsqpSolver, QpProblem, QpSolver,
-};
+use ivf_ik::{Hessian, IkSettings, MuRule};
+use ivf_kinematics::{kuka_lbr_med7_r800, so3};
+use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolver};
+use ivf_testkit::{random_state, IvfState, StateKind};
 use rand::SeedableRng;
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -41,7 +40,7 @@ fn options(k: usize) -> IkSettings {
         } else {
             GradientMethod::Numeric
         },
-        hessian: k % 4 >= 2,
+        hessian: if k % 4 >= 2 { Hessian::On } else { Hessian::Off },
         joint_limits: k % 8 >= 4,
         mu_rule: if k % 16 >= 8 {
             MuRule::OneSided
@@ -77,17 +76,20 @@ pub fn problem_document(
     beta_term: &str,
 ) -> Value {
     let mut doc = ivf_qp::io::to_json(qp);
-    let sols = [
+    // "dense" is our Goldfarb-Idnani solver (the key of schema ivf-qp/1).
+    #[allow(unused_mut)]
+    let mut sols = vec![
         ("dense", GoldfarbIdnani::<7, 6>::default().solve(qp)),
         (
             "clarabel",
             ClarabelSolver::<7, 6>::new(ClarabelSettings::default()).solve(qp),
         ),
-        (
-            "osqp",
-            OsqpSolver::<7, 6>::new(OsqpSettings::validation()).solve(qp),
-        ),
     ];
+    #[cfg(feature = "osqp")]
+    sols.push((
+        "osqp",
+        ivf_qp::OsqpSolver::<7, 6>::new(ivf_qp::OsqpSettings::validation()).solve(qp),
+    ));
     let solutions: serde_json::Map<String, Value> = sols
         .iter()
         .map(|(n, s)| (n.to_string(), solution_json(s)))
@@ -110,9 +112,9 @@ pub fn problem_document(
             "beta_term": beta_term,
             "options": {
                 "gradient": settings.gradient.name(),
-                "hessian": settings.hessian,
+                "hessian": settings.hessian.is_on(),
                 "joint_limits": settings.joint_limits,
-                "mu_rule": match settings.mu_rule { MuRule::Symmetric => "symmetric", MuRule::OneSided => "one-sided" },
+                "mu_rule": settings.mu_rule.name(),
                 "k": settings.k,
                 "period": settings.period,
                 "xdot_dmax": settings.xdot_dmax,
@@ -123,23 +125,32 @@ pub fn problem_document(
     doc
 }
 
-/// Build the QP of `state` with `settings`; `None` when the beta term is undefined there.
+/// The QP of one control step at `state` with `settings` (the Goldfarb-Idnani back-end builds
+/// it), beta there, and the beta term's state.
 pub fn problem_of(
     state: &IvfState,
     settings: &IkSettings,
 ) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), InputError> {
     let robot = kuka_lbr_med7_r800();
-    let mut kin = KinematicsData::new(&robot);
-    let mut b = Backend::new(BackendKind::QpDense, &robot, settings.clone())?;
-    let o = state.step(&robot, &GuidanceParams::default(), &mut b, &mut kin)?;
-    let beta_deg = beta::beta(&kin.tcp, &state.target)
+    let c = Controller::for_fixture(
+        &robot,
+        GuidanceParams::default(),
+        &state.start,
+        state.target,
+        Scheme::Ivf,
+        BackendKind::QpGoldfarbIdnani,
+        settings.clone(),
+    )?;
+    let mut ws = c.workspace();
+    let o = c.step(&mut ws, &state.q, &state.force, &state.torque)?;
+    let beta_deg = beta::beta(&ws.kin.tcp, &state.target)
         .ok()
         .map(|b| b.beta.to_degrees());
-    Ok((
-        b.last_problem().cloned().expect("a QP back-end"),
-        beta_deg,
-        o.diagnostics.beta_term.name(),
-    ))
+    let qp = ws
+        .last_problem()
+        .cloned()
+        .ok_or_else(|| InputError("the QP back-end built no QP".into()))?;
+    Ok((qp, beta_deg, o.diagnostics.beta_term.name()))
 }
 
 fn write(
@@ -209,10 +220,10 @@ fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> 
         let e = ivf_sim::Experiment::load(name, &robot)?;
         let subject = ivf_sim::runner::subjects(&e)[0];
         let target = e.target_pose(&robot);
-        let mut kin = KinematicsData::new(&robot);
+        let mut kin = ivf_kinematics::KinematicsData::new(&robot);
         robot.forward_kinematics(&e.q0(), &mut kin);
         for &scheme in &e.schemes {
-            let setup = e.trial_setup(&robot, scheme, BackendKind::QpDense, true);
+            let setup = e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, true);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
             runs.push((r.trajectory, kin.tcp.translation, target));

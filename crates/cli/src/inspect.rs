@@ -2,7 +2,9 @@
 
 use crate::input::InputError;
 use crate::state::StateArgs;
-use ivf_guidance::{beta, GradientMethod, GuidanceState};
+use ivf_control::{BackendKind, Controller, Scheme};
+use ivf_guidance::{beta, GradientMethod};
+use ivf_ik::IkSettings;
 use serde_json::{json, Value};
 
 /// A vector or matrix as JSON (row-major).
@@ -30,12 +32,17 @@ pub fn vec_text<R: nalgebra::Dim, S: nalgebra::RawStorage<f64, R>>(
 pub fn run(args: &StateArgs) -> Result<String, InputError> {
     let s = args.parse()?;
     let target = &s.guidance.fixture.target;
-    let out = s.guidance.evaluate(
-        &mut GuidanceState::default(),
-        &s.kin.tcp,
-        &s.force,
-        &s.torque,
-    );
+    // The guidance output of one control step (the I-VF scheme passes the fixture's command).
+    let c = Controller::new(
+        &s.robot,
+        s.guidance.clone(),
+        Scheme::Ivf,
+        BackendKind::Classical,
+        IkSettings::default(),
+    )?;
+    let out = c
+        .step(&mut c.workspace(), &s.q, &s.force, &s.torque)?
+        .guidance;
     let mut scratch = s.kin.clone();
     let analytic = beta::gradient(
         GradientMethod::Analytic,

@@ -2,12 +2,11 @@
 
 use crate::input::InputError;
 use crate::inspect::{mat_json, vec_text};
-use crate::state::{State, StateArgs};
-use clap::Args;
-use ivf_guidance::{GradientMethod, GuidanceState};
-use ivf_ik::{
-    Backend, BackendKind, BetaRule, IkBackend, IkSettings, MuRule, StepInput, StepOutput,
-};
+use crate::state::StateArgs;
+use clap::{Args, ValueEnum};
+use ivf_control::{BackendKind, Controller, Scheme};
+use ivf_guidance::GradientMethod;
+use ivf_ik::{BetaRule, Hessian, IkSettings, MuRule};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -22,57 +21,36 @@ pub struct StepArgs {
     pub backend: BackendArgs,
 }
 
-/// Back-end selection, shared with the commands that run the closed loop.
+/// Back-end selection and options. An option given here overrides `--ik-settings`; one not
+/// given leaves the file's value (or the default) alone.
 #[derive(Args, Debug, Clone)]
 pub struct BackendArgs {
     /// IK back-end (see `ivf backends`).
-    #[arg(long, default_value = "qp-dense")]
-    pub backend: String,
-    /// Gradient of beta: analytic or numeric.
-    #[arg(long, default_value = "analytic")]
-    pub gradient: String,
-    /// Hessian of beta in the QP cost: off or on.
-    #[arg(long, default_value = "off")]
-    pub hessian: String,
+    #[arg(long, value_enum, default_value_t = BackendKind::QpGoldfarbIdnani)]
+    pub backend: BackendKind,
+    /// Gradient of beta [default: analytic].
+    #[arg(long, value_enum)]
+    pub gradient: Option<GradientMethod>,
+    /// Hessian of beta in the QP cost [default: off].
+    #[arg(long, value_enum)]
+    pub hessian: Option<Hessian>,
     /// Joint position and velocity limits as bounds on qdot.
     #[arg(long)]
     pub joint_limits: bool,
-    /// mu rule of eq. (13): symmetric (paper) or one-sided.
-    #[arg(long, default_value = "symmetric")]
-    pub mu_rule: String,
-    /// Beta sign rule: bang-bang (paper) or smooth.
-    #[arg(long, default_value = "bang-bang")]
-    pub beta_rule: String,
-    /// IK settings file (TOML, fields of IkSettings); the options above override it.
+    /// mu rule of eq. (13) [default: symmetric, the paper's].
+    #[arg(long, value_enum)]
+    pub mu_rule: Option<MuRule>,
+    /// Beta sign rule [default: bang-bang, the paper's].
+    #[arg(long, value_enum)]
+    pub beta_rule: Option<BetaRule>,
+    /// IK settings file (TOML, fields of IkSettings).
     #[arg(long)]
     pub ik_settings: Option<PathBuf>,
 }
 
-fn choice<T: Copy>(opt: &str, value: &str, options: &[(&str, T)]) -> Result<T, InputError> {
-    options
-        .iter()
-        .find(|(n, _)| *n == value)
-        .map(|(_, v)| *v)
-        .ok_or_else(|| {
-            let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-            InputError(format!(
-                "--{opt} {value:?}: expected one of {}",
-                names.join(", ")
-            ))
-        })
-}
-
 impl BackendArgs {
-    /// The back-end kind and its settings.
+    /// The back-end kind and its settings: the file (or the defaults), then the options given.
     pub fn parse(&self) -> Result<(BackendKind, IkSettings), InputError> {
-        let kind = BackendKind::from_name(&self.backend).ok_or_else(|| {
-            let names: Vec<&str> = BackendKind::ALL.iter().map(|b| b.0).collect();
-            InputError(format!(
-                "--backend {:?}: expected one of {}",
-                self.backend,
-                names.join(", ")
-            ))
-        })?;
         let mut s = match &self.ik_settings {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
@@ -82,59 +60,43 @@ impl BackendArgs {
             }
             None => IkSettings::default(),
         };
-        s.gradient = choice("gradient", &self.gradient, &GradientMethod::ALL)?;
-        s.hessian = choice("hessian", &self.hessian, &[("off", false), ("on", true)])?;
+        if let Some(g) = self.gradient {
+            s.gradient = g;
+        }
+        if let Some(h) = self.hessian {
+            s.hessian = h;
+        }
         s.joint_limits |= self.joint_limits;
-        s.mu_rule = choice(
-            "mu-rule",
-            &self.mu_rule,
-            &[
-                ("symmetric", MuRule::Symmetric),
-                ("one-sided", MuRule::OneSided),
-            ],
-        )?;
-        s.beta_rule = choice(
-            "beta-rule",
-            &self.beta_rule,
-            &[
-                ("bang-bang", BetaRule::BangBang),
-                ("smooth", BetaRule::Smooth),
-            ],
-        )?;
+        if let Some(m) = self.mu_rule {
+            s.mu_rule = m;
+        }
+        if let Some(b) = self.beta_rule {
+            s.beta_rule = b;
+        }
         s.validate()?;
-        Ok((kind, s))
+        if !self.backend.available() {
+            return Err(InputError(format!(
+                "--backend {}: not in this build (rebuild with --features {})",
+                self.backend,
+                self.backend.feature().unwrap_or("?")
+            )));
+        }
+        Ok((self.backend, s))
     }
-}
-
-/// One step at a parsed state.
-pub fn run_step(s: &State, backend: &mut Backend) -> StepOutput {
-    let out = s.guidance.evaluate(
-        &mut GuidanceState::default(),
-        &s.kin.tcp,
-        &s.force,
-        &s.torque,
-    );
-    backend.step(&StepInput {
-        q: &s.q,
-        kin: &s.kin,
-        guidance: &out,
-        target: &s.guidance.fixture.target,
-        force: &s.force,
-        torque: &s.torque,
-        beta_enabled: true,
-    })
 }
 
 /// Run `ivf step`.
 pub fn run(args: &StepArgs) -> Result<String, InputError> {
     let s = args.state.parse()?;
     let (kind, settings) = args.backend.parse()?;
-    let mut backend = Backend::new(kind, &s.robot, settings)?;
-    let o = run_step(&s, &mut backend);
+    let c = Controller::new(&s.robot, s.guidance.clone(), Scheme::Ivf, kind, settings)?;
+    let mut ws = c.workspace();
+    let o = c.step(&mut ws, &s.q, &s.force, &s.torque)?;
     let d = &o.diagnostics;
     if args.state.json {
         let v = json!({
             "backend": kind.name(),
+            "solver": ws.solver_name(),
             "qdot": mat_json(&o.qdot),
             "diagnostics": {
                 "beta_before_deg": d.beta_before.map(f64::to_degrees),
@@ -148,10 +110,10 @@ pub fn run(args: &StepArgs) -> Result<String, InputError> {
                 "mu": d.mu,
                 "convexified": d.convexification.clipped,
                 "min_eigenvalue": d.convexification.min_eigenvalue,
-                "pinv_damping": d.damping,
+                "pinv_lambda_sq": d.pinv_lambda_sq,
                 "velocity_scale": d.velocity_scale,
             },
-            "qp": backend.last_problem().map(ivf_qp::io::to_json),
+            "qp": ws.last_problem().map(ivf_qp::io::to_json),
         });
         return Ok(v.to_string());
     }
@@ -180,25 +142,30 @@ pub fn run(args: &StepArgs) -> Result<String, InputError> {
         d.equality_residual, d.bound_margin, d.mu
     );
     t += &format!(
-        "convexified: {}  pinv damping: {:.3e}  velocity scale: {:.4}",
-        d.convexification.clipped, d.damping, d.velocity_scale
+        "convexified: {}  pinv lambda^2: {:.3e}  velocity scale: {:.4}",
+        d.convexification.clipped, d.pinv_lambda_sq, d.velocity_scale
     );
     Ok(t)
 }
 
-/// Run `ivf backends`.
+/// Run `ivf backends`: every back-end, whether this build has it and how to get it.
 pub fn backends() -> String {
-    BackendKind::ALL
+    BackendKind::value_variants()
         .iter()
-        .map(|(name, kind, what)| {
-            format!(
-                "{name:<18} {what}{}",
-                if kind.available() {
-                    ""
-                } else {
-                    " [not in this build]"
-                }
-            )
+        .map(|k| {
+            let help = k
+                .to_possible_value()
+                .and_then(|v| v.get_help().map(|h| h.to_string()))
+                .unwrap_or_default();
+            let have = if k.available() {
+                String::new()
+            } else {
+                format!(
+                    " [not in this build: cargo build --release -p ivf-cli --features {}]",
+                    k.feature().unwrap_or("?")
+                )
+            };
+            format!("{:<20} {help}{have}", k.name())
         })
         .collect::<Vec<_>>()
         .join("\n")

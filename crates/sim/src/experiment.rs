@@ -3,7 +3,7 @@
 //! overrides of the operator population, guidance parameters and IK settings.
 
 use crate::operator::Population;
-use crate::scheme::Scheme;
+use ivf_control::Scheme;
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_ik::IkSettings;
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
@@ -194,7 +194,7 @@ impl Experiment {
         &self,
         robot: &Robot7,
         scheme: Scheme,
-        backend: ivf_ik::BackendKind,
+        backend: ivf_control::BackendKind,
         record: bool,
     ) -> crate::trial::TrialSetup {
         crate::trial::TrialSetup {
@@ -237,19 +237,25 @@ mod tests {
     use ivf_kinematics::kuka_lbr_med7_r800;
 
     #[test]
-    fn builtins_parse_and_exp2_starts_at_54_deg() {
+    fn builtin_targets_have_the_stated_geometry() {
+        // Checked with nalgebra's axis-angle, not with the so3 maps that built the target.
         let robot = kuka_lbr_med7_r800();
         for (name, _) in BUILTIN {
-            Experiment::load(name, &robot).unwrap();
+            let e = Experiment::load(name, &robot).unwrap();
+            let mut kin = KinematicsData::new(&robot);
+            robot.forward_kinematics(&e.q0(), &mut kin);
+            let t = e.target_pose(&robot);
+            let rel = nalgebra::Rotation3::from_matrix_unchecked(t.rotation * kin.tcp.rotation.transpose());
+            let (axis, angle) = rel.axis_angle().unwrap();
+            let to = t.position - kin.tcp.translation;
+            let beta0 = axis.dot(&to.normalize()).acos().to_degrees();
+            assert!((beta0 - e.target.beta0_deg).abs() < 1e-9, "{name}: beta0 {beta0}");
+            assert!((angle.to_degrees() - e.target.rotation_deg).abs() < 1e-9, "{name}");
+            assert!((to.norm() - e.target.distance_m).abs() < 1e-12, "{name}");
+            // And our beta agrees.
+            let b = beta(&kin.tcp, &t).unwrap().beta.to_degrees();
+            assert!((b - beta0).abs() < 1e-9, "{name}: {b} vs {beta0}");
         }
-        let e = Experiment::load("exp2", &robot).unwrap();
-        let mut kin = KinematicsData::new(&robot);
-        robot.forward_kinematics(&e.q0(), &mut kin);
-        let b = beta(&kin.tcp, &e.target_pose(&robot))
-            .unwrap()
-            .beta
-            .to_degrees();
-        assert!((b - 54.0).abs() < 1e-9, "{b}");
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! saturation, physiological tremor, noisy perception, and the torque that comes with a push
 //! through the handle's lever arm. Model and literature: `docs/operator-model.md`.
 
-use crate::scheme::{Scheme, SvfMode};
+use ivf_control::{Scheme, SvfMode};
 use ivf_kinematics::{so3, Frame};
 use nalgebra::{Matrix3, Vector3};
 use rand::Rng;

@@ -4,7 +4,7 @@
 use crate::experiment::Experiment;
 use crate::operator::Subject;
 use crate::trial::{run_trial, TrialResult};
-use ivf_ik::{BackendError, BackendKind};
+use ivf_control::{BackendKind, ControlError};
 use ivf_kinematics::Robot7;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -41,7 +41,7 @@ pub fn run_experiment(
     backend: BackendKind,
     record: bool,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<TrialResult>, BackendError> {
+) -> Result<Vec<TrialResult>, ControlError> {
     let people = subjects(e);
     let mut jobs = Vec::new();
     for (k, scheme) in e.schemes.iter().enumerate() {

@@ -3,9 +3,9 @@
 //! Everything is allocated at set-up; the step loop does not allocate.
 
 use crate::operator::{Operator, Phase, Subject};
-use crate::scheme::Scheme;
-use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState, Target};
-use ivf_ik::{Backend, BackendError, BackendKind, IkBackend, IkSettings, StepInput};
+use ivf_control::{BackendKind, ControlError, Controller, Scheme};
+use ivf_guidance::{beta, GuidanceParams, Target};
+use ivf_ik::IkSettings;
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use nalgebra::{Vector3, Vector6};
 use rand::Rng;
@@ -38,10 +38,10 @@ pub struct TrialSetup {
 /// Per-trial metrics (one CSV row; columns documented in `docs/experiments.md`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TrialMetrics {
-    /// Scheme name.
-    pub scheme: String,
-    /// Back-end name.
-    pub backend: String,
+    /// Scheme.
+    pub scheme: Scheme,
+    /// Back-end.
+    pub backend: BackendKind,
     /// Subject index.
     pub subject: usize,
     /// Trial index.
@@ -70,14 +70,14 @@ pub struct TrialMetrics {
     pub max_cone_violation_mm: f64,
     /// Control steps in which a joint limit clipped the update.
     pub joint_clipping_steps: u64,
-    /// Control steps whose solver did not return a solution.
+    /// Control steps whose solver did not return a solution (or whose step was refused).
     pub solver_failures: u64,
     /// Compute time (wall clock, so not reproducible: kept out of the CSV of metrics).
     #[serde(skip)]
     pub timing: StepTiming,
 }
 
-/// Compute time of the control steps of a trial (FK, guidance, IK), in microseconds.
+/// Compute time of the control steps of a trial ([`Controller::step`]), in microseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StepTiming {
     /// Mean.
@@ -131,14 +131,20 @@ pub fn run_trial<R: Rng>(
     subject: Subject,
     ids: (usize, usize),
     rng: &mut R,
-) -> Result<TrialResult, BackendError> {
+) -> Result<TrialResult, ControlError> {
     let dt = setup.ik.period;
-    let mut backend = Backend::new(setup.backend, robot, setup.ik.clone())?;
     let mut kin = KinematicsData::new(robot);
     robot.forward_kinematics(&setup.q0, &mut kin);
-    let guidance = Guidance::new(setup.guidance.clone(), &kin.tcp.translation, setup.target)
-        .expect("target away from the start: checked by the experiment");
-    let mut gs = GuidanceState::default();
+    let controller = Controller::for_fixture(
+        robot,
+        setup.guidance.clone(),
+        &kin.tcp.translation,
+        setup.target,
+        setup.scheme,
+        setup.backend,
+        setup.ik.clone(),
+    )?;
+    let mut ws = controller.workspace();
     let mut op = Operator::new(subject, setup.scheme, dt, rng);
     let max_steps = (setup.timeout_s / dt).ceil() as usize;
     // Preallocated records: (path length so far, beta) per step, and the trajectory.
@@ -155,8 +161,8 @@ pub fn run_trial<R: Rng>(
     let mut timed_out = true;
     while steps < max_steps {
         let t = steps as f64 * dt;
-        let t0 = Instant::now();
-        robot.fk_jacobian(&q, &mut kin);
+        // The operator feels the pose of the last step (FK at q, as the controller computes).
+        robot.forward_kinematics(&q, &mut kin);
         let (f, tau) = op.step(
             t,
             dt,
@@ -170,22 +176,18 @@ pub fn run_trial<R: Rng>(
             timed_out = false;
             break;
         }
-        let mut out = guidance.evaluate(&mut gs, &kin.tcp, &f, &tau);
-        setup
-            .scheme
-            .apply(&mut out, &setup.guidance, op.svf_mode(), &f, &tau);
-        let step = backend.step(&StepInput {
-            q: &q,
-            kin: &kin,
-            guidance: &out,
-            target: &setup.target,
-            force: &f,
-            torque: &tau,
-            beta_enabled: setup.scheme.beta_enabled(),
-        });
+        ws.svf_mode = op.svf_mode();
+        let t0 = Instant::now();
+        let step = controller.step(&mut ws, &q, &f, &tau);
         let elapsed = t0.elapsed().as_secs_f64() * 1e6;
         t_sum += elapsed;
         t_max = t_max.max(elapsed);
+        let Ok(step) = step else {
+            // The operator model gives finite wrenches: a refusal is a failure, and no motion.
+            failures += 1;
+            steps += 1;
+            continue;
+        };
         if !step.diagnostics.status.is_solved() {
             failures += 1;
         }
@@ -198,9 +200,10 @@ pub fn run_trial<R: Rng>(
             qn[i] = c;
         }
         clipping += clipped as u64;
-        let twist: Vector6<f64> = kin.jacobian * ((qn - q) / dt);
-        let v: Vector3<f64> = twist.fixed_rows::<3>(0).into_owned();
-        let w: Vector3<f64> = twist.fixed_rows::<3>(3).into_owned();
+        // The TCP's spatial velocity over the period actually moved.
+        let tcp_velocity: Vector6<f64> = ws.kin.jacobian * ((qn - q) / dt);
+        let v: Vector3<f64> = tcp_velocity.fixed_rows::<3>(0).into_owned();
+        let w: Vector3<f64> = tcp_velocity.fixed_rows::<3>(3).into_owned();
         speed = v.norm();
         path += speed * dt;
         energy += (f.dot(&v) + tau.dot(&w)) * dt;
@@ -209,6 +212,7 @@ pub fn run_trial<R: Rng>(
             .beta_before
             .map_or(f64::NAN, f64::to_degrees);
         betas.push((path, b));
+        let out = &step.guidance;
         if setup.scheme.has_cone() {
             cone_viol = cone_viol.max(out.frame.dist_axis - out.frame.radius);
         }
@@ -216,8 +220,8 @@ pub fn run_trial<R: Rng>(
             trajectory.push(TrajectoryRow {
                 t,
                 q: q.into(),
-                p: kin.tcp.translation.into(),
-                r: so3::log(&kin.tcp.rotation).into(),
+                p: ws.kin.tcp.translation.into(),
+                r: so3::log(&ws.kin.tcp.rotation).into(),
                 f: f.into(),
                 tau: tau.into(),
                 v: out.v.into(),
@@ -240,10 +244,10 @@ pub fn run_trial<R: Rng>(
             .filter(|(s, b)| *s >= 0.9 * path && b.is_finite())
             .map(|(_, b)| *b)
     };
-    let (mean, sd) = mean_sd(last);
+    let (mean, sd) = crate::report::mean_sd(last);
     let metrics = TrialMetrics {
-        scheme: setup.scheme.name().into(),
-        backend: setup.backend.name().into(),
+        scheme: setup.scheme,
+        backend: setup.backend,
         subject: ids.0,
         trial: ids.1,
         success: !timed_out && pos_err <= setup.success.0 && ori_err <= setup.success.1,
@@ -273,20 +277,4 @@ pub fn run_trial<R: Rng>(
         metrics,
         trajectory,
     })
-}
-
-/// Mean and sample standard deviation of the values an iterator yields (NaN when none), in
-/// two passes and without collecting them.
-pub fn mean_sd<I: Iterator<Item = f64>>(values: impl Fn() -> I) -> (f64, f64) {
-    let (n, sum) = values().fold((0usize, 0.0), |(n, s), x| (n + 1, s + x));
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = sum / n as f64;
-    let var = if n > 1 {
-        values().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64
-    } else {
-        0.0
-    };
-    (m, var.sqrt())
 }

@@ -2,13 +2,14 @@
 //! seed gives the same rows whatever the thread count, and every scheme reaches the target when
 //! the operator is noise-free.
 
-use ivf_guidance::{Guidance, GuidanceParams, GuidanceState};
-use ivf_ik::{Backend, BackendKind, IkBackend, IkSettings, StepInput};
+use ivf_control::{BackendKind, Controller, Scheme};
+use nalgebra::Vector3;
+use ivf_guidance::GuidanceParams;
+use ivf_ik::IkSettings;
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
 use ivf_sim::operator::Subject;
 use ivf_sim::trial::{run_trial, TrialSetup};
-use ivf_sim::{run_experiment, Experiment, Scheme};
-use nalgebra::Vector3;
+use ivf_sim::{run_experiment, Experiment};
 use rand::SeedableRng;
 
 /// Stated tolerance: a simulated trial leaves the fixture-created cone by at most this (mm).
@@ -25,11 +26,12 @@ fn the_cone_holds_under_every_qp_backend() {
     let mut e = Experiment::load("exp2", &robot).unwrap();
     e.subjects = 2;
     e.trials = 1;
-    for backend in [
-        BackendKind::QpDense,
+    let backends = [
+        BackendKind::QpGoldfarbIdnani,
         BackendKind::QpClarabel,
         BackendKind::QpOsqp,
-    ] {
+    ];
+    for backend in backends.into_iter().filter(|b| b.available()) {
         for scheme in [Scheme::Ivf, Scheme::Vf] {
             for (s, subject) in ivf_sim::runner::subjects(&e).into_iter().enumerate() {
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s as u64);
@@ -45,8 +47,8 @@ fn the_cone_holds_under_every_qp_backend() {
                 assert!(
                     m.max_cone_violation_mm <= CONE_TOLERANCE_MM,
                     "{} {} subject {s}: left the cone by {} mm",
-                    backend.name(),
-                    scheme.name(),
+                    backend,
+                    scheme,
                     m.max_cone_violation_mm
                 );
                 // ADMM at eps 1e-9 occasionally stops short (max iterations or inaccurate); the
@@ -59,8 +61,8 @@ fn the_cone_holds_under_every_qp_backend() {
                 assert!(
                     m.solver_failures <= allowed,
                     "{} {}: {} solver failures in {} steps",
-                    backend.name(),
-                    scheme.name(),
+                    backend,
+                    scheme,
                     m.solver_failures,
                     m.timing.steps
                 );
@@ -76,39 +78,27 @@ fn no_contact_no_motion_in_closed_loop() {
     let target = e.target_pose(&robot);
     let mut kin = KinematicsData::new(&robot);
     for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm] {
-        for backend in [BackendKind::Classical, BackendKind::QpDense] {
-            let mut b = Backend::new(backend, &robot, IkSettings::default()).unwrap();
+        for backend in [BackendKind::Classical, BackendKind::QpGoldfarbIdnani] {
             let mut q = e.q0();
             robot.forward_kinematics(&q, &mut kin);
-            let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, target).unwrap();
-            let mut gs = GuidanceState::default();
+            let c = Controller::for_fixture(
+                &robot,
+                GuidanceParams::default(),
+                &kin.tcp.translation,
+                target,
+                scheme,
+                backend,
+                IkSettings::default(),
+            )
+            .unwrap();
+            let mut ws = c.workspace();
             let zero = Vector3::zeros();
             for _ in 0..2000 {
-                robot.fk_jacobian(&q, &mut kin);
-                let mut out = g.evaluate(&mut gs, &kin.tcp, &zero, &zero);
-                scheme.apply(
-                    &mut out,
-                    &g.params,
-                    ivf_sim::scheme::SvfMode::Translate,
-                    &zero,
-                    &zero,
-                );
-                let o = b.step(&StepInput {
-                    q: &q,
-                    kin: &kin,
-                    guidance: &out,
-                    target: &target,
-                    force: &zero,
-                    torque: &zero,
-                    beta_enabled: scheme.beta_enabled(),
-                });
-                q += o.qdot * 1e-3;
+                q += c.step(&mut ws, &q, &zero, &zero).unwrap().qdot * 1e-3;
             }
             assert!(
                 (q - e.q0()).amax() < 1e-12,
-                "{} {}: moved by {}",
-                scheme.name(),
-                backend.name(),
+                "{scheme} {backend}: moved by {}",
                 (q - e.q0()).amax()
             );
         }
@@ -126,7 +116,7 @@ fn same_seed_same_rows_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| run_experiment(&e, &robot, BackendKind::QpDense, false, &|| {}).unwrap())
+        pool.install(|| run_experiment(&e, &robot, BackendKind::QpGoldfarbIdnani, false, &|| {}).unwrap())
             .into_iter()
             .map(|r| r.metrics)
             .collect::<Vec<_>>()
@@ -163,13 +153,13 @@ fn every_scheme_reaches_the_target_without_noise() {
     for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm] {
         let r = run_trial(
             &robot,
-            &setup(&e, scheme, BackendKind::QpDense),
+            &setup(&e, scheme, BackendKind::QpGoldfarbIdnani),
             subject,
             (0, 0),
             &mut rng,
         )
         .unwrap();
         let m = &r.metrics;
-        assert!(m.success, "{}: {m:?}", scheme.name());
+        assert!(m.success, "{scheme}: {m:?}");
     }
 }

@@ -1,10 +1,10 @@
 //! The closed loop allocates at set-up only: a trial three times as long makes the same number
 //! of allocations.
-use ivf_ik::BackendKind;
+use ivf_control::{BackendKind, Scheme};
 use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::{run_trial, TrialSetup};
-use ivf_sim::{Experiment, Scheme};
+use ivf_sim::Experiment;
 use rand::SeedableRng;
 
 #[global_allocator]
@@ -20,7 +20,7 @@ fn trial_steps_do_not_allocate() {
             let setup = TrialSetup {
                 timeout_s,
                 success: (0.005, 0.1),
-                ..e.trial_setup(&robot, scheme, BackendKind::QpDense, false)
+                ..e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, false)
             };
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
             let (r, n) =
