@@ -1,9 +1,15 @@
 #!/usr/bin/env bash
-# The workbench's test command (README "Set up"): Rust tests, then the Python validation of the
-# exported QP set against piqp and proxsuite, when that set exists.
+# The workbench's test command (README "Set up"): every Rust test with every back-end (OSQP and
+# Clarabel-faer included), then the Python validation of the committed QP set against piqp and
+# proxsuite. osqp-sys builds OSQP with cmake: a machine without cmake gets it from PyPI, in the
+# scripts' virtual environment.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --workspace
+bin=$(bash scripts/venv.sh)
+if ! command -v cmake >/dev/null 2>&1; then
+    export PATH="$bin:$PATH"
+fi
+cargo test --workspace --all-features
 if [ -f scripts/validate_qp.py ] && compgen -G "problems/*/*.json" >/dev/null; then
     bash scripts/validate.sh
 fi

@@ -35,7 +35,12 @@ fn qp(c: &mut Criterion) {
         ] {
             let id = |s: &str| format!("{s} / {lim} / {set}");
             let dense = GoldfarbIdnaniSettings::default().measure_time(false);
-            bench_solver(c, &id("goldfarb-idnani warm"), &probs, &mut GoldfarbIdnani::new(dense));
+            bench_solver(
+                c,
+                &id("goldfarb-idnani warm"),
+                &probs,
+                &mut GoldfarbIdnani::new(dense),
+            );
             bench_solver(
                 c,
                 &id("goldfarb-idnani cold"),

@@ -16,7 +16,12 @@ use rand::SeedableRng;
 pub const SEED: u64 = 42;
 
 /// A controller for `state`'s fixture.
-pub fn controller(state: &IvfState, scheme: Scheme, backend: BackendKind, ik: IkSettings) -> Controller {
+pub fn controller(
+    state: &IvfState,
+    scheme: Scheme,
+    backend: BackendKind,
+    ik: IkSettings,
+) -> Controller {
     Controller::for_fixture(
         &kuka_lbr_med7_r800(),
         GuidanceParams::default(),
@@ -37,7 +42,12 @@ pub fn active_stream() -> impl Iterator<Item = IvfState> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SEED);
     std::iter::repeat_with(move || random_state(&mut rng, &robot, &params, StateKind::General))
         .filter(|s| {
-            let c = controller(s, Scheme::Ivf, BackendKind::Classical, IkSettings::default());
+            let c = controller(
+                s,
+                Scheme::Ivf,
+                BackendKind::Classical,
+                IkSettings::default(),
+            );
             let o = c.step(&mut c.workspace(), &s.q, &s.force, &s.torque);
             o.is_ok_and(|o| o.diagnostics.beta_term == BetaTermState::Active)
         })
@@ -65,7 +75,10 @@ pub fn pipeline_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
             let c = controller(&s, Scheme::Ivf, BackendKind::QpGoldfarbIdnani, ik.clone());
             let mut ws = c.workspace();
             let o = c.step(&mut ws, &s.q, &s.force, &s.torque).ok()?;
-            o.diagnostics.status.is_solved().then(|| ws.last_problem().cloned())?
+            o.diagnostics
+                .status
+                .is_solved()
+                .then(|| ws.last_problem().cloned())?
         })
         .take(n)
         .collect()
@@ -85,7 +98,9 @@ pub fn trajectory_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>>
     let mut q = s.q;
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
-        let o = c.step(&mut ws, &q, &s.force, &s.torque).expect("finite state");
+        let o = c
+            .step(&mut ws, &q, &s.force, &s.torque)
+            .expect("finite state");
         out.push(ws.last_problem().expect("a QP back-end").clone());
         q += o.qdot * period;
     }

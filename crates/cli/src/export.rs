@@ -40,7 +40,11 @@ fn options(k: usize) -> IkSettings {
         } else {
             GradientMethod::Numeric
         },
-        hessian: if k % 4 >= 2 { Hessian::On } else { Hessian::Off },
+        hessian: if k % 4 >= 2 {
+            Hessian::On
+        } else {
+            Hessian::Off
+        },
         joint_limits: k % 8 >= 4,
         mu_rule: if k % 16 >= 8 {
             MuRule::OneSided

@@ -61,8 +61,10 @@ pub struct Controller {
 
 /// The mutable part of a control loop, preallocated by [`Controller::workspace`].
 pub struct Workspace {
-    /// FK and Jacobian at the last step's `q`.
+    /// FK and Jacobian at `kin_q` (read it; [`Controller::kinematics`] and the step write it).
     pub kin: KinematicsData<7>,
+    /// The joint positions `kin` was computed at (NaN before the first evaluation).
+    kin_q: Q7,
     /// The guidance frame of the last step.
     pub guidance: GuidanceState,
     /// S-VF's mode, switched by the operator (ignored by the other schemes).
@@ -83,6 +85,7 @@ impl Workspace {
 
     /// Start a new run: guidance frame, S-VF mode and every warm-start state forgotten.
     pub fn reset(&mut self) {
+        self.kin_q = Q7::from_element(f64::NAN);
         self.guidance = GuidanceState::default();
         self.svf_mode = SvfMode::default();
         self.backend.reset();
@@ -148,6 +151,7 @@ impl Controller {
             .unwrap_or_else(|e| panic!("checked by Controller::new: {e}"));
         Workspace {
             kin: KinematicsData::new(&self.robot),
+            kin_q: Q7::from_element(f64::NAN),
             guidance: GuidanceState::default(),
             svf_mode: SvfMode::default(),
             backend,
@@ -167,7 +171,7 @@ impl Controller {
         check_finite("q", q.as_slice())?;
         check_finite("force", force.as_slice())?;
         check_finite("torque", torque.as_slice())?;
-        self.robot.fk_jacobian(q, &mut ws.kin);
+        self.update_kinematics(ws, q);
         let mut out = self
             .guidance
             .evaluate(&mut ws.guidance, &ws.kin.tcp, force, torque);
@@ -187,6 +191,21 @@ impl Controller {
             guidance: out,
             diagnostics: s.diagnostics,
         })
+    }
+
+    /// FK and Jacobian at `q` in the workspace, computed only when `q` differs from the last
+    /// evaluation's (so a caller that needs the pose before the step, as the simulated
+    /// operator does, costs no second FK).
+    pub fn kinematics<'w>(&self, ws: &'w mut Workspace, q: &Q7) -> &'w KinematicsData<7> {
+        self.update_kinematics(ws, q);
+        &ws.kin
+    }
+
+    fn update_kinematics(&self, ws: &mut Workspace, q: &Q7) {
+        if ws.kin_q != *q {
+            self.robot.fk_jacobian(q, &mut ws.kin);
+            ws.kin_q = *q;
+        }
     }
 
     /// The robot.
@@ -246,6 +265,24 @@ mod tests {
             .unwrap_err();
         assert_eq!((e.input, e.index), ("torque", 1));
         assert!(e.to_string().contains("torque[1] = inf"), "{e}");
+    }
+
+    #[test]
+    fn kinematics_are_evaluated_at_the_step_q() {
+        let c = controller(BackendKind::Classical);
+        let robot = kuka_lbr_med7_r800();
+        let mut ws = c.workspace();
+        let q1 = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let q2 = q1 + Q7::from_element(0.01);
+        let tcp1 = c.kinematics(&mut ws, &q1).tcp;
+        // A step at another q must not reuse the pose of q1.
+        c.step(&mut ws, &q2, &Vector3::zeros(), &Vector3::zeros())
+            .unwrap();
+        let mut reference = KinematicsData::new(&robot);
+        robot.fk_jacobian(&q2, &mut reference);
+        assert_eq!(ws.kin.tcp, reference.tcp);
+        assert_eq!(ws.kin.jacobian, reference.jacobian);
+        assert_ne!(ws.kin.tcp, tcp1);
     }
 
     #[test]

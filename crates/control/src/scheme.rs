@@ -108,7 +108,11 @@ mod tests {
             out
         };
         for s in [Scheme::Ivf, Scheme::Vf] {
-            assert_eq!(run(s, SvfMode::Rotate), base, "{s}: the fixture's command unchanged");
+            assert_eq!(
+                run(s, SvfMode::Rotate),
+                base,
+                "{s}: the fixture's command unchanged"
+            );
         }
         let t = run(Scheme::Svf, SvfMode::Translate);
         assert_eq!((t.v, t.omega), (base.v, Vector3::zeros()));

@@ -26,7 +26,11 @@ fn qp_backends_agree_on_random_ivf_problems() {
             } else {
                 ivf_guidance::GradientMethod::Analytic
             },
-            hessian: if k % 5 == 0 { Hessian::On } else { Hessian::Off },
+            hessian: if k % 5 == 0 {
+                Hessian::On
+            } else {
+                Hessian::Off
+            },
             joint_limits: k % 2 == 1,
             k: 0.2 * (1 + k % 7) as f64,
             ..Default::default()

@@ -68,18 +68,27 @@ fn hard_states_are_solved_or_reported() {
     let mut scaled = vec![0usize; kinds.len()];
     for (k, s) in states.iter().enumerate() {
         let ik = IkSettings {
-            hessian: if k % 2 == 0 { Hessian::On } else { Hessian::Off },
+            hessian: if k % 2 == 0 {
+                Hessian::On
+            } else {
+                Hessian::Off
+            },
             k: 5.0,
             ..Default::default()
         };
         let mut qp_solved = Vec::new();
         for (i, &kind) in kinds.iter().enumerate() {
             let c = controller(s, kind, ik.clone());
-            let o = c.step(&mut c.workspace(), &s.q, &s.force, &s.torque).unwrap();
+            let o = c
+                .step(&mut c.workspace(), &s.q, &s.force, &s.torque)
+                .unwrap();
             let d = &o.diagnostics;
             if d.status.is_solved() {
                 solved[i] += 1;
-                assert!(d.velocity_scale > 0.0 && d.velocity_scale <= 1.0, "{kind} {k}");
+                assert!(
+                    d.velocity_scale > 0.0 && d.velocity_scale <= 1.0,
+                    "{kind} {k}"
+                );
                 if d.velocity_scale < 1.0 {
                     scaled[i] += 1;
                 } else if kind.is_qp() {
@@ -101,18 +110,27 @@ fn hard_states_are_solved_or_reported() {
             // OSQP at eps 1e-9 may stop short of a solution the others find; it never solves
             // one that they report infeasible.
             if kind == BackendKind::QpOsqp {
-                assert!(!ok || ref_ok, "{kind} solved problem {k}, {ref_kind} did not");
+                assert!(
+                    !ok || ref_ok,
+                    "{kind} solved problem {k}, {ref_kind} did not"
+                );
             } else {
                 assert_eq!(ok, ref_ok, "problem {k}: {kind} vs {ref_kind}");
             }
         }
     }
-    eprintln!("backends {kinds:?}: solved {solved:?} of {}, velocity-scaled {scaled:?}", states.len());
+    eprintln!(
+        "backends {kinds:?}: solved {solved:?} of {}, velocity-scaled {scaled:?}",
+        states.len()
+    );
     // The classical projector never fails on finite input. Without joint limits the QP rows are
     // feasible wherever J_m has full row rank, so the Goldfarb-Idnani solver may fail only at
     // the exactly singular tenth of the states (q = 0, where the equality rows are dependent).
     assert_eq!(solved[0], states.len(), "classical");
-    assert_eq!(failed_off_singular[1], 0, "qp-goldfarb-idnani off the singular states");
+    assert_eq!(
+        failed_off_singular[1], 0,
+        "qp-goldfarb-idnani off the singular states"
+    );
     // 400 N pushes demand more than the joints can do: velocity scaling must be engaged.
     assert!(scaled[0] > 0 && scaled[1] > 0, "{scaled:?}");
 }

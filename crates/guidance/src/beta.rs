@@ -40,7 +40,7 @@ pub const THETA_TOL: f64 = 1e-6;
 pub const SIN_BETA_TOL: f64 = 1e-3;
 
 /// `theta` below which [`jr_inv_coefficient`] uses its series (the closed form cancels).
-const SERIES_THETA: f64 = 1e-2;
+pub const SERIES_THETA: f64 = 1e-2;
 
 /// The coefficient `k(theta) = 1/theta^2 - (1 + cos theta) / (2 theta sin theta)` of the inverse
 /// right Jacobian of SO(3), `Jr^-1(phi) = I + [phi]/2 + k [phi]^2`. Both terms grow as
@@ -140,7 +140,15 @@ fn beta_parts(tcp: &Frame, target: &Target) -> Result<(BetaValue, f64, f64), Bet
 
 /// How `grad beta(q)` is computed.
 #[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum GradientMethod {
@@ -390,12 +398,18 @@ mod tests {
             let t2: f64 = theta * theta;
             let reference = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 * t2 * t2 / 1209600.0;
             let k = jr_inv_coefficient(theta, theta.sin(), theta.cos());
-            assert!((k - reference).abs() < 1e-15, "theta {theta}: {k} vs {reference}");
+            assert!(
+                (k - reference).abs() < 1e-15,
+                "theta {theta}: {k} vs {reference}"
+            );
         }
         for theta in [0.0100001, 0.1, 1.0, 2.0, 3.0] {
             let reference = 1.0 / (theta * theta) - 1.0 / ((theta / 2.0_f64).tan() * 2.0 * theta);
             let k = jr_inv_coefficient(theta, theta.sin(), theta.cos());
-            assert!((k - reference).abs() < 1e-11, "theta {theta}: {k} vs {reference}");
+            assert!(
+                (k - reference).abs() < 1e-11,
+                "theta {theta}: {k} vs {reference}"
+            );
         }
     }
 
@@ -408,7 +422,10 @@ mod tests {
             let axis = Vector3::new(tilt.cos(), tilt.sin(), 0.0);
             let target = Target::from_rotation_vector(Vector3::new(0.2, 0.0, 0.0), axis * 0.5);
             let res = gradient_analytic(&tcp, &jacobian, &target);
-            assert!(matches!(res, Err(BetaUndefined::Aligned { .. })), "tilt {tilt}: {res:?}");
+            assert!(
+                matches!(res, Err(BetaUndefined::Aligned { .. })),
+                "tilt {tilt}: {res:?}"
+            );
         }
         // Just outside the tolerance the gradient exists and obeys the stated bound.
         let tilt = 2e-3f64;

@@ -34,7 +34,11 @@ macro_rules! option_names {
 /// name parses back to the variant.
 pub fn serde_names_match<T>() -> Result<(), String>
 where
-    T: clap::ValueEnum + serde::Serialize + serde::de::DeserializeOwned + PartialEq + std::fmt::Debug,
+    T: clap::ValueEnum
+        + serde::Serialize
+        + serde::de::DeserializeOwned
+        + PartialEq
+        + std::fmt::Debug,
 {
     #[derive(serde::Serialize, serde::Deserialize)]
     struct Wrap<T> {
@@ -47,7 +51,9 @@ where
             .ok_or_else(|| format!("{v:?} has no command-line name"))?;
         let text = toml::to_string(&Wrap { v: v.clone() }).map_err(|e| e.to_string())?;
         if text.trim() != format!("v = \"{name}\"") {
-            return Err(format!("{v:?}: file form {text:?}, command-line name {name:?}"));
+            return Err(format!(
+                "{v:?}: file form {text:?}, command-line name {name:?}"
+            ));
         }
         let back: Wrap<T> = toml::from_str(&text).map_err(|e| e.to_string())?;
         if back.v != *v {

@@ -1,7 +1,7 @@
 //! Forward kinematics and the geometric Jacobian, into a preallocated [`KinematicsData`].
 
 use crate::frame::Frame;
-use crate::robot::{Robot, LinkTwistAngle};
+use crate::robot::{LinkTwistAngle, Robot};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Preallocated evaluation state for a [`Robot`] (the "Data" of a Model/Data split).
@@ -222,7 +222,11 @@ mod tests {
         }
         let j = uu * sd * vv.transpose();
         let c = conditioning(&j);
-        assert!((c.sigma_min / 1e-10 - 1.0).abs() < 1e-4, "sigma_min {}", c.sigma_min);
+        assert!(
+            (c.sigma_min / 1e-10 - 1.0).abs() < 1e-4,
+            "sigma_min {}",
+            c.sigma_min
+        );
         assert!((c.sigma_max - 2.0).abs() < 1e-12);
         let prod: f64 = s.iter().product();
         assert!((c.manipulability / prod - 1.0).abs() < 1e-4);

@@ -483,14 +483,15 @@ mod tests {
 
     #[test]
     fn robot_file_round_trips() {
-        let kuka = kuka_lbr_med7_r800().with_tool(
-            XyzRpy {
-                xyz: [0.01, -0.02, 0.1],
-                rpy: [0.1, -0.2, 0.3],
-            }
-            .to_frame(),
-        )
-        .unwrap();
+        let kuka = kuka_lbr_med7_r800()
+            .with_tool(
+                XyzRpy {
+                    xyz: [0.01, -0.02, 0.1],
+                    rpy: [0.1, -0.2, 0.3],
+                }
+                .to_frame(),
+            )
+            .unwrap();
         let text = kuka.to_toml_string();
         let back = Robot7::from_toml_str(&text).unwrap();
         assert_eq!(back.name, kuka.name);

@@ -1,6 +1,6 @@
 //! FK and Jacobian do not touch the heap.
-use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Q7};
+use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 
 #[global_allocator]
 static ALLOC: CountingAllocator = CountingAllocator;

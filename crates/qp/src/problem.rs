@@ -216,7 +216,11 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
         let nan_inf = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
         let ax_ok = finite(ax.as_slice());
         Residuals {
-            primal: if ax_ok { nan_inf(primal.max(0.0)) } else { f64::INFINITY },
+            primal: if ax_ok {
+                nan_inf(primal.max(0.0))
+            } else {
+                f64::INFINITY
+            },
             dual: nan_inf(dual),
             complementarity: if ax_ok { nan_inf(comp) } else { f64::INFINITY },
         }
@@ -351,7 +355,10 @@ mod tests {
         let (y, z) = (Vector1::zeros(), Vector2::zeros());
         for bad in [f64::NAN, f64::INFINITY] {
             let r = p.residuals(&Vector2::new(bad, 0.0), &y, &z);
-            assert!(r.primal.is_infinite() && r.dual.is_infinite(), "{bad}: {r:?}");
+            assert!(
+                r.primal.is_infinite() && r.dual.is_infinite(),
+                "{bad}: {r:?}"
+            );
             assert!(r.complementarity.is_infinite());
             let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::new(bad), &z);
             assert!(r.dual.is_infinite(), "{bad}: {r:?}");
@@ -362,11 +369,19 @@ mod tests {
     fn zero_multiplier_at_an_infinite_bound_is_complementary() {
         let p = one_row();
         // The optimum (1, 0): the row is inactive, so y = 0 against l = -inf, and z = 0.
-        let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::zeros(), &Vector2::zeros());
+        let r = p.residuals(
+            &Vector2::new(1.0, 0.0),
+            &Vector1::zeros(),
+            &Vector2::zeros(),
+        );
         assert_eq!(r.complementarity, 0.0);
         assert_eq!(r.dual, 0.0);
         // A negative multiplier points at l = -inf: no bound to be active at.
-        let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::new(-0.5), &Vector2::zeros());
+        let r = p.residuals(
+            &Vector2::new(1.0, 0.0),
+            &Vector1::new(-0.5),
+            &Vector2::zeros(),
+        );
         assert!(r.complementarity.is_infinite(), "{r:?}");
     }
 }

@@ -1,11 +1,10 @@
 //! Every solver returns the same solution on random feasible QPs, and an error status on
 //! infeasible or non-convex ones.
 
-
-use ivf_testkit::qp::{random_problem, Rng};
 use ivf_qp::{
     ClarabelSettings, ClarabelSolver, GoldfarbIdnani, OsqpSettings, OsqpSolver, QpSolver, QpStatus,
 };
+use ivf_testkit::qp::{random_problem, Rng};
 
 #[test]
 fn solvers_agree_on_random_problems() {
@@ -51,7 +50,8 @@ fn solvers_agree_on_random_problems() {
 fn warm_start_gives_the_cold_answer() {
     let mut rng = Rng(11);
     let mut warm = GoldfarbIdnani::<7, 6>::default();
-    let mut cold = GoldfarbIdnani::<7, 6>::new(ivf_qp::GoldfarbIdnaniSettings::default().warm_start(false));
+    let mut cold =
+        GoldfarbIdnani::<7, 6>::new(ivf_qp::GoldfarbIdnaniSettings::default().warm_start(false));
     let base = random_problem(&mut rng, true);
     for k in 0..300 {
         // A slowly drifting sequence, as in a control loop.

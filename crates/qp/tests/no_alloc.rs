@@ -1,9 +1,8 @@
 //! A dense solve makes no heap allocation.
 
-
-use ivf_testkit::qp::{random_problem, Rng};
-use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use ivf_qp::{GoldfarbIdnani, QpSolver, QpStatus};
+use ivf_testkit::alloc::{count_allocations, CountingAllocator};
+use ivf_testkit::qp::{random_problem, Rng};
 
 #[global_allocator]
 static ALLOC: CountingAllocator = CountingAllocator;

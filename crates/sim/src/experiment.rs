@@ -245,12 +245,20 @@ mod tests {
             let mut kin = KinematicsData::new(&robot);
             robot.forward_kinematics(&e.q0(), &mut kin);
             let t = e.target_pose(&robot);
-            let rel = nalgebra::Rotation3::from_matrix_unchecked(t.rotation * kin.tcp.rotation.transpose());
+            let rel = nalgebra::Rotation3::from_matrix_unchecked(
+                t.rotation * kin.tcp.rotation.transpose(),
+            );
             let (axis, angle) = rel.axis_angle().unwrap();
             let to = t.position - kin.tcp.translation;
             let beta0 = axis.dot(&to.normalize()).acos().to_degrees();
-            assert!((beta0 - e.target.beta0_deg).abs() < 1e-9, "{name}: beta0 {beta0}");
-            assert!((angle.to_degrees() - e.target.rotation_deg).abs() < 1e-9, "{name}");
+            assert!(
+                (beta0 - e.target.beta0_deg).abs() < 1e-9,
+                "{name}: beta0 {beta0}"
+            );
+            assert!(
+                (angle.to_degrees() - e.target.rotation_deg).abs() < 1e-9,
+                "{name}"
+            );
             assert!((to.norm() - e.target.distance_m).abs() < 1e-12, "{name}");
             // And our beta agrees.
             let b = beta(&kin.tcp, &t).unwrap().beta.to_degrees();

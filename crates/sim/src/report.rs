@@ -69,7 +69,7 @@ pub fn scheme_median(rows: &[TrialMetrics], scheme: Scheme, metric: Metric) -> f
     median_iqr(&v).0
 }
 
-/// The summary table of one experiment: per scheme, successes and median [IQR] of every metric,
+/// The summary table of one experiment: per scheme, successes and median \[IQR\] of every metric,
 /// failures and clipping, the S-VF / I-VF time ratio when both ran, and the paper's figures.
 pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
     let mut s = format!(
@@ -229,7 +229,7 @@ mod tests {
         assert_eq!(m, 5.0);
         assert!((sd - (32.0f64 / 7.0).sqrt()).abs() < 1e-15);
         assert_eq!(mean_sd(|| [3.0].into_iter()), (3.0, 0.0));
-        assert!(mean_sd(|| std::iter::empty()).0.is_nan());
+        assert!(mean_sd(std::iter::empty).0.is_nan());
     }
 
     #[test]
@@ -249,7 +249,10 @@ mod tests {
         assert!(time_line.contains("30.000"), "{time_line}");
         assert!(!time_line.contains("99"), "{time_line}");
         let success = s.lines().find(|l| l.starts_with("success")).unwrap();
-        assert!(success.contains("2/2") && success.contains("1/1"), "{success}");
+        assert!(
+            success.contains("2/2") && success.contains("1/1"),
+            "{success}"
+        );
     }
 
     #[test]
@@ -270,7 +273,10 @@ mod tests {
         let (h, r) = (trajectory_header(), trajectory_record(&row));
         assert_eq!(h.len(), r.len());
         let at = |name: &str| r[h.iter().position(|x| x == name).unwrap()];
-        assert_eq!((at("q6"), at("p0"), at("omega2"), at("beta_deg")), (1.0, 2.0, 7.0, 88.0));
+        assert_eq!(
+            (at("q6"), at("p0"), at("omega2"), at("beta_deg")),
+            (1.0, 2.0, 7.0, 88.0)
+        );
         assert_eq!(at("dist_axis"), 0.2);
     }
 }

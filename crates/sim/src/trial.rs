@@ -161,12 +161,15 @@ pub fn run_trial<R: Rng>(
     let mut timed_out = true;
     while steps < max_steps {
         let t = steps as f64 * dt;
-        // The operator feels the pose of the last step (FK at q, as the controller computes).
-        robot.forward_kinematics(&q, &mut kin);
+        // The operator feels the pose at q; the step below reuses this FK, so the step's compute
+        // time is this call's plus the step's.
+        let t0 = Instant::now();
+        let tcp = controller.kinematics(&mut ws, &q).tcp;
+        let fk_time = t0.elapsed();
         let (f, tau) = op.step(
             t,
             dt,
-            &kin.tcp,
+            &tcp,
             speed,
             &setup.target.position,
             &setup.target.rotation,
@@ -177,9 +180,9 @@ pub fn run_trial<R: Rng>(
             break;
         }
         ws.svf_mode = op.svf_mode();
-        let t0 = Instant::now();
+        let t1 = Instant::now();
         let step = controller.step(&mut ws, &q, &f, &tau);
-        let elapsed = t0.elapsed().as_secs_f64() * 1e6;
+        let elapsed = (fk_time + t1.elapsed()).as_secs_f64() * 1e6;
         t_sum += elapsed;
         t_max = t_max.max(elapsed);
         let Ok(step) = step else {

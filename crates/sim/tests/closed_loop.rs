@@ -3,13 +3,13 @@
 //! the operator is noise-free.
 
 use ivf_control::{BackendKind, Controller, Scheme};
-use nalgebra::Vector3;
 use ivf_guidance::GuidanceParams;
 use ivf_ik::IkSettings;
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
 use ivf_sim::operator::Subject;
 use ivf_sim::trial::{run_trial, TrialSetup};
 use ivf_sim::{run_experiment, Experiment};
+use nalgebra::Vector3;
 use rand::SeedableRng;
 
 /// Stated tolerance: a simulated trial leaves the fixture-created cone by at most this (mm).
@@ -116,10 +116,12 @@ fn same_seed_same_rows_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| run_experiment(&e, &robot, BackendKind::QpGoldfarbIdnani, false, &|| {}).unwrap())
-            .into_iter()
-            .map(|r| r.metrics)
-            .collect::<Vec<_>>()
+        pool.install(|| {
+            run_experiment(&e, &robot, BackendKind::QpGoldfarbIdnani, false, &|| {}).unwrap()
+        })
+        .into_iter()
+        .map(|r| r.metrics)
+        .collect::<Vec<_>>()
     };
     // Compute times are wall clock: the only columns allowed to differ (they are not in the CSV).
     let untimed = |v: Vec<ivf_sim::TrialMetrics>| {

@@ -1,10 +1,10 @@
 //! The closed loop allocates at set-up only: a trial three times as long makes the same number
 //! of allocations.
 use ivf_control::{BackendKind, Scheme};
-use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::{run_trial, TrialSetup};
 use ivf_sim::Experiment;
+use ivf_testkit::alloc::{count_allocations, CountingAllocator};
 use rand::SeedableRng;
 
 #[global_allocator]
