@@ -73,9 +73,20 @@ mod tests {
         assert!((at0 - tau * 0.1).norm() < 1e-15);
         let near0 = rotational_admittance(&(u * 1e-9), &tau, 0.5, 0.2, 1e-3);
         assert!((near0 - at0).norm() < 1e-9);
-        // Across theta = pi the log axis flips sign; the output must not.
-        let a = rotational_admittance(&(u * (std::f64::consts::PI - 1e-9)), &tau, 0.5, 0.2, 1e-3);
-        let b = rotational_admittance(&(-u * (std::f64::consts::PI - 1e-9)), &tau, 0.5, 0.2, 1e-3);
-        assert!((a - b).norm() < 1e-12);
+        // Across a half turn the log map's axis flips sign; omega must not jump. Two TCP
+        // orientations 2e-6 rad apart on either side of the half turn from the target, through
+        // preferred_direction (so through the log map near pi, not a hand-made -g).
+        let r_d = so3::exp(&Vector3::new(0.2, -0.1, 0.4));
+        let pi = std::f64::consts::PI;
+        let r_a = so3::exp(&(u * (pi - 1e-6))).transpose() * r_d;
+        let r_b = so3::exp(&(u * (pi + 1e-6))).transpose() * r_d;
+        let (ga, gb) = (
+            preferred_direction(&r_a, &r_d),
+            preferred_direction(&r_b, &r_d),
+        );
+        assert!(ga.dot(&gb) < -9.0, "the log map flips: {ga:?} vs {gb:?}");
+        let a = rotational_admittance(&ga, &tau, 0.5, 0.2, 1e-3);
+        let b = rotational_admittance(&gb, &tau, 0.5, 0.2, 1e-3);
+        assert!((a - b).norm() < 1e-6, "{a:?} vs {b:?}");
     }
 }

@@ -381,12 +381,24 @@ mod tests {
                 "half turn",
             ),
         ];
+        // Each case must fail for its own reason, not for any reason.
+        let reason = |e: BetaUndefined| match e {
+            BetaUndefined::AtTargetOrientation { .. } => "orientation",
+            BetaUndefined::AtTargetPosition { .. } => "position",
+            BetaUndefined::Aligned { .. } => "aligned",
+            BetaUndefined::HalfTurn { .. } => "half turn",
+        };
         for (t, what) in cases {
+            assert_eq!(
+                beta(&kin.tcp, &t).err().map(reason).unwrap_or("aligned"),
+                what
+            );
             for m in [GradientMethod::Analytic, GradientMethod::Numeric] {
                 let res = gradient(m, &kuka, &q, &kin, &t, &mut scratch);
-                assert!(res.is_err(), "{what} with {m:?}: {res:?}");
+                assert_eq!(res.map_err(reason).err(), Some(what), "{what} with {m:?}");
             }
-            assert!(hessian(&kuka, &q, &t, &mut scratch).is_err(), "{what}");
+            let res = hessian(&kuka, &q, &t, &mut scratch);
+            assert_eq!(res.map_err(reason).err(), Some(what), "{what}: Hessian");
         }
     }
 

@@ -212,6 +212,18 @@ mod tests {
     #[test]
     fn start_at_target_is_an_error() {
         let p = Vector3::new(0.1, 0.2, 0.3);
-        assert!(Cone::new(&p, &p, 0.2).is_err());
+        let e = Cone::new(&p, &p, 0.2).unwrap_err();
+        assert_eq!(
+            e,
+            ConeError::StartAtTarget {
+                start: [0.1, 0.2, 0.3],
+                dist: 0.0
+            }
+        );
+        let near = p + Vector3::new(1e-7, 0.0, 0.0);
+        assert!(
+            matches!(Cone::new(&near, &p, 0.2), Err(ConeError::StartAtTarget { dist, .. }) if dist < 1e-6)
+        );
+        assert!(Cone::new(&(p + Vector3::new(1e-5, 0.0, 0.0)), &p, 0.2).is_ok());
     }
 }
