@@ -3,6 +3,7 @@
 //! scheme beside the paper's figures.
 
 use crate::input::InputError;
+use crate::output::write_csv;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
@@ -34,20 +35,6 @@ pub struct ExperimentArgs {
     /// Also write one CSV per trial of the per-step state.
     #[arg(long)]
     pub trajectories: bool,
-}
-
-fn write_csv<T: serde::Serialize>(
-    path: &Path,
-    rows: impl IntoIterator<Item = T>,
-) -> Result<(), InputError> {
-    let mut w = csv::Writer::from_path(path)
-        .map_err(|e| InputError(format!("cannot write {}: {e}", path.display())))?;
-    for r in rows {
-        w.serialize(r)
-            .map_err(|e| InputError(format!("cannot write {}: {e}", path.display())))?;
-    }
-    w.flush()
-        .map_err(|e| InputError(format!("cannot write {}: {e}", path.display())))
 }
 
 /// A trajectory as CSV (the csv crate does not flatten arrays with headers).

@@ -5,6 +5,9 @@ mod export;
 mod fk;
 mod input;
 mod inspect;
+mod latency;
+mod output;
+mod provenance;
 mod state;
 mod step;
 
@@ -33,6 +36,8 @@ enum Command {
     ExportProblems(export::ExportArgs),
     /// Run an experiment (exp1, exp2, paper, or a file) with simulated operators.
     Experiment(experiment::ExperimentArgs),
+    /// Time every control step of a deterministic workload: percentiles, latency.csv, .hgrm.
+    Latency(latency::LatencyArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +49,7 @@ fn main() -> ExitCode {
         Command::Backends => Ok(step::backends()),
         Command::ExportProblems(a) => export::run(a),
         Command::Experiment(a) => experiment::run(a),
+        Command::Latency(a) => latency::run(a),
     };
     match out {
         Ok(text) => {

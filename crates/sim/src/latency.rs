@@ -1,0 +1,367 @@
+//! The control-loop latency harness behind `ivf latency`: a deterministic workload replayed
+//! through [`Controller::step`], every step timed on its own with the monotonic clock
+//! (`std::time::Instant`) into an HdrHistogram, and the distribution summarised per back-end and
+//! option. The clock's own cost (one `Instant::now` pair, measured and reported as
+//! `clock_overhead_ns`) is inside every sample and is not subtracted.
+
+use crate::experiment::Experiment;
+use crate::runner::subjects;
+use crate::trial::run_trial;
+use hdrhistogram::Histogram;
+use ivf_control::{BackendKind, ControlError, Controller, Scheme, Workspace};
+use ivf_guidance::{GuidanceParams, Target};
+use ivf_ik::IkSettings;
+use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// One fixture and the states replayed under it, in order.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// Fixture start `p_i`.
+    pub start: Vector3<f64>,
+    /// Target pose.
+    pub target: Target,
+    /// `(q, force, torque)` per step.
+    pub states: Vec<(Q7, Vector3<f64>, Vector3<f64>)>,
+}
+
+/// A deterministic sequence of control inputs.
+#[derive(Clone, Debug)]
+pub struct Workload {
+    /// Name for tables (`closed-loop`, `random`, or the file).
+    pub name: String,
+    /// The runs, replayed one after the other (and from the start again when steps remain).
+    pub runs: Vec<Run>,
+}
+
+impl Workload {
+    /// The states of a recorded closed-loop trial: `exp2`, I-VF, its first subject, the
+    /// experiment's seed, the Goldfarb-Idnani back-end (what a user guiding the arm produces).
+    pub fn closed_loop(robot: &Robot7) -> Result<Self, String> {
+        let e = Experiment::load("exp2", robot).map_err(|e| e.to_string())?;
+        let setup = e.trial_setup(robot, Scheme::Ivf, BackendKind::QpGoldfarbIdnani, true);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(e.seed);
+        let r = run_trial(robot, &setup, subjects(&e)[0], (0, 0), &mut rng)
+            .map_err(|e| e.to_string())?;
+        let mut kin = KinematicsData::new(robot);
+        robot.forward_kinematics(&e.q0(), &mut kin);
+        let states = r
+            .trajectory
+            .iter()
+            .map(|s| (Q7::from(s.q), Vector3::from(s.f), Vector3::from(s.tau)))
+            .collect();
+        Ok(Self {
+            name: "closed-loop".into(),
+            runs: vec![Run {
+                start: kin.tcp.translation,
+                target: setup.target,
+                states,
+            }],
+        })
+    }
+
+    /// A workload of the given runs (e.g. random states, one run each, or exported problems).
+    pub fn from_runs(name: &str, runs: impl IntoIterator<Item = Run>) -> Self {
+        Self {
+            name: name.into(),
+            runs: runs.into_iter().collect(),
+        }
+    }
+
+    /// Steps in one pass.
+    pub fn len(&self) -> usize {
+        self.runs.iter().map(|r| r.states.len()).sum()
+    }
+
+    /// Whether it has no step.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct LatencyConfig {
+    /// Timed steps.
+    pub steps: u64,
+    /// Untimed steps first (caches, branch predictors, warm starts).
+    pub warmup: u64,
+    /// The control period's budget (us): steps over it are counted.
+    pub budget_us: f64,
+}
+
+/// The summary of one back-end x option (one row of `latency.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LatencyRow {
+    /// Back-end.
+    pub backend: String,
+    /// Gradient of beta.
+    pub gradient: String,
+    /// Hessian in the QP cost.
+    pub hessian: String,
+    /// Workload name.
+    pub workload: String,
+    /// Timed steps.
+    pub steps: u64,
+    /// Mean (us).
+    pub mean_us: f64,
+    /// Standard deviation (us).
+    pub sd_us: f64,
+    /// Median (us).
+    pub p50_us: f64,
+    /// 90th percentile (us).
+    pub p90_us: f64,
+    /// 99th percentile (us).
+    pub p99_us: f64,
+    /// 99.9th percentile (us).
+    pub p999_us: f64,
+    /// 99.99th percentile (us).
+    pub p9999_us: f64,
+    /// Largest (us).
+    pub max_us: f64,
+    /// The budget (us).
+    pub budget_us: f64,
+    /// Steps over the budget.
+    pub over_budget: u64,
+    /// Steps over 10 us.
+    pub over_10us: u64,
+    /// Steps the controller refused (non-finite input) or whose solver failed.
+    pub failed_steps: u64,
+    /// Untimed warm-up steps before them.
+    pub warmup: u64,
+    /// Cost of one clock read pair (ns), inside every sample, not subtracted.
+    pub clock_overhead_ns: f64,
+    /// Whether (and where) the measuring thread was pinned; set by the caller.
+    pub pinned: String,
+    /// Commit of the binary; set by the caller.
+    pub commit: String,
+    /// Machine; set by the caller.
+    pub machine: String,
+}
+
+/// Cost of one `Instant::now()` pair (ns): the median of 10001 back-to-back pairs.
+pub fn clock_overhead_ns() -> f64 {
+    let mut v: Vec<u128> = (0..10001)
+        .map(|_| {
+            let t = Instant::now();
+            t.elapsed().as_nanos()
+        })
+        .collect();
+    v.sort_unstable();
+    v[v.len() / 2] as f64
+}
+
+/// A histogram for step times in ns: 1 ns to 10 s, 3 significant digits.
+pub fn new_histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid bounds")
+}
+
+/// Replay `workload` through a controller per run with `backend` and `ik`, and time `cfg.steps`
+/// steps after `cfg.warmup`. `hist` receives every timed step (ns); `progress` is called every
+/// 10000 steps with the count so far. A run that is replayed again starts from a reset workspace
+/// (outside the timing).
+#[allow(clippy::too_many_arguments)]
+pub fn measure(
+    robot: &Robot7,
+    params: &GuidanceParams,
+    workload: &Workload,
+    backend: BackendKind,
+    ik: &IkSettings,
+    cfg: &LatencyConfig,
+    hist: &mut Histogram<u64>,
+    progress: &dyn Fn(u64),
+) -> Result<LatencyRow, ControlError> {
+    let mut loops: Vec<(Controller, Workspace, &Run)> = Vec::with_capacity(workload.runs.len());
+    for run in &workload.runs {
+        let c = Controller::for_fixture(
+            robot,
+            params.clone(),
+            &run.start,
+            run.target,
+            Scheme::Ivf,
+            backend,
+            ik.clone(),
+        )?;
+        let ws = c.workspace();
+        loops.push((c, ws, run));
+    }
+    hist.reset();
+    let (mut run_k, mut state_k, mut failed) = (0usize, 0usize, 0u64);
+    let total = cfg.warmup + cfg.steps;
+    for n in 0..total {
+        let (c, ws, run) = &mut loops[run_k];
+        let (q, f, tau) = &run.states[state_k];
+        let t0 = Instant::now();
+        let out = c.step(ws, q, f, tau);
+        let ns = t0.elapsed().as_nanos() as u64;
+        if n >= cfg.warmup {
+            hist.saturating_record(ns.max(1));
+            failed += out.map_or(true, |o| !o.diagnostics.status.is_solved()) as u64;
+            if (n - cfg.warmup + 1) % 10_000 == 0 {
+                progress(n - cfg.warmup + 1);
+            }
+        }
+        state_k += 1;
+        if state_k == run.states.len() {
+            if run.states.len() > 1 {
+                ws.reset();
+            }
+            state_k = 0;
+            run_k = (run_k + 1) % loops.len();
+        }
+    }
+    let us = |ns: u64| ns as f64 * 1e-3;
+    let q = |p: f64| us(hist.value_at_quantile(p));
+    Ok(LatencyRow {
+        backend: backend.name(),
+        gradient: ik.gradient.name(),
+        hessian: ik.hessian.name(),
+        workload: workload.name.clone(),
+        steps: hist.len(),
+        mean_us: hist.mean() * 1e-3,
+        sd_us: hist.stdev() * 1e-3,
+        p50_us: q(0.5),
+        p90_us: q(0.9),
+        p99_us: q(0.99),
+        p999_us: q(0.999),
+        p9999_us: q(0.9999),
+        max_us: us(hist.max()),
+        budget_us: cfg.budget_us,
+        over_budget: hist.count_between((cfg.budget_us * 1e3) as u64 + 1, u64::MAX),
+        over_10us: hist.count_between(10_001, u64::MAX),
+        failed_steps: failed,
+        warmup: cfg.warmup,
+        clock_overhead_ns: clock_overhead_ns(),
+        pinned: String::new(),
+        commit: String::new(),
+        machine: String::new(),
+    })
+}
+
+/// The histogram as HdrHistogram's percentile-distribution text (`.hgrm`, values in us), as
+/// `HistogramLogProcessor` writes it and the HdrHistogram plotter reads it.
+pub fn percentile_distribution(hist: &Histogram<u64>) -> String {
+    let mut s = format!(
+        "{:>12} {:>14} {:>10} {:>14}\n\n",
+        "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
+    );
+    let mut total = 0u64;
+    for v in hist.iter_quantiles(5) {
+        total += v.count_since_last_iteration();
+        let p = v.quantile_iterated_to();
+        let value = hist.highest_equivalent(v.value_iterated_to()) as f64 * 1e-3;
+        if p < 1.0 {
+            s += &format!(
+                "{value:12.3} {p:2.12} {total:10} {:14.2}\n",
+                1.0 / (1.0 - p)
+            );
+        } else {
+            s += &format!("{value:12.3} {p:2.12} {total:10}\n");
+        }
+    }
+    s += &format!(
+        "#[Mean    = {:12.3}, StdDeviation   = {:12.3}]\n",
+        hist.mean() * 1e-3,
+        hist.stdev() * 1e-3
+    );
+    s += &format!(
+        "#[Max     = {:12.3}, Total count    = {:12}]\n",
+        hist.max() as f64 * 1e-3,
+        hist.len()
+    );
+    s += &format!(
+        "#[Buckets = {:12}, SubBuckets     = {:12}]\n",
+        hist.buckets(),
+        hist.distinct_values()
+    );
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ivf_kinematics::kuka_lbr_med7_r800;
+
+    fn tiny() -> (Robot7, Workload) {
+        let robot = kuka_lbr_med7_r800();
+        let mut w = Workload::closed_loop(&robot).unwrap();
+        w.runs[0].states.truncate(300);
+        (robot, w)
+    }
+
+    #[test]
+    fn the_closed_loop_workload_is_a_recorded_trial() {
+        let robot = kuka_lbr_med7_r800();
+        let w = Workload::closed_loop(&robot).unwrap();
+        assert_eq!(w.runs.len(), 1);
+        assert!(w.len() > 1000, "{}", w.len());
+        // Deterministic: the same states again.
+        let again = Workload::closed_loop(&robot).unwrap();
+        assert_eq!(w.runs[0].states, again.runs[0].states);
+        // The operator pushes during the trial.
+        assert!(w.runs[0].states.iter().any(|(_, f, _)| f.norm() > 1.0));
+    }
+
+    #[test]
+    fn every_timed_step_is_counted_and_the_percentiles_are_ordered() {
+        let (robot, w) = tiny();
+        let cfg = LatencyConfig {
+            steps: 1000,
+            warmup: 100,
+            budget_us: 0.001, // every step is over a 1 ns budget
+        };
+        let mut h = new_histogram();
+        let calls = std::cell::Cell::new(0);
+        let row = measure(
+            &robot,
+            &GuidanceParams::default(),
+            &w,
+            BackendKind::QpGoldfarbIdnani,
+            &IkSettings::default(),
+            &cfg,
+            &mut h,
+            &|_| calls.set(calls.get() + 1),
+        )
+        .unwrap();
+        assert_eq!(row.steps, 1000);
+        assert_eq!(row.over_budget, 1000);
+        assert_eq!(row.failed_steps, 0);
+        assert!(row.p50_us <= row.p90_us && row.p90_us <= row.p99_us && row.p99_us <= row.max_us);
+        assert!(row.p50_us > 0.0 && row.mean_us > 0.0);
+        assert_eq!(
+            (row.backend.as_str(), row.hessian.as_str()),
+            ("qp-goldfarb-idnani", "off")
+        );
+        assert_eq!(calls.get(), 0, "progress every 10000 steps only");
+    }
+
+    #[test]
+    fn the_hgrm_text_ends_at_the_total_count() {
+        let mut h = new_histogram();
+        for ns in [1000u64, 1500, 2000, 2500, 40_000] {
+            h.record(ns).unwrap();
+        }
+        let text = percentile_distribution(&h);
+        let rows: Vec<Vec<&str>> = text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+            .skip(1)
+            .map(|l| l.split_whitespace().collect())
+            .collect();
+        let last = rows.last().unwrap();
+        assert_eq!(last[2], "5", "{text}");
+        assert!(
+            (last[0].parse::<f64>().unwrap() - 40.0).abs() < 0.05,
+            "{text}"
+        );
+        assert!(text.contains("Total count    =            5"), "{text}");
+        // Values and counts never decrease.
+        for w in rows.windows(2) {
+            assert!(w[0][0].parse::<f64>().unwrap() <= w[1][0].parse::<f64>().unwrap());
+            assert!(w[0][2].parse::<u64>().unwrap() <= w[1][2].parse::<u64>().unwrap());
+        }
+    }
+}
