@@ -85,13 +85,7 @@ fn bad_values_are_named() {
     let o = ivf(&["latency", "--steps", "0", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--steps 0"));
-    let o = ivf(&[
-        "latency",
-        "--budget-us",
-        "-1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = ivf(&["latency", "--budget-us=-1", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--budget-us -1"));
     let o = ivf(&[
         "latency",
