@@ -1,7 +1,7 @@
 //! Guidance evaluation; beta with its analytic and numeric gradient; the Hessian.
 //! Targets: beta + analytic gradient <= 100 ns beyond FK + Jacobian, >= 10x cheaper than numeric.
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use ivf_bench::active_states;
 use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
@@ -90,4 +90,9 @@ fn guidance(c: &mut Criterion) {
 }
 
 criterion_group!(benches, guidance);
-criterion_main!(benches);
+fn main() {
+    ivf_bench::report::start();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    ivf_bench::report::finish("guidance", None);
+}

@@ -1,6 +1,6 @@
 //! FK alone and FK + Jacobian for the KUKA preset (target: FK + Jacobian <= 150 ns median).
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use ivf_bench::sample_configurations;
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
 use std::hint::black_box;
@@ -33,7 +33,8 @@ criterion_group!(benches, kinematics);
 fn trig(c: &mut Criterion) {
     let qs = sample_configurations(64);
     let mut k = 0;
-    c.bench_function("sin_cos x7", |b| {
+    // The floor under FK: the seven sin/cos pairs it cannot avoid.
+    c.benchmark_group("kinematics").bench_function("sin_cos x7", |b| {
         b.iter(|| {
             k = (k + 1) % qs.len();
             let q = black_box(&qs[k]);
@@ -47,4 +48,10 @@ fn trig(c: &mut Criterion) {
     });
 }
 criterion_group!(trig_group, trig);
-criterion_main!(benches, trig_group);
+fn main() {
+    ivf_bench::report::start();
+    benches();
+    trig_group();
+    Criterion::default().configure_from_args().final_summary();
+    ivf_bench::report::finish("kinematics", None);
+}

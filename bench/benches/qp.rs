@@ -4,7 +4,7 @@
 use criterion::{criterion_group, Criterion};
 use ivf_bench::{
     pipeline_problems,
-    report::{print_recorded, record},
+    report::{finish, record, BenchMeta},
     trajectory_problems,
 };
 use ivf_qp::clarabel_qp::UpdateMode;
@@ -18,8 +18,15 @@ fn bench_solver(
     solver: &mut dyn QpSolver<7, 6>,
 ) {
     let mut k = 0;
+    // "solver settings / limits / set": the workload is what follows the solver.
+    let workload = name.split(" / ").skip(1).collect::<Vec<_>>().join(" / ");
+    let meta = BenchMeta {
+        backend: solver.name().to_string(),
+        workload,
+        ..Default::default()
+    };
     c.benchmark_group("qp").bench_function(name, |b| {
-        record(name);
+        record(name, meta.clone());
         b.iter(|| {
             k = (k + 1) % probs.len();
             black_box(solver.solve(black_box(&probs[k])))
@@ -95,7 +102,8 @@ fn qp(c: &mut Criterion) {
 criterion_group!(benches, qp);
 
 fn main() {
+    ivf_bench::report::start();
     benches();
     Criterion::default().configure_from_args().final_summary();
-    print_recorded("qp", Some("goldfarb-idnani warm / paper / trajectory"));
+    finish("qp", Some("goldfarb-idnani warm / paper / trajectory"));
 }

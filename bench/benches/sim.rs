@@ -2,7 +2,7 @@
 //! scheme and back-end (S-VF on exp1's set-up, where the paper runs it).
 #![allow(missing_docs)]
 use criterion::{criterion_group, Criterion};
-use ivf_bench::report::{median_ns, record};
+use ivf_bench::report::{finish, median_ns, record, BenchMeta};
 use ivf_control::{BackendKind, Scheme};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::run_trial;
@@ -46,7 +46,14 @@ fn sim(c: &mut Criterion) {
             };
             let simulated = trial().metrics.time_s;
             g.bench_function(&name, |b| {
-                record(&name);
+                record(
+                    &name,
+                    BenchMeta {
+                        backend: backend.name(),
+                        workload: format!("{exp} trial, first subject, {scheme}"),
+                        ..Default::default()
+                    },
+                );
                 SIMULATED
                     .lock()
                     .unwrap_or_else(|e| e.into_inner())
@@ -61,6 +68,7 @@ fn sim(c: &mut Criterion) {
 criterion_group!(benches, sim);
 
 fn main() {
+    ivf_bench::report::start();
     benches();
     Criterion::default().configure_from_args().final_summary();
     let mut seen = Vec::new();
@@ -84,4 +92,5 @@ fn main() {
             );
         }
     }
+    finish("sim", None);
 }

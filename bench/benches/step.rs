@@ -1,13 +1,15 @@
 //! The full control step, `Controller::step` (FK, Jacobian, guidance, scheme, beta with its
-//! gradient, formulation, solve), for every back-end and option. Target: qp-goldfarb-idnani,
-//! analytic, Hessian off <= 2 us median (a numpy + Pinocchio + qpsolvers step takes about
-//! 400 us here).
+//! gradient, formulation, solve), for every back-end and option, on two workloads:
+//! `trajectory`, the consecutive states of a recorded closed-loop trial through one controller
+//! (what the loop sees: warm starts between neighbours), and `random`, 32 unrelated active states
+//! each with its own controller. Target: qp-goldfarb-idnani, analytic, Hessian off <= 2 us
+//! median (a numpy + Pinocchio + qpsolvers step takes about 400 us here).
 #![allow(missing_docs)]
 use clap::ValueEnum;
 use criterion::{criterion_group, Criterion};
 use ivf_bench::{
     active_states, controller,
-    report::{print_recorded, record},
+    report::{finish, record, BenchMeta},
 };
 use ivf_control::{BackendKind, Scheme};
 use ivf_guidance::GradientMethod;
@@ -46,10 +48,49 @@ fn variants() -> Vec<(String, BackendKind, IkSettings)> {
 }
 
 fn step(c: &mut Criterion) {
+    let robot = ivf_kinematics::kuka_lbr_med7_r800();
+    let recorded = ivf_sim::latency::Workload::closed_loop(&robot).expect("built-in experiment");
+    let run = &recorded.runs[0];
     let states = active_states(32);
     let mut g = c.benchmark_group("step");
     for (name, kind, ik) in variants() {
-        // One controller and workspace per state (each has its own fixture), set up once.
+        let meta = |workload: &str| BenchMeta {
+            backend: kind.name(),
+            gradient: ik.gradient.name(),
+            hessian: if kind.is_qp() {
+                ik.hessian.name()
+            } else {
+                String::new()
+            },
+            workload: workload.into(),
+        };
+        // One controller along the recorded trial; a replay starts from a reset workspace.
+        let traj = ivf_control::Controller::for_fixture(
+            &robot,
+            Default::default(),
+            &run.start,
+            run.target,
+            Scheme::Ivf,
+            kind,
+            ik.clone(),
+        )
+        .expect("valid fixture");
+        let mut ws = traj.workspace();
+        let mut k = 0;
+        let id = format!("trajectory / {name}");
+        g.bench_function(&id, |b| {
+            record(&id, meta("closed-loop trajectory"));
+            b.iter(|| {
+                let (q, f, tau) = &run.states[k];
+                k += 1;
+                if k == run.states.len() {
+                    k = 0;
+                    ws.reset();
+                }
+                black_box(traj.step(&mut ws, black_box(q), f, tau))
+            })
+        });
+        // One controller and workspace per unrelated state (each has its own fixture).
         let mut loops: Vec<_> = states
             .iter()
             .map(|s| {
@@ -59,8 +100,9 @@ fn step(c: &mut Criterion) {
             })
             .collect();
         let mut k = 0;
-        g.bench_function(&name, |b| {
-            record(&name);
+        let id = format!("random / {name}");
+        g.bench_function(&id, |b| {
+            record(&id, meta("32 random active states"));
             b.iter(|| {
                 k = (k + 1) % states.len();
                 let s = &states[k];
@@ -75,7 +117,11 @@ fn step(c: &mut Criterion) {
 criterion_group!(benches, step);
 
 fn main() {
+    ivf_bench::report::start();
     benches();
     Criterion::default().configure_from_args().final_summary();
-    print_recorded("step", Some("qp-goldfarb-idnani / analytic / hessian off"));
+    finish(
+        "step",
+        Some("trajectory / qp-goldfarb-idnani / analytic / hessian off"),
+    );
 }
