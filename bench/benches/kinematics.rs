@@ -34,18 +34,19 @@ fn trig(c: &mut Criterion) {
     let qs = sample_configurations(64);
     let mut k = 0;
     // The floor under FK: the seven sin/cos pairs it cannot avoid.
-    c.benchmark_group("kinematics").bench_function("sin_cos x7", |b| {
-        b.iter(|| {
-            k = (k + 1) % qs.len();
-            let q = black_box(&qs[k]);
-            let mut acc = 0.0;
-            for i in 0..7 {
-                let (s, c) = q[i].sin_cos();
-                acc += s * c;
-            }
-            black_box(acc)
-        })
-    });
+    c.benchmark_group("kinematics")
+        .bench_function("sin_cos x7", |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                let q = black_box(&qs[k]);
+                let mut acc = 0.0;
+                for i in 0..7 {
+                    let (s, c) = q[i].sin_cos();
+                    acc += s * c;
+                }
+                black_box(acc)
+            })
+        });
 }
 criterion_group!(trig_group, trig);
 fn main() {

@@ -55,7 +55,7 @@ pub const SUMMARY_METRICS: [(&str, Metric); 9] = [
     ("beta last 10% mean (deg)", |m| m.beta_last10_mean_deg),
     ("beta last 10% sd (deg)", |m| m.beta_last10_sd_deg),
     ("max cone violation (mm)", |m| m.max_cone_violation_mm),
-    ("step compute mean (us)", |m| m.timing.step_time_mean_us),
+    ("step compute p50 (us)", |m| m.timing.step_time_p50_us),
 ];
 
 /// The trials of one scheme.
@@ -139,6 +139,10 @@ pub struct TimingRow {
     pub trial: usize,
     /// Mean step time (us).
     pub step_time_mean_us: f64,
+    /// Median step time (us).
+    pub step_time_p50_us: f64,
+    /// 99th percentile of the step time (us).
+    pub step_time_p99_us: f64,
     /// Largest step time (us).
     pub step_time_max_us: f64,
     /// Control steps.
@@ -153,6 +157,8 @@ impl From<&TrialMetrics> for TimingRow {
             subject: m.subject,
             trial: m.trial,
             step_time_mean_us: m.timing.step_time_mean_us,
+            step_time_p50_us: m.timing.step_time_p50_us,
+            step_time_p99_us: m.timing.step_time_p99_us,
             step_time_max_us: m.timing.step_time_max_us,
             steps: m.timing.steps,
         }

@@ -82,6 +82,10 @@ pub struct TrialMetrics {
 pub struct StepTiming {
     /// Mean.
     pub step_time_mean_us: f64,
+    /// Median.
+    pub step_time_p50_us: f64,
+    /// 99th percentile.
+    pub step_time_p99_us: f64,
     /// Largest.
     pub step_time_max_us: f64,
     /// Control steps.
@@ -155,7 +159,8 @@ pub fn run_trial<R: Rng>(
         beta::beta(&kin.tcp, &setup.target).map_or(f64::NAN, |b| b.beta.to_degrees());
     let (mut path, mut energy, mut cone_viol) = (0.0, 0.0, 0.0f64);
     let (mut clipping, mut failures) = (0u64, 0u64);
-    let (mut t_sum, mut t_max) = (0.0f64, 0.0f64);
+    // Step times (ns) into a histogram allocated here, so the loop does not allocate.
+    let mut times = crate::latency::new_histogram();
     let mut speed = 0.0;
     let mut steps = 0usize;
     let mut timed_out = true;
@@ -182,9 +187,8 @@ pub fn run_trial<R: Rng>(
         ws.svf_mode = op.svf_mode();
         let t1 = Instant::now();
         let step = controller.step(&mut ws, &q, &f, &tau);
-        let elapsed = (fk_time + t1.elapsed()).as_secs_f64() * 1e6;
-        t_sum += elapsed;
-        t_max = t_max.max(elapsed);
+        let elapsed_ns = (fk_time + t1.elapsed()).as_nanos() as u64;
+        times.saturating_record(elapsed_ns.max(1));
         let Ok(step) = step else {
             // The operator model gives finite wrenches: a refusal is a failure, and no motion.
             failures += 1;
@@ -271,8 +275,10 @@ pub fn run_trial<R: Rng>(
         joint_clipping_steps: clipping,
         solver_failures: failures,
         timing: StepTiming {
-            step_time_mean_us: if steps > 0 { t_sum / steps as f64 } else { 0.0 },
-            step_time_max_us: t_max,
+            step_time_mean_us: times.mean() * 1e-3,
+            step_time_p50_us: times.value_at_quantile(0.5) as f64 * 1e-3,
+            step_time_p99_us: times.value_at_quantile(0.99) as f64 * 1e-3,
+            step_time_max_us: times.max() as f64 * 1e-3,
             steps,
         },
     };
