@@ -189,18 +189,6 @@ fn command_output(cmd: &str, args: &[&str]) -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-fn cpu() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| std::env::consts::ARCH.into())
-}
-
 /// Now as UTC `YYYY-MM-DDTHH:MM:SSZ`.
 pub fn utc_now() -> String {
     utc(SystemTime::now()
@@ -324,7 +312,7 @@ pub fn finish(group: &str, base: Option<&str>) {
     let (commit, rustc, cpu, date) = (
         command_output("git", &["rev-parse", "HEAD"]),
         command_output("rustc", &["--version"]),
-        cpu(),
+        ivf_sim::provenance::cpu_model(),
         utc_now(),
     );
     let rows = ran

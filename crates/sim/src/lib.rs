@@ -10,6 +10,7 @@
 pub mod experiment;
 pub mod latency;
 pub mod operator;
+pub mod provenance;
 pub mod report;
 pub mod runner;
 pub mod trial;
