@@ -54,12 +54,7 @@ fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), InputError> {
 pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
     let robot = kuka_lbr_med7_r800();
     let backend = args.backend;
-    if !backend.available() {
-        return Err(InputError(format!(
-            "--backend {backend}: not in this build (rebuild with -p ivf-cli --features {})",
-            backend.feature().unwrap_or("?")
-        )));
-    }
+    crate::input::require_available(backend)?;
     let names: Vec<&str> = if args.name == "paper" {
         vec!["exp1", "exp2"]
     } else {

@@ -51,6 +51,18 @@ pub fn parse_list<const N: usize>(
     Ok(out)
 }
 
+/// Refuse a back-end this build lacks, naming the build that has it.
+pub fn require_available(b: ivf_control::BackendKind) -> Result<(), InputError> {
+    if b.available() {
+        Ok(())
+    } else {
+        Err(InputError(format!(
+            "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
+            b.feature().unwrap_or("?")
+        )))
+    }
+}
+
 /// The robot: the KUKA preset or a robot file.
 pub fn load_robot(path: Option<&Path>) -> Result<Robot7, InputError> {
     match path {

@@ -200,13 +200,8 @@ pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
             args.budget_us
         )));
     }
-    for b in &args.backends {
-        if !b.available() {
-            return Err(InputError(format!(
-                "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
-                b.feature().unwrap_or("?")
-            )));
-        }
+    for &b in &args.backends {
+        crate::input::require_available(b)?;
     }
     let out = OutputDir::create(&args.out, args.force)?;
     // Read before pinning: pinning narrows what the thread sees as available cores.

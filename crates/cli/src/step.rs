@@ -74,13 +74,7 @@ impl BackendArgs {
             s.beta_rule = b;
         }
         s.validate()?;
-        if !self.backend.available() {
-            return Err(InputError(format!(
-                "--backend {}: not in this build (rebuild with --features {})",
-                self.backend,
-                self.backend.feature().unwrap_or("?")
-            )));
-        }
+        crate::input::require_available(self.backend)?;
         Ok((self.backend, s))
     }
 }
