@@ -3,6 +3,7 @@
 
 use crate::input::InputError;
 use crate::inspect::mat_json;
+use crate::output::OutputDir;
 use clap::Args;
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::{beta, GradientMethod, GuidanceParams};
@@ -23,14 +24,20 @@ pub struct ExportArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output folder.
+    /// Output folder (refused when not empty, unless --force).
     #[arg(long, default_value = "problems/ivf_reference")]
     pub out: PathBuf,
+    /// Replace a non-empty output folder (the new set appears whole, or not at all).
+    #[arg(long)]
+    pub force: bool,
     /// Also export this many states sampled along closed-loop runs (exp1 and exp2, every
     /// scheme's first subject, qp-dense), evenly spaced in time.
     #[arg(long, default_value_t = 0)]
     pub closed_loop: usize,
 }
+
+/// Most problems of one kind per export (a few hundred are the committed set's size).
+const MAX_PROBLEMS: usize = 100_000;
 
 /// Back-end options of problem `k`: every combination appears in turn.
 fn options(k: usize) -> IkSettings {
@@ -179,11 +186,22 @@ fn write(
 /// Run `ivf export-problems`: random states over the workspace (cycling through the state kinds
 /// and back-end options).
 pub fn run(args: &ExportArgs) -> Result<String, InputError> {
-    if args.count == 0 {
-        return Err(InputError("--count 0: expected at least 1 problem".into()));
+    if args.count == 0 || args.count > MAX_PROBLEMS {
+        return Err(InputError(format!(
+            "--count {}: expected 1 to {MAX_PROBLEMS} problems",
+            args.count
+        )));
     }
-    std::fs::create_dir_all(args.out.join("npz"))
-        .map_err(|e| InputError(format!("cannot create {}: {e}", args.out.display())))?;
+    if args.closed_loop > MAX_PROBLEMS {
+        return Err(InputError(format!(
+            "--closed-loop {}: expected at most {MAX_PROBLEMS} problems",
+            args.closed_loop
+        )));
+    }
+    let out = OutputDir::create(&args.out, args.force)?;
+    let dir = out.path("");
+    std::fs::create_dir_all(dir.join("npz"))
+        .map_err(|e| InputError(format!("cannot create {}: {e}", dir.display())))?;
     let robot = kuka_lbr_med7_r800();
     let params = GuidanceParams::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
@@ -193,7 +211,7 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
         let (qp, beta_deg, term) = problem_of(&state, &settings)?;
         let name = format!("ivf_{:05}", k);
         let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
-        write(&args.out, &name, &doc, &qp)?;
+        write(&dir, &name, &doc, &qp)?;
     }
     let closed = closed_loop_states(args.closed_loop, args.seed)?;
     for (k, state) in closed.iter().enumerate() {
@@ -201,8 +219,14 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
         let (qp, beta_deg, term) = problem_of(state, &settings)?;
         let name = format!("ivf_cl_{:05}", k);
         let doc = problem_document(&name, state, "closed_loop", &settings, &qp, beta_deg, term);
-        write(&args.out, &name, &doc, &qp)?;
+        write(&dir, &name, &doc, &qp)?;
     }
+    out.finish_with(json!({
+        "seed": args.seed,
+        "random_problems": args.count,
+        "closed_loop_problems": closed.len(),
+        "options": "problem k cycles: gradient analytic/numeric, hessian off/on, joint limits off/on, mu rule symmetric/one-sided (k / 4 for random, k for closed-loop)",
+    }))?;
     Ok(format!(
         "wrote {} random and {} closed-loop problems to {} (JSON) and {}/npz (qpsolvers .npz)",
         args.count,

@@ -259,7 +259,13 @@ pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
     }
     bar.finish_and_clear();
     out.write_with("latency.csv", |p| write_csv(p, &rows))?;
-    out.finish()?;
+    out.finish_with(json!({
+        "workload": w.name,
+        "steps": args.steps,
+        "warmup": args.warmup,
+        "budget_us": args.budget_us,
+        "pinned": pinned,
+    }))?;
     if args.json {
         let v: Vec<_> = rows
             .iter()

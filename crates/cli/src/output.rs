@@ -74,16 +74,21 @@ impl OutputDir {
         f(&self.path(name))
     }
 
-    /// Write the manifest and put the folder in place of the target.
-    pub fn finish(mut self) -> Result<(), InputError> {
-        let manifest = serde_json::json!({
+    /// Write the manifest (with `extra` fields: seed, counts, options) and put the folder in
+    /// place of the target.
+    pub fn finish_with(mut self, extra: serde_json::Value) -> Result<(), InputError> {
+        let mut manifest = serde_json::json!({
             "command": std::env::args().collect::<Vec<_>>(),
+            "version": env!("CARGO_PKG_VERSION"),
             "commit": COMMIT,
             "machine": machine(),
             "unix_time_s": std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_secs()),
         });
+        if let (Some(m), Some(e)) = (manifest.as_object_mut(), extra.as_object()) {
+            m.extend(e.clone());
+        }
         self.write("manifest.json", &format!("{manifest:#}\n"))?;
         if self.target.exists() {
             std::fs::remove_dir_all(&self.target)
@@ -143,10 +148,13 @@ mod tests {
             out.join("old.csv").exists(),
             "nothing replaced before finish"
         );
-        o.finish().unwrap();
+        o.finish_with(serde_json::json!({"seed": 7})).unwrap();
         assert!(!out.join("old.csv").exists() && out.join("new.csv").exists());
         let m = std::fs::read_to_string(out.join("manifest.json")).unwrap();
-        assert!(m.contains("commit") && m.contains("command"), "{m}");
+        assert!(
+            m.contains("commit") && m.contains("command") && m.contains("\"seed\": 7"),
+            "{m}"
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 

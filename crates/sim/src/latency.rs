@@ -200,7 +200,7 @@ pub fn measure(
         if n >= cfg.warmup {
             hist.saturating_record(ns.max(1));
             failed += out.map_or(true, |o| !o.diagnostics.status.is_solved()) as u64;
-            if (n - cfg.warmup + 1) % 10_000 == 0 {
+            if (n - cfg.warmup + 1).is_multiple_of(10_000) {
                 progress(n - cfg.warmup + 1);
             }
         }
