@@ -3,13 +3,14 @@
 //! scheme beside the paper's figures.
 
 use crate::input::InputError;
-use crate::output::write_csv;
+use crate::output::{write_csv, OutputDir};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::report::{self, TimingRow};
 use ivf_sim::{run_experiment, Experiment, TrialMetrics, TrialResult};
+use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `ivf experiment`.
@@ -72,12 +73,10 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
         if let Some(s) = args.seed {
             e.seed = s;
         }
-        if e.subjects == 0 || e.trials == 0 {
-            return Err(InputError(format!(
-                "--subjects {} --trials {}: expected at least 1 each",
-                e.subjects, e.trials
-            )));
-        }
+        // The overrides obey the file's bounds; the error names the field they set.
+        e.validate(&robot).map_err(|m| {
+            InputError(format!("experiment {n} with the command-line options: {m}"))
+        })?;
         exps.push(e);
     }
     std::fs::create_dir_all(&args.out)
@@ -95,30 +94,78 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
     for e in &exps {
         let results = run_experiment(e, &robot, backend, args.trajectories, &|| bar.inc(1))?;
         let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
-        let csv_path = args.out.join(format!("{}.csv", e.name));
-        write_csv(&csv_path, &rows)?;
-        let timing_path = args.out.join(format!("{}_timing.csv", e.name));
-        write_csv(&timing_path, rows.iter().map(TimingRow::from))?;
+        // Everything of this run is written into a staging folder first, then moved into
+        // `--out` (replacing this experiment's previous files, trajectories included): every file
+        // is whole, and the manifest, moved last, says which run the files are from.
+        let stage = OutputDir::create(&args.out.join(format!(".{}.staging", e.name)), true)?;
+        let csv_name = format!("{}.csv", e.name);
+        let timing_name = format!("{}_timing.csv", e.name);
+        let traj_name = format!("{}_trajectories", e.name);
+        stage.write_with(&csv_name, |p| write_csv(p, &rows))?;
+        stage.write_with(&timing_name, |p| {
+            write_csv(p, rows.iter().map(TimingRow::from))
+        })?;
+        let mut files = vec![
+            json!({"file": csv_name, "rows": rows.len()}),
+            json!({"file": timing_name, "rows": rows.len()}),
+        ];
         if args.trajectories {
-            let dir = args.out.join(format!("{}_trajectories", e.name));
+            let dir = stage.path(&traj_name);
             std::fs::create_dir_all(&dir)
                 .map_err(|err| InputError(format!("cannot create {}: {err}", dir.display())))?;
             for r in &results {
                 let m = &r.metrics;
-                trajectory_csv(
-                    &dir.join(format!(
-                        "{}_s{:02}_t{:02}.csv",
-                        m.scheme, m.subject, m.trial
-                    )),
-                    r,
-                )?;
+                let name = format!("{}_s{:02}_t{:02}.csv", m.scheme, m.subject, m.trial);
+                trajectory_csv(&dir.join(&name), r)?;
+                files.push(
+                    json!({"file": format!("{traj_name}/{name}"), "rows": r.trajectory.len()}),
+                );
             }
         }
+        let experiment = toml::to_string(e)
+            .map_err(|err| InputError(format!("cannot describe experiment {}: {err}", e.name)))?;
+        stage.finish_with(json!({
+            "experiment_name": e.name,
+            "seed": e.seed,
+            "subjects": e.subjects,
+            "trials": e.trials,
+            "backend": backend.name(),
+            "files": files,
+            "experiment": experiment,
+        }))?;
+        let staged = args.out.join(format!(".{}.staging", e.name));
+        let manifest = format!("{}_manifest.json", e.name);
+        for name in [&csv_name, &timing_name, &traj_name, &manifest] {
+            let old = args.out.join(name);
+            if old.is_dir() {
+                std::fs::remove_dir_all(&old)
+            } else if old.exists() {
+                std::fs::remove_file(&old)
+            } else {
+                Ok(())
+            }
+            .map_err(|err| InputError(format!("cannot replace {}: {err}", old.display())))?;
+        }
+        for (from, to) in [
+            (csv_name.as_str(), csv_name.as_str()),
+            (&timing_name, &timing_name),
+            (&traj_name, &traj_name),
+            ("manifest.json", &manifest),
+        ] {
+            let src = staged.join(from);
+            if src.exists() {
+                std::fs::rename(&src, args.out.join(to)).map_err(|err| {
+                    InputError(format!("cannot move {} into place: {err}", src.display()))
+                })?;
+            }
+        }
+        let _ = std::fs::remove_dir(&staged);
         text += &report::summary(e, &rows);
         text += &format!(
-            "rows: {} (compute times: {})\n",
-            csv_path.display(),
-            timing_path.display()
+            "rows: {} (compute times: {}; provenance: {})\n",
+            args.out.join(&csv_name).display(),
+            args.out.join(&timing_name).display(),
+            args.out.join(&manifest).display()
         );
     }
     bar.finish_and_clear();

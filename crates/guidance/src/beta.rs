@@ -403,6 +403,11 @@ mod tests {
     }
 
     #[test]
+    fn gradient_method_names_agree_on_the_command_line_and_in_files() {
+        crate::options::serde_names_match::<GradientMethod>().unwrap();
+    }
+
+    #[test]
     fn jr_inv_coefficient_is_accurate_at_small_and_large_angles() {
         // Reference: the series to theta^6 for small angles (error < theta^8 / 47900160), and
         // 1/theta^2 - cot(theta/2) / (2 theta) (the same function, another formula) for large.

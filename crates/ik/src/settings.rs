@@ -137,7 +137,12 @@ impl IkSettings {
                 })
             }
         };
-        check("period", self.period, self.period > 0.0, "a period > 0 (s)")?;
+        check(
+            "period",
+            self.period,
+            (1e-5..=0.1).contains(&self.period),
+            "a period from 1e-5 to 0.1 s (10 Hz to 100 kHz)",
+        )?;
         check("k", self.k, self.k >= 0.0, "a gain >= 0")?;
         for w in self.q_weight {
             check("q_weight", w, w > 0.0, "weights > 0")?;
@@ -180,5 +185,48 @@ impl IkSettings {
             "a value >= 0",
         )?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn out_of_range_settings_name_the_field() {
+        for (period, ok) in [
+            (1e-3, true),
+            (1e-300, false),
+            (5.0, false),
+            (f64::NAN, false),
+        ] {
+            let s = IkSettings {
+                period,
+                ..Default::default()
+            };
+            match s.validate() {
+                Ok(()) => assert!(ok, "period {period} accepted"),
+                Err(e) => {
+                    assert!(!ok, "period {period}: {e}");
+                    assert_eq!(e.field, "period");
+                }
+            }
+        }
+        let e = IkSettings {
+            q_weight: [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0],
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!((e.field, e.value.as_str()), ("q_weight", "0"));
+    }
+
+    #[test]
+    fn option_names_agree_on_the_command_line_and_in_files() {
+        ivf_guidance::options::serde_names_match::<MuRule>().unwrap();
+        ivf_guidance::options::serde_names_match::<BetaRule>().unwrap();
+        ivf_guidance::options::serde_names_match::<Hessian>().unwrap();
+        let s: IkSettings = toml::from_str("hessian = \"on\"\nmu_rule = \"one-sided\"").unwrap();
+        assert_eq!((s.hessian, s.mu_rule), (Hessian::On, MuRule::OneSided));
     }
 }

@@ -91,6 +91,13 @@ pub struct ExperimentError {
     pub message: String,
 }
 
+/// Most subjects, and most trials per subject.
+pub const MAX_COUNT: usize = 10_000;
+/// Most trials in one experiment (schemes x subjects x trials).
+pub const MAX_TRIALS: usize = 100_000;
+/// Longest trial (s).
+pub const MAX_TIMEOUT_S: f64 = 3600.0;
+
 /// The built-in experiments: `exp1` (invisible target, I-VF vs S-VF) and `exp2` (puzzle
 /// placement, I-VF vs VF vs Adm), from `experiments/`.
 pub const BUILTIN: [(&str, &str); 2] = [
@@ -129,7 +136,8 @@ impl Experiment {
         Self::from_toml_str(&text, name_or_path, robot)
     }
 
-    fn validate(&self, robot: &Robot7) -> Result<(), String> {
+    /// Check every field (also after command-line overrides); the error names the field.
+    pub fn validate(&self, robot: &Robot7) -> Result<(), String> {
         let pos = |field: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -137,16 +145,50 @@ impl Experiment {
                 Err(format!("{field} = {v}: expected a finite number > 0"))
             }
         };
+        // The name becomes file names in the output folder: a plain word only.
+        let n = &self.name;
+        if n.is_empty()
+            || n.len() > 64
+            || n.starts_with('.')
+            || !n
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+        {
+            return Err(format!(
+                "name = {n:?}: expected 1 to 64 letters, digits, '-', '_' or '.', not starting with '.'"
+            ));
+        }
         if self.schemes.is_empty() {
             return Err("schemes = []: expected at least one of ivf, svf, vf, adm".into());
         }
-        if self.subjects == 0 || self.trials == 0 {
+        for (i, sc) in self.schemes.iter().enumerate() {
+            if self.schemes[..i].contains(sc) {
+                return Err(format!(
+                    "schemes: {sc} is listed twice; expected each scheme at most once"
+                ));
+            }
+        }
+        for (field, v) in [("subjects", self.subjects), ("trials", self.trials)] {
+            if !(1..=MAX_COUNT).contains(&v) {
+                return Err(format!("{field} = {v}: expected 1 to {MAX_COUNT}"));
+            }
+        }
+        let jobs = self.schemes.len() * self.subjects * self.trials;
+        if jobs > MAX_TRIALS {
             return Err(format!(
-                "subjects = {}, trials = {}: expected at least 1 each",
-                self.subjects, self.trials
+                "{} schemes x {} subjects x {} trials = {jobs} trials: expected at most {MAX_TRIALS}",
+                self.schemes.len(),
+                self.subjects,
+                self.trials
             ));
         }
         pos("timeout_s", self.timeout_s)?;
+        if self.timeout_s > MAX_TIMEOUT_S {
+            return Err(format!(
+                "timeout_s = {}: expected at most {MAX_TIMEOUT_S} s per trial",
+                self.timeout_s
+            ));
+        }
         let q = Q7::from(self.q0);
         robot.check_limits(&q).map_err(|e| format!("q0: {e}"))?;
         let t = &self.target;
@@ -157,7 +199,12 @@ impl Experiment {
                 t.direction
             ));
         }
-        pos("target.distance_m", t.distance_m)?;
+        if !(t.distance_m.is_finite() && (1e-3..=3.0).contains(&t.distance_m)) {
+            return Err(format!(
+                "target.distance_m = {}: expected 0.001 to 3 m (the cone needs the target away from the start; the arm reaches 1.3 m)",
+                t.distance_m
+            ));
+        }
         if !(t.rotation_deg.is_finite() && t.rotation_deg > 0.0 && t.rotation_deg < 180.0) {
             return Err(format!(
                 "target.rotation_deg = {}: expected an angle in (0, 180)",
@@ -285,6 +332,36 @@ mod tests {
                 "magic",
             ),
             ("q0 = [-0.5,", "q0 = [-3.5,", "q0"),
+            (
+                "name = \"exp2\"",
+                "name = \"../../x\"",
+                "name = \"../../x\"",
+            ),
+            ("name = \"exp2\"", "name = \"/tmp/x\"", "name"),
+            ("name = \"exp2\"", "name = \"\"", "name = \"\""),
+            ("name = \"exp2\"", "name = \"a/b\"", "name = \"a/b\""),
+            (
+                "schemes = [\"ivf\", \"vf\", \"adm\"]",
+                "schemes = [\"ivf\", \"ivf\"]",
+                "ivf is listed twice",
+            ),
+            (
+                "distance_m = 0.55",
+                "distance_m = 1e-7",
+                "target.distance_m = 0.0000001",
+            ),
+            (
+                "timeout_s = 60.0",
+                "timeout_s = 1e9",
+                "timeout_s = 1000000000",
+            ),
+            ("timeout_s = 60.0", "timeout_s = 1e20", "timeout_s"),
+            (
+                "subjects = 10",
+                "subjects = 1000000000000",
+                "subjects = 1000000000000",
+            ),
+            ("trials = 3", "trials = 10000", "trials = 300000 trials"),
         ];
         for (from, to, needle) in cases {
             assert!(base.contains(from), "{from}");
