@@ -1,7 +1,7 @@
 //! `ivf export-problems`: QP instances from the I-VF pipeline, as JSON (our schema, with
 //! metadata and every Rust solver's solution) and as qpsolvers `.npz` files.
 
-use crate::input::InputError;
+use crate::input::{check_count, InputError};
 use crate::inspect::mat_json;
 use crate::output::OutputDir;
 use clap::Args;
@@ -186,18 +186,13 @@ fn write(
 /// Run `ivf export-problems`: random states over the workspace (cycling through the state kinds
 /// and back-end options).
 pub fn run(args: &ExportArgs) -> Result<String, InputError> {
-    if args.count == 0 || args.count > MAX_PROBLEMS {
-        return Err(InputError(format!(
-            "--count {}: expected 1 to {MAX_PROBLEMS} problems",
-            args.count
-        )));
-    }
-    if args.closed_loop > MAX_PROBLEMS {
-        return Err(InputError(format!(
-            "--closed-loop {}: expected at most {MAX_PROBLEMS} problems",
-            args.closed_loop
-        )));
-    }
+    check_count("count", args.count as u64, 1, MAX_PROBLEMS as u64)?;
+    check_count(
+        "closed-loop",
+        args.closed_loop as u64,
+        0,
+        MAX_PROBLEMS as u64,
+    )?;
     let out = OutputDir::create(&args.out, args.force)?;
     let dir = out.path("");
     std::fs::create_dir_all(dir.join("npz"))

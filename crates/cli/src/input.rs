@@ -51,6 +51,15 @@ pub fn parse_list<const N: usize>(
     Ok(out)
 }
 
+/// Check a count option: `--opt v` must lie in `lo..=hi`.
+pub fn check_count(opt: &str, v: u64, lo: u64, hi: u64) -> Result<(), InputError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(InputError(format!("--{opt} {v}: expected {lo} to {hi}")))
+    }
+}
+
 /// Refuse a back-end this build lacks, naming the build that has it.
 pub fn require_available(b: ivf_control::BackendKind) -> Result<(), InputError> {
     if b.available() {
@@ -107,5 +116,18 @@ mod tests {
             "{e}"
         );
         assert!(parse_q("0,0,0,0,0,2.5,0", &kuka, true).is_ok());
+    }
+
+    #[test]
+    fn counts_are_bounded_by_name() {
+        assert!(check_count("steps", 5, 1, 10).is_ok());
+        assert_eq!(
+            check_count("steps", 0, 1, 10).unwrap_err().0,
+            "--steps 0: expected 1 to 10"
+        );
+        assert!(check_count("warmup", 11, 0, 10)
+            .unwrap_err()
+            .0
+            .contains("--warmup 11"));
     }
 }

@@ -1,7 +1,7 @@
 //! `ivf latency`: time every control step of a deterministic workload, per back-end and option,
 //! into an HdrHistogram; print the percentiles, write `latency.csv` and one `.hgrm` per row.
 
-use crate::input::InputError;
+use crate::input::{check_count, InputError};
 use crate::output::{write_csv, OutputDir};
 use crate::provenance::{machine, COMMIT};
 use clap::Args;
@@ -182,18 +182,8 @@ fn pin(core: Option<usize>) -> Result<String, InputError> {
 
 /// Run `ivf latency`.
 pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
-    if args.steps == 0 || args.steps > MAX_STEPS {
-        return Err(InputError(format!(
-            "--steps {}: expected 1 to {MAX_STEPS}",
-            args.steps
-        )));
-    }
-    if args.warmup > MAX_STEPS {
-        return Err(InputError(format!(
-            "--warmup {}: expected at most {MAX_STEPS}",
-            args.warmup
-        )));
-    }
+    check_count("steps", args.steps, 1, MAX_STEPS)?;
+    check_count("warmup", args.warmup, 0, MAX_STEPS)?;
     if !(args.budget_us.is_finite() && args.budget_us > 0.0) {
         return Err(InputError(format!(
             "--budget-us {}: expected a time > 0 (us)",
