@@ -11,6 +11,7 @@ use ivf_ik::{IkBackend, IkSettings, SettingsError, StepDiagnostics, StepInput};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_qp::QpProblem;
 use nalgebra::Vector3;
+use std::time::Instant;
 
 /// The controller could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -26,27 +27,58 @@ pub enum ControlError {
     Guidance(#[from] ivf_guidance::GuidanceError),
 }
 
-/// A step was refused because an input is not finite; the caller should command zero velocity.
+/// A step was refused because an input is not finite or out of range; the caller should
+/// command zero velocity (hold).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("control step input {input}[{index}] = {value}: expected a finite number")]
-pub struct StepError {
-    /// `q`, `force` or `torque`.
-    pub input: &'static str,
-    /// Component.
-    pub index: usize,
-    /// The value.
-    pub value: f64,
+pub enum StepError {
+    /// A component is NaN or infinite.
+    #[error("control step input {input}[{index}] = {value}: expected a finite number")]
+    NotFinite {
+        /// `q`, `force` or `torque`.
+        input: &'static str,
+        /// Component.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A wrench larger than a person can apply (a sensor fault).
+    #[error("control step input |{input}| = {norm:e}: expected at most {max:e}")]
+    OutOfRange {
+        /// `force` or `torque`.
+        input: &'static str,
+        /// Its norm.
+        norm: f64,
+        /// The bound.
+        max: f64,
+    },
 }
 
 /// What one control period produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlOutput {
-    /// Joint velocities to command (rad/s): finite and within the joint velocity limits.
+    /// Joint velocities to command (rad/s): finite, within the joint velocity limits and the
+    /// hand-guiding TCP speed limits; zero when the back-end failed.
     pub qdot: Q7,
     /// The guidance layer's output after the scheme (the commanded `v`, `omega`, the frame).
     pub guidance: GuidanceOutput,
     /// The back-end's diagnostics.
     pub diagnostics: StepDiagnostics,
+    /// The controller's own safety layer.
+    pub safety: SafetyReport,
+}
+
+/// What the controller's safety layer did at a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SafetyReport {
+    /// Factor (<= 1) by which `qdot` was scaled to respect the TCP speed limits (1: untouched).
+    pub tcp_speed_scale: f64,
+    /// The back-end's `qdot` was not finite or over the joint velocity limits, so the robot is
+    /// held (zero `qdot`). A correct back-end never triggers it.
+    pub held: bool,
+    /// Compute time of the step (us), clock reads included.
+    pub compute_us: f64,
+    /// The step took longer than `step_deadline_us`.
+    pub over_deadline: bool,
 }
 
 /// The immutable part of a control loop.
@@ -92,9 +124,23 @@ impl Workspace {
     }
 }
 
+/// Largest operator force accepted (N): a person pushes with at most a few hundred newtons; a
+/// larger reading is a sensor fault. (ours)
+pub const MAX_FORCE: f64 = 1e4;
+/// Largest operator torque accepted (N m). (ours)
+pub const MAX_TORQUE: f64 = 1e3;
+
+fn check_range(input: &'static str, norm: f64, max: f64) -> Result<(), StepError> {
+    if norm <= max {
+        Ok(())
+    } else {
+        Err(StepError::OutOfRange { input, norm, max })
+    }
+}
+
 fn check_finite(input: &'static str, v: &[f64]) -> Result<(), StepError> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(StepError {
+        Some(index) => Err(StepError::NotFinite {
             input,
             index,
             value: v[index],
@@ -168,9 +214,12 @@ impl Controller {
         force: &Vector3<f64>,
         torque: &Vector3<f64>,
     ) -> Result<ControlOutput, StepError> {
+        let t0 = Instant::now();
         check_finite("q", q.as_slice())?;
         check_finite("force", force.as_slice())?;
         check_finite("torque", torque.as_slice())?;
+        check_range("force", force.norm(), MAX_FORCE)?;
+        check_range("torque", torque.norm(), MAX_TORQUE)?;
         self.update_kinematics(ws, q);
         let mut out = self
             .guidance
@@ -186,11 +235,40 @@ impl Controller {
             torque,
             beta_enabled: self.scheme.beta_enabled(),
         });
+        let (qdot, tcp_speed_scale, held) = self.limit(&ws.kin, s.qdot);
+        let compute_us = t0.elapsed().as_secs_f64() * 1e6;
         Ok(ControlOutput {
-            qdot: s.qdot,
+            qdot,
             guidance: out,
             diagnostics: s.diagnostics,
+            safety: SafetyReport {
+                tcp_speed_scale,
+                held,
+                compute_us,
+                over_deadline: compute_us > self.ik.step_deadline_us,
+            },
         })
+    }
+
+    /// The last line of defence after the back-end: hold on a non-finite or over-limit `qdot`,
+    /// then scale uniformly (direction kept) into the TCP speed limits.
+    fn limit(&self, kin: &KinematicsData<7>, qdot: Q7) -> (Q7, f64, bool) {
+        let vmax = self.robot.velocity_limits();
+        let ok = (0..7).all(|i| qdot[i].is_finite() && qdot[i].abs() <= vmax[i] * (1.0 + 1e-9));
+        if !ok {
+            return (Q7::zeros(), 0.0, true);
+        }
+        let twist = kin.jacobian * qdot;
+        let v = twist.fixed_rows::<3>(0).norm();
+        let w = twist.fixed_rows::<3>(3).norm();
+        let mut scale = 1.0f64;
+        if v > self.ik.tcp_speed_limit {
+            scale = scale.min(self.ik.tcp_speed_limit / v);
+        }
+        if w > self.ik.tcp_angular_speed_limit {
+            scale = scale.min(self.ik.tcp_angular_speed_limit / w);
+        }
+        (qdot * scale, scale, false)
     }
 
     /// FK and Jacobian at `q` in the workspace, computed only when `q` differs from the last
@@ -258,13 +336,88 @@ mod tests {
         let e = c
             .step(&mut ws, &q, &Vector3::zeros(), &Vector3::zeros())
             .unwrap_err();
-        assert_eq!((e.input, e.index), ("q", 4));
+        assert!(
+            matches!(
+                e,
+                StepError::NotFinite {
+                    input: "q",
+                    index: 4,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let f = Vector3::new(0.0, f64::INFINITY, 0.0);
         let e = c
             .step(&mut ws, &Q7::zeros(), &Vector3::zeros(), &f)
             .unwrap_err();
-        assert_eq!((e.input, e.index), ("torque", 1));
+        assert!(
+            matches!(
+                e,
+                StepError::NotFinite {
+                    input: "torque",
+                    index: 1,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         assert!(e.to_string().contains("torque[1] = inf"), "{e}");
+        let e = c
+            .step(
+                &mut ws,
+                &Q7::zeros(),
+                &Vector3::new(1e12, 0.0, 0.0),
+                &Vector3::zeros(),
+            )
+            .unwrap_err();
+        assert!(
+            matches!(e, StepError::OutOfRange { input: "force", .. }),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_tcp_speed_limits_scale_qdot_keeping_its_direction() {
+        let slow = IkSettings {
+            tcp_speed_limit: 0.01,
+            tcp_angular_speed_limit: 0.02,
+            ..Default::default()
+        };
+        let base = controller(BackendKind::QpGoldfarbIdnani);
+        let limited = Controller::new(
+            base.robot(),
+            base.guidance().clone(),
+            Scheme::Ivf,
+            BackendKind::QpGoldfarbIdnani,
+            slow,
+        )
+        .unwrap();
+        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let (f, tau) = (Vector3::new(15.0, 5.0, -4.0), Vector3::new(0.5, 0.0, 0.8));
+        let free = base.step(&mut base.workspace(), &q, &f, &tau).unwrap();
+        let mut ws = limited.workspace();
+        let lim = limited.step(&mut ws, &q, &f, &tau).unwrap();
+        let s = lim.safety.tcp_speed_scale;
+        assert!(s < 1.0 && (lim.qdot - free.qdot * s).amax() < 1e-12, "{s}");
+        let twist = ws.kin.jacobian * lim.qdot;
+        let (v, w) = (
+            twist.fixed_rows::<3>(0).norm(),
+            twist.fixed_rows::<3>(3).norm(),
+        );
+        assert!(
+            v <= 0.01 * (1.0 + 1e-9) && w <= 0.02 * (1.0 + 1e-9),
+            "{v} {w}"
+        );
+        assert!(
+            (v - 0.01).abs() < 1e-9 || (w - 0.02).abs() < 1e-9,
+            "one limit is reached"
+        );
+        assert_eq!(
+            free.safety.tcp_speed_scale, 1.0,
+            "the defaults leave a 20 N push alone"
+        );
+        assert!(!lim.safety.held && lim.safety.compute_us > 0.0);
     }
 
     #[test]

@@ -26,5 +26,8 @@ pub mod controller;
 pub mod scheme;
 
 pub use backend::{BackendKind, Unavailable};
-pub use controller::{ControlError, ControlOutput, Controller, StepError, Workspace};
+pub use controller::{
+    ControlError, ControlOutput, Controller, SafetyReport, StepError, Workspace, MAX_FORCE,
+    MAX_TORQUE,
+};
 pub use scheme::{Scheme, SvfMode};

@@ -87,6 +87,15 @@ pub struct IkSettings {
     /// Damped pseudo-inverse: largest damping `lambda_0` (same unit as the Jacobian's entries).
     /// (ours: 0.05)
     pub pinv_lambda_max: f64,
+    /// Hand-guiding limit of the TCP's translational speed (m/s), applied by the controller after
+    /// the back-end by scaling `qdot` uniformly; `inf` turns it off. (ours: 0.25, the reduced speed
+    /// ISO 10218-1 names for hand guiding)
+    pub tcp_speed_limit: f64,
+    /// Hand-guiding limit of the TCP's angular speed (rad/s); `inf` turns it off. (ours: 1.0)
+    pub tcp_angular_speed_limit: f64,
+    /// Compute deadline of one control step (us): a slower step is reported. (ours: 1000, the
+    /// 1 kHz period)
+    pub step_deadline_us: f64,
 }
 
 impl Default for IkSettings {
@@ -107,6 +116,9 @@ impl Default for IkSettings {
             convexify_floor: 0.1,
             manipulability_threshold: 0.02,
             pinv_lambda_max: 0.05,
+            tcp_speed_limit: 0.25,
+            tcp_angular_speed_limit: 1.0,
+            step_deadline_us: 1000.0,
         }
     }
 }
@@ -178,6 +190,32 @@ impl IkSettings {
             self.manipulability_threshold >= 0.0,
             "a value >= 0",
         )?;
+        // Limits may be infinite (off), never zero, negative or NaN.
+        for (field, v, expected) in [
+            (
+                "tcp_speed_limit",
+                self.tcp_speed_limit,
+                "a speed > 0 (m/s; inf: off)",
+            ),
+            (
+                "tcp_angular_speed_limit",
+                self.tcp_angular_speed_limit,
+                "a speed > 0 (rad/s; inf: off)",
+            ),
+            (
+                "step_deadline_us",
+                self.step_deadline_us,
+                "a time > 0 (us; inf: off)",
+            ),
+        ] {
+            if !(v > 0.0) {
+                return Err(SettingsError {
+                    field,
+                    value: v.to_string(),
+                    expected,
+                });
+            }
+        }
         check(
             "pinv_lambda_max",
             self.pinv_lambda_max,

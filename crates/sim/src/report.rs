@@ -104,12 +104,16 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         }
         s += "\n";
     }
-    s += &format!("{:<26}", "solver failures / clipping");
+    s += &format!("{:<26}", "failures / clip / tcp-lim");
     for b in &by {
-        let (f, c): (u64, u64) = b.iter().fold((0, 0), |(f, c), m| {
-            (f + m.solver_failures, c + m.joint_clipping_steps)
+        let (f, c, l): (u64, u64, u64) = b.iter().fold((0, 0, 0), |(f, c, l), m| {
+            (
+                f + m.solver_failures,
+                c + m.joint_clipping_steps,
+                l + m.tcp_limited_steps,
+            )
         });
-        s += &format!(" {:>24}", format!("{f} / {c}"));
+        s += &format!(" {:>24}", format!("{f} / {c} / {l}"));
     }
     s += "\n";
     if e.schemes.contains(&Scheme::Ivf) && e.schemes.contains(&Scheme::Svf) {
@@ -217,6 +221,7 @@ mod tests {
             max_cone_violation_mm: 0.0,
             joint_clipping_steps: 0,
             solver_failures: 0,
+            tcp_limited_steps: 0,
             timing: StepTiming::default(),
         }
     }

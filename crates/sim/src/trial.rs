@@ -70,8 +70,11 @@ pub struct TrialMetrics {
     pub max_cone_violation_mm: f64,
     /// Control steps in which a joint limit clipped the update.
     pub joint_clipping_steps: u64,
-    /// Control steps whose solver did not return a solution (or whose step was refused).
+    /// Control steps whose solver did not return a solution, whose step was refused, or whose
+    /// output the controller held (the robot did not move).
     pub solver_failures: u64,
+    /// Control steps scaled down by the hand-guiding TCP speed limits.
+    pub tcp_limited_steps: u64,
     /// Compute time (wall clock, so not reproducible: kept out of the CSV of metrics).
     #[serde(skip)]
     pub timing: StepTiming,
@@ -158,7 +161,7 @@ pub fn run_trial<R: Rng>(
     let beta_initial =
         beta::beta(&kin.tcp, &setup.target).map_or(f64::NAN, |b| b.beta.to_degrees());
     let (mut path, mut energy, mut cone_viol) = (0.0, 0.0, 0.0f64);
-    let (mut clipping, mut failures) = (0u64, 0u64);
+    let (mut clipping, mut failures, mut tcp_limited) = (0u64, 0u64, 0u64);
     // Step times (ns) into a histogram allocated here, so the loop does not allocate.
     let mut times = crate::latency::new_histogram();
     let mut speed = 0.0;
@@ -195,9 +198,10 @@ pub fn run_trial<R: Rng>(
             steps += 1;
             continue;
         };
-        if !step.diagnostics.status.is_solved() {
+        if !step.diagnostics.status.is_solved() || step.safety.held {
             failures += 1;
         }
+        tcp_limited += (step.safety.tcp_speed_scale < 1.0) as u64;
         // Kinematic robot: integrate, enforce the joint limits.
         let mut qn = q + step.qdot * dt;
         let mut clipped = false;
@@ -274,6 +278,7 @@ pub fn run_trial<R: Rng>(
         },
         joint_clipping_steps: clipping,
         solver_failures: failures,
+        tcp_limited_steps: tcp_limited,
         timing: StepTiming {
             step_time_mean_us: times.mean() * 1e-3,
             step_time_p50_us: times.value_at_quantile(0.5) as f64 * 1e-3,
