@@ -70,11 +70,14 @@ pub struct ControlOutput {
 /// What the controller's safety layer did at a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SafetyReport {
-    /// Factor (<= 1) by which `qdot` was scaled to respect the TCP speed limits (1: untouched).
+    /// Factor (<= 1) by which `qdot` was scaled to respect the TCP speed limits (1: untouched,
+    /// also when the step held for another reason).
     pub tcp_speed_scale: f64,
     /// The back-end's `qdot` was not finite or over the joint velocity limits, so the robot is
     /// held (zero `qdot`). A correct back-end never triggers it.
     pub held: bool,
+    /// The wrench was below the contact gate and `hold_without_contact` is on: zero `qdot`.
+    pub no_contact: bool,
     /// Compute time of the step (us), clock reads included.
     pub compute_us: f64,
     /// The step took longer than `step_deadline_us`.
@@ -235,7 +238,13 @@ impl Controller {
             torque,
             beta_enabled: self.scheme.beta_enabled(),
         });
-        let (qdot, tcp_speed_scale, held) = self.limit(&ws.kin, s.qdot);
+        let no_contact =
+            self.ik.hold_without_contact && !ivf_ik::beta_term::in_contact(&self.ik, force, torque);
+        let (qdot, tcp_speed_scale, held) = if no_contact {
+            (Q7::zeros(), 1.0, false)
+        } else {
+            self.limit(&ws.kin, s.qdot)
+        };
         let compute_us = t0.elapsed().as_secs_f64() * 1e6;
         Ok(ControlOutput {
             qdot,
@@ -244,6 +253,7 @@ impl Controller {
             safety: SafetyReport {
                 tcp_speed_scale,
                 held,
+                no_contact,
                 compute_us,
                 over_deadline: compute_us > self.ik.step_deadline_us,
             },
@@ -256,7 +266,7 @@ impl Controller {
         let vmax = self.robot.velocity_limits();
         let ok = (0..7).all(|i| qdot[i].is_finite() && qdot[i].abs() <= vmax[i] * (1.0 + 1e-9));
         if !ok {
-            return (Q7::zeros(), 0.0, true);
+            return (Q7::zeros(), 1.0, true);
         }
         let twist = kin.jacobian * qdot;
         let v = twist.fixed_rows::<3>(0).norm();
@@ -418,6 +428,29 @@ mod tests {
             "the defaults leave a 20 N push alone"
         );
         assert!(!lim.safety.held && lim.safety.compute_us > 0.0);
+    }
+
+    #[test]
+    fn below_the_contact_gate_the_arm_is_held() {
+        let c = controller(BackendKind::QpGoldfarbIdnani);
+        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        // 0.2 N and 0.02 N m: below the gate (0.3 N, 0.03 N m), but the fixture alone would move.
+        let (f, tau) = (Vector3::new(0.2, 0.0, 0.0), Vector3::new(0.0, 0.02, 0.0));
+        let o = c.step(&mut c.workspace(), &q, &f, &tau).unwrap();
+        assert!(o.safety.no_contact && o.qdot == Q7::zeros());
+        let free = Controller::new(
+            c.robot(),
+            c.guidance().clone(),
+            Scheme::Ivf,
+            BackendKind::QpGoldfarbIdnani,
+            IkSettings {
+                hold_without_contact: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let o = free.step(&mut free.workspace(), &q, &f, &tau).unwrap();
+        assert!(!o.safety.no_contact && o.qdot.amax() > 1e-6, "{:?}", o.qdot);
     }
 
     #[test]

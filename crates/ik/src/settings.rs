@@ -96,6 +96,9 @@ pub struct IkSettings {
     /// Compute deadline of one control step (us): a slower step is reported. (ours: 1000, the
     /// 1 kHz period)
     pub step_deadline_us: f64,
+    /// Hold the robot (zero `qdot`) while the wrench is below the contact gate: with nobody on
+    /// the handle, sensor noise must not move the arm. (ours: on)
+    pub hold_without_contact: bool,
 }
 
 impl Default for IkSettings {
@@ -119,6 +122,7 @@ impl Default for IkSettings {
             tcp_speed_limit: 0.25,
             tcp_angular_speed_limit: 1.0,
             step_deadline_us: 1000.0,
+            hold_without_contact: true,
         }
     }
 }

@@ -88,7 +88,11 @@ fn no_contact_no_motion_in_closed_loop() {
                 target,
                 scheme,
                 backend,
-                IkSettings::default(),
+                // Without the controller's hold, so that the back-ends themselves are checked.
+                IkSettings {
+                    hold_without_contact: false,
+                    ..Default::default()
+                },
             )
             .unwrap();
             let mut ws = c.workspace();
