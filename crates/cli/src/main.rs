@@ -10,6 +10,7 @@ mod output;
 mod provenance;
 mod state;
 mod step;
+mod stress;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -38,6 +39,8 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// Time every control step of a deterministic workload: percentiles, latency.csv, .hgrm.
     Latency(latency::LatencyArgs),
+    /// Drive the controller with injected faults; exit 1 if a count that must be zero is not.
+    Stress(stress::StressArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +53,17 @@ fn main() -> ExitCode {
         Command::ExportProblems(a) => export::run(a),
         Command::Experiment(a) => experiment::run(a),
         Command::Latency(a) => latency::run(a),
+        Command::Stress(a) => match stress::run(a) {
+            Ok((text, passed)) => {
+                println!("{text}");
+                return if passed {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::from(1)
+                };
+            }
+            Err(e) => Err(e),
+        },
     };
     match out {
         Ok(text) => {

@@ -105,6 +105,10 @@ pub struct Workspace {
     /// S-VF's mode, switched by the operator (ignored by the other schemes).
     pub svf_mode: SvfMode,
     backend: Box<dyn IkBackend>,
+    /// Fault injection: corrupt every n-th back-end output (0: never).
+    fault_every: u32,
+    steps: u64,
+    injected: u64,
 }
 
 impl Workspace {
@@ -116,6 +120,18 @@ impl Workspace {
     /// The name of the solver behind the back-end.
     pub fn solver_name(&self) -> &'static str {
         self.backend.name()
+    }
+
+    /// Test hook for fault injection (`ivf stress`): from now on every `every`-th step the back-end
+    /// returns a non-finite `qdot` while claiming success, as a broken solver would; the
+    /// controller must hold the arm. `every = 0` removes the hook.
+    pub fn inject_solver_faults(&mut self, every: u32) {
+        self.fault_every = every;
+    }
+
+    /// Faults injected so far by [`Workspace::inject_solver_faults`].
+    pub fn injected_faults(&self) -> u64 {
+        self.injected
     }
 
     /// Start a new run: guidance frame, S-VF mode and every warm-start state forgotten.
@@ -204,6 +220,9 @@ impl Controller {
             guidance: GuidanceState::default(),
             svf_mode: SvfMode::default(),
             backend,
+            fault_every: 0,
+            steps: 0,
+            injected: 0,
         }
     }
 
@@ -229,7 +248,7 @@ impl Controller {
             .evaluate(&mut ws.guidance, &ws.kin.tcp, force, torque);
         self.scheme
             .apply(&mut out, &self.guidance.params, ws.svf_mode, force, torque);
-        let s = ws.backend.step(&StepInput {
+        let mut s = ws.backend.step(&StepInput {
             q,
             kin: &ws.kin,
             fixture: &self.guidance.fixture,
@@ -238,6 +257,11 @@ impl Controller {
             torque,
             beta_enabled: self.scheme.beta_enabled(),
         });
+        ws.steps += 1;
+        if ws.fault_every > 0 && ws.steps.is_multiple_of(u64::from(ws.fault_every)) {
+            s.qdot[0] = f64::NAN;
+            ws.injected += 1;
+        }
         let no_contact =
             self.ik.hold_without_contact && !ivf_ik::beta_term::in_contact(&self.ik, force, torque);
         let (qdot, tcp_speed_scale, held) = if no_contact {
