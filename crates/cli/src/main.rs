@@ -43,6 +43,21 @@ enum Command {
     Stress(stress::StressArgs),
 }
 
+/// Print the result. A closed pipe (`ivf fk --json | head -c 10`) ends quietly, as command-line
+/// tools do; any other write error (a full disk) is reported with exit code 1.
+fn emit(text: &str) -> ExitCode {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: cannot write the output: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let out = match &cli.command {
@@ -55,21 +70,14 @@ fn main() -> ExitCode {
         Command::Latency(a) => latency::run(a),
         Command::Stress(a) => match stress::run(a) {
             Ok((text, passed)) => {
-                println!("{text}");
-                return if passed {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::from(1)
-                };
+                let code = emit(&text);
+                return if passed { code } else { ExitCode::from(1) };
             }
             Err(e) => Err(e),
         },
     };
     match out {
-        Ok(text) => {
-            println!("{text}");
-            ExitCode::SUCCESS
-        }
+        Ok(text) => emit(&text),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)

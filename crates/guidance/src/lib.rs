@@ -101,6 +101,7 @@ impl Guidance {
         target: Target,
     ) -> Result<Self, GuidanceError> {
         params.validate()?;
+        check_fixture(start, &target)?;
         let fixture = Fixture::new(start, target, &params)?;
         Ok(Self { params, fixture })
     }
@@ -152,6 +153,42 @@ pub enum GuidanceError {
     /// The cone is undefined.
     #[error(transparent)]
     Cone(#[from] ConeError),
+    /// The start or the target is not a usable pose.
+    #[error("fixture {what} = {value}: expected {expected}")]
+    Fixture {
+        /// `start`, `target position` or `target rotation`.
+        what: &'static str,
+        /// The offending value.
+        value: String,
+        /// What is accepted.
+        expected: &'static str,
+    },
+}
+
+/// Largest distance of a fixture point from the base (m): far beyond any arm's reach, small
+/// enough that no product of coordinates overflows.
+pub const MAX_FIXTURE_DISTANCE: f64 = 100.0;
+
+fn check_fixture(start: &Vector3<f64>, target: &Target) -> Result<(), GuidanceError> {
+    for (what, p) in [("start", start), ("target position", &target.position)] {
+        if !(p.iter().all(|x| x.is_finite()) && p.norm() <= MAX_FIXTURE_DISTANCE) {
+            return Err(GuidanceError::Fixture {
+                what,
+                value: format!("[{:e}, {:e}, {:e}]", p.x, p.y, p.z),
+                expected: "a finite point within 100 m of the base",
+            });
+        }
+    }
+    let r = &target.rotation;
+    let err = (r.transpose() * r - nalgebra::Matrix3::identity()).amax();
+    if !(err <= 1e-9 && (r.determinant() - 1.0).abs() <= 1e-9) {
+        return Err(GuidanceError::Fixture {
+            what: "target rotation",
+            value: format!("a matrix with |R'R - I| = {err:e}"),
+            expected: "a rotation (a rotation vector of moderate norm)",
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -159,6 +196,44 @@ mod tests {
     use super::*;
     use ivf_kinematics::so3;
     use nalgebra::Matrix3;
+
+    #[test]
+    fn extreme_fixtures_are_refused_by_name() {
+        let p = GuidanceParams::default();
+        let t = |pos: Vector3<f64>, rv: Vector3<f64>| Target::from_rotation_vector(pos, rv);
+        let ok = t(Vector3::new(0.5, 0.0, 0.5), Vector3::new(0.0, 0.3, 0.0));
+        let far = Vector3::new(1.7e308, 0.0, 0.0);
+        let e = Guidance::new(p.clone(), &far, ok).unwrap_err();
+        assert!(
+            matches!(e, GuidanceError::Fixture { what: "start", .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("1.7e308"), "{e}");
+        let e = Guidance::new(p.clone(), &Vector3::zeros(), t(far, Vector3::zeros())).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GuidanceError::Fixture {
+                    what: "target position",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let huge = t(Vector3::new(0.5, 0.0, 0.5), Vector3::new(1e155, 0.0, 0.0));
+        let e = Guidance::new(p.clone(), &Vector3::zeros(), huge).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GuidanceError::Fixture {
+                    what: "target rotation",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(Guidance::new(p, &Vector3::zeros(), ok).is_ok());
+    }
 
     fn guidance(rule: CpRule) -> Guidance {
         let params = GuidanceParams {

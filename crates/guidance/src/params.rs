@@ -114,7 +114,12 @@ impl GuidanceParams {
 
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check("c", self.c, self.c > 0.0, "a finite number > 0")?;
+        check(
+            "c",
+            self.c,
+            self.c > 0.0 && self.c <= 100.0,
+            "a compliance in (0, 100] rad/(s N m)",
+        )?;
         check(
             "c_tau",
             self.c_tau,
@@ -128,12 +133,25 @@ impl GuidanceParams {
             a > 0.0 && a < 90.0,
             "an angle in (0, 90) deg",
         )?;
-        check("eps_r", self.eps_r, self.eps_r > 0.0, "a length > 0 (m)")?;
+        check(
+            "eps_r",
+            self.eps_r,
+            self.eps_r > 0.0 && self.eps_r <= 1.0,
+            "a length in (0, 1] m",
+        )?;
+        // Damping bounds keep v = f/d finite and meaningful: below 1 N s/m a 10 N push would
+        // command 10 m/s.
         check(
             "d_min",
             self.d_min,
-            self.d_min > 0.0,
-            "a damping > 0 (N s/m)",
+            (1.0..=1e6).contains(&self.d_min),
+            "a damping from 1 to 1e6 N s/m",
+        )?;
+        check(
+            "d_max",
+            self.d_max,
+            self.d_max >= self.d_min && self.d_max <= 1e7,
+            "a damping from d_min to 1e7 N s/m",
         )?;
         let dm = self.d_mid();
         check("d_mid", dm, dm >= self.d_min, "d_min <= d_mid")?;
@@ -141,11 +159,16 @@ impl GuidanceParams {
         check(
             "theta_reg",
             self.theta_reg,
-            self.theta_reg > 0.0,
-            "an angle > 0 (rad)",
+            self.theta_reg > 0.0 && self.theta_reg <= 1.0,
+            "an angle in (0, 1] rad",
         )?;
         let h = self.axis_hold_radius;
-        check("axis_hold_radius", h, h >= 0.0, "a length >= 0 (m)")?;
+        check(
+            "axis_hold_radius",
+            h,
+            (0.0..=0.1).contains(&h),
+            "a length in [0, 0.1] m",
+        )?;
         Ok(())
     }
 
@@ -190,6 +213,11 @@ mod tests {
         assert!(e.to_string().contains("d_min = -1"), "{e}");
         let e = GuidanceParams::from_toml_str("d_mid = 5000.0").unwrap_err();
         assert!(e.to_string().contains("d_max"), "{e}");
+        // d_min above d_max is reported as d_min's fault, not as the derived d_mid.
+        let e = GuidanceParams::from_toml_str("d_min = 5000.0").unwrap_err();
+        assert!(e.to_string().contains("d_max = 3000"), "{e}");
+        let e = GuidanceParams::from_toml_str("d_min = 1e-300").unwrap_err();
+        assert!(e.to_string().contains("d_min"), "{e}");
         let e = GuidanceParams::from_toml_str("d_mid = 50.0").unwrap_err();
         assert!(e.to_string().contains("d_mid = 50"), "{e}");
         let e = GuidanceParams::from_toml_str("cone_half_angle_deg = 95.0").unwrap_err();

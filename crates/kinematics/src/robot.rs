@@ -55,6 +55,14 @@ pub enum ModelError {
         /// Joints this model type holds.
         expected: usize,
     },
+    /// A robot file that parses but describes an invalid robot.
+    #[error("robot file {path}: {reason}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// What is wrong (naming the field).
+        reason: String,
+    },
     /// A flange or tool rotation is not a rotation matrix.
     #[error("{field}.rotation is not a rotation: |R'R - I| = {orthonormality_error:e}, det R = {det}; expected an orthonormal matrix with det +1 (to 1e-9)")]
     NotARotation {
@@ -370,9 +378,13 @@ impl<const N: usize> Robot<N> {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
+        // Every error names the file.
         Self::from_toml_str(&text).map_err(|e| match e {
             ModelError::Parse(m) => ModelError::Parse(format!("{}: {m}", path.display())),
-            other => other,
+            other => ModelError::Invalid {
+                path: path.display().to_string(),
+                reason: other.to_string(),
+            },
         })
     }
 
@@ -433,7 +445,7 @@ impl<const N: usize> Robot<N> {
 /// A joint position outside its limits (or not finite).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "joint {joint} (q{n}) = {value:.4} rad ({deg:.2} deg) is outside its limits [{lo:.2}, {hi:.2}] deg",
+    "joint {joint} (q{n}) = {value:.6} rad ({deg:.6} deg) is outside its limits [{lo:.6}, {hi:.6}] deg",
     n = index + 1, deg = value.to_degrees(), lo = lower.to_degrees(), hi = upper.to_degrees()
 )]
 pub struct LimitViolation {
@@ -585,6 +597,23 @@ mod tests {
             translation: nalgebra::Vector3::new(0.0, 0.0, 0.1),
         };
         assert!(kuka.with_tool(turned).is_ok());
+    }
+
+    #[test]
+    fn robot_file_errors_name_the_file() {
+        let text = include_str!("../../../robots/kuka_lbr_med7_r800.toml").replacen(
+            "lower_deg = -120.0",
+            "lower_deg = 130.0",
+            1,
+        );
+        let path = std::env::temp_dir().join(format!("ivf-robot-{}.toml", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let e = Robot7::from_toml_file(&path).unwrap_err().to_string();
+        let _ = std::fs::remove_file(&path);
+        assert!(
+            e.contains(&path.display().to_string()) && e.contains("A2"),
+            "{e}"
+        );
     }
 
     #[test]
