@@ -10,3 +10,22 @@ pub mod qp;
 pub mod states;
 
 pub use states::{random_state, random_states, IvfState, StateKind};
+
+/// Text mutations for parser fuzzing: `text` with the byte at `at` (modulo the length) replaced
+/// by `with`, or with `insert` put there; kept valid UTF-8 (invalid sequences become U+FFFD).
+pub fn mutate(text: &str, at: usize, with: u8, insert: Option<&str>) -> String {
+    let mut b = text.as_bytes().to_vec();
+    if b.is_empty() {
+        return insert.unwrap_or("").to_string();
+    }
+    let i = at % b.len();
+    match insert {
+        Some(s) => {
+            let tail = b.split_off(i);
+            b.extend_from_slice(s.as_bytes());
+            b.extend(tail);
+        }
+        None => b[i] = with,
+    }
+    String::from_utf8_lossy(&b).into_owned()
+}
