@@ -212,7 +212,7 @@ impl IkSettings {
                 "a time > 0 (us; inf: off)",
             ),
         ] {
-            if !(v > 0.0) {
+            if v.is_nan() || v <= 0.0 {
                 return Err(SettingsError {
                     field,
                     value: v.to_string(),

@@ -1,0 +1,181 @@
+//! Exit codes (0 success, 1 failed check or write error, 2 bad input) and the messages of the
+//! hardening cases, so that a regression shows.
+
+use assert_cmd::Command;
+use predicates::str::contains;
+
+fn ivf() -> Command {
+    Command::cargo_bin("ivf").expect("the ivf binary")
+}
+
+const Q: &str = "0.1,0.6,-0.2,-1.2,0.3,0.8,0.1";
+const STATE: [&str; 8] = [
+    "--start",
+    "0.4,0,0.8",
+    "--target",
+    "0.6,0.1,0.6,0,0.5,0",
+    "--force",
+    "5,0,-2",
+    "--torque",
+    "0,0.1,0",
+];
+
+#[test]
+fn good_input_exits_0() {
+    ivf()
+        .args(["fk", "--q", Q])
+        .assert()
+        .success()
+        .stdout(contains("position"));
+    ivf()
+        .args(["step", "--q", Q])
+        .args(STATE)
+        .assert()
+        .success()
+        .stdout(contains("qdot"));
+    ivf()
+        .arg("backends")
+        .assert()
+        .success()
+        .stdout(contains("qp-goldfarb-idnani"));
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_value() {
+    ivf()
+        .args(["fk", "--q", "0,0,0"])
+        .assert()
+        .code(2)
+        .stderr(contains("expected 7"));
+    ivf()
+        .args(["fk", "--q", "0,0,0,2.2,0,0,0"])
+        .assert()
+        .code(2)
+        .stderr(contains("A4"));
+    let mut extreme_rotation = STATE;
+    extreme_rotation[3] = "0.6,0.1,0.6,1e155,0,0";
+    ivf()
+        .args(["inspect", "--q", Q])
+        .args(extreme_rotation)
+        .assert()
+        .code(2)
+        .stderr(contains("target rotation"));
+    let mut spike = STATE;
+    spike[5] = "1e12,0,0";
+    ivf()
+        .args(["step", "--q", Q])
+        .args(spike)
+        .assert()
+        .code(2)
+        .stderr(contains("|force|"));
+    let mut far = STATE;
+    far[1] = "1.7e308,0,0";
+    ivf()
+        .args(["step", "--q", Q])
+        .args(far)
+        .assert()
+        .code(2)
+        .stderr(contains("fixture start"));
+    ivf()
+        .args(["step", "--q", Q, "--backend", "qp-magic"])
+        .args(STATE)
+        .assert()
+        .code(2);
+}
+
+#[test]
+fn ik_settings_file_and_command_line() {
+    // An option not given leaves the file's value; one given overrides it.
+    let dir = std::env::temp_dir().join(format!("ivf-cli-ik-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("ik.toml");
+    std::fs::write(&f, "hessian = \"on\"\n").unwrap();
+    let out = ivf()
+        .args([
+            "step",
+            "--q",
+            Q,
+            "--json",
+            "--ik-settings",
+            f.to_str().unwrap(),
+        ])
+        .args(STATE)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let on = v["qp"]["P"].clone();
+    let out = ivf()
+        .args([
+            "step",
+            "--q",
+            Q,
+            "--json",
+            "--hessian",
+            "off",
+            "--ik-settings",
+            f.to_str().unwrap(),
+        ])
+        .args(STATE)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_ne!(
+        on, v["qp"]["P"],
+        "--hessian off must override the file's hessian = on"
+    );
+    std::fs::write(&f, "period = 5.0\n").unwrap();
+    ivf()
+        .args(["step", "--q", Q, "--ik-settings", f.to_str().unwrap()])
+        .args(STATE)
+        .assert()
+        .code(2)
+        .stderr(contains("period"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn write_errors_exit_1() {
+    // assert_cmd captures stdout, so this one runs the binary with stdout on /dev/full directly.
+    let Ok(full) = std::fs::File::options().write(true).open("/dev/full") else {
+        return; // not a Linux machine
+    };
+    let bin = assert_cmd::cargo::cargo_bin("ivf");
+    let out = std::process::Command::new(bin)
+        .args(["fk", "--q", Q, "--json"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot write"));
+}
+
+#[test]
+fn export_refuses_a_non_empty_folder() {
+    let dir = std::env::temp_dir().join(format!("ivf-cli-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    ivf()
+        .args(["export-problems", "--count", "4", "--out", d])
+        .assert()
+        .success();
+    assert!(dir.join("manifest.json").exists() && dir.join("ivf_00003.json").exists());
+    ivf()
+        .args(["export-problems", "--count", "2", "--out", d])
+        .assert()
+        .code(2)
+        .stderr(contains("--force"));
+    ivf()
+        .args(["export-problems", "--count", "2", "--out", d, "--force"])
+        .assert()
+        .success();
+    assert!(
+        !dir.join("ivf_00003.json").exists(),
+        "a forced export replaces the set whole"
+    );
+    ivf()
+        .args(["export-problems", "--count", "1000000000000", "--out", d])
+        .assert()
+        .code(2)
+        .stderr(contains("--count"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
