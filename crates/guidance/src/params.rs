@@ -94,7 +94,7 @@ pub(crate) fn check(field: &str, value: f64, ok: bool, expected: &str) -> Result
     } else {
         Err(ParamError::Invalid {
             field: field.into(),
-            value: value.to_string(),
+            value: ivf_kinematics::show(value),
             expected: expected.into(),
         })
     }

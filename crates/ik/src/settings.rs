@@ -148,7 +148,7 @@ impl IkSettings {
             } else {
                 Err(SettingsError {
                     field,
-                    value: v.to_string(),
+                    value: ivf_kinematics::show(v),
                     expected,
                 })
             }
@@ -215,7 +215,7 @@ impl IkSettings {
             if v.is_nan() || v <= 0.0 {
                 return Err(SettingsError {
                     field,
-                    value: v.to_string(),
+                    value: ivf_kinematics::show(v),
                     expected,
                 });
             }

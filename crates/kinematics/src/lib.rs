@@ -5,6 +5,8 @@
 //! [`KinematicsData`], so the control loop never allocates.
 //!
 //! ```
+//! assert_eq!(ivf_kinematics::show(1e308), "1e308");
+//! assert_eq!(ivf_kinematics::show(0.25), "0.25");
 //! use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
 //! let kuka = kuka_lbr_med7_r800();
 //! let mut data = KinematicsData::new(&kuka);
@@ -22,6 +24,17 @@ pub use frame::{Frame, XyzRpy};
 pub use robot::{
     kuka_lbr_med7_r800, Joint, JointFile, LimitViolation, ModelError, Robot, Robot7, RobotFile,
 };
+
+/// A number for messages: plain where that is short, scientific below 1e-4 and from 1e6 on
+/// (so 1e308 is not printed with 309 digits), and NaN/inf as such.
+pub fn show(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e6).contains(&a) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
 
 /// Joint-space vector of the 7-joint arm.
 pub type Q7 = nalgebra::SVector<f64, 7>;

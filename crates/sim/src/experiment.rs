@@ -142,7 +142,10 @@ impl Experiment {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{field} = {v}: expected a finite number > 0"))
+                Err(format!(
+                    "{field} = {}: expected a finite number > 0",
+                    ivf_kinematics::show(v)
+                ))
             }
         };
         // The name becomes file names in the output folder: a plain word only.
@@ -186,7 +189,7 @@ impl Experiment {
         if self.timeout_s > MAX_TIMEOUT_S {
             return Err(format!(
                 "timeout_s = {}: expected at most {MAX_TIMEOUT_S} s per trial",
-                self.timeout_s
+                ivf_kinematics::show(self.timeout_s)
             ));
         }
         let q = Q7::from(self.q0);
@@ -202,7 +205,7 @@ impl Experiment {
         if !(t.distance_m.is_finite() && (1e-3..=3.0).contains(&t.distance_m)) {
             return Err(format!(
                 "target.distance_m = {}: expected 0.001 to 3 m (the cone needs the target away from the start; the arm reaches 1.3 m)",
-                t.distance_m
+                ivf_kinematics::show(t.distance_m)
             ));
         }
         if !(t.rotation_deg.is_finite() && t.rotation_deg > 0.0 && t.rotation_deg < 180.0) {
@@ -348,14 +351,11 @@ mod tests {
             (
                 "distance_m = 0.55",
                 "distance_m = 1e-7",
-                "target.distance_m = 0.0000001",
+                "target.distance_m = 1e-7",
             ),
-            (
-                "timeout_s = 60.0",
-                "timeout_s = 1e9",
-                "timeout_s = 1000000000",
-            ),
-            ("timeout_s = 60.0", "timeout_s = 1e20", "timeout_s"),
+            ("timeout_s = 60.0", "timeout_s = 1e9", "timeout_s = 1e9"),
+            ("timeout_s = 60.0", "timeout_s = 1e20", "timeout_s = 1e20"),
+            ("timeout_s = 60.0", "timeout_s = 1e308", "timeout_s = 1e308"),
             (
                 "subjects = 10",
                 "subjects = 1000000000000",
