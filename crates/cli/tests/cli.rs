@@ -2,6 +2,7 @@
 //! hardening cases, so that a regression shows.
 
 use assert_cmd::Command;
+use predicates::prelude::*;
 use predicates::str::contains;
 
 fn ivf() -> Command {
@@ -178,4 +179,46 @@ fn export_refuses_a_non_empty_folder() {
         .code(2)
         .stderr(contains("--count"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::process::Stdio;
+    let bin = assert_cmd::cargo::cargo_bin("ivf");
+    let mut child = std::process::Command::new(bin)
+        .args(["fk", "--q", Q, "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away before the answer is written
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn overrides_are_named_as_what_they_set() {
+    ivf()
+        .args([
+            "experiment",
+            "exp1",
+            "--subjects",
+            "0",
+            "--out",
+            "/tmp/ivf-never-written",
+        ])
+        .assert()
+        .code(2)
+        .stderr(contains("subjects = 0"))
+        .stderr(predicates::str::contains("trials").not());
 }

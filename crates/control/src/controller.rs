@@ -455,6 +455,33 @@ mod tests {
     }
 
     #[test]
+    fn a_step_over_its_deadline_is_reported() {
+        let c = controller(BackendKind::QpGoldfarbIdnani);
+        let tight = Controller::new(
+            c.robot(),
+            c.guidance().clone(),
+            Scheme::Ivf,
+            BackendKind::QpGoldfarbIdnani,
+            IkSettings {
+                step_deadline_us: 1e-6, // no step takes a picosecond
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let (f, tau) = (Vector3::new(5.0, 0.0, 0.0), Vector3::zeros());
+        assert!(
+            tight
+                .step(&mut tight.workspace(), &q, &f, &tau)
+                .unwrap()
+                .safety
+                .over_deadline
+        );
+        let o = c.step(&mut c.workspace(), &q, &f, &tau).unwrap();
+        assert!(o.safety.compute_us > 0.0 && o.safety.compute_us < 1e6);
+    }
+
+    #[test]
     fn below_the_contact_gate_the_arm_is_held() {
         let c = controller(BackendKind::QpGoldfarbIdnani);
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
