@@ -41,6 +41,18 @@ fn good_input_exits_0() {
         .stdout(contains("qp-goldfarb-idnani"));
 }
 
+/// `ivf CMD --q Q <STATE with entry k replaced by value>` must exit 2 with `needle` on stderr.
+fn refused(cmd: &str, k: usize, value: &'static str, needle: &str) {
+    let mut state = STATE;
+    state[k] = value;
+    ivf()
+        .args([cmd, "--q", Q])
+        .args(state)
+        .assert()
+        .code(2)
+        .stderr(contains(needle.to_string()));
+}
+
 #[test]
 fn bad_input_exits_2_naming_the_value() {
     ivf()
@@ -53,30 +65,10 @@ fn bad_input_exits_2_naming_the_value() {
         .assert()
         .code(2)
         .stderr(contains("A4"));
-    let mut extreme_rotation = STATE;
-    extreme_rotation[3] = "0.6,0.1,0.6,1e155,0,0";
-    ivf()
-        .args(["inspect", "--q", Q])
-        .args(extreme_rotation)
-        .assert()
-        .code(2)
-        .stderr(contains("target rotation"));
-    let mut spike = STATE;
-    spike[5] = "1e12,0,0";
-    ivf()
-        .args(["step", "--q", Q])
-        .args(spike)
-        .assert()
-        .code(2)
-        .stderr(contains("|force|"));
-    let mut far = STATE;
-    far[1] = "1.7e308,0,0";
-    ivf()
-        .args(["step", "--q", Q])
-        .args(far)
-        .assert()
-        .code(2)
-        .stderr(contains("fixture start"));
+    refused("inspect", 3, "0.6,0.1,0.6,1e155,0,0", "target rotation");
+    refused("step", 5, "1e12,0,0", "|force|");
+    refused("step", 1, "1.7e308,0,0", "fixture start");
+    refused("step", 5, "5,nan,0", "force");
     ivf()
         .args(["step", "--q", Q, "--backend", "qp-magic"])
         .args(STATE)

@@ -361,6 +361,11 @@ mod tests {
         Controller::new(&robot, g, Scheme::Ivf, backend, IkSettings::default()).unwrap()
     }
 
+    /// The same controller with other IK settings.
+    fn with_settings(c: &Controller, ik: IkSettings) -> Controller {
+        Controller::new(c.robot(), c.guidance().clone(), c.scheme(), c.backend(), ik).unwrap()
+    }
+
     #[test]
     fn non_finite_inputs_are_refused_by_name() {
         let c = controller(BackendKind::QpGoldfarbIdnani);
@@ -419,14 +424,7 @@ mod tests {
             ..Default::default()
         };
         let base = controller(BackendKind::QpGoldfarbIdnani);
-        let limited = Controller::new(
-            base.robot(),
-            base.guidance().clone(),
-            Scheme::Ivf,
-            BackendKind::QpGoldfarbIdnani,
-            slow,
-        )
-        .unwrap();
+        let limited = with_settings(&base, slow);
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let (f, tau) = (Vector3::new(15.0, 5.0, -4.0), Vector3::new(0.5, 0.0, 0.8));
         let free = base.step(&mut base.workspace(), &q, &f, &tau).unwrap();
@@ -457,17 +455,13 @@ mod tests {
     #[test]
     fn a_step_over_its_deadline_is_reported() {
         let c = controller(BackendKind::QpGoldfarbIdnani);
-        let tight = Controller::new(
-            c.robot(),
-            c.guidance().clone(),
-            Scheme::Ivf,
-            BackendKind::QpGoldfarbIdnani,
+        let tight = with_settings(
+            &c,
             IkSettings {
                 step_deadline_us: 1e-6, // no step takes a picosecond
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let (f, tau) = (Vector3::new(5.0, 0.0, 0.0), Vector3::zeros());
         assert!(
@@ -489,17 +483,13 @@ mod tests {
         let (f, tau) = (Vector3::new(0.2, 0.0, 0.0), Vector3::new(0.0, 0.02, 0.0));
         let o = c.step(&mut c.workspace(), &q, &f, &tau).unwrap();
         assert!(o.safety.no_contact && o.qdot == Q7::zeros());
-        let free = Controller::new(
-            c.robot(),
-            c.guidance().clone(),
-            Scheme::Ivf,
-            BackendKind::QpGoldfarbIdnani,
+        let free = with_settings(
+            &c,
             IkSettings {
                 hold_without_contact: false,
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let o = free.step(&mut free.workspace(), &q, &f, &tau).unwrap();
         assert!(!o.safety.no_contact && o.qdot.amax() > 1e-6, "{:?}", o.qdot);
     }
