@@ -46,14 +46,17 @@ pub fn mean_sd<I: Iterator<Item = f64>>(values: impl Fn() -> I) -> (f64, f64) {
 pub type Metric = fn(&TrialMetrics) -> f64;
 
 /// The metrics of the summary table, with their labels.
-pub const SUMMARY_METRICS: [(&str, Metric); 9] = [
+pub const SUMMARY_METRICS: [(&str, Metric); 10] = [
     ("time (s)", |m| m.time_s),
     ("position error (mm)", |m| m.position_error_mm),
     ("orientation error (deg)", |m| m.orientation_error_deg),
     ("path length (m)", |m| m.path_length_m),
     ("energy (J)", |m| m.energy_j),
-    ("beta last 10% mean (deg)", |m| m.beta_last10_mean_deg),
-    ("beta last 10% sd (deg)", |m| m.beta_last10_sd_deg),
+    ("beta approach mean (deg)", |m| m.beta_approach_mean_deg),
+    ("beta approach |90-b| (deg)", |m| {
+        m.beta_approach_abs_dev_deg
+    }),
+    ("beta last 10% mean (legacy)", |m| m.beta_last10_mean_deg),
     ("max cone violation (mm)", |m| m.max_cone_violation_mm),
     ("step compute p50 (us)", |m| m.timing.step_time_p50_us),
 ];
@@ -67,6 +70,159 @@ pub fn of_scheme(rows: &[TrialMetrics], scheme: Scheme) -> Vec<&TrialMetrics> {
 pub fn scheme_median(rows: &[TrialMetrics], scheme: Scheme, metric: Metric) -> f64 {
     let v: Vec<f64> = of_scheme(rows, scheme).into_iter().map(metric).collect();
     median_iqr(&v).0
+}
+
+/// A paired comparison of scheme `b` against scheme `a` on one metric, over the trials both ran
+/// with the same (subject, trial), hence the same operator and noise.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Paired {
+    /// Pairs.
+    pub n: usize,
+    /// Median of `b - a`.
+    pub median_diff: f64,
+    /// Bootstrap 95 % confidence interval of that median (2000 resamples, fixed seed).
+    pub ci: (f64, f64),
+    /// Two-sided Wilcoxon signed-rank p (normal approximation, mid-ranks for ties, zero
+    /// differences dropped, no continuity correction: scipy's `zero_method="wilcox",
+    /// correction=False, method="approx"`).
+    pub wilcoxon_p: f64,
+    /// Fraction of pairs in which `a` is lower (better for times and errors).
+    pub a_lower: f64,
+}
+
+/// Pair the trials of `a` and `b` by (subject, trial) and compare `metric`.
+pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
+    let mut d = Vec::new();
+    for ra in rows.iter().filter(|m| m.scheme == a) {
+        if let Some(rb) = rows
+            .iter()
+            .find(|m| m.scheme == b && (m.subject, m.trial) == (ra.subject, ra.trial))
+        {
+            let (x, y) = (metric(ra), metric(rb));
+            if x.is_finite() && y.is_finite() {
+                d.push(y - x);
+            }
+        }
+    }
+    if d.is_empty() {
+        return None;
+    }
+    let median = |v: &[f64]| median_iqr(v).0;
+    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        rng = rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = rng;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    let mut boot: Vec<f64> = (0..2000)
+        .map(|_| {
+            let sample: Vec<f64> = (0..d.len())
+                .map(|_| d[(next() % d.len() as u64) as usize])
+                .collect();
+            median(&sample)
+        })
+        .collect();
+    boot.sort_by(|x, y| x.total_cmp(y));
+    Some(Paired {
+        n: d.len(),
+        median_diff: median(&d),
+        ci: (boot[49], boot[1949]),
+        wilcoxon_p: wilcoxon_p(&d),
+        a_lower: d.iter().filter(|x| **x > 0.0).count() as f64 / d.len() as f64,
+    })
+}
+
+/// Two-sided Wilcoxon signed-rank p-value of differences `d` (see [`Paired::wilcoxon_p`]).
+pub fn wilcoxon_p(d: &[f64]) -> f64 {
+    let mut v: Vec<f64> = d.iter().copied().filter(|x| *x != 0.0).collect();
+    let n = v.len();
+    if n == 0 {
+        return 1.0;
+    }
+    v.sort_by(|a, b| a.abs().total_cmp(&b.abs()));
+    // Mid-ranks over ties of |d|, and the tie correction of the variance.
+    let (mut w_plus, mut ties) = (0.0, 0.0);
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && v[j + 1].abs() == v[i].abs() {
+            j += 1;
+        }
+        let rank = (i + j) as f64 / 2.0 + 1.0;
+        let t = (j - i + 1) as f64;
+        ties += t * t * t - t;
+        for x in &v[i..=j] {
+            if *x > 0.0 {
+                w_plus += rank;
+            }
+        }
+        i = j + 1;
+    }
+    let nf = n as f64;
+    let mean = nf * (nf + 1.0) / 4.0;
+    let var = nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - ties / 48.0;
+    if var <= 0.0 {
+        return 1.0;
+    }
+    let z = (w_plus - mean).abs() / var.sqrt();
+    erfc(z / std::f64::consts::SQRT_2)
+}
+
+/// Complementary error function (Numerical Recipes' erfcc, relative error below 1.2e-7).
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t
+        * (-z * z - 1.26551223
+            + t * (1.00002368
+                + t * (0.37409196
+                    + t * (0.09678418
+                        + t * (-0.18628806
+                            + t * (0.27886807
+                                + t * (-1.13520398
+                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+            .exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
+/// The paired comparisons the summary prints: I-VF against every other scheme of the experiment.
+pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
+    let metrics: [(&str, Metric); 3] = [
+        ("time (s)", |m| m.time_s),
+        ("position error (mm)", |m| m.position_error_mm),
+        ("orientation error (deg)", |m| m.orientation_error_deg),
+    ];
+    let mut s = String::new();
+    if !e.schemes.contains(&Scheme::Ivf) {
+        return s;
+    }
+    for &other in e.schemes.iter().filter(|&&x| x != Scheme::Ivf) {
+        s += &format!("paired {other} - ivf (same subject, trial and noise):\n");
+        for (name, f) in metrics {
+            if let Some(p) = paired(rows, Scheme::Ivf, other, f) {
+                s += &format!(
+                    "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}], Wilcoxon p {}, ivf lower in {:.0}% of {} pairs\n",
+                    p.median_diff,
+                    p.ci.0,
+                    p.ci.1,
+                    if p.wilcoxon_p < 1e-3 {
+                        format!("{:.1e}", p.wilcoxon_p)
+                    } else {
+                        format!("{:.3}", p.wilcoxon_p)
+                    },
+                    p.a_lower * 100.0,
+                    p.n
+                );
+            }
+        }
+    }
+    s
 }
 
 /// The summary table of one experiment: per scheme, successes and median \[IQR\] of every metric,
@@ -123,6 +279,7 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
             t(Scheme::Svf) / t(Scheme::Ivf)
         );
     }
+    s += &paired_table(e, rows);
     s += "paper (human subjects, real robot):\n";
     for p in &e.paper {
         s += &format!("  - {p}\n");
@@ -208,6 +365,7 @@ mod tests {
             backend: BackendKind::QpGoldfarbIdnani,
             subject: 0,
             trial: 0,
+            seed: 0,
             success: true,
             timed_out: false,
             time_s,
@@ -217,6 +375,9 @@ mod tests {
             energy_j: 1.0,
             beta_last10_mean_deg: 80.0,
             beta_last10_sd_deg: 5.0,
+            beta_approach_mean_deg: 85.0,
+            beta_approach_abs_dev_deg: 5.0,
+            beta_approach_samples_excluded: 0,
             beta_initial_deg: 54.0,
             max_cone_violation_mm: 0.0,
             joint_clipping_steps: 0,
@@ -224,6 +385,42 @@ mod tests {
             tcp_limited_steps: 0,
             timing: StepTiming::default(),
         }
+    }
+
+    #[test]
+    fn wilcoxon_matches_scipy() {
+        // scipy.stats.wilcoxon(x, zero_method="wilcox", correction=False, method="approx")
+        let x = [
+            1.5, -0.5, 2.0, 3.0, 0.0, 1.5, -1.0, 2.5, 0.5, 4.0, -2.0, 1.0,
+        ];
+        assert!(
+            (wilcoxon_p(&x) - 0.06780732044118261).abs() < 1e-6,
+            "{}",
+            wilcoxon_p(&x)
+        );
+        assert_eq!(wilcoxon_p(&[0.0, 0.0]), 1.0);
+    }
+
+    #[test]
+    fn pairs_are_matched_by_subject_and_trial() {
+        let mut rows = Vec::new();
+        for (s, (a, b)) in [(10.0, 12.0), (20.0, 19.0), (30.0, 35.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut x = metrics(Scheme::Ivf, a);
+            x.subject = s;
+            let mut y = metrics(Scheme::Svf, b);
+            y.subject = 2 - s; // listed in another order: must still pair by subject
+            rows.push(x);
+            rows.push(y);
+        }
+        // Svf rows carry the times of subject 2 - s: pairs are (10, 35), (20, 19), (30, 12).
+        let p = paired(&rows, Scheme::Ivf, Scheme::Svf, |m| m.time_s).unwrap();
+        assert_eq!(p.n, 3);
+        assert_eq!(p.median_diff, -1.0); // diffs 25, -1, -18
+        assert!((p.a_lower - 1.0 / 3.0).abs() < 1e-12);
+        assert!(p.ci.0 <= p.median_diff && p.median_diff <= p.ci.1);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Run an experiment: every (scheme, subject, trial) in parallel (rayon), deterministic for a
-//! seed whatever the thread count: each trial's randomness comes from its own seed.
+//! seed whatever the thread count: each trial's randomness comes from its own seed, which depends
+//! on the subject and the trial only (common random numbers across schemes).
 
 use crate::experiment::Experiment;
 use crate::operator::Subject;
@@ -19,6 +20,11 @@ pub fn derive_seed(seed: u64, stream: u64, a: u64, b: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// The noise seed of trial `t` of subject `s`, the same for every scheme.
+pub fn trial_seed(e: &Experiment, s: usize, t: usize) -> u64 {
+    derive_seed(e.seed, 2, s as u64, t as u64)
 }
 
 /// The subjects of an experiment (the same people for every scheme and trial).
@@ -44,19 +50,24 @@ pub fn run_experiment(
 ) -> Result<Vec<TrialResult>, ControlError> {
     let people = subjects(e);
     let mut jobs = Vec::new();
-    for (k, scheme) in e.schemes.iter().enumerate() {
+    for scheme in &e.schemes {
         for s in 0..e.subjects {
             for t in 0..e.trials {
-                jobs.push((k, *scheme, s, t));
+                jobs.push((*scheme, s, t));
             }
         }
     }
     jobs.par_iter()
-        .map(|&(k, scheme, s, t)| {
+        .map(|&(scheme, s, t)| {
             let setup = e.trial_setup(robot, scheme, backend, record);
-            let mut rng =
-                ChaCha8Rng::seed_from_u64(derive_seed(e.seed, 2 + k as u64, s as u64, t as u64));
-            let r = run_trial(robot, &setup, people[s], (s, t), &mut rng);
+            // Common random numbers: the seed depends on (subject, trial) only, so every scheme
+            // meets the same operator with the same noise, whatever the order of the schemes.
+            let seed = trial_seed(e, s, t);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let r = run_trial(robot, &setup, people[s], (s, t), &mut rng).map(|mut r| {
+                r.metrics.seed = seed;
+                r
+            });
             progress();
             r
         })

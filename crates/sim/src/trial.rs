@@ -46,6 +46,8 @@ pub struct TrialMetrics {
     pub subject: usize,
     /// Trial index.
     pub trial: usize,
+    /// Seed of the trial's noise (the same for every scheme: paired trials).
+    pub seed: u64,
     /// Final errors within the thresholds, and no time-out.
     pub success: bool,
     /// The operator never judged the target reached.
@@ -64,6 +66,15 @@ pub struct TrialMetrics {
     pub beta_last10_mean_deg: f64,
     /// Standard deviation of beta over the last 10 % of the path (deg).
     pub beta_last10_sd_deg: f64,
+    /// beta over the approach (deg): samples with normalised progress `1 - dist/dist0` in
+    /// [0.9, 1), farther than [`APPROACH_EXCLUDE_M`] from the target, each weighted by the
+    /// progress made in its step (dwelling adds nothing).
+    pub beta_approach_mean_deg: f64,
+    /// `|90 deg - beta|` over the same samples and weights (deg): 60 and 120 deg are equally poor.
+    pub beta_approach_abs_dev_deg: f64,
+    /// Samples in the progress window left out: within [`APPROACH_EXCLUDE_M`] of the target, or
+    /// beta undefined.
+    pub beta_approach_samples_excluded: u64,
     /// beta at the start (deg).
     pub beta_initial_deg: f64,
     /// Largest distance outside the cone (mm; 0 when never outside; NaN for Adm).
@@ -79,6 +90,9 @@ pub struct TrialMetrics {
     #[serde(skip)]
     pub timing: StepTiming,
 }
+
+/// The final zone left out of the approach metric (m): within it `eta_g` points anywhere. (ours)
+pub const APPROACH_EXCLUDE_M: f64 = 0.005;
 
 /// Compute time of the control steps of a trial ([`Controller::step`]), in microseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -154,8 +168,10 @@ pub fn run_trial<R: Rng>(
     let mut ws = controller.workspace();
     let mut op = Operator::new(subject, setup.scheme, dt, rng);
     let max_steps = (setup.timeout_s / dt).ceil() as usize;
-    // Preallocated records: (path length so far, beta) per step, and the trajectory.
-    let mut betas: Vec<(f64, f64)> = Vec::with_capacity(max_steps + 1);
+    // Preallocated records: (path length so far, distance to the target, beta) per step, and
+    // the trajectory.
+    let mut betas: Vec<(f64, f64, f64)> = Vec::with_capacity(max_steps + 1);
+    let dist0 = (setup.target.position - kin.tcp.translation).norm();
     let mut trajectory = Vec::with_capacity(if setup.record { max_steps + 1 } else { 0 });
     let mut q = setup.q0;
     let beta_initial =
@@ -222,7 +238,11 @@ pub fn run_trial<R: Rng>(
             .diagnostics
             .beta_before
             .map_or(f64::NAN, f64::to_degrees);
-        betas.push((path, b));
+        betas.push((
+            path,
+            (setup.target.position - ws.kin.tcp.translation).norm(),
+            b,
+        ));
         let out = &step.guidance;
         if setup.scheme.has_cone() {
             cone_viol = cone_viol.max(out.frame.dist_axis - out.frame.radius);
@@ -252,15 +272,17 @@ pub fn run_trial<R: Rng>(
     let last = || {
         betas
             .iter()
-            .filter(|(s, b)| *s >= 0.9 * path && b.is_finite())
-            .map(|(_, b)| *b)
+            .filter(|(s, _, b)| *s >= 0.9 * path && b.is_finite())
+            .map(|(_, _, b)| *b)
     };
     let (mean, sd) = crate::report::mean_sd(last);
+    let approach = approach_beta(&betas, dist0);
     let metrics = TrialMetrics {
         scheme: setup.scheme,
         backend: setup.backend,
         subject: ids.0,
         trial: ids.1,
+        seed: 0,
         success: !timed_out && pos_err <= setup.success.0 && ori_err <= setup.success.1,
         timed_out,
         time_s: steps as f64 * dt,
@@ -270,6 +292,9 @@ pub fn run_trial<R: Rng>(
         energy_j: energy,
         beta_last10_mean_deg: mean,
         beta_last10_sd_deg: sd,
+        beta_approach_mean_deg: approach.mean_deg,
+        beta_approach_abs_dev_deg: approach.abs_dev_deg,
+        beta_approach_samples_excluded: approach.excluded,
         beta_initial_deg: beta_initial,
         max_cone_violation_mm: if setup.scheme.has_cone() {
             cone_viol.max(0.0) * 1e3
@@ -291,4 +316,75 @@ pub fn run_trial<R: Rng>(
         metrics,
         trajectory,
     })
+}
+
+/// beta over the approach (see [`TrialMetrics::beta_approach_mean_deg`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ApproachBeta {
+    /// Progress-weighted mean (deg; NaN without samples).
+    pub mean_deg: f64,
+    /// Progress-weighted mean of `|90 - beta|` (deg).
+    pub abs_dev_deg: f64,
+    /// Window samples left out.
+    pub excluded: u64,
+}
+
+/// The approach metric from per-step `(path, distance to target, beta in deg)` records.
+pub fn approach_beta(records: &[(f64, f64, f64)], dist0: f64) -> ApproachBeta {
+    let (mut w_sum, mut b_sum, mut d_sum, mut excluded) = (0.0, 0.0, 0.0, 0u64);
+    let mut prev = 0.0f64;
+    for &(_, dist, beta) in records {
+        let progress = 1.0 - dist / dist0;
+        let gained = (progress - prev).max(0.0);
+        prev = progress;
+        if !(0.9..1.0).contains(&progress) {
+            continue;
+        }
+        if dist < APPROACH_EXCLUDE_M || !beta.is_finite() {
+            excluded += 1;
+            continue;
+        }
+        w_sum += gained;
+        b_sum += gained * beta;
+        d_sum += gained * (90.0 - beta).abs();
+    }
+    if w_sum > 0.0 {
+        ApproachBeta {
+            mean_deg: b_sum / w_sum,
+            abs_dev_deg: d_sum / w_sum,
+            excluded,
+        }
+    } else {
+        ApproachBeta {
+            mean_deg: f64::NAN,
+            abs_dev_deg: f64::NAN,
+            excluded,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_approach_window_weights_by_progress_and_excludes_the_final_zone() {
+        // dist0 = 1 m: progress 0.9 at 0.1 m. A dwell at 0.05 m with beta 0 adds no weight; the
+        // final 5 mm are excluded; 60 and 120 deg average to 90 with a deviation of 30.
+        let r = [
+            (0.0, 0.5, 10.0),   // before the window
+            (0.0, 0.08, 60.0),  // enters the window: gained 0.42, but progress 0.92 counts
+            (0.0, 0.08, 0.0),   // dwell: weight 0
+            (0.0, 0.06, 120.0), // gained 0.02
+            (0.0, 0.004, 45.0), // final zone: excluded
+            (0.0, 0.03, f64::NAN),
+        ];
+        let a = approach_beta(&r, 1.0);
+        let w = (0.42, 0.02);
+        let mean = (w.0 * 60.0 + w.1 * 120.0) / (w.0 + w.1);
+        assert!((a.mean_deg - mean).abs() < 1e-9, "{a:?}");
+        assert!((a.abs_dev_deg - 30.0).abs() < 1e-9, "{a:?}");
+        assert_eq!(a.excluded, 2);
+        assert!(approach_beta(&r[..1], 1.0).mean_deg.is_nan());
+    }
 }

@@ -169,3 +169,41 @@ fn every_scheme_reaches_the_target_without_noise() {
         assert!(m.success, "{scheme}: {m:?}");
     }
 }
+
+#[test]
+fn reordering_the_schemes_leaves_every_schemes_rows_unchanged() {
+    let robot = kuka_lbr_med7_r800();
+    let mut e = Experiment::load("exp2", &robot).unwrap();
+    e.subjects = 2;
+    e.trials = 1;
+    let rows = |schemes: Vec<Scheme>| {
+        let mut e = e.clone();
+        e.schemes = schemes;
+        run_experiment(&e, &robot, BackendKind::QpGoldfarbIdnani, false, &|| {})
+            .unwrap()
+            .into_iter()
+            .map(|r| ivf_sim::TrialMetrics {
+                timing: Default::default(),
+                ..r.metrics
+            })
+            .collect::<Vec<_>>()
+    };
+    let a = rows(vec![Scheme::Ivf, Scheme::Vf, Scheme::Adm]);
+    let b = rows(vec![Scheme::Vf, Scheme::Adm, Scheme::Ivf]);
+    for scheme in [Scheme::Ivf, Scheme::Vf, Scheme::Adm] {
+        // Compared as text: NaN (Adm's cone violation) is not equal to itself.
+        let of = |v: &[ivf_sim::TrialMetrics]| {
+            let rows: Vec<_> = v.iter().filter(|m| m.scheme == scheme).collect();
+            format!("{rows:?}")
+        };
+        assert_eq!(of(&a), of(&b), "{scheme}");
+    }
+    // Paired: the same (subject, trial) has the same seed in every scheme.
+    let seeds = |s: Scheme| {
+        a.iter()
+            .filter(|m| m.scheme == s)
+            .map(|m| m.seed)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(seeds(Scheme::Ivf), seeds(Scheme::Vf));
+}
