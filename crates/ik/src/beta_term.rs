@@ -42,6 +42,9 @@ pub struct BetaTerm {
     pub grad: Q7,
     /// `k H phi` (zero when the Hessian is off or the term is inactive).
     pub hess: SMatrix<f64, 7, 7>,
+    /// The term's weight in [0, 1]: 0 when inactive, [`fade_factor`] when active. It also scales
+    /// the width of the QP's delta/h intervals, which exist for the term only.
+    pub weight: f64,
 }
 
 impl BetaTerm {
@@ -51,7 +54,20 @@ impl BetaTerm {
             beta,
             grad: Q7::zeros(),
             hess: SMatrix::zeros(),
+            weight: 0.0,
         }
+    }
+}
+
+/// The beta term's weight at distance `dist` (m) from the target: it fades linearly to zero inside
+/// `beta_fade_radius`, where the direction to the target, and so beta, loses its meaning and the
+/// term's `1/dist` gradient would move the TCP around the target. (ours)
+pub fn fade_factor(settings: &IkSettings, dist: f64) -> f64 {
+    let r = settings.beta_fade_radius;
+    if r > 0.0 {
+        (dist / r).min(1.0)
+    } else {
+        1.0
     }
 }
 
@@ -111,10 +127,47 @@ pub fn evaluate(
             (g.grad * (k * s2), h)
         }
     };
+    let fade = fade_factor(settings, (target.position - kin.tcp.translation).norm());
+    let (grad, hess) = (grad * fade, hess * fade);
     BetaTerm {
+        weight: fade,
         state: BetaTermState::Active,
         beta: Some(b),
         grad,
         hess,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ivf_kinematics::kuka_lbr_med7_r800;
+
+    #[test]
+    fn the_term_fades_inside_its_radius() {
+        let robot = kuka_lbr_med7_r800();
+        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(&q, &mut kin);
+        let mut scratch = kin.clone();
+        let mut at = |dist: f64, radius: f64| {
+            let s = IkSettings {
+                beta_fade_radius: radius,
+                ..Default::default()
+            };
+            let target = Target {
+                position: kin.tcp.translation + Vector3::new(1.0, 1.0, 0.0).normalize() * dist,
+                rotation: ivf_kinematics::so3::exp(&Vector3::new(0.2, 0.1, 0.4)) * kin.tcp.rotation,
+            };
+            evaluate(&s, true, &robot, &q, &kin, &target, true, &mut scratch)
+        };
+        let r = 0.01;
+        let (inside, unfaded) = (at(r / 4.0, r), at(r / 4.0, 0.0));
+        assert_eq!(inside.state, BetaTermState::Active);
+        assert!((inside.weight - 0.25).abs() < 1e-12 && unfaded.weight == 1.0);
+        assert!((inside.grad - unfaded.grad * 0.25).amax() < 1e-12 * unfaded.grad.amax());
+        let (outside, unfaded) = (at(2.0 * r, r), at(2.0 * r, 0.0));
+        assert_eq!(outside.grad, unfaded.grad);
+        assert_eq!(fade_factor(&IkSettings::default(), 0.0), 0.0);
     }
 }

@@ -31,14 +31,16 @@ pub struct TaskRows {
 
 impl TaskRows {
     /// Build the rows for a guidance output and Jacobian. The delta/h intervals exist for the
-    /// beta adjustment only: with the beta term inactive they close (`xdot_vf` is tracked
-    /// exactly), so a scheme without beta term, or an operator not in contact, gets exactly the
-    /// fixture's velocity.
+    /// beta adjustment only, so their width is `xdot_dmax` times the beta term's weight: with the
+    /// term inactive they close (`xdot_vf` is tracked exactly: a scheme without beta term, or an
+    /// operator not in contact, gets exactly the fixture's velocity), and they narrow with its
+    /// fade near the target (an open interval lets the minimum-norm `qdot` drift off the
+    /// fixture's velocity even without a gradient).
     pub fn new(
         settings: &IkSettings,
         out: &GuidanceOutput,
         kin: &KinematicsData<7>,
-        beta_active: bool,
+        beta_weight: f64,
     ) -> Self {
         let r = out.frame.rotation();
         let jm = express_in(&r, &kin.jacobian);
@@ -48,7 +50,7 @@ impl TaskRows {
         let f = &out.frame;
         let outward = xdot[1] < 0.0;
         let mu = boundary_gain(f.radius, f.dist_axis, settings.mu_eps, outward);
-        let width = if beta_active { settings.xdot_dmax } else { 0.0 };
+        let width = settings.xdot_dmax * beta_weight;
         let (mut lower, mut upper) = (xdot, xdot);
         match settings.mu_rule {
             MuRule::Symmetric => {

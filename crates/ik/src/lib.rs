@@ -166,12 +166,7 @@ fn prepare(
         contact,
         scratch,
     );
-    let rows = TaskRows::new(
-        settings,
-        input.guidance,
-        input.kin,
-        term.state == BetaTermState::Active,
-    );
+    let rows = TaskRows::new(settings, input.guidance, input.kin, term.weight);
     (term, rows)
 }
 

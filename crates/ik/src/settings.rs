@@ -96,6 +96,10 @@ pub struct IkSettings {
     /// Compute deadline of one control step (us): a slower step is reported. (ours: 1000, the
     /// 1 kHz period)
     pub step_deadline_us: f64,
+    /// Radius (m) inside which the beta term fades linearly to zero toward the target: there the
+    /// direction to the target, and with it beta, means nothing, and the term's `1/dist` gradient
+    /// would move the TCP around the target. 0 turns the fade off. (ours: 0.01)
+    pub beta_fade_radius: f64,
     /// Hold the robot (zero `qdot`) while the wrench is below the contact gate: with nobody on
     /// the handle, sensor noise must not move the arm. (ours: on)
     pub hold_without_contact: bool,
@@ -122,6 +126,7 @@ impl Default for IkSettings {
             tcp_speed_limit: 0.25,
             tcp_angular_speed_limit: 1.0,
             step_deadline_us: 1000.0,
+            beta_fade_radius: 0.01,
             hold_without_contact: true,
         }
     }
@@ -170,6 +175,12 @@ impl IkSettings {
             "a speed >= 0 (m/s)",
         )?;
         check("mu_eps", self.mu_eps, self.mu_eps > 0.0, "a length > 0 (m)")?;
+        check(
+            "beta_fade_radius",
+            self.beta_fade_radius,
+            (0.0..=1.0).contains(&self.beta_fade_radius),
+            "a length in [0, 1] m (0: no fade)",
+        )?;
         check(
             "contact_force",
             self.contact_force,
