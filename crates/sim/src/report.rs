@@ -46,12 +46,16 @@ pub fn mean_sd<I: Iterator<Item = f64>>(values: impl Fn() -> I) -> (f64, f64) {
 pub type Metric = fn(&TrialMetrics) -> f64;
 
 /// The metrics of the summary table, with their labels.
-pub const SUMMARY_METRICS: [(&str, Metric); 10] = [
+pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
     ("time (s)", |m| m.time_s),
     ("position error (mm)", |m| m.position_error_mm),
     ("orientation error (deg)", |m| m.orientation_error_deg),
     ("path length (m)", |m| m.path_length_m),
     ("energy (J)", |m| m.energy_j),
+    ("effort |f| dt (N s)", |m| m.effort_force_ns),
+    ("orient. err. arrival (deg)", |m| {
+        m.orientation_error_on_arrival_deg
+    }),
     ("beta approach mean (deg)", |m| m.beta_approach_mean_deg),
     ("beta approach |90-b| (deg)", |m| {
         m.beta_approach_abs_dev_deg
@@ -193,10 +197,14 @@ fn erfc(x: f64) -> f64 {
 
 /// The paired comparisons the summary prints: I-VF against every other scheme of the experiment.
 pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
-    let metrics: [(&str, Metric); 3] = [
+    let metrics: [(&str, Metric); 5] = [
         ("time (s)", |m| m.time_s),
         ("position error (mm)", |m| m.position_error_mm),
         ("orientation error (deg)", |m| m.orientation_error_deg),
+        ("orient. err. arrival (deg)", |m| {
+            m.orientation_error_on_arrival_deg
+        }),
+        ("effort |f| dt (N s)", |m| m.effort_force_ns),
     ];
     let mut s = String::new();
     if !e.schemes.contains(&Scheme::Ivf) {
@@ -260,6 +268,11 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         }
         s += "\n";
     }
+    s += &format!("{:<26}", "infeasible steps");
+    for b in &by {
+        s += &format!(" {:>24}", b.iter().map(|m| m.infeasible_steps).sum::<u64>());
+    }
+    s += "\n";
     s += &format!("{:<26}", "failures / clip / tcp-lim");
     for b in &by {
         let (f, c, l): (u64, u64, u64) = b.iter().fold((0, 0, 0), |(f, c, l), m| {
@@ -373,6 +386,10 @@ mod tests {
             orientation_error_deg: 1.0,
             path_length_m: 0.5,
             energy_j: 1.0,
+            effort_force_ns: 10.0,
+            effort_torque_nms: 1.0,
+            orientation_error_on_arrival_deg: 5.0,
+            infeasible_steps: 0,
             beta_last10_mean_deg: 80.0,
             beta_last10_sd_deg: 5.0,
             beta_approach_mean_deg: 85.0,

@@ -62,6 +62,16 @@ pub struct TrialMetrics {
     pub path_length_m: f64,
     /// Work done by the operator's wrench on the robot (J).
     pub energy_j: f64,
+    /// Effort: the integral of the operator's force magnitude over time (N s). (ours)
+    pub effort_force_ns: f64,
+    /// Effort: the integral of the operator's torque magnitude over time (N m s). (ours)
+    pub effort_torque_nms: f64,
+    /// True orientation error when the TCP first came within [`APPROACH_EXCLUDE_M`] of the target
+    /// (deg; NaN if it never did): the rotation still to do on arrival, which the final error
+    /// (set by the operator's stopping threshold) hides.
+    pub orientation_error_on_arrival_deg: f64,
+    /// Control steps whose QP was infeasible (the arm was held).
+    pub infeasible_steps: u64,
     /// Mean beta over the last 10 % of the path (deg).
     pub beta_last10_mean_deg: f64,
     /// Standard deviation of beta over the last 10 % of the path (deg).
@@ -181,6 +191,8 @@ pub fn run_trial<R: Rng>(
     // Step times (ns) into a histogram allocated here, so the loop does not allocate.
     let mut times = crate::latency::new_histogram();
     let mut speed = 0.0;
+    let (mut effort_f, mut effort_tau, mut infeasible) = (0.0, 0.0, 0u64);
+    let mut arrival_error = f64::NAN;
     let mut steps = 0usize;
     let mut timed_out = true;
     while steps < max_steps {
@@ -216,6 +228,15 @@ pub fn run_trial<R: Rng>(
         };
         if !step.diagnostics.status.is_solved() || step.safety.held {
             failures += 1;
+        }
+        infeasible += (step.diagnostics.status == ivf_qp::QpStatus::PrimalInfeasible) as u64;
+        effort_f += f.norm() * dt;
+        effort_tau += tau.norm() * dt;
+        if arrival_error.is_nan()
+            && (setup.target.position - ws.kin.tcp.translation).norm() < APPROACH_EXCLUDE_M
+        {
+            arrival_error =
+                so3::angle_between(&ws.kin.tcp.rotation, &setup.target.rotation).to_degrees();
         }
         tcp_limited += (step.safety.tcp_speed_scale < 1.0) as u64;
         // Kinematic robot: integrate, enforce the joint limits.
@@ -290,6 +311,10 @@ pub fn run_trial<R: Rng>(
         orientation_error_deg: ori_err.to_degrees(),
         path_length_m: path,
         energy_j: energy,
+        effort_force_ns: effort_f,
+        effort_torque_nms: effort_tau,
+        orientation_error_on_arrival_deg: arrival_error,
+        infeasible_steps: infeasible,
         beta_last10_mean_deg: mean,
         beta_last10_sd_deg: sd,
         beta_approach_mean_deg: approach.mean_deg,

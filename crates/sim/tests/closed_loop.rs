@@ -207,3 +207,38 @@ fn reordering_the_schemes_leaves_every_schemes_rows_unchanged() {
     };
     assert_eq!(seeds(Scheme::Ivf), seeds(Scheme::Vf));
 }
+
+#[test]
+fn svf_arrives_with_the_whole_rotation_still_to_do() {
+    // S-VF translates first, with rotation off: on arrival the orientation error is the
+    // experiment's whole rotation, whatever the operator did (up to the drift of integrating
+    // q += qdot T at first order: 2e-4 deg over the path). I-VF has rotated on the way.
+    let robot = kuka_lbr_med7_r800();
+    let e = Experiment::load("exp1", &robot).unwrap();
+    let subject = ivf_sim::runner::subjects(&e)[0];
+    let run = |scheme| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        run_trial(
+            &robot,
+            &setup(&e, scheme, BackendKind::QpGoldfarbIdnani),
+            subject,
+            (0, 0),
+            &mut rng,
+        )
+        .unwrap()
+        .metrics
+    };
+    let svf = run(Scheme::Svf);
+    assert!(
+        (svf.orientation_error_on_arrival_deg - e.target.rotation_deg).abs() < 1e-2,
+        "{}",
+        svf.orientation_error_on_arrival_deg
+    );
+    let ivf = run(Scheme::Ivf);
+    assert!(
+        ivf.orientation_error_on_arrival_deg < e.target.rotation_deg - 10.0,
+        "{ivf:?}"
+    );
+    assert!(svf.effort_force_ns > 0.0 && ivf.effort_torque_nms > 0.0);
+    assert_eq!((svf.infeasible_steps, ivf.infeasible_steps), (0, 0));
+}
