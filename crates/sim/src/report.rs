@@ -65,6 +65,20 @@ pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
     ("step compute p50 (us)", |m| m.timing.step_time_p50_us),
 ];
 
+/// The metrics the paired table compares, by their labels in [`SUMMARY_METRICS`].
+pub const PAIRED_METRICS: [&str; 5] = [
+    "time (s)",
+    "position error (mm)",
+    "orientation error (deg)",
+    "orient. err. arrival (deg)",
+    "effort |f| dt (N s)",
+];
+
+/// A metric of [`SUMMARY_METRICS`] by its label.
+pub fn summary_metric(label: &str) -> Option<(&'static str, Metric)> {
+    SUMMARY_METRICS.iter().copied().find(|(l, _)| *l == label)
+}
+
 /// The trials of one scheme.
 pub fn of_scheme(rows: &[TrialMetrics], scheme: Scheme) -> Vec<&TrialMetrics> {
     rows.iter().filter(|m| m.scheme == scheme).collect()
@@ -197,22 +211,13 @@ fn erfc(x: f64) -> f64 {
 
 /// The paired comparisons the summary prints: I-VF against every other scheme of the experiment.
 pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
-    let metrics: [(&str, Metric); 5] = [
-        ("time (s)", |m| m.time_s),
-        ("position error (mm)", |m| m.position_error_mm),
-        ("orientation error (deg)", |m| m.orientation_error_deg),
-        ("orient. err. arrival (deg)", |m| {
-            m.orientation_error_on_arrival_deg
-        }),
-        ("effort |f| dt (N s)", |m| m.effort_force_ns),
-    ];
     let mut s = String::new();
     if !e.schemes.contains(&Scheme::Ivf) {
         return s;
     }
     for &other in e.schemes.iter().filter(|&&x| x != Scheme::Ivf) {
         s += &format!("paired {other} - ivf (same subject, trial and noise):\n");
-        for (name, f) in metrics {
+        for (name, f) in PAIRED_METRICS.iter().filter_map(|l| summary_metric(l)) {
             if let Some(p) = paired(rows, Scheme::Ivf, other, f) {
                 s += &format!(
                     "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}], Wilcoxon p {}, ivf lower in {:.0}% of {} pairs\n",
@@ -401,6 +406,13 @@ mod tests {
             solver_failures: 0,
             tcp_limited_steps: 0,
             timing: StepTiming::default(),
+        }
+    }
+
+    #[test]
+    fn every_paired_metric_is_a_summary_metric() {
+        for l in PAIRED_METRICS {
+            assert!(summary_metric(l).is_some(), "{l}");
         }
     }
 
