@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The workbench's test command (README "Set up"): every Rust test with every back-end (OSQP and
 # Clarabel-faer included), then the Python validation of the committed QP set against piqp and
-# proxsuite. osqp-sys builds OSQP with cmake: a machine without cmake gets it from PyPI, in the
+# proxsuite, and of `ivf fk` on third-party URDFs against Pinocchio. osqp-sys builds OSQP with cmake: a machine without cmake gets it from PyPI, in the
 # scripts' virtual environment.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,6 +10,9 @@ if ! command -v cmake >/dev/null 2>&1; then
     export PATH="$bin:$PATH"
 fi
 cargo test --workspace --all-features
+# The same feature set as the tests: no second build of the binary.
+cargo build --all-features --bin ivf
+"$bin/python" scripts/validate_urdf.py --ivf target/debug/ivf
 if [ -f scripts/validate_qp.py ] && compgen -G "problems/*/*.json" >/dev/null; then
     bash scripts/validate.sh
 fi

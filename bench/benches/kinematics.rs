@@ -1,30 +1,38 @@
-//! FK alone and FK + Jacobian for the KUKA preset (target: FK + Jacobian <= 150 ns median).
+//! FK alone and FK + Jacobian for the KUKA preset (target: FK + Jacobian <= 150 ns median), and
+//! the same arm from its URDF through the joint-placement model (target: at most 2x the DH path).
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 use criterion::{criterion_group, Criterion};
 use ivf_bench::sample_configurations;
-use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
+use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7, UrdfChain};
 use std::hint::black_box;
 
 fn kinematics(c: &mut Criterion) {
-    let kuka = kuka_lbr_med7_r800();
-    let mut data = KinematicsData::new(&kuka);
+    let dh = kuka_lbr_med7_r800();
+    let urdf = Robot7::from_urdf_str(
+        include_str!("../../robots/kuka_lbr_med7_r800.urdf"),
+        &UrdfChain::default(),
+    )
+    .expect("the committed URDF loads");
+    let mut data = KinematicsData::new(&dh);
     let qs = sample_configurations(64);
     let mut g = c.benchmark_group("kinematics");
     let mut k = 0;
-    g.bench_function("fk", |b| {
-        b.iter(|| {
-            k = (k + 1) % qs.len();
-            kuka.forward_kinematics(black_box(&qs[k]), &mut data);
-            black_box(&data.tcp);
-        })
-    });
-    g.bench_function("fk+jacobian", |b| {
-        b.iter(|| {
-            k = (k + 1) % qs.len();
-            kuka.fk_jacobian(black_box(&qs[k]), &mut data);
-            black_box(&data.jacobian);
-        })
-    });
+    for (label, robot) in [("", &dh), (" urdf", &urdf)] {
+        g.bench_function(format!("fk{label}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                robot.forward_kinematics(black_box(&qs[k]), &mut data);
+                black_box(&data.tcp);
+            })
+        });
+        g.bench_function(format!("fk+jacobian{label}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                robot.fk_jacobian(black_box(&qs[k]), &mut data);
+                black_box(&data.jacobian);
+            })
+        });
+    }
     g.finish();
 }
 

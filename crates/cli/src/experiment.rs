@@ -7,7 +7,6 @@ use crate::output::{write_csv, OutputDir};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
-use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::report::{self, TimingRow};
 use ivf_sim::{run_experiment, Experiment, TrialMetrics, TrialResult};
 use serde_json::json;
@@ -53,7 +52,6 @@ fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), InputError> {
 
 /// Run `ivf experiment`.
 pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
-    let robot = kuka_lbr_med7_r800();
     let backend = args.backend;
     crate::input::require_available(backend)?;
     let names: Vec<&str> = if args.name == "paper" {
@@ -63,7 +61,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
     };
     let mut exps = Vec::new();
     for n in names {
-        let mut e = Experiment::load(n, &robot)?;
+        let (mut e, robot) = Experiment::load_with_robot(n)?;
         if let Some(s) = args.subjects {
             e.subjects = s;
         }
@@ -77,13 +75,13 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
         e.validate(&robot).map_err(|m| {
             InputError(format!("experiment {n} with the command-line options: {m}"))
         })?;
-        exps.push(e);
+        exps.push((e, robot));
     }
     std::fs::create_dir_all(&args.out)
         .map_err(|e| InputError(format!("cannot create {}: {e}", args.out.display())))?;
     let total: usize = exps
         .iter()
-        .map(|e| e.schemes.len() * e.subjects * e.trials)
+        .map(|(e, _)| e.schemes.len() * e.subjects * e.trials)
         .sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
@@ -91,8 +89,8 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             .expect("valid template"),
     );
     let mut text = String::new();
-    for e in &exps {
-        let results = run_experiment(e, &robot, backend, args.trajectories, &|| bar.inc(1))?;
+    for (e, robot) in &exps {
+        let results = run_experiment(e, robot, backend, args.trajectories, &|| bar.inc(1))?;
         let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
         // Everything of this run is written into a staging folder first, then moved into
         // `--out` (replacing this experiment's previous files, trajectories included): every file
@@ -130,6 +128,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             "subjects": e.subjects,
             "trials": e.trials,
             "backend": backend.name(),
+            "robot": robot.name,
             "files": files,
             "experiment": experiment,
         }))?;

@@ -1,10 +1,9 @@
 //! `ivf fk`: TCP pose and Jacobian at a joint configuration.
 
-use crate::input::{load_robot, parse_q, InputError};
+use crate::input::{parse_q, InputError, RobotArgs};
 use clap::Args;
 use ivf_kinematics::{conditioning, KinematicsData};
 use serde_json::json;
-use std::path::PathBuf;
 
 /// Arguments of `ivf fk`.
 #[derive(Args, Debug)]
@@ -12,9 +11,9 @@ pub struct FkArgs {
     /// Joint positions q1,...,q7 (rad).
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
-    /// Robot file (TOML); default: the KUKA LBR Med 7 R800 preset.
-    #[arg(long)]
-    pub robot: Option<PathBuf>,
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -25,7 +24,7 @@ pub struct FkArgs {
 
 /// Run `ivf fk`.
 pub fn run(args: &FkArgs) -> Result<String, InputError> {
-    let robot = load_robot(args.robot.as_deref())?;
+    let robot = args.robot.load()?;
     let q = parse_q(&args.q, &robot, args.allow_outside_limits)?;
     let mut data = KinematicsData::new(&robot);
     robot.fk_jacobian(&q, &mut data);
@@ -40,6 +39,9 @@ pub fn run(args: &FkArgs) -> Result<String, InputError> {
     };
     if args.json {
         let v = json!({
+            "robot": robot.name,
+            "joints": robot.joint_names(),
+            "q": q.as_slice(),
             "position": [p.x, p.y, p.z],
             "rotation": rows(&|i, k| r[(i, k)], 3, 3),
             "quaternion_wxyz": [quat.w, quat.i, quat.j, quat.k],

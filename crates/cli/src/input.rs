@@ -72,11 +72,43 @@ pub fn require_available(b: ivf_control::BackendKind) -> Result<(), InputError> 
     }
 }
 
-/// The robot: the KUKA preset or a robot file.
-pub fn load_robot(path: Option<&Path>) -> Result<Robot7, InputError> {
+/// The robot options shared by every command that takes a robot.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct RobotArgs {
+    /// Robot file: `.toml` (modified DH) or `.urdf`; default: the KUKA LBR Med 7 R800 preset.
+    #[arg(long)]
+    pub robot: Option<std::path::PathBuf>,
+    /// URDF only: the base link (default: the root link).
+    #[arg(long, requires = "robot")]
+    pub base: Option<String>,
+    /// URDF only: the tip link, the TCP (default: the single leaf below the base).
+    #[arg(long, requires = "robot")]
+    pub tip: Option<String>,
+}
+
+impl RobotArgs {
+    /// The robot these options name.
+    pub fn load(&self) -> Result<Robot7, InputError> {
+        load_robot(self.robot.as_deref(), &self.chain())
+    }
+
+    /// The URDF chain named by `--base` and `--tip`.
+    pub fn chain(&self) -> ivf_kinematics::UrdfChain {
+        ivf_kinematics::UrdfChain {
+            base: self.base.clone(),
+            tip: self.tip.clone(),
+        }
+    }
+}
+
+/// The robot: the KUKA preset or a robot file (`.toml` or `.urdf`).
+pub fn load_robot(
+    path: Option<&Path>,
+    chain: &ivf_kinematics::UrdfChain,
+) -> Result<Robot7, InputError> {
     match path {
         None => Ok(ivf_kinematics::kuka_lbr_med7_r800()),
-        Some(p) => Ok(Robot7::from_toml_file(p)?),
+        Some(p) => Ok(Robot7::from_path(p, chain)?),
     }
 }
 

@@ -17,7 +17,7 @@ use std::process::ExitCode;
 
 /// I-VF workbench: kinematics, guidance, IK back-ends and experiments for the KUKA LBR Med 7.
 #[derive(Parser, Debug)]
-#[command(name = "ivf", version, about)]
+#[command(name = "ivf", version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("IVF_COMMIT"), ")"), about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

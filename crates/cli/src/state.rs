@@ -1,6 +1,6 @@
 //! The arguments shared by `ivf inspect` and `ivf step`: a robot state, a fixture and a wrench.
 
-use crate::input::{load_robot, parse_list, parse_q, InputError};
+use crate::input::{parse_list, parse_q, InputError, RobotArgs};
 use clap::Args;
 use ivf_guidance::{Guidance, GuidanceParams, Target};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
@@ -28,9 +28,9 @@ pub struct StateArgs {
     /// Guidance parameter file (TOML); default: the paper's values and (ours) defaults.
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Robot file (TOML); default: the KUKA LBR Med 7 R800 preset.
-    #[arg(long)]
-    pub robot: Option<PathBuf>,
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Accept joint positions outside the robot's limits.
     #[arg(long)]
     pub allow_outside_limits: bool,
@@ -58,7 +58,7 @@ pub struct State {
 impl StateArgs {
     /// Parse and check every value.
     pub fn parse(&self) -> Result<State, InputError> {
-        let robot = load_robot(self.robot.as_deref())?;
+        let robot = self.robot.load()?;
         let q = parse_q(&self.q, &robot, self.allow_outside_limits)?;
         let start = Vector3::from(parse_list("start", &self.start, &["x", "y", "z"])?);
         let t = parse_list("target", &self.target, &["x", "y", "z", "rx", "ry", "rz"])?;

@@ -214,3 +214,59 @@ fn overrides_are_named_as_what_they_set() {
         .stderr(contains("subjects = 0"))
         .stderr(predicates::str::contains("trials").not());
 }
+
+/// `--robot` takes a URDF with `--base`/`--tip`; a bad URDF exits 2 naming the element.
+#[test]
+fn urdf_robots_load_and_bad_ones_exit_2() {
+    let panda = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/franka_panda.urdf"
+    );
+    let q = "0,-0.3,0,-2.2,0,1.9,0.785";
+    ivf()
+        .args([
+            "fk",
+            "--robot",
+            panda,
+            "--tip",
+            "panda_link8",
+            "--json",
+            "--q",
+            q,
+        ])
+        .assert()
+        .success()
+        .stdout(contains("\"panda_joint7\""));
+    ivf()
+        .args(["fk", "--robot", panda, "--q", q])
+        .assert()
+        .code(2)
+        .stderr(contains("several leaf links").and(contains("panda_hand_tcp")));
+    ivf()
+        .args(["fk", "--tip", "panda_link8", "--q", q])
+        .assert()
+        .code(2)
+        .stderr(contains("--robot"));
+    let dir = std::env::temp_dir().join(format!("ivf-cli-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.urdf");
+    std::fs::write(&bad, "<robot name=\"x\"><link name=\"a\"/>").unwrap();
+    ivf()
+        .args(["fk", "--robot", bad.to_str().unwrap(), "--q", q])
+        .assert()
+        .code(2)
+        .stderr(contains("bad.urdf"));
+    let kuka = include_str!("../../../robots/kuka_lbr_med7_r800.urdf");
+    std::fs::write(
+        &bad,
+        kuka.replacen("type=\"revolute\"", "type=\"prismatic\"", 1),
+    )
+    .unwrap();
+    ivf()
+        .args(["step", "--robot", bad.to_str().unwrap(), "--q", Q])
+        .args(STATE)
+        .assert()
+        .code(2)
+        .stderr(contains("joint A1").and(contains("Prismatic")));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

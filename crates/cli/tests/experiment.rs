@@ -98,3 +98,52 @@ fn bad_files_and_overrides_exit_2_naming_the_field() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("subjects = 1000000000000"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The Panda experiment runs from its URDF (robot path relative to the experiment file), and the
+/// manifest names the arm; a robot file that does not load exits 2 naming it.
+#[test]
+fn an_experiment_runs_on_an_arm_from_its_urdf() {
+    let out = std::env::temp_dir().join(format!("ivf-exp-panda-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../experiments/exp2-panda.toml"
+    );
+    let o = out.to_str().unwrap();
+    let r = ivf(&[
+        "experiment",
+        file,
+        "--subjects",
+        "1",
+        "--trials",
+        "1",
+        "--out",
+        o,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let m = std::fs::read_to_string(out.join("exp2-panda_manifest.json")).unwrap();
+    assert!(m.contains("panda (panda_link0 -> panda_hand_tcp)"), "{m}");
+    let rows = std::fs::read_to_string(out.join("exp2-panda.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 4, "{rows}");
+    // A broken robot reference.
+    let text = std::fs::read_to_string(file)
+        .unwrap()
+        .replace("panda_hand_tcp", "panda_nowhere");
+    let bad = out.join("bad-panda.toml");
+    std::fs::write(
+        &bad,
+        text.replace(
+            "../robots/",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/"),
+        ),
+    )
+    .unwrap();
+    let r = ivf(&["experiment", bad.to_str().unwrap(), "--out", o]);
+    assert_eq!(r.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        e.contains("robot.file") && e.contains("--tip panda_nowhere"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}

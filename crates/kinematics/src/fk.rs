@@ -1,13 +1,15 @@
 //! Forward kinematics and the geometric Jacobian, into a preallocated [`KinematicsData`].
 
 use crate::frame::Frame;
-use crate::robot::{LinkTwistAngle, Robot};
+use crate::placement::PlacementStep;
+use crate::robot::{Chain, Joint, LinkTwistAngle, Robot};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Preallocated evaluation state for a [`Robot`] (the "Data" of a Model/Data split).
 #[derive(Clone, Debug)]
 pub struct KinematicsData<const N: usize> {
-    /// Link frame `i` (joint `i+1`'s axis is its z axis) in the base frame.
+    /// Joint frame `i` in the base frame: its z axis is joint `i+1`'s axis (the DH link frame;
+    /// for a joint-placement model the URDF link frame turned so that z is the axis).
     pub frames: [Frame; N],
     /// The TCP pose in the base frame (`p_e`, `R^e`).
     pub tcp: Frame,
@@ -34,33 +36,12 @@ impl<const N: usize> KinematicsData<N> {
 }
 
 impl<const N: usize> Robot<N> {
-    /// Every link frame and the TCP pose at `q`.
+    /// Every joint frame and the TCP pose at `q`.
     #[inline]
     pub fn forward_kinematics(&self, q: &SVector<f64, N>, data: &mut KinematicsData<N>) {
-        // Columns of the running rotation and its origin.
-        let (mut x, mut y, mut z) = (Vector3::x(), Vector3::y(), Vector3::z());
-        let mut p = Vector3::zeros();
-        for (i, j) in self.joints().iter().enumerate() {
-            // A = R RotX(alpha): x stays, (y, z) turn by alpha. Exact for the common 0 and
-            // +-90 deg twists, which skips 12 multiplications per joint.
-            let (ay, az) = match self.link_twists[i] {
-                LinkTwistAngle::Zero => (y, z),
-                LinkTwistAngle::PlusHalfPi => (z, -y),
-                LinkTwistAngle::MinusHalfPi => (-z, y),
-                LinkTwistAngle::General(sa, ca) => (y * ca + z * sa, z * ca - y * sa),
-            };
-            // Origin: p + R (a, 0, 0) + A (0, 0, d).
-            p += x * j.a + az * j.d;
-            // R' = A RotZ(theta).
-            let (st, ct) = (q[i] + j.offset).sin_cos();
-            let nx = x * ct + ay * st;
-            y = ay * ct - x * st;
-            x = nx;
-            z = az;
-            data.frames[i] = Frame {
-                rotation: Matrix3::from_columns(&[x, y, z]),
-                translation: p,
-            };
+        match &self.chain {
+            Chain::Dh { joints, twists } => dh_frames(joints, twists, q, data),
+            Chain::Placement { steps, .. } => placement_frames(steps, q, data),
         }
         data.tcp = data.frames[N - 1].compose(&self.tip);
     }
@@ -84,6 +65,66 @@ impl<const N: usize> Robot<N> {
     pub fn fk_jacobian(&self, q: &SVector<f64, N>, data: &mut KinematicsData<N>) {
         self.forward_kinematics(q, data);
         self.jacobian_from_frames(data);
+    }
+}
+
+/// Modified-DH frames: `T_i = T_{i-1} RotX(alpha) TransX(a) RotZ(q_i + offset) TransZ(d)`.
+#[inline]
+fn dh_frames<const N: usize>(
+    joints: &[Joint; N],
+    twists: &[LinkTwistAngle; N],
+    q: &SVector<f64, N>,
+    data: &mut KinematicsData<N>,
+) {
+    // Columns of the running rotation and its origin.
+    let (mut x, mut y, mut z) = (Vector3::x(), Vector3::y(), Vector3::z());
+    let mut p = Vector3::zeros();
+    for (i, j) in joints.iter().enumerate() {
+        // A = R RotX(alpha): x stays, (y, z) turn by alpha. Exact for the common 0 and
+        // +-90 deg twists, which skips 12 multiplications per joint.
+        let (ay, az) = match twists[i] {
+            LinkTwistAngle::Zero => (y, z),
+            LinkTwistAngle::PlusHalfPi => (z, -y),
+            LinkTwistAngle::MinusHalfPi => (-z, y),
+            LinkTwistAngle::General(sa, ca) => (y * ca + z * sa, z * ca - y * sa),
+        };
+        // Origin: p + R (a, 0, 0) + A (0, 0, d).
+        p += x * j.a + az * j.d;
+        // R' = A RotZ(theta).
+        let (st, ct) = (q[i] + j.offset).sin_cos();
+        let nx = x * ct + ay * st;
+        y = ay * ct - x * st;
+        x = nx;
+        z = az;
+        data.frames[i] = Frame {
+            rotation: Matrix3::from_columns(&[x, y, z]),
+            translation: p,
+        };
+    }
+}
+
+/// Joint-placement frames: `J_i = J_{i-1} S_i RotZ(q_i)` with the stored steps `S_i`.
+#[inline]
+fn placement_frames<const N: usize>(
+    steps: &[PlacementStep; N],
+    q: &SVector<f64, N>,
+    data: &mut KinematicsData<N>,
+) {
+    let mut r = Matrix3::identity();
+    let mut p = Vector3::zeros();
+    for (i, s) in steps.iter().enumerate() {
+        p += r * s.translation;
+        if let Some(rot) = &s.rotation {
+            r *= rot;
+        }
+        let (x, y) = (r.column(0).into_owned(), r.column(1).into_owned());
+        let (st, ct) = q[i].sin_cos();
+        r.set_column(0, &(x * ct + y * st));
+        r.set_column(1, &(y * ct - x * st));
+        data.frames[i] = Frame {
+            rotation: r,
+            translation: p,
+        };
     }
 }
 
@@ -287,7 +328,7 @@ mod general_twist_tests {
             alpha: 0.3 * i as f64 - 0.7,
             a: 0.05 * i as f64,
             offset: 0.1,
-            ..kuka.joints()[i].clone()
+            ..kuka.dh_joints().unwrap()[i].clone()
         });
         let odd = Robot::new(
             "odd",
@@ -301,7 +342,7 @@ mod general_twist_tests {
             let mut d = KinematicsData::new(robot);
             robot.forward_kinematics(&q, &mut d);
             let mut t = Frame::identity();
-            for (i, j) in robot.joints().iter().enumerate() {
+            for (i, j) in robot.dh_joints().unwrap().iter().enumerate() {
                 let link = Frame {
                     rotation: rot_x(j.alpha),
                     translation: Vector3::zeros(),

@@ -1,4 +1,5 @@
-//! Serial-arm kinematics for the I-VF workbench: a robot model as data (modified DH),
+//! Serial-arm kinematics for the I-VF workbench: a robot model as data (modified DH, or joint
+//! placements loaded from a URDF),
 //! forward kinematics, the geometric Jacobian at the TCP and its conditioning.
 //!
 //! Model/Data split: a [`Robot`] is immutable; every evaluation writes into a preallocated
@@ -16,14 +17,18 @@
 
 mod fk;
 mod frame;
+pub mod placement;
 mod robot;
 pub mod so3;
+mod urdf;
 
 pub use fk::{conditioning, express_in, Conditioning, KinematicsData};
 pub use frame::{Frame, XyzRpy};
+pub use placement::JointPlacement;
 pub use robot::{
     kuka_lbr_med7_r800, Joint, JointFile, LimitViolation, ModelError, Robot, Robot7, RobotFile,
 };
+pub use urdf::{UrdfChain, CONTINUOUS_LIMIT};
 
 /// A number for messages: plain where that is short, scientific below 1e-4 and from 1e6 on
 /// (so 1e308 is not printed with 309 digits), and NaN/inf as such.

@@ -1,7 +1,9 @@
-//! The robot model as data: a modified-DH table (Craig), joint limits, flange and tool
-//! transforms, and the TOML robot-file format that describes it.
+//! The robot model as data: a chain of revolute joints (a modified-DH table, Craig, or joint
+//! placements from a URDF), joint limits, flange and tool transforms, and the TOML robot-file
+//! format of the DH form.
 
 use crate::frame::{Frame, XyzRpy};
+use crate::placement::{JointPlacement, PlacementStep};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -91,6 +93,22 @@ pub enum ModelError {
         /// Upper limit (deg).
         upper: f64,
     },
+    /// A URDF that parses but cannot give the chain (the element is named).
+    #[error("URDF {element} {reason}")]
+    Urdf {
+        /// The element: `joint NAME`, `link NAME`, `chain BASE -> TIP`, `--tip LINK`, ...
+        element: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A joint axis of (nearly) zero length.
+    #[error("joint {joint}: axis {axis:?} has no direction, expected a non-zero vector")]
+    ZeroAxis {
+        /// Joint name.
+        joint: String,
+        /// The axis found.
+        axis: [f64; 3],
+    },
     /// A velocity limit is not positive.
     #[error("joint {joint}: velocity limit {value} deg/s, expected > 0")]
     BadVelocity {
@@ -148,9 +166,8 @@ pub struct RobotFile {
 pub struct Robot<const N: usize> {
     /// Robot name.
     pub name: String,
-    joints: [Joint; N],
-    /// Each joint's twist `alpha`, classified for the forward kinematics.
-    pub(crate) link_twists: [LinkTwistAngle; N],
+    names: [String; N],
+    pub(crate) chain: Chain<N>,
     flange: Frame,
     tool: Frame,
     /// `flange * tool`, applied after the last link frame.
@@ -158,6 +175,21 @@ pub struct Robot<const N: usize> {
     lower: SVector<f64, N>,
     upper: SVector<f64, N>,
     velocity: SVector<f64, N>,
+}
+
+/// How the joints are described; both evaluate into the same [`crate::KinematicsData`].
+#[derive(Clone, Debug)]
+pub(crate) enum Chain<const N: usize> {
+    /// Modified DH: the fast path of the presets. Each joint's twist `alpha` is classified.
+    Dh {
+        joints: [Joint; N],
+        twists: [LinkTwistAngle; N],
+    },
+    /// Joint placements (URDF), axes turned onto z (see [`crate::placement`]).
+    Placement {
+        joints: [JointPlacement; N],
+        steps: [PlacementStep; N],
+    },
 }
 
 /// A link twist `alpha`: exact 0 and +-90 deg (the usual values) get cheaper, exact products.
@@ -201,6 +233,15 @@ fn finite(field: impl Into<String>, value: f64) -> Result<(), ModelError> {
     }
 }
 
+/// The inverse of a rigid transform.
+fn inverse(f: &Frame) -> Frame {
+    let rt = f.rotation.transpose();
+    Frame {
+        rotation: rt,
+        translation: -(rt * f.translation),
+    }
+}
+
 /// Tolerance of the rotation check of flange and tool.
 const ROTATION_TOL: f64 = 1e-9;
 
@@ -219,39 +260,102 @@ fn check_rotation(field: &str, r: &nalgebra::Matrix3<f64>) -> Result<(), ModelEr
 }
 
 impl<const N: usize> Robot<N> {
-    /// Build a model from joints and transforms, validating every value.
+    /// Build a modified-DH model from joints and transforms, validating every value.
     pub fn new(
         name: impl Into<String>,
         joints: [Joint; N],
         flange: Frame,
         tool: Frame,
     ) -> Result<Self, ModelError> {
-        if N == 0 {
-            return Err(ModelError::NoJoints);
-        }
         for (i, j) in joints.iter().enumerate() {
             for (f, v) in [
                 ("alpha", j.alpha),
                 ("a", j.a),
                 ("d", j.d),
                 ("offset", j.offset),
-                ("lower", j.lower),
-                ("upper", j.upper),
-                ("velocity", j.velocity),
             ] {
                 finite(format!("joints[{i}].{f}"), v)?;
             }
-            if j.lower >= j.upper {
-                return Err(ModelError::LimitsNotOrdered {
+        }
+        let limits = std::array::from_fn(|i| {
+            let j = &joints[i];
+            (j.name.clone(), j.lower, j.upper, j.velocity)
+        });
+        let chain = Chain::Dh {
+            twists: std::array::from_fn(|i| LinkTwistAngle::of(joints[i].alpha)),
+            joints,
+        };
+        Self::assemble(name.into(), limits, chain, flange, tool)
+    }
+
+    /// Build a joint-placement model (e.g. from a URDF), validating every value. The axes need
+    /// not be unit vectors (they are normalised) but must not be zero.
+    pub fn from_placements(
+        name: impl Into<String>,
+        joints: [JointPlacement; N],
+        flange: Frame,
+        tool: Frame,
+    ) -> Result<Self, ModelError> {
+        for (i, j) in joints.iter().enumerate() {
+            let what = format!("joint {} (joints[{i}])", j.name);
+            for v in j.origin.rotation.iter().chain(j.origin.translation.iter()) {
+                finite(format!("{what} origin"), *v)?;
+            }
+            check_rotation(&format!("{what} origin"), &j.origin.rotation)?;
+            for v in j.axis.iter() {
+                finite(format!("{what} axis"), *v)?;
+            }
+            if j.axis.norm() < 1e-9 {
+                return Err(ModelError::ZeroAxis {
                     joint: j.name.clone(),
-                    lower: j.lower.to_degrees(),
-                    upper: j.upper.to_degrees(),
+                    axis: j.axis.into(),
                 });
             }
-            if j.velocity <= 0.0 {
+        }
+        let limits = std::array::from_fn(|i| {
+            let j = &joints[i];
+            (j.name.clone(), j.lower, j.upper, j.velocity)
+        });
+        let (steps, last_align_t) = crate::placement::steps(&joints);
+        let chain = Chain::Placement { joints, steps };
+        // The flange is given after the last link frame; the evaluation ends in the last joint
+        // frame, which differs by that joint's axis alignment.
+        let flange_from_joint_frame = Frame {
+            rotation: last_align_t,
+            translation: nalgebra::Vector3::zeros(),
+        }
+        .compose(&flange);
+        let mut robot = Self::assemble(name.into(), limits, chain, flange, tool)?;
+        robot.tip = flange_from_joint_frame.compose(&tool);
+        Ok(robot)
+    }
+
+    /// Common checks and fields of both chain kinds.
+    fn assemble(
+        name: String,
+        limits: [(String, f64, f64, f64); N],
+        chain: Chain<N>,
+        flange: Frame,
+        tool: Frame,
+    ) -> Result<Self, ModelError> {
+        if N == 0 {
+            return Err(ModelError::NoJoints);
+        }
+        for (i, (joint, lower, upper, velocity)) in limits.iter().enumerate() {
+            for (f, v) in [("lower", lower), ("upper", upper), ("velocity", velocity)] {
+                finite(format!("joints[{i}] ({joint}).{f}"), *v)?;
+            }
+            if lower >= upper {
+                return Err(ModelError::LimitsNotOrdered {
+                    joint: joint.clone(),
+                    lower: lower.to_degrees(),
+                    upper: upper.to_degrees(),
+                });
+            }
+            if *velocity <= 0.0 {
                 return Err(ModelError::BadVelocity {
-                    joint: j.name.clone(),
-                    value: j.velocity.to_degrees(),
+                    joint: joint.clone(),
+                    value: velocity.to_degrees(),
                 });
             }
         }
@@ -262,21 +366,37 @@ impl<const N: usize> Robot<N> {
             check_rotation(what, &f.rotation)?;
         }
         Ok(Self {
-            name: name.into(),
-            link_twists: std::array::from_fn(|i| LinkTwistAngle::of(joints[i].alpha)),
-            lower: SVector::from_fn(|i, _| joints[i].lower),
-            upper: SVector::from_fn(|i, _| joints[i].upper),
-            velocity: SVector::from_fn(|i, _| joints[i].velocity),
+            name,
+            lower: SVector::from_fn(|i, _| limits[i].1),
+            upper: SVector::from_fn(|i, _| limits[i].2),
+            velocity: SVector::from_fn(|i, _| limits[i].3),
+            names: limits.map(|l| l.0),
+            chain,
             tip: flange.compose(&tool),
-            joints,
             flange,
             tool,
         })
     }
 
-    /// The joints, base to tip.
-    pub fn joints(&self) -> &[Joint; N] {
-        &self.joints
+    /// The modified-DH joints, base to tip, if this is a DH model.
+    pub fn dh_joints(&self) -> Option<&[Joint; N]> {
+        match &self.chain {
+            Chain::Dh { joints, .. } => Some(joints),
+            Chain::Placement { .. } => None,
+        }
+    }
+
+    /// The joint placements, base to tip, if this is a joint-placement model.
+    pub fn joint_placements(&self) -> Option<&[JointPlacement; N]> {
+        match &self.chain {
+            Chain::Placement { joints, .. } => Some(joints),
+            Chain::Dh { .. } => None,
+        }
+    }
+
+    /// Joint names, base to tip.
+    pub fn joint_names(&self) -> &[String; N] {
+        &self.names
     }
 
     /// Flange transform after the last link frame.
@@ -295,8 +415,10 @@ impl<const N: usize> Robot<N> {
             finite("tool", *v)?;
         }
         check_rotation("tool", &tool.rotation)?;
+        // `tip` = (last frame -> flange) * tool; take the old tool off, put the new one on.
+        let to_flange = self.tip.compose(&inverse(&self.tool));
         self.tool = tool;
-        self.tip = self.flange.compose(&tool);
+        self.tip = to_flange.compose(&tool);
         Ok(self)
     }
 
@@ -388,9 +510,10 @@ impl<const N: usize> Robot<N> {
         })
     }
 
-    /// The robot-file form of this model. Flange and tool are written through roll-pitch-yaw,
-    /// which represents any rotation.
-    pub fn to_file_data(&self) -> RobotFile {
+    /// The robot-file (DH) form of this model, `None` for a joint-placement model. Flange and
+    /// tool are written through roll-pitch-yaw, which represents any rotation.
+    pub fn to_file_data(&self) -> Option<RobotFile> {
+        let joints = self.dh_joints()?;
         let xyzrpy = |f: &Frame| {
             let (r, p, y) = nalgebra::Rotation3::from_matrix_unchecked(f.rotation).euler_angles();
             XyzRpy {
@@ -398,12 +521,11 @@ impl<const N: usize> Robot<N> {
                 rpy: [r, p, y],
             }
         };
-        RobotFile {
+        Some(RobotFile {
             name: self.name.clone(),
             flange: xyzrpy(&self.flange),
             tool: xyzrpy(&self.tool),
-            joints: self
-                .joints
+            joints: joints
                 .iter()
                 .map(|j| JointFile {
                     name: j.name.clone(),
@@ -416,12 +538,13 @@ impl<const N: usize> Robot<N> {
                     velocity_deg_s: j.velocity.to_degrees(),
                 })
                 .collect(),
-        }
+        })
     }
 
-    /// The robot file text for this model.
-    pub fn to_toml_string(&self) -> String {
-        toml::to_string(&self.to_file_data()).expect("a RobotFile always serialises")
+    /// The robot file text for this model, `None` for a joint-placement model.
+    pub fn to_toml_string(&self) -> Option<String> {
+        self.to_file_data()
+            .map(|f| toml::to_string(&f).expect("a RobotFile always serialises"))
     }
 
     /// Check `q` against the position limits; the error names the first joint outside them.
@@ -430,7 +553,7 @@ impl<const N: usize> Robot<N> {
             let v = q[i];
             if !v.is_finite() || v < self.lower[i] || v > self.upper[i] {
                 return Err(LimitViolation {
-                    joint: self.joints[i].name.clone(),
+                    joint: self.names[i].clone(),
                     index: i,
                     value: v,
                     lower: self.lower[i],
@@ -504,10 +627,15 @@ mod tests {
                 .to_frame(),
             )
             .unwrap();
-        let text = kuka.to_toml_string();
+        let text = kuka.to_toml_string().unwrap();
         let back = Robot7::from_toml_str(&text).unwrap();
         assert_eq!(back.name, kuka.name);
-        for (a, b) in back.joints().iter().zip(kuka.joints()) {
+        for (a, b) in back
+            .dh_joints()
+            .unwrap()
+            .iter()
+            .zip(kuka.dh_joints().unwrap())
+        {
             assert_eq!(a.name, b.name);
             for (x, y) in [
                 (a.alpha, b.alpha),
@@ -587,7 +715,13 @@ mod tests {
         );
         let mut mirrored = Frame::identity();
         mirrored.rotation[(2, 2)] = -1.0;
-        let e = Robot7::new("m", kuka.joints().clone(), mirrored, Frame::identity()).unwrap_err();
+        let e = Robot7::new(
+            "m",
+            kuka.dh_joints().unwrap().clone(),
+            mirrored,
+            Frame::identity(),
+        )
+        .unwrap_err();
         assert!(
             matches!(e, ModelError::NotARotation { ref field, det, .. } if field == "flange" && det < 0.0),
             "{e}"

@@ -42,6 +42,21 @@ pub struct Success {
     pub orientation_deg: f64,
 }
 
+/// The arm of an experiment: a robot file (`.toml` modified DH or `.urdf`), relative paths taken
+/// from the experiment file's folder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// Robot file.
+    pub file: std::path::PathBuf,
+    /// URDF base link (default: the root).
+    #[serde(default)]
+    pub base: Option<String>,
+    /// URDF tip link, the TCP (default: the single leaf below the base).
+    #[serde(default)]
+    pub tip: Option<String>,
+}
+
 /// An experiment file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -79,6 +94,12 @@ pub struct Experiment {
     /// IK settings overrides.
     #[serde(default)]
     pub ik: IkSettings,
+    /// The arm (default: the KUKA LBR Med 7 R800 preset).
+    #[serde(default)]
+    pub robot: Option<RobotSpec>,
+    /// The folder relative robot paths are taken from (the experiment file's; not in the file).
+    #[serde(skip)]
+    pub source_dir: Option<std::path::PathBuf>,
 }
 
 /// A rejected experiment file.
@@ -121,7 +142,48 @@ impl Experiment {
         Ok(e)
     }
 
-    /// A built-in experiment by name, or a file.
+    /// A built-in experiment by name, or a file, with the arm it names (checked against it).
+    pub fn load_with_robot(name_or_path: &str) -> Result<(Self, Robot7), ExperimentError> {
+        let err = |message: String| ExperimentError {
+            source_name: name_or_path.into(),
+            message,
+        };
+        let (text, dir) = match BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            Some((_, text)) => (text.to_string(), None),
+            None => {
+                let path = Path::new(name_or_path);
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    err(format!(
+                        "not a built-in experiment (exp1, exp2, paper) and not a readable file: {e}"
+                    ))
+                })?;
+                (text, path.parent().map(Path::to_path_buf))
+            }
+        };
+        let mut e: Experiment = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        e.source_dir = dir;
+        let robot = e.load_robot().map_err(err)?;
+        e.validate(&robot).map_err(err)?;
+        Ok((e, robot))
+    }
+
+    /// The arm this experiment names: its robot file, or the KUKA preset.
+    pub fn load_robot(&self) -> Result<Robot7, String> {
+        let Some(spec) = &self.robot else {
+            return Ok(ivf_kinematics::kuka_lbr_med7_r800());
+        };
+        let path = match &self.source_dir {
+            Some(d) if spec.file.is_relative() => d.join(&spec.file),
+            _ => spec.file.clone(),
+        };
+        let chain = ivf_kinematics::UrdfChain {
+            base: spec.base.clone(),
+            tip: spec.tip.clone(),
+        };
+        Robot7::from_path(&path, &chain).map_err(|e| format!("robot.file: {e}"))
+    }
+
+    /// A built-in experiment by name, or a file, checked against `robot`.
     pub fn load(name_or_path: &str, robot: &Robot7) -> Result<Self, ExperimentError> {
         if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
             return Self::from_toml_str(text, name_or_path, robot);
