@@ -4,6 +4,7 @@
 
 use crate::input::InputError;
 use crate::output::{write_csv, OutputDir};
+use crate::report::figure_data;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
@@ -35,6 +36,13 @@ pub struct ExperimentArgs {
     /// Also write one CSV per trial of the per-step state.
     #[arg(long)]
     pub trajectories: bool,
+    /// Trials per scheme whose sampled TCP path goes into `NAME_paths.csv` (the first subjects,
+    /// trial 0 each; for the path figure).
+    #[arg(long, default_value_t = 3)]
+    pub paths: usize,
+    /// Do not draw the experiment figures (`ivf report` draws them later from the CSVs).
+    #[arg(long)]
+    pub no_figures: bool,
 }
 
 /// A trajectory as CSV (the csv crate does not flatten arrays with headers).
@@ -99,13 +107,21 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
         let csv_name = format!("{}.csv", e.name);
         let timing_name = format!("{}_timing.csv", e.name);
         let traj_name = format!("{}_trajectories", e.name);
+        let profiles_name = format!("{}_profiles.csv", e.name);
+        let paths_name = format!("{}_paths.csv", e.name);
         stage.write_with(&csv_name, |p| write_csv(p, &rows))?;
         stage.write_with(&timing_name, |p| {
             write_csv(p, rows.iter().map(TimingRow::from))
         })?;
+        let profiles = figure_data::profile_rows(&results);
+        stage.write_with(&profiles_name, |p| write_csv(p, &profiles))?;
+        let paths = figure_data::path_rows(&results, args.paths);
+        stage.write_with(&paths_name, |p| write_csv(p, &paths))?;
         let mut files = vec![
             json!({"file": csv_name, "rows": rows.len()}),
             json!({"file": timing_name, "rows": rows.len()}),
+            json!({"file": profiles_name, "rows": profiles.len()}),
+            json!({"file": paths_name, "rows": paths.len()}),
         ];
         if args.trajectories {
             let dir = stage.path(&traj_name);
@@ -129,12 +145,21 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             "trials": e.trials,
             "backend": backend.name(),
             "robot": robot.name,
+            "geometry": figure_data::geometry(e, robot),
             "files": files,
             "experiment": experiment,
         }))?;
         let staged = args.out.join(format!(".{}.staging", e.name));
         let manifest = format!("{}_manifest.json", e.name);
-        for name in [&csv_name, &timing_name, &traj_name, &manifest] {
+        let names = [
+            &csv_name,
+            &timing_name,
+            &profiles_name,
+            &paths_name,
+            &traj_name,
+            &manifest,
+        ];
+        for name in names {
             let old = args.out.join(name);
             if old.is_dir() {
                 std::fs::remove_dir_all(&old)
@@ -145,12 +170,8 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             }
             .map_err(|err| InputError(format!("cannot replace {}: {err}", old.display())))?;
         }
-        for (from, to) in [
-            (csv_name.as_str(), csv_name.as_str()),
-            (&timing_name, &timing_name),
-            (&traj_name, &traj_name),
-            ("manifest.json", &manifest),
-        ] {
+        for to in names {
+            let from = if to == &manifest { "manifest.json" } else { to };
             let src = staged.join(from);
             if src.exists() {
                 std::fs::rename(&src, args.out.join(to)).map_err(|err| {
@@ -159,7 +180,14 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             }
         }
         let _ = std::fs::remove_dir(&staged);
-        text += &report::summary(e, &rows);
+        let summary = report::summary(e, &rows);
+        // The summary beside the rows, for the report page (written whole: temporary + rename).
+        let summary_path = args.out.join(format!("{}_summary.txt", e.name));
+        let tmp = args.out.join(format!(".{}_summary.txt.partial", e.name));
+        std::fs::write(&tmp, &summary)
+            .and_then(|()| std::fs::rename(&tmp, &summary_path))
+            .map_err(|err| InputError(format!("cannot write {}: {err}", summary_path.display())))?;
+        text += &summary;
         text += &format!(
             "rows: {} (compute times: {}; provenance: {})\n",
             args.out.join(&csv_name).display(),
@@ -168,5 +196,23 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
         );
     }
     bar.finish_and_clear();
+    if !args.no_figures {
+        // The figures of what is in --out now (this run's experiments and any earlier ones).
+        let (e1, e2) = match exps.as_slice() {
+            [(a, _), (b, _)] => (a.name.clone(), b.name.clone()),
+            [(a, _)] if a.name.starts_with("exp1") => (a.name.clone(), "exp2".into()),
+            [(a, _)] => ("exp1".into(), a.name.clone()),
+            _ => ("exp1".into(), "exp2".into()),
+        };
+        let figures = args.out.join("figures");
+        let c = crate::report::collect(&args.out, &e1, &e2)?;
+        crate::report::write(&c, &args.out, &figures, crate::report::Format::Svg, false)?;
+        let names: Vec<&str> = c.figures.iter().map(|f| f.file).collect();
+        text += &format!(
+            "figures: {} ({}) and report.html\n",
+            figures.display(),
+            names.join(", ")
+        );
+    }
     Ok(text)
 }

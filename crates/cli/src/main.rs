@@ -8,6 +8,7 @@ mod inspect;
 mod latency;
 mod output;
 mod provenance;
+mod report;
 mod state;
 mod step;
 mod stress;
@@ -41,6 +42,8 @@ enum Command {
     Latency(latency::LatencyArgs),
     /// Drive the controller with injected faults; exit 1 if a count that must be zero is not.
     Stress(stress::StressArgs),
+    /// Figures (SVG/PNG) and report.html from what the other commands wrote.
+    Report(report::ReportArgs),
 }
 
 /// Print the result. A closed pipe (`ivf fk --json | head -c 10`) ends quietly, as command-line
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
         Command::ExportProblems(a) => export::run(a),
         Command::Experiment(a) => experiment::run(a),
         Command::Latency(a) => latency::run(a),
+        Command::Report(a) => report::run(a),
         Command::Stress(a) => match stress::run(a) {
             Ok((text, passed)) => {
                 let code = emit(&text);

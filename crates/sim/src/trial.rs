@@ -153,6 +153,39 @@ pub struct TrialResult {
     pub metrics: TrialMetrics,
     /// Per-step state, when recorded.
     pub trajectory: Vec<TrajectoryRow>,
+    /// beta (deg) along normalised progress `1 - dist/dist0`: the mean of the steps whose
+    /// progress falls in bin `k` of [`PROFILE_BINS`] equal bins of [0, 1] (NaN where none did,
+    /// or beta was undefined in all of them). Steps within [`APPROACH_EXCLUDE_M`] of the target
+    /// are left out, as in the approach metric: there `eta_g` points anywhere. The paper's
+    /// Fig. 9 curve, per trial.
+    pub beta_profile: [f64; PROFILE_BINS],
+    /// The TCP position (m, base frame) every [`PATH_SAMPLE_S`], for path figures.
+    pub tcp_path: Vec<[f64; 3]>,
+}
+
+/// Bins of normalised progress in [`TrialResult::beta_profile`].
+pub const PROFILE_BINS: usize = 20;
+/// Sampling period of [`TrialResult::tcp_path`] (s).
+pub const PATH_SAMPLE_S: f64 = 0.02;
+
+/// Mean beta per progress bin from per-step `(path, distance to target, beta in deg)` records.
+pub fn beta_profile(records: &[(f64, f64, f64)], dist0: f64) -> [f64; PROFILE_BINS] {
+    let (mut sum, mut n) = ([0.0; PROFILE_BINS], [0u32; PROFILE_BINS]);
+    for &(_, dist, beta) in records {
+        let progress = 1.0 - dist / dist0;
+        if beta.is_finite() && (0.0..=1.0).contains(&progress) && dist >= APPROACH_EXCLUDE_M {
+            let k = ((progress * PROFILE_BINS as f64) as usize).min(PROFILE_BINS - 1);
+            sum[k] += beta;
+            n[k] += 1;
+        }
+    }
+    std::array::from_fn(|k| {
+        if n[k] > 0 {
+            sum[k] / n[k] as f64
+        } else {
+            f64::NAN
+        }
+    })
 }
 
 /// Run a trial. `rng` drives the operator's noise.
@@ -183,6 +216,8 @@ pub fn run_trial<R: Rng>(
     let mut betas: Vec<(f64, f64, f64)> = Vec::with_capacity(max_steps + 1);
     let dist0 = (setup.target.position - kin.tcp.translation).norm();
     let mut trajectory = Vec::with_capacity(if setup.record { max_steps + 1 } else { 0 });
+    let path_every = ((PATH_SAMPLE_S / dt).round() as usize).max(1);
+    let mut tcp_path = Vec::with_capacity(max_steps / path_every + 2);
     let mut q = setup.q0;
     let beta_initial =
         beta::beta(&kin.tcp, &setup.target).map_or(f64::NAN, |b| b.beta.to_degrees());
@@ -268,6 +303,9 @@ pub fn run_trial<R: Rng>(
         if setup.scheme.has_cone() {
             cone_viol = cone_viol.max(out.frame.dist_axis - out.frame.radius);
         }
+        if steps.is_multiple_of(path_every) {
+            tcp_path.push(ws.kin.tcp.translation.into());
+        }
         if setup.record {
             trajectory.push(TrajectoryRow {
                 t,
@@ -337,10 +375,39 @@ pub fn run_trial<R: Rng>(
             steps,
         },
     };
+    let beta_profile = beta_profile(&betas, dist0);
+    tcp_path.push(kin.tcp.translation.into());
     Ok(TrialResult {
         metrics,
         trajectory,
+        beta_profile,
+        tcp_path,
     })
+}
+
+#[cfg(test)]
+mod profile_tests {
+    use super::*;
+
+    #[test]
+    fn beta_profile_bins_by_progress_and_skips_undefined() {
+        // dist0 = 1: progress 0.01 -> bin 0, 0.5 -> bin 10, 0.97 and 0.99 -> bin 19.
+        let r = [
+            (0.0, 0.99, 10.0),
+            (0.0, 0.99, 20.0),
+            (0.0, 0.5, 70.0),
+            (0.0, 0.5, f64::NAN),
+            (0.0, 0.03, 80.0),
+            (0.0, 0.01, 84.0),
+            (0.0, 0.004, 90.0), // within 5 mm of the target: left out
+            (0.0, 1.2, 5.0),    // moved away: progress < 0, left out
+        ];
+        let p = beta_profile(&r, 1.0);
+        assert_eq!(p[0], 15.0);
+        assert_eq!(p[10], 70.0);
+        assert_eq!(p[19], 82.0);
+        assert!(p[1].is_nan() && p[18].is_nan());
+    }
 }
 
 /// beta over the approach (see [`TrialMetrics::beta_approach_mean_deg`]).

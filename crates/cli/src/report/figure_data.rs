@@ -1,0 +1,159 @@
+//! The data the figures are drawn from, as `ivf experiment` writes it and `ivf report` reads it:
+//! per-trial beta profiles (`NAME_profiles.csv`), sampled TCP paths (`NAME_paths.csv`) and the
+//! fixture geometry (in `NAME_manifest.json`).
+
+use crate::input::InputError;
+use ivf_kinematics::{so3, KinematicsData, Robot7};
+use ivf_sim::trial::{TrialResult, PATH_SAMPLE_S, PROFILE_BINS};
+use ivf_sim::Experiment;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One bin of one trial's beta profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProfileRow {
+    /// Scheme name.
+    pub scheme: String,
+    /// Subject index.
+    pub subject: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// Lower edge of the progress bin.
+    pub progress_lo: f64,
+    /// Upper edge of the progress bin.
+    pub progress_hi: f64,
+    /// Mean beta of the steps in the bin (deg; empty when none).
+    pub beta_deg: Option<f64>,
+}
+
+/// One sample of a trial's TCP path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathRow {
+    /// Scheme name.
+    pub scheme: String,
+    /// Subject index.
+    pub subject: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// Time (s).
+    pub t_s: f64,
+    /// TCP position, base frame (m).
+    pub x: f64,
+    /// TCP position, base frame (m).
+    pub y: f64,
+    /// TCP position, base frame (m).
+    pub z: f64,
+}
+
+/// The fixture of an experiment: where the cone starts, its apex (the target) and half-angle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Geometry {
+    /// Fixture start `p_i` (TCP at `q0`, m).
+    pub start: [f64; 3],
+    /// Target position `p_g` (m).
+    pub target: [f64; 3],
+    /// Target orientation as a rotation vector (rad).
+    pub target_rotation_vector: [f64; 3],
+    /// Cone half-angle phi (deg).
+    pub cone_half_angle_deg: f64,
+}
+
+/// Profile rows of every trial.
+pub fn profile_rows(results: &[TrialResult]) -> Vec<ProfileRow> {
+    let w = 1.0 / PROFILE_BINS as f64;
+    results
+        .iter()
+        .flat_map(|r| {
+            let m = &r.metrics;
+            r.beta_profile
+                .iter()
+                .enumerate()
+                .map(move |(k, &b)| ProfileRow {
+                    scheme: m.scheme.name(),
+                    subject: m.subject,
+                    trial: m.trial,
+                    progress_lo: k as f64 * w,
+                    progress_hi: (k + 1) as f64 * w,
+                    beta_deg: b.is_finite().then_some(b),
+                })
+        })
+        .collect()
+}
+
+/// Path rows of trial 0 of the first `per_scheme` subjects of every scheme.
+pub fn path_rows(results: &[TrialResult], per_scheme: usize) -> Vec<PathRow> {
+    results
+        .iter()
+        .filter(|r| r.metrics.trial == 0 && r.metrics.subject < per_scheme)
+        .flat_map(|r| {
+            let m = &r.metrics;
+            let n = r.tcp_path.len();
+            r.tcp_path.iter().enumerate().map(move |(k, p)| PathRow {
+                scheme: m.scheme.name(),
+                subject: m.subject,
+                trial: m.trial,
+                // The last sample is the final pose, not on the sampling grid.
+                t_s: if k + 1 == n {
+                    m.time_s
+                } else {
+                    k as f64 * PATH_SAMPLE_S
+                },
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            })
+        })
+        .collect()
+}
+
+/// The fixture geometry of `e` on `robot`, as JSON for the manifest.
+pub fn geometry(e: &Experiment, robot: &Robot7) -> serde_json::Value {
+    let mut kin = KinematicsData::new(robot);
+    robot.forward_kinematics(&e.q0(), &mut kin);
+    let t = e.target_pose(robot);
+    let g = Geometry {
+        start: kin.tcp.translation.into(),
+        target: t.position.into(),
+        target_rotation_vector: so3::log(&t.rotation).into(),
+        cone_half_angle_deg: e.guidance.cone_half_angle_deg,
+    };
+    serde_json::to_value(g).expect("geometry serialises")
+}
+
+/// Read every row of a CSV file; the error names the file and the row.
+pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, InputError> {
+    let mut r = csv::Reader::from_path(path)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+    r.deserialize()
+        .enumerate()
+        .map(|(i, row)| {
+            row.map_err(|e| {
+                InputError(format!(
+                    "{}: row {} is malformed: {e}",
+                    path.display(),
+                    i + 1
+                ))
+            })
+        })
+        .collect()
+}
+
+/// The `geometry` of an experiment manifest.
+pub fn read_geometry(manifest: &Path) -> Result<Geometry, InputError> {
+    let text = std::fs::read_to_string(manifest)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", manifest.display())))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| InputError(format!("{}: not JSON: {e}", manifest.display())))?;
+    let g = v.get("geometry").ok_or_else(|| {
+        InputError(format!(
+            "{}: no geometry (written by ivf experiment of this version; rerun it)",
+            manifest.display()
+        ))
+    })?;
+    serde_json::from_value(g.clone()).map_err(|e| {
+        InputError(format!(
+            "{}: geometry is malformed: {e}",
+            manifest.display()
+        ))
+    })
+}

@@ -1,0 +1,514 @@
+//! `ivf report`: figures (SVG, drawn with plotters: no system fonts needed) and one
+//! self-contained `report.html`, from what the other commands wrote.
+//!
+//! One figure per file: `fig4b` (from the guidance code), `fig7` (exp1 boxes), `fig8` (exp2
+//! paths), `fig9` (exp2 beta), `solvers` (performance profile), `latency` (percentile curves).
+//! A missing input skips its figure with the command that makes it; a malformed one is an
+//! error (exit 2) naming the file.
+
+mod fig4b;
+mod fig7;
+mod fig8;
+mod fig9;
+pub mod figure_data;
+mod html;
+mod latency;
+mod plot;
+mod solvers;
+
+use crate::input::InputError;
+use crate::output::OutputDir;
+use clap::{Args, ValueEnum};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// A drawn figure.
+pub struct Figure {
+    /// File name (`fig7.svg`).
+    pub file: &'static str,
+    /// Heading in the report.
+    pub title: String,
+    /// The SVG document.
+    pub svg: String,
+    /// What it shows and where its reference marks come from.
+    pub caption: String,
+}
+
+/// Output format of the figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// SVG (vector; inlined in report.html).
+    Svg,
+    /// PNG, rasterised from the SVG with resvg (text needs a system font; without one the
+    /// labels are missing and a warning says so).
+    Png,
+}
+
+/// Arguments of `ivf report`.
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Folder the other commands wrote into.
+    #[arg(long, default_value = "results")]
+    pub from: PathBuf,
+    /// Output folder (replaced whole; a folder that is not an earlier report needs --force).
+    #[arg(long, default_value = "results/figures")]
+    pub out: PathBuf,
+    /// Figure format.
+    #[arg(long, value_enum, default_value_t = Format::Svg)]
+    pub format: Format,
+    /// Experiment drawn as Fig. 7 (box plots).
+    #[arg(long, default_value = "exp1")]
+    pub exp1: String,
+    /// Experiment drawn as Fig. 8 and 9 (paths, beta).
+    #[arg(long, default_value = "exp2")]
+    pub exp2: String,
+    /// Replace a non-empty output folder that is not an earlier report.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Everything found in the input folder.
+pub struct Collected {
+    /// Figures drawn.
+    pub figures: Vec<Figure>,
+    /// `(figure, why it was skipped)`.
+    pub skipped: Vec<(String, String)>,
+    /// Summary tables: `(title, preformatted text or CSV path)`.
+    pub tables: Vec<html::Table>,
+    /// Provenance of the inputs: `(file, manifest JSON)`.
+    pub provenance: Vec<(String, serde_json::Value)>,
+}
+
+fn exists(p: &Path) -> bool {
+    p.is_file()
+}
+
+/// Draw every figure whose inputs exist in `from`.
+pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputError> {
+    let mut c = Collected {
+        figures: vec![fig4b::draw()?],
+        skipped: Vec::new(),
+        tables: Vec::new(),
+        provenance: Vec::new(),
+    };
+    let skip = |c: &mut Collected, fig: &str, need: &Path, cmd: &str| {
+        c.skipped.push((
+            fig.into(),
+            format!("{} is missing; `{cmd}` writes it", need.display()),
+        ))
+    };
+    let rows1 = from.join(format!("{exp1}.csv"));
+    if exists(&rows1) {
+        let rows: Vec<fig7::TrialRow> = figure_data::read_csv(&rows1)?;
+        c.figures.push(fig7::draw(&rows)?);
+    } else {
+        skip(
+            &mut c,
+            "fig7.svg",
+            &rows1,
+            &format!("ivf experiment {exp1} --out {}", from.display()),
+        );
+    }
+    let cmd2 = format!("ivf experiment {exp2} --out {}", from.display());
+    let (paths, manifest) = (
+        from.join(format!("{exp2}_paths.csv")),
+        from.join(format!("{exp2}_manifest.json")),
+    );
+    match (exists(&paths), exists(&manifest)) {
+        (true, true) => {
+            let g = figure_data::read_geometry(&manifest)?;
+            let p: Vec<figure_data::PathRow> = figure_data::read_csv(&paths)?;
+            c.figures.push(fig8::draw(&p, &g)?);
+        }
+        (false, _) => skip(&mut c, "fig8.svg", &paths, &cmd2),
+        (_, false) => skip(&mut c, "fig8.svg", &manifest, &cmd2),
+    }
+    let (profiles, rows2) = (
+        from.join(format!("{exp2}_profiles.csv")),
+        from.join(format!("{exp2}.csv")),
+    );
+    match (exists(&profiles), exists(&rows2)) {
+        (true, true) => {
+            let p: Vec<figure_data::ProfileRow> = figure_data::read_csv(&profiles)?;
+            let r: Vec<fig7::TrialRow> = figure_data::read_csv(&rows2)?;
+            c.figures.push(fig9::draw(&p, &r)?);
+        }
+        (false, _) => skip(&mut c, "fig9.svg", &profiles, &cmd2),
+        (_, false) => skip(&mut c, "fig9.svg", &rows2, &cmd2),
+    }
+    let solver_files: Vec<PathBuf> = ["bench_problems.csv", "qpbenchmark_results.csv"]
+        .iter()
+        .map(|f| from.join(f))
+        .filter(|p| exists(p))
+        .collect();
+    if solver_files.is_empty() {
+        skip(
+            &mut c,
+            "solvers.svg",
+            &from.join("bench_problems.csv"),
+            "ivf bench-problems problems/ivf_reference --out results/bench_problems.csv",
+        );
+    } else {
+        let mut rows = Vec::new();
+        for f in &solver_files {
+            rows.extend(figure_data::read_csv::<solvers::ResultRow>(f)?);
+        }
+        let names: Vec<String> = solver_files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        c.figures.push(solvers::draw(&rows, &names.join(" and "))?);
+    }
+    let lat_dir = from.join("latency");
+    let mut hgrm: Vec<PathBuf> = std::fs::read_dir(&lat_dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "hgrm"))
+                .collect()
+        })
+        .unwrap_or_default();
+    hgrm.sort();
+    if hgrm.is_empty() {
+        skip(
+            &mut c,
+            "latency.svg",
+            &lat_dir.join("*.hgrm"),
+            "ivf latency --out results/latency",
+        );
+    } else {
+        let mut curves = Vec::new();
+        for p in &hgrm {
+            let name = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().replace('_', " "))
+                .unwrap_or_default();
+            curves.push((name, latency::read_hgrm(p)?));
+        }
+        c.figures.push(latency::draw(&curves)?);
+    }
+    // Tables and provenance.
+    for exp in [exp1, exp2] {
+        let s = from.join(format!("{exp}_summary.txt"));
+        if exists(&s) {
+            c.tables.push(html::Table::text(&s)?);
+        }
+        let m = from.join(format!("{exp}_manifest.json"));
+        if exists(&m) {
+            c.provenance.push(html::manifest(&m)?);
+        }
+    }
+    for csv in [
+        lat_dir.join("latency.csv"),
+        from.join("bench.csv"),
+        from.join("solver_comparison.csv"),
+    ] {
+        if exists(&csv) {
+            c.tables.push(html::Table::csv(&csv)?);
+        }
+    }
+    let lm = lat_dir.join("manifest.json");
+    if exists(&lm) {
+        c.provenance.push(html::manifest(&lm)?);
+    }
+    Ok(c)
+}
+
+/// Whether `dir` holds an earlier report (so it may be replaced without --force).
+fn is_report(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("manifest.json")).is_ok_and(|t| t.contains("\"ivf-report\""))
+}
+
+/// Write the figures and `report.html` into `out`, whole or not at all.
+/// Returns the files written and any warnings.
+pub fn write(
+    c: &Collected,
+    from: &Path,
+    out: &Path,
+    format: Format,
+    force: bool,
+) -> Result<(Vec<String>, Vec<String>), InputError> {
+    let dir = OutputDir::create(out, force || is_report(out))?;
+    let mut files = Vec::new();
+    let mut warnings = Vec::new();
+    for f in &c.figures {
+        match format {
+            Format::Svg => {
+                dir.write(f.file, &f.svg)?;
+                files.push(f.file.to_string());
+            }
+            Format::Png => {
+                let name = f.file.replace(".svg", ".png");
+                let (png, text_drawn) = plot::rasterize(&f.svg)?;
+                if !text_drawn && warnings.is_empty() {
+                    warnings.push(
+                        "no system font found: the PNG figures have no text (use --format svg)"
+                            .to_string(),
+                    );
+                }
+                let p = dir.path(&name);
+                std::fs::write(&p, png)
+                    .map_err(|e| InputError(format!("cannot write {}: {e}", p.display())))?;
+                files.push(name);
+            }
+        }
+    }
+    // Links from the report to the inputs, relative to the output folder.
+    let html = html::page(c, from, out, format);
+    dir.write("report.html", &html)?;
+    files.push("report.html".into());
+    dir.finish_with(json!({
+        "kind": "ivf-report",
+        "from": from.display().to_string(),
+        "files": files,
+        "skipped": c.skipped.iter().map(|(f, why)| json!({"figure": f, "why": why})).collect::<Vec<_>>(),
+    }))?;
+    Ok((files, warnings))
+}
+
+/// Run `ivf report`.
+pub fn run(args: &ReportArgs) -> Result<String, InputError> {
+    let c = collect(&args.from, &args.exp1, &args.exp2)?;
+    let (files, warnings) = write(&c, &args.from, &args.out, args.format, args.force)?;
+    let mut s = String::new();
+    for f in &files {
+        s += &format!("wrote {}\n", args.out.join(f).display());
+    }
+    for (f, why) in &c.skipped {
+        s += &format!("skipped {f}: {why}\n");
+    }
+    for w in warnings {
+        s += &format!("warning: {w}\n");
+    }
+    s.pop();
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fig7::TrialRow;
+    use super::figure_data::{Geometry, PathRow, ProfileRow};
+    use super::*;
+
+    /// Well-formed SVG (usvg parses it), every expected text present, and a picture that is not
+    /// blank: at least 1 % of the pixels are not white once rasterised by resvg.
+    fn check(fig: &Figure, texts: &[&str]) {
+        let tree = resvg::usvg::Tree::from_str(&fig.svg, &resvg::usvg::Options::default())
+            .unwrap_or_else(|e| panic!("{}: not well-formed SVG: {e}", fig.file));
+        for t in texts {
+            assert!(fig.svg.contains(t), "{}: no text {t:?}", fig.file);
+        }
+        let size = tree.size().to_int_size();
+        let mut px = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).unwrap();
+        resvg::render(
+            &tree,
+            resvg::tiny_skia::Transform::default(),
+            &mut px.as_mut(),
+        );
+        let inked = px
+            .pixels()
+            .iter()
+            .filter(|p| (p.red(), p.green(), p.blue()) != (255, 255, 255) && p.alpha() > 0)
+            .count();
+        let share = inked as f64 / px.pixels().len() as f64;
+        assert!(
+            share > 0.01,
+            "{}: only {share:.4} of the pixels drawn",
+            fig.file
+        );
+    }
+
+    /// Elements of `tag` drawn in `color` (plotters writes colours as `#RRGGBB`).
+    fn count(svg: &str, tag: &str, color: &str) -> usize {
+        svg.match_indices(&format!("<{tag} "))
+            .filter(|(i, _)| {
+                let end = svg[*i..].find('>').unwrap() + i;
+                svg[*i..end].contains(color)
+            })
+            .count()
+    }
+
+    const IVF: &str = "#1F77B4";
+    const SVF: &str = "#FF7F0E";
+
+    fn trials(schemes: &[&str], subjects: usize, trials: usize) -> Vec<TrialRow> {
+        let mut out = Vec::new();
+        for (i, s) in schemes.iter().enumerate() {
+            for sub in 0..subjects {
+                for t in 0..trials {
+                    let k = (sub * trials + t) as f64;
+                    out.push(TrialRow {
+                        scheme: s.to_string(),
+                        subject: sub,
+                        trial: t,
+                        time_s: 10.0 + k + i as f64,
+                        position_error_mm: 0.1 * (k + 1.0),
+                        orientation_error_deg: 0.5 + 0.1 * k,
+                        beta_approach_mean_deg: 60.0 - 10.0 * i as f64 + k,
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fig4b_has_both_curves_and_labels() {
+        let f = fig4b::draw().unwrap();
+        check(
+            &f,
+            &[
+                "beta (deg)",
+                "angular velocity (rad/s)",
+                "omega_D = c [g] tau",
+                "omega_nD",
+            ],
+        );
+    }
+
+    #[test]
+    fn fig7_has_a_point_per_trial_and_the_paper_mark() {
+        let rows = trials(&["ivf", "svf"], 2, 3);
+        let f = fig7::draw(&rows).unwrap();
+        check(
+            &f,
+            &[
+                "completion time (s)",
+                "final position error (mm)",
+                "final orientation error (deg)",
+                "I-VF",
+                "S-VF",
+                "paper: 1.5x I-VF",
+            ],
+        );
+        // 6 trials per scheme in each of 3 panels.
+        assert_eq!(count(&f.svg, "circle", IVF), 18);
+        assert_eq!(count(&f.svg, "circle", SVF), 18);
+    }
+
+    #[test]
+    fn fig8_draws_each_path_in_both_sections() {
+        let g = Geometry {
+            start: [0.0, 0.0, 0.5],
+            target: [0.0, 0.5, 0.5],
+            target_rotation_vector: [0.0, 0.0, 1.0],
+            cone_half_angle_deg: 15.0,
+        };
+        let mut paths = Vec::new();
+        for (scheme, subjects) in [("ivf", 3), ("vf", 2)] {
+            for s in 0..subjects {
+                for k in 0..=10 {
+                    let u = k as f64 / 10.0;
+                    paths.push(PathRow {
+                        scheme: scheme.into(),
+                        subject: s,
+                        trial: 0,
+                        t_s: u,
+                        x: 0.02 * (u * 3.0).sin() * (s + 1) as f64,
+                        y: 0.5 * u,
+                        z: 0.5,
+                    });
+                }
+            }
+        }
+        let f = fig8::draw(&paths, &g).unwrap();
+        check(
+            &f,
+            &[
+                "distance along the cone axis from the start (m)",
+                "cone, phi = 15 deg",
+                "I-VF",
+                "VF",
+                "target",
+            ],
+        );
+        // 3 paths in 2 panels, plus one legend sample per panel.
+        assert_eq!(count(&f.svg, "polyline", IVF), 3 * 2 + 2);
+        assert_eq!(count(&f.svg, "polyline", "#2CA02C"), 2 * 2 + 2);
+    }
+
+    #[test]
+    fn fig9_has_a_band_and_a_median_per_scheme() {
+        let mut profiles = Vec::new();
+        for (i, s) in ["ivf", "vf"].iter().enumerate() {
+            for t in 0..4 {
+                for k in 0..20 {
+                    profiles.push(ProfileRow {
+                        scheme: s.to_string(),
+                        subject: 0,
+                        trial: t,
+                        progress_lo: k as f64 * 0.05,
+                        progress_hi: (k + 1) as f64 * 0.05,
+                        beta_deg: (k != 19).then_some(50.0 + 10.0 * i as f64 + t as f64),
+                    });
+                }
+            }
+        }
+        let f = fig9::draw(&profiles, &trials(&["ivf", "vf"], 2, 2)).unwrap();
+        check(
+            &f,
+            &[
+                "normalised progress 1 - d/d0",
+                "I-VF median, IQR band",
+                "VF median, IQR band",
+                "paper: I-VF 88.1",
+            ],
+        );
+        assert_eq!(count(&f.svg, "polygon", IVF), 1);
+        assert_eq!(count(&f.svg, "circle", IVF), 4);
+    }
+
+    #[test]
+    fn solvers_and_latency_figures_have_a_curve_per_series() {
+        let rows: Vec<solvers::ResultRow> = (0..6)
+            .flat_map(|p| {
+                ["dense", "clarabel"]
+                    .into_iter()
+                    .enumerate()
+                    .map(move |(i, s)| solvers::ResultRow {
+                        problem: format!("fam{}/p{p}", p % 2),
+                        solver: s.into(),
+                        settings: "default".into(),
+                        runtime: Some(1e-6 * (1.0 + i as f64 * 10.0 + p as f64)),
+                        found: Some(true),
+                        family: None,
+                    })
+            })
+            .collect();
+        let f = solvers::draw(&rows, "test rows").unwrap();
+        check(
+            &f,
+            &[
+                "share of problems solved within tau",
+                "dense",
+                "clarabel",
+                "fam0",
+                "fam1",
+            ],
+        );
+        let hgrm = "       Value     Percentile TotalCount 1/(1-Percentile)\n\n       1.0 0.0 1 1.0\n       1.2 0.5 50 2.0\n       3.0 0.99 99 100.0\n       9.0 0.99999 100 100000.0\n     20.0 1.0 100\n#[Mean = 1]\n";
+        let dir = std::env::temp_dir().join(format!("ivf-report-hgrm-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.hgrm");
+        std::fs::write(&p, hgrm).unwrap();
+        let curve = latency::read_hgrm(&p).unwrap();
+        assert_eq!(curve.len(), 5);
+        let f = latency::draw(&[
+            ("backend a".into(), curve.clone()),
+            ("backend b".into(), curve),
+        ])
+        .unwrap();
+        check(
+            &f,
+            &[
+                "step latency (us)",
+                "backend a",
+                "backend b",
+                "1 ms control period",
+            ],
+        );
+        std::fs::write(&p, "  1.0 0.5\n  x y\n").unwrap();
+        let e = latency::read_hgrm(&p).unwrap_err().to_string();
+        assert!(e.contains("a.hgrm") && e.contains("line 2"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Regenerate the reference figures committed under docs/figures/ (shown in the README): the
+# paper's experiments at their default seeds, then `ivf report`. The latency and solver figures
+# are added when results/ holds their inputs (`ivf latency`, `ivf bench-problems`): they are
+# measurements of this machine, not of the code alone.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --bin ivf
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+./target/release/ivf experiment paper --out "$work/results" --no-figures >/dev/null
+[ -d results/latency ] && cp -r results/latency "$work/results/"
+[ -f results/bench_problems.csv ] && cp results/bench_problems.csv "$work/results/"
+[ -f results/qpbenchmark_results.csv ] && cp results/qpbenchmark_results.csv "$work/results/"
+./target/release/ivf report --from "$work/results" --out "$work/figures"
+mkdir -p docs/figures
+rm -f docs/figures/*.svg
+cp "$work"/figures/*.svg docs/figures/
+cp "$work/figures/manifest.json" docs/figures/manifest.json
+ls docs/figures
