@@ -2,7 +2,8 @@
 //! deterministic regression gate `scripts/check-perf.sh`: wall-clock medians on this shared
 //! 2-core machine move by tens of percent between runs, instruction counts do not. Each
 //! benchmark runs a fixed batch of inputs; set-up (drawing states, building controllers) is
-//! outside the measurement.
+//! outside the measurement, and so is the tear-down: each benchmark returns its input, so that
+//! freeing it (heap work that says nothing of the step) happens after the measured function.
 #![allow(missing_docs)]
 use gungraun::{library_benchmark, library_benchmark_group, main};
 use ivf_bench::{active_states, controller, pipeline_problems};
@@ -34,13 +35,13 @@ fn kin() -> Kin {
 
 #[library_benchmark]
 #[bench::batch(kin())]
-fn fk_jacobian(mut k: Kin) -> f64 {
+fn fk_jacobian(mut k: Kin) -> (f64, Kin) {
     let mut acc = 0.0;
     for s in &k.states {
         k.robot.fk_jacobian(black_box(&s.q), &mut k.data);
         acc += k.data.jacobian[(0, 0)];
     }
-    black_box(acc)
+    (black_box(acc), k)
 }
 
 struct Guided {
@@ -73,7 +74,7 @@ fn guided() -> Guided {
 
 #[library_benchmark]
 #[bench::batch(guided())]
-fn guidance_evaluate(g: Guided) -> f64 {
+fn guidance_evaluate(g: Guided) -> (f64, Guided) {
     let mut acc = 0.0;
     for ((s, k), gd) in g.states.iter().zip(&g.kins).zip(&g.guides) {
         let out = gd.evaluate(
@@ -84,18 +85,18 @@ fn guidance_evaluate(g: Guided) -> f64 {
         );
         acc += out.v.x;
     }
-    black_box(acc)
+    (black_box(acc), g)
 }
 
 #[library_benchmark]
 #[bench::batch(guided())]
-fn beta_analytic_gradient(g: Guided) -> f64 {
+fn beta_analytic_gradient(g: Guided) -> (f64, Guided) {
     let mut acc = 0.0;
     for (s, k) in g.states.iter().zip(&g.kins) {
         let b = beta::gradient_analytic(black_box(&k.tcp), &k.jacobian, &s.target).unwrap();
         acc += b.grad[0];
     }
-    black_box(acc)
+    (black_box(acc), g)
 }
 
 fn problems() -> Vec<QpProblem<7, 6>> {
@@ -104,7 +105,7 @@ fn problems() -> Vec<QpProblem<7, 6>> {
 
 #[library_benchmark]
 #[bench::batch(problems())]
-fn goldfarb_idnani_cold(probs: Vec<QpProblem<7, 6>>) -> f64 {
+fn goldfarb_idnani_cold(probs: Vec<QpProblem<7, 6>>) -> (f64, Vec<QpProblem<7, 6>>) {
     let mut solver = GoldfarbIdnani::<7, 6>::new(
         GoldfarbIdnaniSettings::default()
             .warm_start(false)
@@ -114,7 +115,7 @@ fn goldfarb_idnani_cold(probs: Vec<QpProblem<7, 6>>) -> f64 {
     for p in &probs {
         acc += solver.solve(black_box(p)).x[0];
     }
-    black_box(acc)
+    (black_box(acc), probs)
 }
 
 struct Loops {
@@ -139,13 +140,13 @@ fn loops(backend: BackendKind) -> Loops {
 #[bench::qp_goldfarb_idnani(loops(BackendKind::QpGoldfarbIdnani))]
 #[bench::classical(loops(BackendKind::Classical))]
 #[bench::qp_clarabel(loops(BackendKind::QpClarabel))]
-fn control_step(mut l: Loops) -> f64 {
+fn control_step(mut l: Loops) -> (f64, Loops) {
     let mut acc = 0.0;
     for ((c, ws), s) in l.loops.iter_mut().zip(&l.states) {
         let o = c.step(ws, black_box(&s.q), &s.force, &s.torque).unwrap();
         acc += o.qdot[0];
     }
-    black_box(acc)
+    (black_box(acc), l)
 }
 
 library_benchmark_group!(
