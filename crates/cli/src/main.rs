@@ -1,5 +1,6 @@
 //! `ivf`: the I-VF workbench command line.
 
+mod bench_problems;
 mod experiment;
 mod export;
 mod fk;
@@ -42,6 +43,9 @@ enum Command {
     Latency(latency::LatencyArgs),
     /// Drive the controller with injected faults; exit 1 if a count that must be zero is not.
     Stress(stress::StressArgs),
+    /// Solve every problem of an exported set with the Rust solvers by one timing protocol;
+    /// rows in qpbenchmark's results columns.
+    BenchProblems(bench_problems::BenchProblemsArgs),
     /// Figures (SVG/PNG) and report.html from what the other commands wrote.
     Report(report::ReportArgs),
 }
@@ -72,6 +76,7 @@ fn main() -> ExitCode {
         Command::Experiment(a) => experiment::run(a),
         Command::Latency(a) => latency::run(a),
         Command::Report(a) => report::run(a),
+        Command::BenchProblems(a) => bench_problems::run(a),
         Command::Stress(a) => match stress::run(a) {
             Ok((text, passed)) => {
                 let code = emit(&text);

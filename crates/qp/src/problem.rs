@@ -226,6 +226,39 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
         }
     }
 
+    /// qpsolvers' (and qpbenchmark's) duality gap of `(x, y, z)`:
+    /// `|x'Px + q'x + sum_i (u_i y_i^+ + l_i y_i^-) + sum_j (ub_j z_j^+ + lb_j z_j^-)|`, the
+    /// two-sided rows read as qpsolvers' `G x <= h` pair (an equality as `A x = b`). A zero
+    /// multiplier at an infinite bound adds nothing; a non-zero one gives infinity.
+    pub fn duality_gap(
+        &self,
+        x: &SVector<f64, N>,
+        y: &SVector<f64, M>,
+        z: &SVector<f64, N>,
+    ) -> f64 {
+        let term = |m: f64, lo: f64, hi: f64| {
+            if m > 0.0 {
+                m * hi
+            } else if m < 0.0 {
+                m * lo
+            } else {
+                0.0
+            }
+        };
+        let mut g = x.dot(&(self.p * x)) + self.q.dot(x);
+        for i in 0..M {
+            g += term(y[i], self.l[i], self.u[i]);
+        }
+        for i in 0..N {
+            g += term(z[i], self.lb[i], self.ub[i]);
+        }
+        if g.is_nan() {
+            f64::INFINITY
+        } else {
+            g.abs()
+        }
+    }
+
     /// Objective value at `x`.
     pub fn objective(&self, x: &SVector<f64, N>) -> f64 {
         0.5 * x.dot(&(self.p * x)) + self.q.dot(x)
@@ -363,6 +396,26 @@ mod tests {
             let r = p.residuals(&Vector2::new(1.0, 0.0), &Vector1::new(bad), &z);
             assert!(r.dual.is_infinite(), "{bad}: {r:?}");
         }
+    }
+
+    #[test]
+    fn duality_gap_vanishes_at_the_optimum_only() {
+        // min 1/2 |x|^2 - x0 s.t. x0 + x1 <= 0.5: optimum (0.75, -0.25), y = 0.25 at the upper
+        // side; P x + q + A'y = (0.75 - 1 + 0.25, -0.25 + 0.25) = 0.
+        let mut p = one_row();
+        p.u[0] = 0.5;
+        p.lb = Vector2::from_element(f64::NEG_INFINITY);
+        let (x, y, z) = (
+            Vector2::new(0.75, -0.25),
+            Vector1::new(0.25),
+            Vector2::zeros(),
+        );
+        assert_eq!(p.residuals(&x, &y, &z).dual, 0.0);
+        // x'Px + q'x + u y = 0.625 - 0.75 + 0.125 = 0.
+        assert!(p.duality_gap(&x, &y, &z) < 1e-15);
+        assert!((p.duality_gap(&x, &Vector1::new(0.5), &z) - 0.125).abs() < 1e-15);
+        // A multiplier pointing at an infinite bound.
+        assert!(p.duality_gap(&x, &Vector1::new(-0.5), &z).is_infinite());
     }
 
     #[test]

@@ -1,0 +1,505 @@
+//! `ivf bench-problems DIR`: every problem of an exported set solved by each Rust solver by one
+//! protocol (the one the DAQP comparison uses): each problem `--repeat` times, cold (solver
+//! state reset before each solve) and warm (after solving the previous problem of the folder,
+//! in name order: consecutive closed-loop states warm-start each other, unrelated random states
+//! measure what a rejected warm start costs). Runtime = wall time of `solve()`; the row keeps
+//! the best (qpbenchmark's `runtime`) and the median of the repeats. Rows are in qpbenchmark's
+//! results columns, so one file holds Rust and Python solvers.
+
+use crate::input::{check_count, InputError};
+use clap::{Args, ValueEnum};
+use ivf_qp::{
+    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem,
+    QpSolution, QpSolver,
+};
+use serde::Serialize;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Rust solvers of the comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SolverName {
+    /// Our dense Goldfarb-Idnani active-set solver.
+    #[value(alias = "goldfarb-idnani")]
+    Dense,
+    /// Clarabel (interior point), Rust.
+    Clarabel,
+    /// OSQP (ADMM), C through osqp-sys (feature `osqp`).
+    Osqp,
+}
+
+/// Accuracy levels, as qpbenchmark names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SettingsLevel {
+    /// Each solver's settings as the workbench uses them.
+    #[value(name = "default")]
+    Default,
+    /// Absolute tolerances 1e-9, relative 0 (qpbenchmark's high_accuracy).
+    #[value(name = "high_accuracy")]
+    HighAccuracy,
+    /// Absolute tolerances 1e-3, relative 0 (qpbenchmark's low_accuracy).
+    #[value(name = "low_accuracy")]
+    LowAccuracy,
+}
+
+impl SettingsLevel {
+    fn name(self) -> &'static str {
+        match self {
+            SettingsLevel::Default => "default",
+            SettingsLevel::HighAccuracy => "high_accuracy",
+            SettingsLevel::LowAccuracy => "low_accuracy",
+        }
+    }
+}
+
+/// Arguments of `ivf bench-problems`.
+#[derive(Args, Debug)]
+pub struct BenchProblemsArgs {
+    /// Folder of exported problems (`*.json`, schema ivf-qp/1).
+    pub dir: PathBuf,
+    /// Solvers, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "dense")]
+    pub solver: Vec<SolverName>,
+    /// Accuracy levels, comma-separated. The dense solver has no accuracy setting (an active-set
+    /// method solves to rounding): its rows are the same at every level.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "default")]
+    pub settings: Vec<SettingsLevel>,
+    /// Solves per problem and mode.
+    #[arg(long, default_value_t = 30)]
+    pub repeat: u64,
+    /// Leave out the warm-start rows.
+    #[arg(long)]
+    pub cold_only: bool,
+    /// Results CSV (qpbenchmark's columns and ours); a `.manifest.json` is written beside it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing `--out` file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// One results row: qpbenchmark's columns first, then ours.
+#[derive(Clone, Debug, Serialize)]
+pub struct ResultRow {
+    /// `family/name`: the folder's name and the file stem.
+    pub problem: String,
+    /// Solver (`rust_...`; `_warm` for warm-started rows).
+    pub solver: String,
+    /// Accuracy level.
+    pub settings: String,
+    /// Best wall time of the repeats (s).
+    pub runtime: f64,
+    /// Solved.
+    pub found: bool,
+    /// Largest constraint violation.
+    pub primal_residual: f64,
+    /// `|P x + q + A'y + z|_inf`.
+    pub dual_residual: f64,
+    /// qpsolvers' duality gap.
+    pub duality_gap: f64,
+    /// `|cost - reference cost|`, the reference being the file's stored Clarabel solution (or
+    /// the dense one); empty without one.
+    pub cost_error: Option<f64>,
+    /// Iterations of the timed solve.
+    pub iterations: u32,
+    /// Median wall time of the repeats (s).
+    pub runtime_median: f64,
+    /// Repeats.
+    pub repeat: u64,
+    /// Problem family (the folder's name).
+    pub family: String,
+    /// Cold or warm.
+    pub start: &'static str,
+    /// How the runtime was measured.
+    pub runtime_source: &'static str,
+}
+
+/// A problem of the folder with its name and reference cost.
+pub struct Loaded {
+    /// `family/stem`.
+    pub name: String,
+    /// The QP.
+    pub problem: QpProblem<7, 6>,
+    /// Cost of the file's stored Clarabel (or dense) solution.
+    pub reference_cost: Option<f64>,
+}
+
+/// Every `*.json` problem of `dir`, in name order.
+pub fn load(dir: &Path) -> Result<Vec<Loaded>, InputError> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| InputError(format!("{}: cannot read the folder: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "json")
+                && p.file_stem().is_some_and(|s| s != "manifest")
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(InputError(format!(
+            "{}: no .json problem files",
+            dir.display()
+        )));
+    }
+    let family = std::fs::canonicalize(dir)
+        .ok()
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().to_string()))
+        .unwrap_or_else(|| "problems".into());
+    files
+        .iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(f)
+                .map_err(|e| InputError(format!("cannot read {}: {e}", f.display())))?;
+            let doc: Value = serde_json::from_str(&text)
+                .map_err(|e| InputError(format!("{}: not JSON: {e}", f.display())))?;
+            let problem = ivf_qp::io::from_json::<7, 6>(&doc)
+                .map_err(|e| InputError(format!("{}: {e}", f.display())))?;
+            let reference_cost = ["clarabel", "dense"].iter().find_map(|s| {
+                let sol = doc.get("solutions")?.get(s)?;
+                (sol.get("status")?.as_str()? == "solved").then_some(())?;
+                let x: Vec<f64> = sol
+                    .get("x")?
+                    .as_array()?
+                    .iter()
+                    .map(|v| v.as_f64())
+                    .collect::<Option<_>>()?;
+                (x.len() == 7).then(|| problem.objective(&nalgebra::SVector::from_column_slice(&x)))
+            });
+            let stem = f.file_stem().unwrap_or_default().to_string_lossy();
+            Ok(Loaded {
+                name: format!("{family}/{stem}"),
+                problem,
+                reference_cost,
+            })
+        })
+        .collect()
+}
+
+/// A solver at a settings level.
+fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 6>>, InputError> {
+    // qpbenchmark's levels: an absolute tolerance, relative tolerances 0.
+    let abs = match level {
+        SettingsLevel::Default => None,
+        SettingsLevel::HighAccuracy => Some(1e-9),
+        SettingsLevel::LowAccuracy => Some(1e-3),
+    };
+    Ok(match solver {
+        SolverName::Dense => Box::new(GoldfarbIdnani::<7, 6>::new(
+            GoldfarbIdnaniSettings::default().measure_time(false),
+        )),
+        SolverName::Clarabel => {
+            let mut s = ClarabelSettings::default();
+            if let Some(t) = abs {
+                s.tol = t;
+            }
+            Box::new(ClarabelSolver::<7, 6>::new(s))
+        }
+        #[cfg(feature = "osqp")]
+        SolverName::Osqp => {
+            let mut s = ivf_qp::OsqpSettings::default();
+            if let Some(a) = abs {
+                s.eps_abs = a;
+                s.eps_rel = 0.0;
+            }
+            Box::new(ivf_qp::OsqpSolver::<7, 6>::new(s))
+        }
+        #[cfg(not(feature = "osqp"))]
+        SolverName::Osqp => {
+            return Err(InputError(
+                "--solver osqp: not in this build (rebuild with -p ivf-cli --features osqp)".into(),
+            ))
+        }
+    })
+}
+
+fn row_name(solver: SolverName) -> &'static str {
+    match solver {
+        SolverName::Dense => "rust_goldfarb_idnani",
+        SolverName::Clarabel => "rust_clarabel",
+        SolverName::Osqp => "rust_osqp",
+    }
+}
+
+/// Whether a solver keeps state that warm-starts the next solve.
+fn warm_starts(solver: SolverName) -> bool {
+    matches!(solver, SolverName::Dense | SolverName::Osqp)
+}
+
+/// Time `repeat` solves of `p` after `before` (reset first; `before` solved untimed).
+fn time_solves(
+    s: &mut dyn QpSolver<7, 6>,
+    p: &QpProblem<7, 6>,
+    before: Option<&QpProblem<7, 6>>,
+    repeat: u64,
+) -> (Vec<f64>, QpSolution<7, 6>) {
+    let mut times = Vec::with_capacity(repeat as usize);
+    let mut last = None;
+    for _ in 0..repeat {
+        s.reset();
+        if let Some(b) = before {
+            std::hint::black_box(s.solve(b));
+        }
+        let t0 = Instant::now();
+        let sol = s.solve(std::hint::black_box(p));
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(sol);
+    }
+    times.sort_by(f64::total_cmp);
+    (times, last.expect("repeat >= 1"))
+}
+
+fn row(
+    l: &Loaded,
+    family: &str,
+    solver: String,
+    level: SettingsLevel,
+    start: &'static str,
+    times: &[f64],
+    sol: &QpSolution<7, 6>,
+) -> ResultRow {
+    let found = sol.status.is_solved();
+    let (pr, dr, gap, cost) = if found {
+        let r = sol.residuals;
+        (
+            r.primal,
+            r.dual,
+            l.problem.duality_gap(&sol.x, &sol.y, &sol.z),
+            l.reference_cost
+                .map(|c| (l.problem.objective(&sol.x) - c).abs()),
+        )
+    } else {
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, None)
+    };
+    ResultRow {
+        problem: l.name.clone(),
+        solver,
+        settings: level.name().into(),
+        runtime: times[0],
+        found,
+        primal_residual: pr,
+        dual_residual: dr,
+        duality_gap: gap,
+        cost_error: cost,
+        iterations: sol.iterations,
+        runtime_median: times[times.len() / 2],
+        repeat: times.len() as u64,
+        family: family.into(),
+        start,
+        runtime_source: "wall time of solve(), best of repeat",
+    }
+}
+
+/// Median and 90th percentile (nearest rank) of `v`, sorted in place.
+fn median_p90(v: &mut [f64]) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let p90 = ((0.9 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    (v[v.len() / 2], v[p90])
+}
+
+/// Solve everything; rows in problem order within each (level, solver, start).
+pub fn bench(
+    problems: &[Loaded],
+    solvers: &[SolverName],
+    levels: &[SettingsLevel],
+    repeat: u64,
+    warm: bool,
+) -> Result<Vec<ResultRow>, InputError> {
+    let mut rows = Vec::new();
+    for &level in levels {
+        for &solver in solvers {
+            let mut s = make(solver, level)?;
+            for (k, l) in problems.iter().enumerate() {
+                let family = l.name.split('/').next().unwrap_or("").to_string();
+                let (times, sol) = time_solves(s.as_mut(), &l.problem, None, repeat);
+                rows.push(row(
+                    l,
+                    &family,
+                    row_name(solver).into(),
+                    level,
+                    "cold",
+                    &times,
+                    &sol,
+                ));
+                if warm && warm_starts(solver) && k > 0 {
+                    let prev = &problems[k - 1].problem;
+                    let (times, sol) = time_solves(s.as_mut(), &l.problem, Some(prev), repeat);
+                    let name = format!("{}_warm", row_name(solver));
+                    rows.push(row(l, &family, name, level, "warm", &times, &sol));
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// The text summary: per (level, solver), problems solved, median and p90 of the best times.
+pub fn summary(rows: &[ResultRow]) -> String {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in rows {
+        let k = (r.settings.clone(), r.solver.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let mut s = format!(
+        "{:<14} {:<28} {:>9} {:>12} {:>12} {:>14}\n",
+        "settings", "solver", "found", "median (us)", "p90 (us)", "median of med."
+    );
+    for (level, solver) in keys {
+        let mine: Vec<&ResultRow> = rows
+            .iter()
+            .filter(|r| r.settings == level && r.solver == solver)
+            .collect();
+        let mut best: Vec<f64> = mine
+            .iter()
+            .filter(|r| r.found)
+            .map(|r| r.runtime * 1e6)
+            .collect();
+        let mut med: Vec<f64> = mine
+            .iter()
+            .filter(|r| r.found)
+            .map(|r| r.runtime_median * 1e6)
+            .collect();
+        let (m, p90) = median_p90(&mut best);
+        let (mm, _) = median_p90(&mut med);
+        s += &format!(
+            "{:<14} {:<28} {:>9} {:>12.3} {:>12.3} {:>14.3}\n",
+            level,
+            solver,
+            format!("{}/{}", best.len(), mine.len()),
+            m,
+            p90,
+            mm
+        );
+    }
+    s
+}
+
+/// Run `ivf bench-problems`.
+pub fn run(args: &BenchProblemsArgs) -> Result<String, InputError> {
+    check_count("repeat", args.repeat, 1, 100_000)?;
+    if let Some(out) = &args.out {
+        if out.exists() && !args.force {
+            return Err(InputError(format!(
+                "--out {}: exists; pass --force to replace it",
+                out.display()
+            )));
+        }
+    }
+    for &s in &args.solver {
+        make(s, SettingsLevel::Default)?;
+    }
+    let problems = load(&args.dir)?;
+    let rows = bench(
+        &problems,
+        &args.solver,
+        &args.settings,
+        args.repeat,
+        !args.cold_only,
+    )?;
+    let mut text = format!(
+        "{} problems from {}, {} solves per problem and mode (best and median wall time of solve())\n",
+        problems.len(),
+        args.dir.display(),
+        args.repeat
+    );
+    text += &summary(&rows);
+    if let Some(out) = &args.out {
+        write_rows(out, &rows, args)?;
+        text += &format!(
+            "rows: {} (provenance: {})",
+            out.display(),
+            manifest_path(out).display()
+        );
+    } else {
+        text.pop();
+    }
+    Ok(text)
+}
+
+fn manifest_path(out: &Path) -> PathBuf {
+    let mut m = out.as_os_str().to_owned();
+    m.push(".manifest.json");
+    PathBuf::from(m)
+}
+
+/// Write the rows and the manifest, each through a temporary file renamed into place.
+fn write_rows(out: &Path, rows: &[ResultRow], args: &BenchProblemsArgs) -> Result<(), InputError> {
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| InputError(format!("cannot create {}: {e}", parent.display())))?;
+    }
+    let tmp = out.with_extension("csv.partial");
+    crate::output::write_csv(&tmp, rows)?;
+    let manifest = serde_json::json!({
+        "command": std::env::args().collect::<Vec<_>>(),
+        "commit": crate::provenance::COMMIT,
+        "machine": crate::provenance::machine(),
+        "dir": args.dir.display().to_string(),
+        "repeat": args.repeat,
+        "rows": rows.len(),
+        "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers, residuals), best of repeat; cold = reset() before each solve, warm = after solving the previous problem of the folder",
+    });
+    let mpath = manifest_path(out);
+    let mtmp = mpath.with_extension("partial");
+    std::fs::write(&mtmp, format!("{manifest:#}\n"))
+        .map_err(|e| InputError(format!("cannot write {}: {e}", mtmp.display())))?;
+    std::fs::rename(&tmp, out)
+        .and_then(|()| std::fs::rename(&mtmp, &mpath))
+        .map_err(|e| InputError(format!("cannot write {}: {e}", out.display())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn committed() -> Vec<Loaded> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems/ivf_reference");
+        load(&dir).unwrap().into_iter().take(12).collect()
+    }
+
+    #[test]
+    fn rows_hold_qpbenchmark_columns_and_agree_with_the_stored_solutions() {
+        let p = committed();
+        let rows = bench(
+            &p,
+            &[SolverName::Dense, SolverName::Clarabel],
+            &[SettingsLevel::Default],
+            3,
+            true,
+        )
+        .unwrap();
+        // 12 cold rows per solver, 11 warm rows for the dense solver.
+        assert_eq!(rows.len(), 12 + 11 + 12);
+        for r in rows.iter().filter(|r| r.found) {
+            assert!(r.problem.starts_with("ivf_reference/ivf_"));
+            assert!(r.runtime > 0.0 && r.runtime <= r.runtime_median);
+            assert!(r.primal_residual < 1e-8 && r.dual_residual < 1e-8, "{r:?}");
+            assert!(r.cost_error.is_some_and(|c| c < 1e-6), "{r:?}");
+        }
+        let dense_found = rows
+            .iter()
+            .filter(|r| r.solver == "rust_goldfarb_idnani" && r.found)
+            .count();
+        assert!(dense_found >= 10, "{dense_found}");
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(&rows[0]).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert!(text.starts_with("problem,solver,settings,runtime,found,primal_residual,dual_residual,duality_gap,cost_error,iterations"), "{text}");
+        let s = summary(&rows);
+        assert!(
+            s.contains("rust_goldfarb_idnani_warm") && s.contains("rust_clarabel"),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn median_and_p90_by_nearest_rank() {
+        let mut v: Vec<f64> = (1..=10).rev().map(f64::from).collect();
+        assert_eq!(median_p90(&mut v), (6.0, 9.0));
+    }
+}
