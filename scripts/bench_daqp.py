@@ -50,19 +50,22 @@ def load(path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("dir")
+    ap.add_argument("dirs", nargs="+", help="problem folders")
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
     import daqp
 
-    files = sorted(f for f in glob.glob(os.path.join(a.dir, "*.json")) if not f.endswith("manifest.json"))
-    if not files:
-        print(f"error: {a.dir}: no .json problem files", file=sys.stderr)
-        return 2
-    family = os.path.basename(os.path.normpath(os.path.abspath(a.dir)))
+    jobs = []
+    for d in a.dirs:
+        files = sorted(f for f in glob.glob(os.path.join(d, "*.json")) if not f.endswith("manifest.json"))
+        if not files:
+            print(f"error: {d}: no .json problem files", file=sys.stderr)
+            return 2
+        family = os.path.basename(os.path.normpath(os.path.abspath(d)))
+        jobs += [(family, f) for f in files]
     rows, best_found = [], []
-    for f in files:
+    for family, f in jobs:
         P, q, A, l, u, lb, ub, ref = load(f)
         n = len(q)
         cl = lambda v: np.clip(v, -DAQP_INF, DAQP_INF)

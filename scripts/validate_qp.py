@@ -2,15 +2,18 @@
 """Validate the Rust QP solutions of an exported I-VF problem set against solvers we did not write.
 
 Every problem (``problems/<set>/*.json``, schema in ``problems/README.md``) is solved with
-piqp (dense interface) and proxsuite (proxqp dense) directly, and with every solver that
-qpsolvers finds, through the problem's ``.npz`` file (qpsolvers' ``Problem.load``). Each result
-is compared with the Rust solutions stored in the JSON file.
+piqp (dense interface) and proxsuite (proxqp dense) directly at tight tolerances and compared
+with the Rust solutions stored in the JSON file; the problem's ``.npz`` file (qpsolvers'
+``Problem.load``) is checked to hold the same problem. ``--via-qpsolvers`` also runs every solver
+qpsolvers finds (most at their default accuracy: the solver comparison, ``compare_solvers.py``,
+is the place for them).
 
 Writes ``results/qp_validation.csv`` with qpbenchmark's columns (problem, solver, settings,
 runtime, found, primal_residual, dual_residual, duality_gap) plus ``max_abs_diff_vs_rust``,
 ``status`` and ``runtime_source``; prints a summary. Exit code 1 when a solver disagrees with
 the Rust solutions by more than the tolerance, or fails a problem that the Rust solvers solved;
-2 on a malformed problem file.
+2, with a message naming the file and no traceback, on a malformed problem file (not JSON, not
+UTF-8, a "solved" solution whose x is null or non-finite, a corrupt .npz) or an unwritable --out.
 
 Runtimes: piqp's and proxsuite's own timers (``info.run_time``, setup included, microseconds
 converted to seconds); wall time around ``solve_problem`` for solvers called through qpsolvers.
@@ -23,6 +26,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -43,10 +47,12 @@ class ProblemFileError(Exception):
 
 def read_problem(path):
     try:
-        with open(path) as f:
+        with open(path, encoding="utf-8") as f:
             doc = json.load(f)
-    except (OSError, json.JSONDecodeError) as e:
-        raise ProblemFileError(f"{path}: not a readable JSON file ({e})")
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise ProblemFileError(f"{path}: not a readable JSON file ({type(e).__name__}: {e})")
+    if not isinstance(doc, dict):
+        raise ProblemFileError(f"{path}: expected a JSON object, found {type(doc).__name__}")
 
     def field(name, shape, unbounded=None):
         if name not in doc:
@@ -79,8 +85,11 @@ def read_problem(path):
             raise ProblemFileError(f"{path}: field solutions.{name}.status is missing")
         x = s.get("x")
         if s["status"] == "solved":
-            if not isinstance(x, list) or len(x) != N:
-                raise ProblemFileError(f"{path}: field solutions.{name}.x: expected {N} numbers")
+            # A "solved" status with a null or non-finite x is a broken file, never a pass
+            # (max() over NaN differences would skip it).
+            if (not isinstance(x, list) or len(x) != N
+                    or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in x)):
+                raise ProblemFileError(f"{path}: field solutions.{name}.x: status is solved, expected {N} finite numbers, found {x!r:.120}")
             rust[name] = np.array(x, dtype=float)
         else:
             rust[name] = None
@@ -172,8 +181,8 @@ def check_npz(npz_path, p, rust_solved):
     import qpsolvers
     try:
         pr = qpsolvers.Problem.load(npz_path)
-    except Exception as e:
-        return f"{npz_path}: qpsolvers cannot load it ({e})"
+    except Exception as e:  # numpy raises several types for a corrupt archive
+        raise ProblemFileError(f"{npz_path}: not a readable qpsolvers .npz file ({type(e).__name__}: {e})")
     if not (np.array_equal(pr.P, p["P"]) and np.array_equal(pr.q, p["q"])):
         return f"{npz_path}: P or q differ from the JSON"
     for x in rust_solved.values():
@@ -203,17 +212,22 @@ def main():
     ap.add_argument("--out", default="results/qp_validation.csv")
     ap.add_argument("--tol", type=float, default=TOL)
     ap.add_argument("--via-qpsolvers", action="store_true",
-                    help="also run piqp and proxqp through qpsolvers on the .npz files (one-sided G x <= h "
-                         "layout; proxqp then reports false infeasibility on some near-target problems)")
+                    help="also run every solver qpsolvers finds on the .npz files, piqp and proxqp included "
+                         "(one-sided G x <= h layout; proxqp then reports false infeasibility on some near-target "
+                         "problems; solvers without tight settings here fail the 1e-6 agreement: the solver "
+                         "comparison, scripts/compare_solvers.py, compares them at qpbenchmark's levels instead)")
     args = ap.parse_args()
     sets = args.sets or sorted(d for d in glob.glob("problems/*/") if glob.glob(os.path.join(d, "*.json")))
-    files = sorted(f for d in sets for f in glob.glob(os.path.join(d, "*.json")))
+    # manifest.json (how the set was made) sits beside the problems.
+    files = sorted(f for d in sets for f in glob.glob(os.path.join(d, "*.json"))
+                   if os.path.basename(f) != "manifest.json")
     if not files:
         print("no problem files found", file=sys.stderr)
         return 2
     import qpsolvers
     direct = {"piqp", "proxqp"}
-    extra = [s for s in qpsolvers.available_solvers if args.via_qpsolvers or s not in direct]
+    extra = [s for s in qpsolvers.available_solvers if args.via_qpsolvers]
+    del direct
     rows, failures = [], []
     for path in files:
         try:
@@ -228,10 +242,14 @@ def main():
         if not os.path.exists(npz):
             print(f"error: {npz}: missing (every problem has a qpsolvers .npz beside its JSON)", file=sys.stderr)
             return 2
-        layout_error = check_npz(npz, p, rust_solved)
+        try:
+            layout_error = check_npz(npz, p, rust_solved)
+        except ProblemFileError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         if layout_error:
             failures.append(f"{name}: {layout_error}")
-        if True:
+        if extra:
             runs += [(f"qpsolvers:{s}", "qpsolvers " + (", ".join(f"{k}={v}" for k, v in TIGHT.get(s, {}).items()) or "defaults"),
                       (lambda s=s: solve_qpsolvers(npz, s))) for s in extra]
         for solver, settings, run in runs:
@@ -260,11 +278,18 @@ def main():
             rows.append(dict(problem=name, solver=solver, settings=settings, runtime=r["runtime"], found=r["found"],
                              primal_residual=primal, dual_residual=dual, duality_gap=gap,
                              max_abs_diff_vs_rust=diff, status=r["status"], runtime_source=r["source"]))
-    os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
-    with open(args.out, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+    try:
+        out_dir = os.path.dirname(os.path.abspath(args.out))
+        os.makedirs(out_dir, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".qp_validation.")
+        with os.fdopen(fd, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(rows)
+        os.replace(tmp, args.out)
+    except OSError as e:
+        print(f"error: --out {args.out}: cannot write it ({e})", file=sys.stderr)
+        return 2
     print(f"{len(files)} problems, {len(rows)} solves -> {args.out}")
     print(f"{'solver':<22} {'success':>9} {'shgeom runtime [s]':>19} {'worst diff vs Rust':>19} {'worst primal res':>17}")
     for solver in dict.fromkeys(r["solver"] for r in rows):

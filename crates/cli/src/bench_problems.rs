@@ -1,8 +1,8 @@
 //! `ivf bench-problems DIR`: every problem of an exported set solved by each Rust solver by one
 //! protocol (the one the DAQP comparison uses): each problem `--repeat` times, cold (solver
 //! state reset before each solve) and warm (after solving the previous problem of the folder,
-//! in name order: consecutive closed-loop states warm-start each other, unrelated random states
-//! measure what a rejected warm start costs). Runtime = wall time of `solve()`; the row keeps
+//! in name order, the first after the last: consecutive closed-loop states warm-start each other,
+//! unrelated random states measure what a rejected warm start costs). Runtime = wall time of `solve()`; the row keeps
 //! the best (qpbenchmark's `runtime`) and the median of the repeats. Rows are in qpbenchmark's
 //! results columns, so one file holds Rust and Python solvers.
 
@@ -56,8 +56,9 @@ impl SettingsLevel {
 /// Arguments of `ivf bench-problems`.
 #[derive(Args, Debug)]
 pub struct BenchProblemsArgs {
-    /// Folder of exported problems (`*.json`, schema ivf-qp/1).
-    pub dir: PathBuf,
+    /// Folders of exported problems (`*.json`, schema ivf-qp/1); warm starts run within a folder.
+    #[arg(required = true, num_args = 1..)]
+    pub dir: Vec<PathBuf>,
     /// Solvers, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "dense")]
     pub solver: Vec<SolverName>,
@@ -324,8 +325,9 @@ pub fn bench(
                     &times,
                     &sol,
                 ));
-                if warm && warm_starts(solver) && k > 0 {
-                    let prev = &problems[k - 1].problem;
+                if warm && warm_starts(solver) && problems.len() > 1 {
+                    // The previous problem of the folder; the first problem follows the last.
+                    let prev = &problems[(k + problems.len() - 1) % problems.len()].problem;
                     let (times, sol) = time_solves(s.as_mut(), &l.problem, Some(prev), repeat);
                     let name = format!("{}_warm", row_name(solver));
                     rows.push(row(l, &family, name, level, "warm", &times, &sol));
@@ -393,18 +395,24 @@ pub fn run(args: &BenchProblemsArgs) -> Result<String, InputError> {
     for &s in &args.solver {
         make(s, SettingsLevel::Default)?;
     }
-    let problems = load(&args.dir)?;
-    let rows = bench(
-        &problems,
-        &args.solver,
-        &args.settings,
-        args.repeat,
-        !args.cold_only,
-    )?;
+    let mut rows = Vec::new();
+    let mut count = 0;
+    for dir in &args.dir {
+        let problems = load(dir)?;
+        count += problems.len();
+        let warm = !args.cold_only;
+        rows.extend(bench(
+            &problems,
+            &args.solver,
+            &args.settings,
+            args.repeat,
+            warm,
+        )?);
+    }
+    let dirs: Vec<String> = args.dir.iter().map(|d| d.display().to_string()).collect();
     let mut text = format!(
-        "{} problems from {}, {} solves per problem and mode (best and median wall time of solve())\n",
-        problems.len(),
-        args.dir.display(),
+        "{count} problems from {}, {} solves per problem and mode (best and median wall time of solve())\n",
+        dirs.join(", "),
         args.repeat
     );
     text += &summary(&rows);
@@ -439,10 +447,10 @@ fn write_rows(out: &Path, rows: &[ResultRow], args: &BenchProblemsArgs) -> Resul
         "command": std::env::args().collect::<Vec<_>>(),
         "commit": crate::provenance::COMMIT,
         "machine": crate::provenance::machine(),
-        "dir": args.dir.display().to_string(),
+        "dirs": args.dir.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
         "repeat": args.repeat,
         "rows": rows.len(),
-        "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers, residuals), best of repeat; cold = reset() before each solve, warm = after solving the previous problem of the folder",
+        "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers, residuals), best of repeat; cold = reset() before each solve, warm = after solving the previous problem of the folder (the first after the last)",
     });
     let mpath = manifest_path(out);
     let mtmp = mpath.with_extension("partial");
@@ -473,8 +481,8 @@ mod tests {
             true,
         )
         .unwrap();
-        // 12 cold rows per solver, 11 warm rows for the dense solver.
-        assert_eq!(rows.len(), 12 + 11 + 12);
+        // 12 cold rows per solver, 12 warm rows for the dense solver.
+        assert_eq!(rows.len(), 12 + 12 + 12);
         for r in rows.iter().filter(|r| r.found) {
             assert!(r.problem.starts_with("ivf_reference/ivf_"));
             assert!(r.runtime > 0.0 && r.runtime <= r.runtime_median);
@@ -495,6 +503,25 @@ mod tests {
             s.contains("rust_goldfarb_idnani_warm") && s.contains("rust_clarabel"),
             "{s}"
         );
+    }
+
+    /// ivf_00034 has its delta/h rows as equalities (beta term off), ivf_00035 as intervals;
+    /// the warm start once re-added row 2 as an equality and pinned it at a bound (cost 39.07
+    /// instead of 0.383).
+    #[test]
+    fn warm_start_after_equality_rows_gives_the_cold_answer() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems/ivf_reference");
+        let all = load(&dir).unwrap();
+        let k = all
+            .iter()
+            .position(|l| l.name.ends_with("ivf_00035"))
+            .unwrap();
+        let mut warm = GoldfarbIdnani::<7, 6>::default();
+        warm.solve(&all[k - 1].problem);
+        let w = warm.solve(&all[k].problem);
+        let c = GoldfarbIdnani::<7, 6>::default().solve(&all[k].problem);
+        assert!((w.x - c.x).amax() < 1e-9, "warm {} cold {}", w.x, c.x);
+        assert!(w.residuals.complementarity < 1e-9, "{:?}", w.residuals);
     }
 
     #[test]

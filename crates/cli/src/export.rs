@@ -31,9 +31,84 @@ pub struct ExportArgs {
     #[arg(long)]
     pub force: bool,
     /// Also export this many states sampled along closed-loop runs (exp1 and exp2, every
-    /// scheme's first subject, qp-dense), evenly spaced in time.
+    /// scheme's first subject, qp-dense), evenly spaced in time (family `mixed` only).
     #[arg(long, default_value_t = 0)]
     pub closed_loop: usize,
+    /// Which problems: `mixed` (the reference set: every state kind and option combination in
+    /// turn) or one family that stresses one thing (see problems/README.md).
+    #[arg(long, value_enum, default_value_t = Family::Mixed)]
+    pub family: Family,
+}
+
+/// Problem families.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Family {
+    /// Random states cycling through the state kinds and back-end options (the reference set).
+    Mixed,
+    /// Consecutive control steps (1 ms apart) of closed-loop runs of every scheme of exp1 and
+    /// exp2, with the experiments' own back-end settings: what a warm start meets.
+    ClosedLoop,
+    /// The TCP within 5 % of the cone boundary.
+    NearBoundary,
+    /// The TCP within 0.1-5 mm and 0.06-3 deg of the target.
+    NearTarget,
+    /// q2, q4 or q6 within 0.05 rad of zero.
+    NearSingular,
+    /// One or two joints within 1e-6 to 2e-4 rad of a position limit, joint-limit bounds on
+    /// (the position-derived velocity bounds active in many of them).
+    JointLimits,
+    /// General states with the beta Hessian on.
+    HessianOn,
+    /// General states with the numeric beta gradient.
+    NumericGradient,
+}
+
+impl Family {
+    /// The state kind and back-end settings of problem `k` of a single-purpose family.
+    fn state_and_settings(self, k: usize) -> (StateKind, IkSettings) {
+        let base = IkSettings::default();
+        let kind = StateKind::ALL[k % 4];
+        match self {
+            Family::NearBoundary => (StateKind::NearBoundary, base),
+            Family::NearTarget => (StateKind::NearTarget, base),
+            Family::NearSingular => (StateKind::NearSingular, base),
+            Family::JointLimits => (
+                StateKind::NearJointLimit,
+                IkSettings {
+                    joint_limits: true,
+                    ..base
+                },
+            ),
+            Family::HessianOn => (
+                kind,
+                IkSettings {
+                    hessian: Hessian::On,
+                    ..base
+                },
+            ),
+            Family::NumericGradient => (
+                kind,
+                IkSettings {
+                    gradient: GradientMethod::Numeric,
+                    ..base
+                },
+            ),
+            Family::Mixed | Family::ClosedLoop => (kind, options(k / 4)),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Family::Mixed => "mixed",
+            Family::ClosedLoop => "closed_loop",
+            Family::NearBoundary => "near_boundary",
+            Family::NearTarget => "near_target",
+            Family::NearSingular => "near_singular",
+            Family::JointLimits => "joint_limits",
+            Family::HessianOn => "hessian_on",
+            Family::NumericGradient => "numeric_gradient",
+        }
+    }
 }
 
 /// Most problems of one kind per export (a few hundred are the committed set's size).
@@ -197,9 +272,52 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
     let dir = out.path("");
     std::fs::create_dir_all(dir.join("npz"))
         .map_err(|e| InputError(format!("cannot create {}: {e}", dir.display())))?;
+    if args.family == Family::ClosedLoop {
+        let states = consecutive_closed_loop_states(args.count, args.seed)?;
+        for (k, (scheme, state, settings)) in states.iter().enumerate() {
+            let (qp, beta_deg, term) = problem_of(state, settings)?;
+            let name = format!("ivf_cl_{scheme}_{k:05}");
+            let doc = problem_document(&name, state, "closed_loop", settings, &qp, beta_deg, term);
+            write(&dir, &name, &doc, &qp)?;
+        }
+        out.finish_with(json!({
+            "seed": args.seed,
+            "family": args.family.name(),
+            "problems": states.len(),
+            "options": "each experiment's own IK settings; consecutive control steps per scheme",
+        }))?;
+        return Ok(format!(
+            "wrote {} closed-loop problems to {} (JSON) and {}/npz",
+            states.len(),
+            args.out.display(),
+            args.out.display()
+        ));
+    }
     let robot = kuka_lbr_med7_r800();
     let params = GuidanceParams::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    if args.family != Family::Mixed {
+        for k in 0..args.count {
+            let (kind, settings) = args.family.state_and_settings(k);
+            let state = random_state(&mut rng, &robot, &params, kind);
+            let (qp, beta_deg, term) = problem_of(&state, &settings)?;
+            let name = format!("ivf_{}_{k:05}", args.family.name());
+            let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
+            write(&dir, &name, &doc, &qp)?;
+        }
+        out.finish_with(json!({
+            "seed": args.seed,
+            "family": args.family.name(),
+            "problems": args.count,
+        }))?;
+        return Ok(format!(
+            "wrote {} {} problems to {} (JSON) and {}/npz",
+            args.count,
+            args.family.name(),
+            args.out.display(),
+            args.out.display()
+        ));
+    }
     for k in 0..args.count {
         let state = random_state(&mut rng, &robot, &params, StateKind::ALL[k % 4]);
         let settings = options(k / 4);
@@ -218,6 +336,7 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
     }
     out.finish_with(json!({
         "seed": args.seed,
+        "family": "mixed",
         "random_problems": args.count,
         "closed_loop_problems": closed.len(),
         "options": "problem k cycles: gradient analytic/numeric, hessian off/on, joint limits off/on, mu rule symmetric/one-sided (k / 4 for random, k for closed-loop)",
@@ -229,6 +348,53 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
         args.out.display(),
         args.out.display()
     ))
+}
+
+/// About `n` consecutive control steps (1 ms apart) from the middle of the approach of a trial
+/// of every scheme of the built-in experiments (first subject), each with its experiment's IK
+/// settings, in scheme and time order.
+fn consecutive_closed_loop_states(
+    n: usize,
+    seed: u64,
+) -> Result<Vec<(String, IvfState, IkSettings)>, InputError> {
+    let robot = kuka_lbr_med7_r800();
+    let mut out = Vec::with_capacity(n);
+    let mut runs = 0;
+    for name in ["exp1", "exp2"] {
+        runs += ivf_sim::Experiment::load(name, &robot)?.schemes.len();
+    }
+    let per = n.div_ceil(runs);
+    for name in ["exp1", "exp2"] {
+        let e = ivf_sim::Experiment::load(name, &robot)?;
+        let subject = ivf_sim::runner::subjects(&e)[0];
+        let target = e.target_pose(&robot);
+        let mut kin = ivf_kinematics::KinematicsData::new(&robot);
+        robot.forward_kinematics(&e.q0(), &mut kin);
+        for &scheme in &e.schemes {
+            let setup = e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, true);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
+            let first = r.trajectory.len() / 3;
+            for row in r.trajectory.iter().skip(first).take(per) {
+                if out.len() == n {
+                    break;
+                }
+                out.push((
+                    scheme.name(),
+                    IvfState {
+                        kind: StateKind::General,
+                        q: ivf_kinematics::Q7::from(row.q),
+                        start: kin.tcp.translation,
+                        target,
+                        force: nalgebra::Vector3::from(row.f),
+                        torque: nalgebra::Vector3::from(row.tau),
+                    },
+                    e.ik.clone(),
+                ));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,

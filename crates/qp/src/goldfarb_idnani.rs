@@ -79,6 +79,8 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     iterations: u32,
     previous: [Active; N],
     n_previous: usize,
+    /// Whether the last solve kept its warm-start active set.
+    warm_kept: bool,
 }
 
 enum Step {
@@ -125,6 +127,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             iterations: 0,
             previous: [Active::default(); N],
             n_previous: 0,
+            warm_kept: false,
         }
     }
 
@@ -355,6 +358,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
 
     fn solve_inner(&mut self, p: &QpProblem<N, M>) -> QpStatus {
         self.iterations = 0;
+        self.warm_kept = false;
         if p.validate().is_err() {
             return QpStatus::InvalidInput;
         }
@@ -395,7 +399,13 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             );
             let mut ok = true;
             for k in 0..self.n_previous {
-                let c = self.previous[k];
+                // Re-added as an inequality of this problem: a row that was an equality before
+                // (the delta/h rows without the beta term) may be an interval now, and an
+                // equality's multiplier has no sign to keep the set optimal.
+                let c = Active {
+                    equality: false,
+                    ..self.previous[k]
+                };
                 let (_, lo, hi) = Self::row_value(p, &self.x, c.index);
                 if lo == hi
                     || (if c.upper { hi } else { lo }).is_infinite()
@@ -408,7 +418,9 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                     break;
                 }
             }
-            if !ok {
+            if ok {
+                self.warm_kept = true;
+            } else {
                 (
                     self.j,
                     self.r,
@@ -492,6 +504,14 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
     }
 
+    /// Whether every active inequality's multiplier is non-negative (to rounding, relative to
+    /// the largest multiplier).
+    fn dual_feasible(&self) -> bool {
+        let q = self.n_active;
+        let scale = 1.0 + self.mult[..q].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        (0..q).all(|k| self.active[k].equality || self.mult[k] >= -1e-9 * scale)
+    }
+
     /// Multipliers in OSQP's convention from the active set.
     fn multipliers(&self) -> (SVector<f64, M>, SVector<f64, N>) {
         let mut y = SVector::<f64, M>::zeros();
@@ -522,13 +542,24 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for GoldfarbIdnani<N, M> {
 
     fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M> {
         let t0 = self.settings.measure_time.then(Instant::now);
-        let status = self.solve_inner(problem);
+        let mut status = self.solve_inner(problem);
+        if status == QpStatus::Solved {
+            self.finalize(problem);
+            // Safety net: a kept warm-start set must end dual feasible in the closed form too
+            // (near-dependent rows near a singularity make the two differ); else solve cold.
+            if self.warm_kept && !self.dual_feasible() {
+                self.n_previous = 0;
+                status = self.solve_inner(problem);
+                if status == QpStatus::Solved {
+                    self.finalize(problem);
+                }
+            }
+        }
         let solve_time = t0.map_or(Duration::ZERO, |t| t.elapsed());
         if status != QpStatus::Solved {
             self.n_previous = 0;
             return QpSolution::failed(status, self.iterations, solve_time);
         }
-        self.finalize(problem);
         self.previous = self.active;
         self.n_previous = self.n_active;
         let (y, z) = self.multipliers();
@@ -605,6 +636,41 @@ mod tests {
             GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
             QpStatus::InvalidInput
         );
+    }
+
+    /// A row that was an equality in the previous solve and is an interval now is re-added as
+    /// an inequality. It used to come back as an equality and stay active with a negative
+    /// multiplier: `min 1/2 |x - (2, 0)|^2`, row 0 `x0` (was `= 1`, now in [-1, 1]), row 1
+    /// `x0 + x1 <= -1`: the optimum (0.5, -1.5) has row 0 inactive; the old warm start gave
+    /// (1, -2).
+    #[test]
+    fn warm_start_treats_former_equalities_as_inequalities() {
+        let a = SMatrix::<f64, 2, 2>::new(1.0, 0.0, 1.0, 1.0);
+        let q = Vector2::new(-2.0, 0.0);
+        let before = QpProblem::new(
+            Matrix2::identity(),
+            q,
+            a,
+            Vector2::new(1.0, f64::NEG_INFINITY),
+            Vector2::new(1.0, 100.0),
+        );
+        let now = QpProblem::new(
+            Matrix2::identity(),
+            q,
+            a,
+            Vector2::new(-1.0, f64::NEG_INFINITY),
+            Vector2::new(1.0, -1.0),
+        );
+        let mut s = GoldfarbIdnani::<2, 2>::default();
+        assert!((s.solve(&before).x - Vector2::new(1.0, 0.0)).amax() < 1e-12);
+        let sol = s.solve(&now);
+        assert_eq!(sol.status, QpStatus::Solved);
+        assert!(
+            (sol.x - Vector2::new(0.5, -1.5)).amax() < 1e-12,
+            "{}",
+            sol.x
+        );
+        assert!(sol.residuals.complementarity < 1e-12);
     }
 
     #[test]

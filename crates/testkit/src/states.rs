@@ -18,6 +18,10 @@ pub enum StateKind {
     NearTarget,
     /// Within 0.05 rad of a singular configuration (q2, q4 or q6 near zero).
     NearSingular,
+    /// One or two joints within 1e-6 to 2e-4 rad of a position limit, so that the
+    /// position-derived velocity bound `(limit - q)/T` (T = 1 ms) is below the speeds a push
+    /// asks for (not in [`StateKind::ALL`], so the reference set's cycle is unchanged).
+    NearJointLimit,
 }
 
 impl StateKind {
@@ -36,6 +40,7 @@ impl StateKind {
             StateKind::NearBoundary => "near_boundary",
             StateKind::NearTarget => "near_target",
             StateKind::NearSingular => "near_singular",
+            StateKind::NearJointLimit => "near_joint_limit",
         }
     }
 }
@@ -94,6 +99,17 @@ pub fn random_state<R: Rng>(
     if kind == StateKind::NearSingular {
         let j = [1, 3, 5][rng.random_range(0..3)];
         q[j] = rng.random_range(-0.05..0.05);
+    }
+    if kind == StateKind::NearJointLimit {
+        for _ in 0..rng.random_range(1..=2) {
+            let j = rng.random_range(0..7);
+            let margin = rng.random_range(1e-6..2e-4);
+            q[j] = if rng.random_bool(0.5) {
+                robot.upper()[j] - margin
+            } else {
+                robot.lower()[j] + margin
+            };
+        }
     }
     let mut kin = KinematicsData::new(robot);
     robot.forward_kinematics(&q, &mut kin);
