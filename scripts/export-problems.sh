@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Remake every committed problem family (problems/README.md) with OSQP's solutions included.
+# Replaces the folders whole (--force). The reference set keeps its own command and seed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=$(bash scripts/venv.sh)
+command -v cmake >/dev/null 2>&1 || export PATH="$bin:$PATH"
+cargo build --release -p ivf-cli --features osqp --bin ivf
+ivf=./target/release/ivf
+$ivf export-problems --count 300 --closed-loop 100 --seed 1 --out problems/ivf_reference --force
+$ivf export-problems --family closed-loop --count 100 --seed 12 --out problems/ivf_closed_loop --force
+for f in near-boundary near-target near-singular joint-limits hessian-on numeric-gradient; do
+    $ivf export-problems --family "$f" --count 40 --seed 12 --out "problems/ivf_${f//-/_}" --force
+done
