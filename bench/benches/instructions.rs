@@ -107,7 +107,7 @@ fn problems() -> Vec<QpProblem<7, 6>> {
 #[bench::batch(problems())]
 fn goldfarb_idnani_cold(probs: Vec<QpProblem<7, 6>>) -> (f64, Vec<QpProblem<7, 6>>) {
     let mut solver = GoldfarbIdnani::<7, 6>::new(
-        GoldfarbIdnaniSettings::default()
+        GoldfarbIdnaniSettings::control_loop()
             .warm_start(false)
             .measure_time(false),
     );

@@ -62,8 +62,9 @@ pub struct BenchProblemsArgs {
     /// Solvers, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "dense")]
     pub solver: Vec<SolverName>,
-    /// Accuracy levels, comma-separated. The dense solver has no accuracy setting (an active-set
-    /// method solves to rounding): its rows are the same at every level.
+    /// Accuracy levels, comma-separated. The dense solver solves to rounding at every level; at
+    /// `high_accuracy` it also refines `x` and the multipliers in closed form (off in the control
+    /// loop, which reads only `x`).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "default")]
     pub settings: Vec<SettingsLevel>,
     /// Solves per problem and mode.
@@ -186,8 +187,12 @@ fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 
         SettingsLevel::LowAccuracy => Some(1e-3),
     };
     Ok(match solver {
+        // As in the control loop (residuals are computed after the timing, for every solver);
+        // at high accuracy with the closed-form refinement, which makes the multipliers exact.
         SolverName::Dense => Box::new(GoldfarbIdnani::<7, 6>::new(
-            GoldfarbIdnaniSettings::default().measure_time(false),
+            GoldfarbIdnaniSettings::control_loop()
+                .measure_time(false)
+                .refine(level == SettingsLevel::HighAccuracy),
         )),
         SolverName::Clarabel => {
             let mut s = ClarabelSettings::default();
@@ -261,7 +266,8 @@ fn row(
 ) -> ResultRow {
     let found = sol.status.is_solved();
     let (pr, dr, gap, cost) = if found {
-        let r = sol.residuals;
+        // Computed here, outside the timed solve, the same way for every solver.
+        let r = l.problem.residuals(&sol.x, &sol.y, &sol.z);
         (
             r.primal,
             r.dual,
@@ -450,7 +456,7 @@ fn write_rows(out: &Path, rows: &[ResultRow], args: &BenchProblemsArgs) -> Resul
         "dirs": args.dir.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
         "repeat": args.repeat,
         "rows": rows.len(),
-        "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers, residuals), best of repeat; cold = reset() before each solve, warm = after solving the previous problem of the folder (the first after the last)",
+        "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers; the dense solver without KKT residuals, as in the control loop), best of repeat; residual columns computed afterwards for every solver; cold = reset() before each solve, warm = after solving the previous problem of the folder (the first after the last)",
     });
     let mpath = manifest_path(out);
     let mtmp = mpath.with_extension("partial");
@@ -528,5 +534,40 @@ mod tests {
     fn median_and_p90_by_nearest_rank() {
         let mut v: Vec<f64> = (1..=10).rev().map(f64::from).collect();
         assert_eq!(median_p90(&mut v), (6.0, 9.0));
+    }
+}
+
+#[cfg(test)]
+mod refine_tests {
+    use super::*;
+
+    /// The control loop reads only `x`: without the closed-form refinement it stays within
+    /// 1e-9 of the refined one (relative to |x|) on every committed problem. (The multipliers
+    /// are what the refinement repairs: their dual residual grows to 1e-5 without it.)
+    #[test]
+    fn unrefined_x_equals_the_refined_one_on_every_committed_problem() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems");
+        let mut worst = 0.0f64;
+        let mut n = 0;
+        for d in std::fs::read_dir(&root).unwrap() {
+            let d = d.unwrap().path();
+            if !d.is_dir() {
+                continue;
+            }
+            for l in load(&d).unwrap() {
+                let a = GoldfarbIdnani::<7, 6>::default().solve(&l.problem);
+                let b =
+                    GoldfarbIdnani::<7, 6>::new(GoldfarbIdnaniSettings::default().refine(false))
+                        .solve(&l.problem);
+                assert_eq!(a.status, b.status, "{}", l.name);
+                if a.status.is_solved() {
+                    worst = worst.max((a.x - b.x).amax() / (1.0 + a.x.amax()));
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 700, "{n}");
+        assert!(worst < 1e-9, "worst relative x difference {worst:e}");
+        println!("unrefined vs refined x on {n} problems: worst relative difference {worst:e}");
     }
 }

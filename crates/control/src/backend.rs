@@ -2,7 +2,7 @@
 
 use ivf_ik::{Classical, IkBackend, IkSettings, QpBackend};
 use ivf_kinematics::Robot7;
-use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani};
+use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings};
 use serde::{Deserialize, Serialize};
 
 /// An IK back-end. The doc comment of each variant is its one-line description (`ivf backends`).
@@ -71,9 +71,11 @@ impl BackendKind {
         };
         Ok(match self {
             BackendKind::Classical => Box::new(Classical::new(robot, settings)),
-            BackendKind::QpGoldfarbIdnani => {
-                Box::new(QpBackend::new(robot, settings, GoldfarbIdnani::default()))
-            }
+            BackendKind::QpGoldfarbIdnani => Box::new(QpBackend::new(
+                robot,
+                settings,
+                GoldfarbIdnani::new(GoldfarbIdnaniSettings::control_loop()),
+            )),
             BackendKind::QpClarabel => Box::new(QpBackend::new(
                 robot,
                 settings,

@@ -25,6 +25,12 @@ pub struct GoldfarbIdnaniSettings {
     pub warm_start: bool,
     /// Measure the solve's wall time (two clock reads).
     pub measure_time: bool,
+    /// Compute the KKT residuals of the answer (validation; the control loop does not read
+    /// them). Off: `residuals` is all zero.
+    pub residuals: bool,
+    /// Recompute `x` and the multipliers from the final active set in closed form (removes
+    /// the rounding the steps accumulate). Off: `x` and the multipliers are the steps' sums.
+    pub refine: bool,
 }
 
 impl Default for GoldfarbIdnaniSettings {
@@ -34,6 +40,8 @@ impl Default for GoldfarbIdnaniSettings {
             primal_tol: 1e-12,
             warm_start: true,
             measure_time: true,
+            residuals: true,
+            refine: true,
         }
     }
 }
@@ -53,6 +61,23 @@ impl GoldfarbIdnaniSettings {
     pub fn measure_time(mut self, v: bool) -> Self {
         self.measure_time = v;
         self
+    }
+    /// Builder: `refine`.
+    pub fn refine(mut self, v: bool) -> Self {
+        self.refine = v;
+        self
+    }
+    /// Builder: `residuals`.
+    pub fn residuals(mut self, v: bool) -> Self {
+        self.residuals = v;
+        self
+    }
+    /// The control loop's settings: it reads only `x`, so no residuals and no closed-form
+    /// refinement (without it `x` moves by at most 1.4e-10 relative on the 731 solvable
+    /// committed problems; the multipliers are what it repairs, their dual residual reaching
+    /// 1e-5; test in `ivf bench-problems`).
+    pub fn control_loop() -> Self {
+        Self::default().residuals(false).refine(false)
     }
 }
 
@@ -81,6 +106,8 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     n_previous: usize,
     /// Whether the last solve kept its warm-start active set.
     warm_kept: bool,
+    /// Bit `i`: candidate `i` is active (M + N <= 64 candidates).
+    active_mask: u64,
 }
 
 enum Step {
@@ -116,6 +143,7 @@ impl<const N: usize, const M: usize> Default for GoldfarbIdnani<N, M> {
 impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// A solver with `settings`.
     pub fn new(settings: GoldfarbIdnaniSettings) -> Self {
+        const { assert!(M + N <= 64, "the active-set mask holds 64 candidates") };
         Self {
             settings,
             j: SMatrix::zeros(),
@@ -128,6 +156,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             previous: [Active::default(); N],
             n_previous: 0,
             warm_kept: false,
+            active_mask: 0,
         }
     }
 
@@ -161,7 +190,14 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     }
 
     fn is_active(&self, i: usize) -> bool {
-        self.active[..self.n_active].iter().any(|a| a.index == i)
+        self.active_mask >> i & 1 == 1
+    }
+
+    /// The mask of the active set, after any change of it.
+    fn sync_mask(&mut self) {
+        self.active_mask = self.active[..self.n_active]
+            .iter()
+            .fold(0, |m, a| m | 1 << a.index);
     }
 
     /// Add constraint `c`, taking partial steps (and dropping constraints) as needed.
@@ -281,6 +317,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         self.active[q] = c;
         self.mult[q] = mult;
         self.n_active += 1;
+        self.active_mask |= 1 << c.index;
     }
 
     /// Drop active constraint `k`, restoring `R` to upper-triangular form.
@@ -297,6 +334,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             self.r[(i, q - 1)] = 0.0;
         }
         self.n_active -= 1;
+        self.sync_mask();
         for col in k..self.n_active {
             let (a, b) = (self.r[(col, col)], self.r[(col + 1, col)]);
             if b == 0.0 {
@@ -352,6 +390,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
         self.r = SMatrix::zeros();
         self.n_active = 0;
+        self.active_mask = 0;
         self.x = -(self.j * (self.j.transpose() * p.q));
         true
     }
@@ -430,19 +469,29 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                     self.n_active,
                 ) = (j0, r0, x0, a0, m0, q0);
                 self.iterations = it0;
+                self.sync_mask();
+            }
+        }
+        // Candidates with a finite side: the others can never be violated.
+        let mut bounded = 0u64;
+        for i in 0..M + N {
+            let (lo, hi) = if i < M {
+                (p.l[i], p.u[i])
+            } else {
+                (p.lb[i - M], p.ub[i - M])
+            };
+            if lo != f64::NEG_INFINITY || hi != f64::INFINITY {
+                bounded |= 1 << i;
             }
         }
         loop {
             // The most violated inactive inequality.
             let mut worst = (0.0, usize::MAX, false);
-            for i in 0..M + N {
-                if self.is_active(i) {
-                    continue;
-                }
+            let mut open = bounded & !self.active_mask;
+            while open != 0 {
+                let i = open.trailing_zeros() as usize;
+                open &= open - 1;
                 let (v, lo, hi) = Self::row_value(p, &self.x, i);
-                if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
-                    continue;
-                }
                 let tol = self.settings.primal_tol;
                 let below = lo - v - tol * (1.0 + lo.abs());
                 let above = v - hi - tol * (1.0 + hi.abs());
@@ -544,13 +593,15 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for GoldfarbIdnani<N, M> {
         let t0 = self.settings.measure_time.then(Instant::now);
         let mut status = self.solve_inner(problem);
         if status == QpStatus::Solved {
-            self.finalize(problem);
+            if self.settings.refine {
+                self.finalize(problem);
+            }
             // Safety net: a kept warm-start set must end dual feasible in the closed form too
             // (near-dependent rows near a singularity make the two differ); else solve cold.
             if self.warm_kept && !self.dual_feasible() {
                 self.n_previous = 0;
                 status = self.solve_inner(problem);
-                if status == QpStatus::Solved {
+                if status == QpStatus::Solved && self.settings.refine {
                     self.finalize(problem);
                 }
             }
@@ -570,7 +621,11 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for GoldfarbIdnani<N, M> {
             z,
             iterations: self.iterations,
             solve_time,
-            residuals: problem.residuals(&self.x, &y, &z),
+            residuals: if self.settings.residuals {
+                problem.residuals(&self.x, &y, &z)
+            } else {
+                crate::problem::Residuals::default()
+            },
         }
     }
 }

@@ -151,16 +151,18 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
                 });
             }
         }
-        let (mut asym, mut big) = (0.0f64, 1.0f64);
+        // Exactly symmetric P (every problem the pipeline builds) needs no scale.
+        let mut asym = 0.0f64;
         for c in 0..N {
-            big = big.max(self.p[(c, c)].abs());
             for r in 0..c {
                 asym = asym.max((self.p[(r, c)] - self.p[(c, r)]).abs());
-                big = big.max(self.p[(r, c)].abs());
             }
         }
-        if asym > 1e-12 * big {
-            return Err(ProblemError::NotSymmetric { asym });
+        if asym > 0.0 {
+            let big = self.p.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            if asym > 1e-12 * big {
+                return Err(ProblemError::NotSymmetric { asym });
+            }
         }
         Ok(())
     }

@@ -238,12 +238,30 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
     s
 }
 
-/// The summary table of one experiment: per scheme, successes and median \[IQR\] of every metric,
-/// failures and clipping, the S-VF / I-VF time ratio when both ran, and the paper's figures.
+/// The beta range the cone allows (deg): the null-space motion moves the TCP only inside the
+/// cone, so `eta_g` stays within phi of the cone axis and beta within `beta0 +- phi` (for a
+/// target rotation axis that stays put; rotating the tool about another axis moves it).
+pub fn reachable_beta(e: &Experiment) -> (f64, f64) {
+    let (b0, phi) = (e.target.beta0_deg, e.guidance.cone_half_angle_deg);
+    ((b0 - phi).max(0.0), (b0 + phi).min(180.0))
+}
+
+/// The summary table of one experiment: the reachable beta range, per scheme successes and
+/// median \[IQR\] of every metric, failures and clipping, the paired differences and the
+/// paper's figures.
 pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
     let mut s = format!(
         "\n== {} ({}): {} subjects x {} trials, simulated operators\n",
         e.name, e.description, e.subjects, e.trials
+    );
+    let (lo, hi) = reachable_beta(e);
+    s += &format!(
+        "cone phi = {} deg, beta0 = {} deg, beta rule {}, mu rule {}: inside the cone beta stays in [{lo:.0}, {hi:.0}] deg{}\n",
+        e.guidance.cone_half_angle_deg,
+        e.target.beta0_deg,
+        e.ik.beta_rule,
+        e.ik.mu_rule,
+        if (lo..=hi).contains(&90.0) { "" } else { " (90 deg is not reachable)" }
     );
     s += &format!("{:<26}", "median [IQR]");
     for sc in &e.schemes {
