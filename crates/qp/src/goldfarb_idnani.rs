@@ -110,6 +110,24 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     active_mask: u64,
 }
 
+/// Givens rotation of columns `k` and `k + 1` of `j`: `(a, b) <- (c a + s b, -s a + c b)`, on
+/// the two contiguous column slices (column-major storage), so the loop vectorises.
+#[inline]
+fn rotate_columns<const N: usize>(j: &mut SMatrix<f64, N, N>, k: usize, cs: f64, sn: f64) {
+    let (left, right) = j.as_mut_slice().split_at_mut((k + 1) * N);
+    let (Ok(a), Ok(b)) = (
+        <&mut [f64; N]>::try_from(&mut left[k * N..]),
+        <&mut [f64; N]>::try_from(&mut right[..N]),
+    ) else {
+        unreachable!("columns of an N x N matrix have N entries")
+    };
+    for i in 0..N {
+        let (ja, jb) = (a[i], b[i]);
+        a[i] = cs * ja + sn * jb;
+        b[i] = -sn * ja + cs * jb;
+    }
+}
+
 enum Step {
     Added,
     /// A redundant equality that already holds.
@@ -305,11 +323,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             let (cs, sn) = (a / h, b / h);
             d[k - 1] = h;
             d[k] = 0.0;
-            for i in 0..N {
-                let (ja, jb) = (self.j[(i, k - 1)], self.j[(i, k)]);
-                self.j[(i, k - 1)] = cs * ja + sn * jb;
-                self.j[(i, k)] = -sn * ja + cs * jb;
-            }
+            rotate_columns(&mut self.j, k - 1, cs, sn);
         }
         for i in 0..=q {
             self.r[(i, q)] = d[i];
@@ -348,11 +362,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 self.r[(col + 1, c2)] = -sn * ra + cs * rb;
             }
             self.r[(col + 1, col)] = 0.0;
-            for i in 0..N {
-                let (ja, jb) = (self.j[(i, col)], self.j[(i, col + 1)]);
-                self.j[(i, col)] = cs * ja + sn * jb;
-                self.j[(i, col + 1)] = -sn * ja + cs * jb;
-            }
+            rotate_columns(&mut self.j, col, cs, sn);
         }
     }
 
