@@ -436,7 +436,34 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
         // Warm start: re-add the previous inequalities as full steps; keep them only if dual
         // feasible all the way, else start again from the equalities.
-        if self.settings.warm_start && self.n_previous > 0 {
+        // The previous solve's constraints that are inequalities of this problem with a finite
+        // side, not active yet: only these are re-added (and only then is the state saved).
+        let mut readd = [Active::default(); N];
+        let mut n_readd = 0;
+        if self.settings.warm_start {
+            for k in 0..self.n_previous {
+                // As an inequality: a row that was an equality before (the delta/h rows without
+                // the beta term) may be an interval now, and an equality's multiplier has no
+                // sign to keep the set optimal.
+                let c = Active {
+                    equality: false,
+                    ..self.previous[k]
+                };
+                let (lo, hi) = if c.index < M {
+                    (p.l[c.index], p.u[c.index])
+                } else {
+                    (p.lb[c.index - M], p.ub[c.index - M])
+                };
+                if lo != hi
+                    && (if c.upper { hi } else { lo }).is_finite()
+                    && !self.is_active(c.index)
+                {
+                    readd[n_readd] = c;
+                    n_readd += 1;
+                }
+            }
+        }
+        if n_readd > 0 {
             let (j0, r0, x0, a0, m0, q0, it0) = (
                 self.j,
                 self.r,
@@ -447,19 +474,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 self.iterations,
             );
             let mut ok = true;
-            for k in 0..self.n_previous {
-                // Re-added as an inequality of this problem: a row that was an equality before
-                // (the delta/h rows without the beta term) may be an interval now, and an
-                // equality's multiplier has no sign to keep the set optimal.
-                let c = Active {
-                    equality: false,
-                    ..self.previous[k]
-                };
-                let (_, lo, hi) = Self::row_value(p, &self.x, c.index);
-                if lo == hi
-                    || (if c.upper { hi } else { lo }).is_infinite()
-                    || self.is_active(c.index)
-                {
+            for &c in &readd[..n_readd] {
+                if self.is_active(c.index) {
                     continue;
                 }
                 if !matches!(self.add(p, c, true), Step::Added) {
