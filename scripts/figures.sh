@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the reference figures committed under docs/figures/ (shown in the README): the
 # paper's experiments at their default seeds, then `ivf report`. The latency and solver figures
-# are added when results/ holds their inputs (`ivf latency`, `ivf bench-problems`): they are
+# are added when results/ holds their inputs (`ivf latency`, the solver comparison): they are
 # measurements of this machine, not of the code alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,7 +11,8 @@ trap 'rm -rf "$work"' EXIT
 ./target/release/ivf experiment paper --out "$work/results" --no-figures >/dev/null
 [ -d results/latency ] && cp -r results/latency "$work/results/"
 [ -f results/bench_problems.csv ] && cp results/bench_problems.csv "$work/results/"
-[ -f results/qpbenchmark_results.csv ] && cp results/qpbenchmark_results.csv "$work/results/"
+[ -f results/daqp_own_timers.csv ] && cp results/daqp_own_timers.csv "$work/results/"
+[ -f results/qpbenchmark/ivf_testset.csv ] && mkdir -p "$work/results/qpbenchmark" && cp results/qpbenchmark/ivf_testset.csv "$work/results/qpbenchmark/"
 ./target/release/ivf report --from "$work/results" --out "$work/figures"
 mkdir -p docs/figures
 rm -f docs/figures/*.svg

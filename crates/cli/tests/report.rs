@@ -64,7 +64,7 @@ fn experiment_and_report_draw_the_figures() {
     .unwrap();
     std::fs::write(
         out.join("bench_problems.csv"),
-        "problem,solver,settings,runtime,found\nref/a,dense,default,1e-6,true\nref/a,clarabel,default,3e-5,true\nref/b,dense,default,2e-6,true\nref/b,clarabel,default,2e-5,false\n",
+        "problem,solver,settings,runtime,found\nref/a,dense,default,1e-6,true\nref/a,clarabel,default,3e-5,True\nref/b,dense,default,2e-6,true\nref/b,clarabel,default,2e-5,false\n",
     )
     .unwrap();
     let figs = out.join("report");

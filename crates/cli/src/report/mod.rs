@@ -136,11 +136,16 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
         (false, _) => skip(&mut c, "fig9.svg", &profiles, &cmd2),
         (_, false) => skip(&mut c, "fig9.svg", &rows2, &cmd2),
     }
-    let solver_files: Vec<PathBuf> = ["bench_problems.csv", "qpbenchmark_results.csv"]
-        .iter()
-        .map(|f| from.join(f))
-        .filter(|p| exists(p))
-        .collect();
+    // Rust rows, qpbenchmark's results of problems/ivf_testset.py, DAQP by its own timers.
+    let solver_files: Vec<PathBuf> = [
+        "bench_problems.csv",
+        "qpbenchmark/ivf_testset.csv",
+        "daqp_own_timers.csv",
+    ]
+    .iter()
+    .map(|f| from.join(f))
+    .filter(|p| exists(p))
+    .collect();
     if solver_files.is_empty() {
         skip(
             &mut c,
@@ -151,7 +156,13 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
     } else {
         let mut rows = Vec::new();
         for f in &solver_files {
-            rows.extend(figure_data::read_csv::<solvers::ResultRow>(f)?);
+            let mut more = figure_data::read_csv::<solvers::ResultRow>(f)?;
+            if f.ends_with("daqp_own_timers.csv") {
+                // Kept apart from qpbenchmark's daqp rows (wall time through qpsolvers).
+                more.iter_mut()
+                    .for_each(|r| r.solver = format!("{}_own_timers", r.solver));
+            }
+            rows.extend(more);
         }
         let names: Vec<String> = solver_files
             .iter()

@@ -70,9 +70,10 @@ pub fn scheme_color(scheme: &str) -> RGBColor {
     }
 }
 
-/// A palette for series without a scheme (solvers, back-ends).
+/// A palette for series without a scheme (solvers, back-ends): the 20 colours of matplotlib's
+/// tab20, dark shades first, so up to 10 series differ strongly and 20 differ at all.
 pub fn palette(i: usize) -> RGBColor {
-    const P: [RGBColor; 10] = [
+    const P: [RGBColor; 20] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
         RGBColor(44, 160, 44),
@@ -83,6 +84,16 @@ pub fn palette(i: usize) -> RGBColor {
         RGBColor(127, 127, 127),
         RGBColor(188, 189, 34),
         RGBColor(23, 190, 207),
+        RGBColor(174, 199, 232),
+        RGBColor(255, 187, 120),
+        RGBColor(152, 223, 138),
+        RGBColor(255, 152, 150),
+        RGBColor(197, 176, 213),
+        RGBColor(196, 156, 148),
+        RGBColor(247, 182, 210),
+        RGBColor(199, 199, 199),
+        RGBColor(219, 219, 141),
+        RGBColor(158, 218, 229),
     ];
     P[i % P.len()]
 }

@@ -20,11 +20,25 @@ pub struct ResultRow {
     pub settings: String,
     /// Runtime (s).
     pub runtime: Option<f64>,
-    /// Whether the solver found a solution.
+    /// Whether the solver found a solution (`true`/`false`, or pandas' `True`/`False`).
+    #[serde(deserialize_with = "any_case_bool")]
     pub found: Option<bool>,
     /// Problem family, when the file has the column.
     #[serde(default)]
     pub family: Option<String>,
+}
+
+/// A boolean as Rust (`true`) or pandas (`True`) writes it; empty is `None`.
+fn any_case_bool<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<bool>, D::Error> {
+    let s: Option<String> = Option::deserialize(d)?;
+    match s.as_deref().map(str::trim) {
+        None | Some("") => Ok(None),
+        Some(v) if v.eq_ignore_ascii_case("true") => Ok(Some(true)),
+        Some(v) if v.eq_ignore_ascii_case("false") => Ok(Some(false)),
+        Some(v) => Err(serde::de::Error::custom(format!(
+            "found = {v:?}: expected true or false"
+        ))),
+    }
 }
 
 impl ResultRow {
@@ -143,7 +157,7 @@ pub fn draw(rows: &[ResultRow], sources: &str) -> Result<Figure, InputError> {
         let nf = families.len().max(1);
         let mut ch = ChartBuilder::on(&right)
             .margin(14)
-            .x_label_area_size(60)
+            .x_label_area_size(110)
             .y_label_area_size(60)
             .build_cartesian_2d(-0.5f64..(nf as f64 - 0.5), (tmin..tmax).log_scale())?;
         let fam = families.clone();
@@ -153,11 +167,16 @@ pub fn draw(rows: &[ResultRow], sources: &str) -> Result<Figure, InputError> {
             .x_label_formatter(&move |x| {
                 let i = x.round();
                 if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < fam.len() {
-                    fam[i as usize].clone()
+                    fam[i as usize].trim_start_matches("ivf_").to_string()
                 } else {
                     String::new()
                 }
             })
+            .x_label_style(
+                ("sans-serif", 12)
+                    .into_font()
+                    .transform(plotters::style::FontTransform::Rotate90),
+            )
             .y_desc("median runtime of solved problems (us)")
             .draw()?;
         for (i, s) in solvers.iter().enumerate() {
