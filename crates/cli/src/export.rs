@@ -350,59 +350,17 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
     ))
 }
 
-/// About `n` consecutive control steps (1 ms apart) from the middle of the approach of a trial
-/// of every scheme of the built-in experiments (first subject), each with its experiment's IK
-/// settings, in scheme and time order.
-fn consecutive_closed_loop_states(
-    n: usize,
-    seed: u64,
-) -> Result<Vec<(String, IvfState, IkSettings)>, InputError> {
-    let robot = kuka_lbr_med7_r800();
-    let mut out = Vec::with_capacity(n);
-    let mut runs = 0;
-    for name in ["exp1", "exp2"] {
-        runs += ivf_sim::Experiment::load(name, &robot)?.schemes.len();
-    }
-    let per = n.div_ceil(runs);
-    for name in ["exp1", "exp2"] {
-        let e = ivf_sim::Experiment::load(name, &robot)?;
-        let subject = ivf_sim::runner::subjects(&e)[0];
-        let target = e.target_pose(&robot);
-        let mut kin = ivf_kinematics::KinematicsData::new(&robot);
-        robot.forward_kinematics(&e.q0(), &mut kin);
-        for &scheme in &e.schemes {
-            let setup = e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, true);
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
-            let first = r.trajectory.len() / 3;
-            for row in r.trajectory.iter().skip(first).take(per) {
-                if out.len() == n {
-                    break;
-                }
-                out.push((
-                    scheme.name(),
-                    IvfState {
-                        kind: StateKind::General,
-                        q: ivf_kinematics::Q7::from(row.q),
-                        start: kin.tcp.translation,
-                        target,
-                        force: nalgebra::Vector3::from(row.f),
-                        torque: nalgebra::Vector3::from(row.tau),
-                    },
-                    e.ik.clone(),
-                ));
-            }
-        }
-    }
-    Ok(out)
-}
+/// One recorded closed-loop trial per scheme of the built-in experiments (first subject,
+/// qp-goldfarb-idnani): scheme, trajectory, fixture start, target and the experiment's IK settings.
+type Run = (
+    String,
+    Vec<ivf_sim::trial::TrajectoryRow>,
+    nalgebra::Vector3<f64>,
+    ivf_guidance::Target,
+    IkSettings,
+);
 
-/// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,
-/// qp-dense), evenly spaced in time.
-fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> {
-    if n == 0 {
-        return Ok(Vec::new());
-    }
+fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, InputError> {
     let robot = kuka_lbr_med7_r800();
     let mut runs = Vec::new();
     for name in ["exp1", "exp2"] {
@@ -415,9 +373,64 @@ fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> 
             let setup = e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, true);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
-            runs.push((r.trajectory, kin.tcp.translation, target));
+            runs.push((
+                scheme.name(),
+                r.trajectory,
+                kin.tcp.translation,
+                target,
+                e.ik.clone(),
+            ));
         }
     }
+    Ok(runs)
+}
+
+/// The state of the I-VF pipeline at a recorded step.
+fn state_at(
+    row: &ivf_sim::trial::TrajectoryRow,
+    start: nalgebra::Vector3<f64>,
+    target: ivf_guidance::Target,
+) -> IvfState {
+    IvfState {
+        kind: StateKind::General,
+        q: ivf_kinematics::Q7::from(row.q),
+        start,
+        target,
+        force: nalgebra::Vector3::from(row.f),
+        torque: nalgebra::Vector3::from(row.tau),
+    }
+}
+
+/// About `n` consecutive control steps (1 ms apart) from a third into a trial of every scheme
+/// of the built-in experiments, each with its experiment's IK settings, in scheme and time order.
+fn consecutive_closed_loop_states(
+    n: usize,
+    seed: u64,
+) -> Result<Vec<(String, IvfState, IkSettings)>, InputError> {
+    let runs = closed_loop_runs(seed)?;
+    let per = n.div_ceil(runs.len());
+    let mut out = Vec::with_capacity(n);
+    for (scheme, traj, start, target, ik) in &runs {
+        for row in traj.iter().skip(traj.len() / 3).take(per) {
+            if out.len() == n {
+                break;
+            }
+            out.push((scheme.clone(), state_at(row, *start, *target), ik.clone()));
+        }
+    }
+    Ok(out)
+}
+
+/// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,
+/// qp-dense), evenly spaced in time.
+fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> {
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let runs: Vec<_> = closed_loop_runs(seed)?
+        .into_iter()
+        .map(|(_, traj, start, target, _)| (traj, start, target))
+        .collect();
     let per = n.div_ceil(runs.len());
     let mut out = Vec::with_capacity(n);
     for (traj, start, target) in &runs {
@@ -425,15 +438,7 @@ fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> 
             if out.len() == n || traj.is_empty() {
                 break;
             }
-            let row = &traj[i * (traj.len() - 1) / per];
-            out.push(IvfState {
-                kind: StateKind::General,
-                q: ivf_kinematics::Q7::from(row.q),
-                start: *start,
-                target: *target,
-                force: nalgebra::Vector3::from(row.f),
-                torque: nalgebra::Vector3::from(row.tau),
-            });
+            out.push(state_at(&traj[i * (traj.len() - 1) / per], *start, *target));
         }
     }
     Ok(out)
