@@ -2,7 +2,7 @@
 //! `eta_g` with a 1 N m torque perpendicular to it (c = 0.5, c_tau = 0.2, the paper's values),
 //! computed by the guidance code itself (`ivf_guidance::admittance::split`).
 
-use super::plot::{svg, Drawn};
+use super::plot::{legend, sample, svg, Drawn};
 use super::Figure;
 use crate::input::InputError;
 use ivf_guidance::admittance;
@@ -55,24 +55,20 @@ pub fn draw() -> Result<Figure, InputError> {
             blue.stroke_width(3),
         ))?
         .label("omega_D = c [g] tau (preferred direction)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(3)));
+        .legend(sample(blue.stroke_width(3)));
         ch.draw_series(LineSeries::new(
             data.iter().map(|d| (d.0, d.2)),
             red.stroke_width(3),
         ))?
         .label("omega_nD = c c_tau <g> tau (non-preferred)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
+        .legend(sample(red.stroke_width(3)));
         ch.draw_series(std::iter::once(PathElement::new(
             vec![(90.0, 0.0), (90.0, 0.55)],
             BLACK.mix(0.4).stroke_width(1),
         )))?
         .label("beta = 90 deg (the paper's intuitive set-point)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
-        ch.configure_series_labels()
-            .position(SeriesLabelPosition::LowerMiddle)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        .legend(sample(BLACK.mix(0.4)));
+        legend(&mut ch, SeriesLabelPosition::LowerMiddle)?;
         Ok(())
     })?;
     Ok(Figure {

@@ -3,7 +3,7 @@
 //! target; a few trials per scheme.
 
 use super::figure_data::{Geometry, PathRow};
-use super::plot::{padded_range, scheme_color, scheme_label, svg, Drawn};
+use super::plot::{legend, padded_range, sample, scheme_color, scheme_label, svg, Drawn};
 use super::Figure;
 use crate::input::InputError;
 use nalgebra::Vector3;
@@ -88,7 +88,7 @@ pub fn draw(paths: &[PathRow], g: &Geometry) -> Result<Figure, InputError> {
                 BLACK.stroke_width(2),
             )))?
             .label(format!("cone, phi = {} deg", g.cone_half_angle_deg))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+            .legend(sample(BLACK.stroke_width(2)));
             ch.draw_series(std::iter::once(PathElement::new(
                 vec![(0.0, 0.0), (len, 0.0)],
                 BLACK.mix(0.3).stroke_width(1),
@@ -100,9 +100,9 @@ pub fn draw(paths: &[PathRow], g: &Geometry) -> Result<Figure, InputError> {
                     let line = pts.iter().map(|t| (t.0, if k == 0 { t.1 } else { t.2 }));
                     let series = ch.draw_series(LineSeries::new(line, c.stroke_width(2)))?;
                     if first {
-                        series.label(scheme_label(scheme)).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                        });
+                        series
+                            .label(scheme_label(scheme))
+                            .legend(sample(c.stroke_width(2)));
                         first = false;
                     }
                 }
@@ -121,11 +121,7 @@ pub fn draw(paths: &[PathRow], g: &Geometry) -> Result<Figure, InputError> {
                 (len * 0.92, len * tan * 0.1),
                 ("sans-serif", 14),
             )))?;
-            ch.configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
+            legend(&mut ch, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     })?;

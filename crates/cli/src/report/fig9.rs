@@ -4,7 +4,7 @@
 
 use super::fig7::{box_panel, TrialRow};
 use super::figure_data::ProfileRow;
-use super::plot::{five_numbers, scheme_color, scheme_label, svg, Drawn};
+use super::plot::{five_numbers, legend, sample, scheme_color, scheme_label, svg, Drawn};
 use super::Figure;
 use crate::input::InputError;
 use plotters::prelude::*;
@@ -75,7 +75,7 @@ pub fn draw(profiles: &[ProfileRow], rows: &[TrialRow]) -> Result<Figure, InputE
                 c.stroke_width(3),
             ))?
             .label(format!("{} median, IQR band", scheme_label(scheme)))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+            .legend(sample(c.stroke_width(3)));
         }
         let (m, sd) = PAPER_IVF_BETA;
         ch.draw_series([
@@ -83,12 +83,8 @@ pub fn draw(profiles: &[ProfileRow], rows: &[TrialRow]) -> Result<Figure, InputE
             PathElement::new(vec![(0.95, m - sd), (0.95, m + sd)], BLACK.stroke_width(2)),
         ])?
         .label("paper: I-VF 88.1 +- 2.96 deg, last 10 %")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        ch.configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        .legend(sample(BLACK.stroke_width(2)));
+        legend(&mut ch, SeriesLabelPosition::LowerLeft)?;
         box_panel(
             &right,
             rows,

@@ -1,7 +1,7 @@
 //! Step-latency percentile curves, HdrHistogram style: latency against `1/(1 - percentile)` on
 //! log axes up to 99.999 %, one curve per back-end and option, the 1 ms control period marked.
 
-use super::plot::{palette, svg, Drawn};
+use super::plot::{legend, palette, sample, svg, Drawn};
 use super::Figure;
 use crate::input::InputError;
 use plotters::prelude::*;
@@ -78,21 +78,15 @@ pub fn draw(curves: &[(String, Vec<(f64, f64)>)]) -> Result<Figure, InputError> 
                 .filter(|(x, _)| *x <= X_MAX);
             ch.draw_series(LineSeries::new(line, c.stroke_width(2)))?
                 .label(name.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                .legend(sample(c.stroke_width(2)));
         }
         ch.draw_series(std::iter::once(PathElement::new(
             vec![(1.0, 1000.0), (X_MAX, 1000.0)],
             BLACK.stroke_width(2),
         )))?
         .label("1 ms control period")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        ch.configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        .legend(sample(BLACK.stroke_width(2)));
+        legend(&mut ch, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     })?;
     Ok(Figure {

@@ -25,6 +25,28 @@ pub fn svg(
     Ok(out)
 }
 
+/// The legend box every figure uses, at `pos`.
+pub fn legend<'a, CT>(
+    ch: &mut ChartContext<'a, SVGBackend<'a>, CT>,
+    pos: SeriesLabelPosition,
+) -> Drawn
+where
+    CT: plotters::coord::CoordTranslate,
+{
+    ch.configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// A legend sample: a 20-pixel line in `style`.
+pub fn sample(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    let style = style.into();
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)
+}
+
 /// Rasterise an SVG document to PNG with resvg; also says whether a font was found for the
 /// text (without one the labels are left out).
 pub fn rasterize(svg: &str) -> Result<(Vec<u8>, bool), InputError> {

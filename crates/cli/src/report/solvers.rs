@@ -2,7 +2,7 @@
 //! within a factor tau of the fastest) and the median runtime per problem family, from results
 //! rows in qpbenchmark's columns (`ivf bench-problems`, qpbenchmark's own results CSV).
 
-use super::plot::{palette, svg, Drawn};
+use super::plot::{legend, palette, sample, svg, Drawn};
 use super::Figure;
 use crate::input::InputError;
 use plotters::prelude::*;
@@ -145,15 +145,9 @@ pub fn draw(rows: &[ResultRow], sources: &str) -> Result<Figure, InputError> {
             pts.push((tau_max, last));
             ch.draw_series(LineSeries::new(pts, c.stroke_width(2)))?
                 .label(s.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                .legend(sample(c.stroke_width(2)));
         }
-        ch.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut ch, SeriesLabelPosition::LowerRight)?;
         let nf = families.len().max(1);
         let mut ch = ChartBuilder::on(&right)
             .margin(14)
