@@ -170,7 +170,10 @@ pub struct Robot<const N: usize> {
     pub(crate) chain: Chain<N>,
     flange: Frame,
     tool: Frame,
-    /// `flange * tool`, applied after the last link frame.
+    /// The flange in the last evaluated frame (the DH link frame, or the last joint frame of a
+    /// joint-placement model, which differs by that joint's axis alignment).
+    frame_to_flange: Frame,
+    /// `frame_to_flange * tool`, applied after the last evaluated frame.
     pub(crate) tip: Frame,
     lower: SVector<f64, N>,
     upper: SVector<f64, N>,
@@ -233,15 +236,6 @@ fn finite(field: impl Into<String>, value: f64) -> Result<(), ModelError> {
     }
 }
 
-/// The inverse of a rigid transform.
-fn inverse(f: &Frame) -> Frame {
-    let rt = f.rotation.transpose();
-    Frame {
-        rotation: rt,
-        translation: -(rt * f.translation),
-    }
-}
-
 /// Tolerance of the rotation check of flange and tool.
 const ROTATION_TOL: f64 = 1e-9;
 
@@ -285,7 +279,7 @@ impl<const N: usize> Robot<N> {
             twists: std::array::from_fn(|i| LinkTwistAngle::of(joints[i].alpha)),
             joints,
         };
-        Self::assemble(name.into(), limits, chain, flange, tool)
+        Self::assemble(name.into(), limits, chain, flange, flange, tool)
     }
 
     /// Build a joint-placement model (e.g. from a URDF), validating every value. The axes need
@@ -320,14 +314,12 @@ impl<const N: usize> Robot<N> {
         let chain = Chain::Placement { joints, steps };
         // The flange is given after the last link frame; the evaluation ends in the last joint
         // frame, which differs by that joint's axis alignment.
-        let flange_from_joint_frame = Frame {
+        let frame_to_flange = Frame {
             rotation: last_align_t,
             translation: nalgebra::Vector3::zeros(),
         }
         .compose(&flange);
-        let mut robot = Self::assemble(name.into(), limits, chain, flange, tool)?;
-        robot.tip = flange_from_joint_frame.compose(&tool);
-        Ok(robot)
+        Self::assemble(name.into(), limits, chain, flange, frame_to_flange, tool)
     }
 
     /// Common checks and fields of both chain kinds.
@@ -336,6 +328,7 @@ impl<const N: usize> Robot<N> {
         limits: [(String, f64, f64, f64); N],
         chain: Chain<N>,
         flange: Frame,
+        frame_to_flange: Frame,
         tool: Frame,
     ) -> Result<Self, ModelError> {
         if N == 0 {
@@ -372,7 +365,8 @@ impl<const N: usize> Robot<N> {
             velocity: SVector::from_fn(|i, _| limits[i].3),
             names: limits.map(|l| l.0),
             chain,
-            tip: flange.compose(&tool),
+            tip: frame_to_flange.compose(&tool),
+            frame_to_flange,
             flange,
             tool,
         })
@@ -415,10 +409,8 @@ impl<const N: usize> Robot<N> {
             finite("tool", *v)?;
         }
         check_rotation("tool", &tool.rotation)?;
-        // `tip` = (last frame -> flange) * tool; take the old tool off, put the new one on.
-        let to_flange = self.tip.compose(&inverse(&self.tool));
         self.tool = tool;
-        self.tip = to_flange.compose(&tool);
+        self.tip = self.frame_to_flange.compose(&tool);
         Ok(self)
     }
 

@@ -181,13 +181,13 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// Normal `n` and bound `b` of candidate `c` on one side, as `n'x >= b`.
     #[inline]
     fn constraint(p: &QpProblem<N, M>, c: Active) -> (SVector<f64, N>, f64) {
-        let (n, lo, hi) = if c.index < M {
-            (p.a.row(c.index).transpose(), p.l[c.index], p.u[c.index])
+        let (lo, hi) = Self::bounds(p, c.index);
+        let n = if c.index < M {
+            p.a.row(c.index).transpose()
         } else {
-            let k = c.index - M;
             let mut e = SVector::zeros();
-            e[k] = 1.0;
-            (e, p.lb[k], p.ub[k])
+            e[c.index - M] = 1.0;
+            e
         };
         if c.upper {
             (-n, -hi)
@@ -196,15 +196,26 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
     }
 
+    /// Bounds `(lo, hi)` of candidate `i`: rows `0..M`, then variables.
+    #[inline]
+    fn bounds(p: &QpProblem<N, M>, i: usize) -> (f64, f64) {
+        if i < M {
+            (p.l[i], p.u[i])
+        } else {
+            (p.lb[i - M], p.ub[i - M])
+        }
+    }
+
     /// Value `n'x` of candidate `i` (unsigned) and its bounds.
     #[inline]
     fn row_value(p: &QpProblem<N, M>, x: &SVector<f64, N>, i: usize) -> (f64, f64, f64) {
-        if i < M {
-            (p.a.row(i).dot(&x.transpose()), p.l[i], p.u[i])
+        let (lo, hi) = Self::bounds(p, i);
+        let v = if i < M {
+            p.a.row(i).dot(&x.transpose())
         } else {
-            let k = i - M;
-            (x[k], p.lb[k], p.ub[k])
-        }
+            x[i - M]
+        };
+        (v, lo, hi)
     }
 
     fn is_active(&self, i: usize) -> bool {
@@ -449,11 +460,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                     equality: false,
                     ..self.previous[k]
                 };
-                let (lo, hi) = if c.index < M {
-                    (p.l[c.index], p.u[c.index])
-                } else {
-                    (p.lb[c.index - M], p.ub[c.index - M])
-                };
+                let (lo, hi) = Self::bounds(p, c.index);
                 if lo != hi
                     && (if c.upper { hi } else { lo }).is_finite()
                     && !self.is_active(c.index)
@@ -501,11 +508,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         // Candidates with a finite side: the others can never be violated.
         let mut bounded = 0u64;
         for i in 0..M + N {
-            let (lo, hi) = if i < M {
-                (p.l[i], p.u[i])
-            } else {
-                (p.lb[i - M], p.ub[i - M])
-            };
+            let (lo, hi) = Self::bounds(p, i);
             if lo != f64::NEG_INFINITY || hi != f64::INFINITY {
                 bounded |= 1 << i;
             }
