@@ -166,7 +166,6 @@ pub struct RobotFile {
 pub struct Robot<const N: usize> {
     /// Robot name.
     pub name: String,
-    names: [String; N],
     pub(crate) chain: Chain<N>,
     flange: Frame,
     tool: Frame,
@@ -363,7 +362,6 @@ impl<const N: usize> Robot<N> {
             lower: SVector::from_fn(|i, _| limits[i].1),
             upper: SVector::from_fn(|i, _| limits[i].2),
             velocity: SVector::from_fn(|i, _| limits[i].3),
-            names: limits.map(|l| l.0),
             chain,
             tip: frame_to_flange.compose(&tool),
             frame_to_flange,
@@ -388,9 +386,12 @@ impl<const N: usize> Robot<N> {
         }
     }
 
-    /// Joint names, base to tip.
-    pub fn joint_names(&self) -> &[String; N] {
-        &self.names
+    /// Joint names, base to tip (kept once, in the chain's joints).
+    pub fn joint_names(&self) -> [&str; N] {
+        match &self.chain {
+            Chain::Dh { joints, .. } => std::array::from_fn(|i| joints[i].name.as_str()),
+            Chain::Placement { joints, .. } => std::array::from_fn(|i| joints[i].name.as_str()),
+        }
     }
 
     /// Flange transform after the last link frame.
@@ -545,7 +546,7 @@ impl<const N: usize> Robot<N> {
             let v = q[i];
             if !v.is_finite() || v < self.lower[i] || v > self.upper[i] {
                 return Err(LimitViolation {
-                    joint: self.names[i].clone(),
+                    joint: self.joint_names()[i].to_string(),
                     index: i,
                     value: v,
                     lower: self.lower[i],
