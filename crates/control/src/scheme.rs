@@ -67,7 +67,11 @@ impl Scheme {
             Scheme::Ivf | Scheme::Vf => {}
             Scheme::Svf => match mode {
                 SvfMode::Translate => out.omega = Vector3::zeros(),
-                SvfMode::Rotate => out.v = Vector3::zeros(),
+                SvfMode::Rotate => {
+                    if params.svf_rotate == ivf_guidance::SvfRotate::Locked {
+                        out.v = Vector3::zeros()
+                    }
+                }
             },
             Scheme::Adm => {
                 out.damping = params.d_min;
@@ -116,7 +120,15 @@ mod tests {
         }
         let t = run(Scheme::Svf, SvfMode::Translate);
         assert_eq!((t.v, t.omega), (base.v, Vector3::zeros()));
+        // Rotation mode: the translation stays under its fixture (the default), or is held.
         let r = run(Scheme::Svf, SvfMode::Rotate);
+        assert_eq!((r.v, r.omega), (base.v, base.omega));
+        let locked = GuidanceParams {
+            svf_rotate: ivf_guidance::SvfRotate::Locked,
+            ..params.clone()
+        };
+        let mut r = base;
+        Scheme::Svf.apply(&mut r, &locked, SvfMode::Rotate, &f, &tau);
         assert_eq!((r.v, r.omega), (Vector3::zeros(), base.omega));
         let a = run(Scheme::Adm, SvfMode::Translate);
         assert_eq!(a.damping, params.d_min);

@@ -17,7 +17,7 @@ pub mod params;
 pub use beta::{BetaGradient, BetaUndefined, BetaValue, GradientMethod, Target};
 pub use cone::{Cone, ConeError, GuidanceFrame};
 pub use force::RegulatedForce;
-pub use params::{CpRule, GuidanceParams, ParamError};
+pub use params::{CpRule, GuidanceParams, ParamError, SvfRotate};
 
 use ivf_kinematics::Frame;
 use nalgebra::{Vector3, Vector6};

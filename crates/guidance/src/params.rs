@@ -16,7 +16,20 @@ pub enum CpRule {
     Ungated,
 }
 
-crate::option_names!(CpRule);
+/// What S-VF's rotation mode does with the translation (Sec. IV).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SvfRotate {
+    /// The translational fixture keeps acting: forces that come with twisting move the TCP, the
+    /// drift the paper gives as the cause of S-VF's position error. (ours: the paper does not say
+    /// how the mode is switched)
+    #[default]
+    Fixture,
+    /// The translation is held (`v = 0`) while rotating.
+    Locked,
+}
+
+crate::option_names!(CpRule, SvfRotate);
 
 /// Parameters of the guidance layer. Field docs say which come from the paper.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,6 +52,8 @@ pub struct GuidanceParams {
     pub d_max: f64,
     /// Rule for `c_p`.
     pub cp_rule: CpRule,
+    /// S-VF's rotation mode: translation under its fixture, or held.
+    pub svf_rotate: SvfRotate,
     /// Regularisation angle (rad) of the projector `[g]` at the target orientation:
     /// `[g] ~ g g^T / (g^T g + theta_reg^2)`, so the admittance is finite and continuous at
     /// `theta = 0`. (ours: 1e-3; at theta = 1 deg it changes `[g]` by 0.3 %.)
@@ -59,6 +74,7 @@ impl Default for GuidanceParams {
             d_mid: None,
             d_max: 3000.0,
             cp_rule: CpRule::Paper,
+            svf_rotate: SvfRotate::Fixture,
             theta_reg: 1e-3,
             axis_hold_radius: 1e-4,
         }
@@ -233,6 +249,7 @@ mod tests {
     #[test]
     fn cp_rule_names_agree_on_the_command_line_and_in_files() {
         crate::options::serde_names_match::<CpRule>().unwrap();
+        crate::options::serde_names_match::<SvfRotate>().unwrap();
         assert_eq!(CpRule::Ungated.to_string(), "ungated");
     }
 }

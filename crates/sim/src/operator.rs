@@ -1,6 +1,7 @@
 //! Simulated operators: intent toward the target with reaction delay and muscle lag, force
-//! saturation, physiological tremor, noisy perception, and the torque that comes with a push
-//! through the handle's lever arm. Model and literature: `docs/operator-model.md`.
+//! saturation, physiological tremor, noisy perception with an absolute floor, one wrist model for
+//! every scheme, and the torque `r_grip x f` of a hand that holds the handle at a fixed grip offset.
+//! Model and literature: `docs/operator-model.md`.
 
 use ivf_control::{Scheme, SvfMode};
 use ivf_kinematics::{so3, Frame};
@@ -30,6 +31,34 @@ impl Spread {
         n.sample(rng).max(min)
     }
 }
+
+/// How the hand's push turns into torque at the sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum GripModel {
+    /// The hand holds the handle at a fixed offset `r_grip` (TCP frame): the sensor feels the
+    /// wrist torque plus `r_grip x f`, of which the subject cancels `grip_compensation`.
+    #[default]
+    FixedOffset,
+    /// Legacy (session 2), the paper's reading of Sec. III-A: a push `f` brings any torque
+    /// perpendicular to it, up to `|f| lever_arm`, for free; only the rest goes through the wrist.
+    FreeLever,
+}
+
+/// How the subject sets the size of the push.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PushStrategy {
+    /// Force in proportion to the perceived distance: `push_gain * distance`, clamped.
+    #[default]
+    Distance,
+    /// Force adapted until the TCP moves toward the target at a comfortable speed,
+    /// `min(comfortable_speed, distance / braking_time)`: the force then depends on the damping
+    /// the scheme presents, so effort and work can differ between schemes.
+    ComfortableSpeed,
+}
+
+ivf_guidance::option_names!(GripModel, PushStrategy);
 
 /// Distributions of the subject parameters (population), with documented defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,6 +95,33 @@ pub struct Population {
     pub stop_orientation_deg: Spread,
     /// Gentle contact force while I-VF's beta settles (N).
     pub gentle_force: Spread,
+    /// How a push becomes torque at the sensor.
+    pub grip: GripModel,
+    /// Grip offset `r_grip` (m) in the TCP frame, per axis: where the hand holds the handle
+    /// relative to the point the wrench is measured at ([`GripModel::FixedOffset`]).
+    pub grip_offset: [Spread; 3],
+    /// Fraction of the grip's lever torque `r_grip x f` the subject cancels with the wrist.
+    pub grip_compensation: Spread,
+    /// Force (N) per N m of wrist torque that comes with twisting the handle, along a direction
+    /// fixed per trial: what drifts the TCP while the subject only twists.
+    pub incidental_force: Spread,
+    /// S-VF: time (s) to switch mode (let go, press the switch, grip again), without wrench.
+    pub mode_switch_s: Spread,
+    /// Absolute error of the perceived distance (mm RMS), slowly varying: nobody sees 10 um.
+    pub position_floor_mm: Spread,
+    /// Absolute error of the perceived remaining rotation (deg RMS), slowly varying.
+    pub angle_floor_deg: Spread,
+    /// I-VF: the longest the subject keeps the gentle contact waiting for the robot to stop (s).
+    pub contact_patience_s: Spread,
+    /// How the size of the push is chosen.
+    pub push: PushStrategy,
+    /// [`PushStrategy::ComfortableSpeed`]: the speed sought (m/s).
+    pub comfortable_speed: Spread,
+    /// [`PushStrategy::ComfortableSpeed`]: time (s) to the target at which the subject starts to
+    /// slow down (desired speed `distance / braking_time` below the comfortable one).
+    pub braking_time: Spread,
+    /// [`PushStrategy::ComfortableSpeed`]: rate of force change per speed error (N/s per m/s).
+    pub speed_adaptation: Spread,
 }
 
 impl Default for Population {
@@ -86,6 +142,22 @@ impl Default for Population {
             stop_position_mm: Spread::new(1.0, 0.3),
             stop_orientation_deg: Spread::new(1.0, 0.3),
             gentle_force: Spread::new(0.8, 0.2),
+            grip: GripModel::FixedOffset,
+            grip_offset: [
+                Spread::new(0.0, 0.01),
+                Spread::new(0.0, 0.01),
+                Spread::new(0.08, 0.015),
+            ],
+            grip_compensation: Spread::new(0.7, 0.15),
+            incidental_force: Spread::new(0.5, 0.2),
+            mode_switch_s: Spread::new(0.8, 0.2),
+            position_floor_mm: Spread::new(0.2, 0.05),
+            angle_floor_deg: Spread::new(0.5, 0.15),
+            contact_patience_s: Spread::new(5.0, 1.0),
+            push: PushStrategy::Distance,
+            comfortable_speed: Spread::new(0.06, 0.015),
+            braking_time: Spread::new(0.6, 0.15),
+            speed_adaptation: Spread::new(400.0, 100.0),
         }
     }
 }
@@ -99,6 +171,8 @@ impl Population {
             direction_noise_deg: zero,
             axis_noise_deg: zero,
             weber: zero,
+            position_floor_mm: zero,
+            angle_floor_deg: zero,
             ..self.clone()
         }
     }
@@ -121,11 +195,32 @@ impl Population {
             ("stop_position_mm", self.stop_position_mm),
             ("stop_orientation_deg", self.stop_orientation_deg),
             ("gentle_force", self.gentle_force),
+            ("grip_compensation", self.grip_compensation),
+            ("incidental_force", self.incidental_force),
+            ("mode_switch_s", self.mode_switch_s),
+            ("position_floor_mm", self.position_floor_mm),
+            ("angle_floor_deg", self.angle_floor_deg),
+            ("contact_patience_s", self.contact_patience_s),
+            ("comfortable_speed", self.comfortable_speed),
+            ("braking_time", self.braking_time),
+            ("speed_adaptation", self.speed_adaptation),
         ];
         for (name, s) in all {
             if !(s.mean.is_finite() && s.sd.is_finite() && s.mean >= 0.0 && s.sd >= 0.0) {
                 return Err(format!("operator.{name} = {{ mean = {}, sd = {} }}: expected finite mean >= 0 and sd >= 0", s.mean, s.sd));
             }
+        }
+        // Offsets may be negative; they must be finite and small enough to be a hand on a handle.
+        for (k, s) in self.grip_offset.iter().enumerate() {
+            if !(s.mean.is_finite() && s.sd.is_finite() && s.mean.abs() <= 0.5 && s.sd >= 0.0) {
+                return Err(format!("operator.grip_offset[{k}] = {{ mean = {}, sd = {} }}: expected a finite mean within +-0.5 m and sd >= 0", s.mean, s.sd));
+            }
+        }
+        if self.grip_compensation.mean > 1.0 {
+            return Err(format!(
+                "operator.grip_compensation.mean = {}: expected a fraction in [0, 1]",
+                self.grip_compensation.mean
+            ));
         }
         Ok(())
     }
@@ -164,6 +259,30 @@ pub struct Subject {
     pub stop_orientation: f64,
     /// N.
     pub gentle_force: f64,
+    /// Grip model (from the population).
+    pub grip: GripModel,
+    /// Grip offset in the TCP frame (m).
+    pub grip_offset: Vector3<f64>,
+    /// Fraction in [0, 1].
+    pub grip_compensation: f64,
+    /// N per N m.
+    pub incidental_force: f64,
+    /// s.
+    pub mode_switch: f64,
+    /// m RMS.
+    pub position_floor: f64,
+    /// rad RMS.
+    pub angle_floor: f64,
+    /// s.
+    pub contact_patience: f64,
+    /// Push strategy (from the population).
+    pub push: PushStrategy,
+    /// m/s.
+    pub comfortable_speed: f64,
+    /// s.
+    pub braking_time: f64,
+    /// N/s per m/s.
+    pub speed_adaptation: f64,
 }
 
 impl Subject {
@@ -185,6 +304,19 @@ impl Subject {
             stop_position: pop.stop_position_mm.draw(rng, 0.05) * 1e-3,
             stop_orientation: pop.stop_orientation_deg.draw(rng, 0.05).to_radians(),
             gentle_force: pop.gentle_force.draw(rng, 0.35),
+            // Drawn after the session-2 parameters, so those keep their values per seed.
+            grip: pop.grip,
+            grip_offset: Vector3::from_fn(|k, _| pop.grip_offset[k].draw(rng, -0.5).min(0.5)),
+            grip_compensation: pop.grip_compensation.draw(rng, 0.0).min(1.0),
+            incidental_force: pop.incidental_force.draw(rng, 0.0),
+            mode_switch: pop.mode_switch_s.draw(rng, 0.0),
+            position_floor: pop.position_floor_mm.draw(rng, 0.0) * 1e-3,
+            angle_floor: pop.angle_floor_deg.draw(rng, 0.0).to_radians(),
+            contact_patience: pop.contact_patience_s.draw(rng, 0.5),
+            push: pop.push,
+            comfortable_speed: pop.comfortable_speed.draw(rng, 0.005),
+            braking_time: pop.braking_time.draw(rng, 0.05),
+            speed_adaptation: pop.speed_adaptation.draw(rng, 10.0),
         }
     }
 }
@@ -198,12 +330,27 @@ pub enum Phase {
     Push,
     /// S-VF: rotation only.
     Rotate,
+    /// S-VF: switching mode (hand off the handle); then the phase in the field `next`.
+    Switch,
     /// The operator judges the target reached and lets go.
     Done,
 }
 
-/// Slowly varying perception error: a rotation vector following an Ornstein-Uhlenbeck process
-/// with stationary RMS `sd` per axis and correlation time `tau` (s).
+/// Correlation time (s) of the slowly varying perception errors. (ours)
+const PERCEPTION_TAU_S: f64 = 0.5;
+/// Time constant (s) of the operator's sense of the robot's net motion: the averaged velocity,
+/// in which the bang-bang rule's +-50 mm/s chatter at 1 kHz cancels. (ours)
+pub const MOTION_SENSE_S: f64 = 0.1;
+/// The contact phase ends when the sensed net motion stays below this speed (m/s)... (ours)
+pub const SETTLE_SPEED: f64 = 0.01;
+/// ...for this long (s), after at least [`SETTLE_MIN_S`]...
+pub const SETTLE_HOLD_S: f64 = 0.2;
+/// ...(s); or at the latest after the subject's `contact_patience`, counted as a time-out of the
+/// phase.
+pub const SETTLE_MIN_S: f64 = 0.3;
+
+/// A slowly varying perception error: each component follows an Ornstein-Uhlenbeck process with
+/// stationary RMS `sd` and correlation time [`PERCEPTION_TAU_S`].
 #[derive(Clone, Copy, Debug)]
 struct PerceptionError {
     v: Vector3<f64>,
@@ -223,16 +370,17 @@ impl PerceptionError {
         }
     }
 
-    fn step<R: Rng>(&mut self, dt: f64, tau: f64, rng: &mut R) {
+    fn step<R: Rng>(&mut self, dt: f64, rng: &mut R) {
         if self.sd == 0.0 {
             return;
         }
-        let a = (-dt / tau).exp();
+        let a = (-dt / PERCEPTION_TAU_S).exp();
         let s = self.sd * (1.0 - a * a).sqrt();
         let n = Normal::new(0.0, s).expect("finite");
         self.v = self.v * a + Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng));
     }
 
+    /// As a rotation (the vector is a rotation vector).
     fn rotation(&self) -> Matrix3<f64> {
         so3::exp(&self.v)
     }
@@ -287,6 +435,8 @@ pub struct Operator {
     scheme: Scheme,
     /// Current phase.
     pub phase: Phase,
+    /// The phase after a [`Phase::Switch`].
+    next: Phase,
     delay_steps: usize,
     history: Vec<Frame>,
     head: usize,
@@ -295,12 +445,27 @@ pub struct Operator {
     torque: Vector3<f64>,
     dir_err: PerceptionError,
     axis_err: PerceptionError,
+    /// Absolute perception errors: x = distance (m), y = angle (rad).
+    floor_err: PerceptionError,
     weber_dist: f64,
     weber_angle: f64,
     tremor: Tremor,
+    /// Direction of the incidental force that comes with twisting (unit, per trial).
+    incidental_dir: Vector3<f64>,
+    /// Size of the push under [`PushStrategy::ComfortableSpeed`] (N).
+    push_size: f64,
+    /// The sensed net motion: the TCP velocity averaged over [`MOTION_SENSE_S`].
+    motion: Vector3<f64>,
     still_time: f64,
     settle_time: f64,
+    switch_left: f64,
     reached_time: f64,
+    /// How long the contact phase lasted (s; 0 for schemes without one).
+    pub settle_s: f64,
+    /// Whether the contact phase ended at the subject's patience rather than by its criterion.
+    pub settle_timed_out: bool,
+    /// S-VF mode switches made.
+    pub mode_switches: u32,
 }
 
 /// What the operator sees of the robot (delayed, noisy) and of the target.
@@ -321,34 +486,63 @@ impl Operator {
     pub fn new<R: Rng>(subject: Subject, scheme: Scheme, dt: f64, rng: &mut R) -> Self {
         let delay_steps = ((subject.reaction_delay.min(MAX_DELAY) / dt).round() as usize).max(1);
         let n = Normal::new(0.0, 1.0).expect("finite");
+        let dir_err = PerceptionError::new(subject.direction_noise, rng);
+        let axis_err = PerceptionError::new(subject.axis_noise, rng);
+        let weber_dist = 1.0 + subject.weber * n.sample(rng);
+        let weber_angle = 1.0 + subject.weber * n.sample(rng);
+        let tremor = Tremor::new(subject.tremor_force, rng);
+        // Drawn after the session-2 state, so that state keeps its values per seed. The floor's
+        // two components have different scales: draw unit noise and scale per component.
+        let floor_err = PerceptionError::new(1.0, rng);
+        let incidental_dir = loop {
+            let v = Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng));
+            if v.norm() > 1e-6 {
+                break v.normalize();
+            }
+        };
+        let phase = if scheme == Scheme::Ivf {
+            Phase::Settle
+        } else {
+            Phase::Push
+        };
         Self {
             subject,
             scheme,
-            phase: if scheme == Scheme::Ivf {
-                Phase::Settle
-            } else {
-                Phase::Push
-            },
+            phase,
+            next: phase,
             delay_steps,
             history: vec![Frame::identity(); delay_steps + 1],
             head: 0,
             filled: 0,
             force: Vector3::zeros(),
             torque: Vector3::zeros(),
-            dir_err: PerceptionError::new(subject.direction_noise, rng),
-            axis_err: PerceptionError::new(subject.axis_noise, rng),
-            weber_dist: 1.0 + subject.weber * n.sample(rng),
-            weber_angle: 1.0 + subject.weber * n.sample(rng),
-            tremor: Tremor::new(subject.tremor_force, rng),
+            dir_err,
+            axis_err,
+            floor_err,
+            weber_dist,
+            weber_angle,
+            tremor,
+            incidental_dir,
+            push_size: subject.gentle_force,
+            motion: Vector3::zeros(),
             still_time: 0.0,
             settle_time: 0.0,
+            switch_left: 0.0,
             reached_time: 0.0,
+            settle_s: 0.0,
+            settle_timed_out: false,
+            mode_switches: 0,
         }
     }
 
-    /// S-VF mode selected by the operator's phase.
+    /// S-VF mode selected by the operator's phase (during a switch, the mode switched to).
     pub fn svf_mode(&self) -> SvfMode {
-        if self.phase == Phase::Rotate {
+        let phase = if self.phase == Phase::Switch {
+            self.next
+        } else {
+            self.phase
+        };
+        if phase == Phase::Rotate {
             SvfMode::Rotate
         } else {
             SvfMode::Translate
@@ -363,9 +557,11 @@ impl Operator {
         }
     }
 
-    /// Perceive the target from the delayed pose.
+    /// Perceive the target from the delayed pose: direction and axis turned by the slowly
+    /// varying errors, distance and angle scaled by the Weber factors plus the absolute floors.
     fn perceive(&self, target_p: &Vector3<f64>, target_r: &Matrix3<f64>) -> Perceived {
         let pose = self.delayed();
+        let s = &self.subject;
         let d = target_p - pose.translation;
         let dist = d.norm();
         let direction = if dist > 0.0 {
@@ -382,20 +578,31 @@ impl Operator {
         };
         Perceived {
             direction,
-            distance: dist * self.weber_dist.max(0.0),
+            distance: (dist * self.weber_dist.max(0.0) + s.position_floor * self.floor_err.v.x)
+                .max(0.0),
             axis,
-            angle: angle * self.weber_angle.max(0.0),
+            angle: (angle * self.weber_angle.max(0.0) + s.angle_floor * self.floor_err.v.y)
+                .max(0.0),
         }
     }
 
-    /// One step: observe the TCP pose and speed, return the wrench (N, N m) on the handle.
+    /// Begin an S-VF mode switch to `next`: the hand leaves the handle.
+    fn switch_to(&mut self, next: Phase) {
+        self.phase = Phase::Switch;
+        self.next = next;
+        self.switch_left = self.subject.mode_switch;
+        self.mode_switches += 1;
+    }
+
+    /// One step: observe the TCP pose and velocity (m/s), return the wrench (N, N m) at the
+    /// TCP, in the base frame.
     #[allow(clippy::too_many_arguments)]
     pub fn step<R: Rng>(
         &mut self,
         t: f64,
         dt: f64,
         tcp: &Frame,
-        tcp_speed: f64,
+        tcp_velocity: &Vector3<f64>,
         target_p: &Vector3<f64>,
         target_r: &Matrix3<f64>,
         rng: &mut R,
@@ -407,15 +614,18 @@ impl Operator {
             self.history.iter_mut().for_each(|h| *h = *tcp);
         }
         self.filled += 1;
-        self.dir_err.step(dt, 0.5, rng);
-        self.axis_err.step(dt, 0.5, rng);
+        // The same draws every step, whatever the scheme or phase: paired noise.
+        self.dir_err.step(dt, rng);
+        self.axis_err.step(dt, rng);
+        self.floor_err.step(dt, rng);
         let p = self.perceive(target_p, target_r);
         let s = self.subject;
         let reached_p = p.distance < s.stop_position;
         let reached_o = p.angle < s.stop_orientation;
+        self.motion += (tcp_velocity - self.motion) * (dt / MOTION_SENSE_S).min(1.0);
 
         // Strategy.
-        self.still_time = if tcp_speed < 0.01 {
+        self.still_time = if self.motion.norm() < SETTLE_SPEED {
             self.still_time + dt
         } else {
             0.0
@@ -423,14 +633,23 @@ impl Operator {
         match self.phase {
             Phase::Settle => {
                 self.settle_time += dt;
-                // The robot stops moving by itself once beta has settled (or after 2 s).
-                if (self.settle_time > 0.3 && self.still_time > 0.2) || self.settle_time > 2.0 {
+                // The robot stops moving by itself once beta has settled.
+                let settled = self.settle_time > SETTLE_MIN_S && self.still_time > SETTLE_HOLD_S;
+                if settled || self.settle_time > s.contact_patience {
+                    self.settle_s = self.settle_time;
+                    self.settle_timed_out = !settled;
                     self.phase = Phase::Push;
                 }
             }
-            Phase::Push if self.scheme == Scheme::Svf && reached_p => self.phase = Phase::Rotate,
+            Phase::Push if self.scheme == Scheme::Svf && reached_p => self.switch_to(Phase::Rotate),
             Phase::Rotate if !reached_p && p.distance > 3.0 * s.stop_position => {
-                self.phase = Phase::Push
+                self.switch_to(Phase::Push)
+            }
+            Phase::Switch => {
+                self.switch_left -= dt;
+                if self.switch_left <= 0.0 {
+                    self.phase = self.next;
+                }
             }
             _ => {}
         }
@@ -442,32 +661,46 @@ impl Operator {
         if self.reached_time > 0.2 {
             self.phase = Phase::Done;
         }
+        if matches!(self.phase, Phase::Done | Phase::Switch) {
+            // Hand off the handle: no wrench, and the next grip builds up from zero.
+            self.force = Vector3::zeros();
+            self.torque = Vector3::zeros();
+            return (Vector3::zeros(), Vector3::zeros());
+        }
 
-        // Intent.
-        let (f_cmd, tau_cmd) = match self.phase {
-            Phase::Done => (Vector3::zeros(), Vector3::zeros()),
+        // Intent: the force, and the torque the wrist is told to make.
+        let r_grip = tcp.rotation * s.grip_offset;
+        let (f_cmd, wrist_cmd) = match self.phase {
             Phase::Settle => (p.direction * s.gentle_force, Vector3::zeros()),
-            Phase::Push | Phase::Rotate => {
+            _ => {
                 let rotating_only = self.phase == Phase::Rotate;
                 let translating_only = self.scheme == Scheme::Svf && !rotating_only;
                 let f = if rotating_only || reached_p {
+                    self.push_size = s.gentle_force;
                     Vector3::zeros()
                 } else {
-                    p.direction * (s.push_gain * p.distance).clamp(s.gentle_force, s.max_force)
+                    p.direction * self.push_size(&p, tcp_velocity, dt)
                 };
-                let tau = if translating_only || reached_o {
+                let want = if translating_only || reached_o {
                     Vector3::zeros()
                 } else {
-                    let want = p.axis * (s.twist_gain * p.angle).min(s.max_torque);
-                    torque_through_grip(&want, &f, s.lever_arm, s.wrist_efficiency, rotating_only)
+                    p.axis * (s.twist_gain * p.angle).min(s.max_torque)
                 };
-                (f, tau)
+                let wrist = match s.grip {
+                    GripModel::FixedOffset => {
+                        wrist_torque(&want, &f, &r_grip, s.wrist_efficiency, s.grip_compensation)
+                    }
+                    GripModel::FreeLever => {
+                        torque_through_grip(&want, &f, s.lever_arm, s.wrist_efficiency)
+                    }
+                };
+                (f, wrist)
             }
         };
-        // Muscle lag, then saturation and tremor.
+        // Muscle lag, then saturation.
         let a = (dt / s.muscle_lag).min(1.0);
         self.force += (f_cmd - self.force) * a;
-        self.torque += (tau_cmd - self.torque) * a;
+        self.torque += (wrist_cmd - self.torque) * a;
         let mut f = self.force;
         if f.norm() > s.max_force {
             f *= s.max_force / f.norm();
@@ -476,29 +709,54 @@ impl Operator {
         if tau.norm() > s.max_torque {
             tau *= s.max_torque / tau.norm();
         }
-        if self.phase != Phase::Done {
-            f += self.tremor.at(t);
-            tau += self.tremor.at(t + 17.3) * s.lever_arm;
-        }
+        // What the hand adds without intent: tremor, and the force that comes with twisting.
+        f += self.tremor.at(t) + self.incidental_dir * (s.incidental_force * tau.norm());
+        let tau = match s.grip {
+            GripModel::FixedOffset => tau + r_grip.cross(&f),
+            GripModel::FreeLever => tau + self.tremor.at(t + 17.3) * s.lever_arm,
+        };
         (f, tau)
+    }
+
+    /// The size of the push (N) under the subject's [`PushStrategy`].
+    fn push_size(&mut self, p: &Perceived, tcp_velocity: &Vector3<f64>, dt: f64) -> f64 {
+        let s = &self.subject;
+        match s.push {
+            PushStrategy::Distance => (s.push_gain * p.distance).clamp(s.gentle_force, s.max_force),
+            PushStrategy::ComfortableSpeed => {
+                let want = s.comfortable_speed.min(p.distance / s.braking_time);
+                let along = tcp_velocity.dot(&p.direction);
+                self.push_size = (self.push_size + s.speed_adaptation * (want - along) * dt)
+                    .clamp(s.gentle_force, s.max_force);
+                self.push_size
+            }
+        }
     }
 }
 
-/// The torque an operator can put on the handle while pushing with `f`: the part of the wanted
-/// torque perpendicular to the push comes from the grip's lever arm (up to `|f| lever_arm`); the
-/// rest (about the push direction, or beyond the lever's reach) only through the wrist, at
-/// `wrist_efficiency`. With `twist_only` (no push) the whole torque comes from the wrist and grip
-/// at a better efficiency (both hands on the handle).
+/// [`GripModel::FixedOffset`]: the torque the wrist is told to make, `e want - k (r_grip x f)`:
+/// the intended net torque at the wrist's efficiency `e`, less the share `k` of the grip's
+/// lever torque the subject anticipates and cancels. The sensor then feels this plus the whole
+/// `r_grip x f`, so `(1 - k) r_grip x f` of every push turns the tool unintended.
+pub fn wrist_torque(
+    want: &Vector3<f64>,
+    f: &Vector3<f64>,
+    r_grip: &Vector3<f64>,
+    wrist_efficiency: f64,
+    grip_compensation: f64,
+) -> Vector3<f64> {
+    want * wrist_efficiency - r_grip.cross(f) * grip_compensation
+}
+
+/// [`GripModel::FreeLever`] (legacy): the part of the wanted torque perpendicular to the push
+/// comes from the grip's lever arm (up to `|f| lever_arm`); the rest (about the push direction,
+/// or beyond the lever's reach) only through the wrist, at `wrist_efficiency`.
 pub fn torque_through_grip(
     want: &Vector3<f64>,
     f: &Vector3<f64>,
     lever_arm: f64,
     wrist_efficiency: f64,
-    twist_only: bool,
 ) -> Vector3<f64> {
-    if twist_only {
-        return want * (0.5 + 0.5 * wrist_efficiency);
-    }
     let fn_ = f.norm();
     if fn_ == 0.0 {
         return want * wrist_efficiency;
@@ -519,19 +777,247 @@ pub fn torque_through_grip(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// The population's mean subject, without noise or tremor.
+    fn mean_subject() -> Subject {
+        let pop = Population::default();
+        // Every parameter at its mean: draw from a population without spread.
+        let zero_sd = |x: Spread| Spread::new(x.mean, 0.0);
+        let p = Population {
+            reaction_delay: zero_sd(pop.reaction_delay),
+            muscle_lag: zero_sd(pop.muscle_lag),
+            max_force: zero_sd(pop.max_force),
+            max_torque: zero_sd(pop.max_torque),
+            push_gain: zero_sd(pop.push_gain),
+            twist_gain: zero_sd(pop.twist_gain),
+            lever_arm: zero_sd(pop.lever_arm),
+            wrist_efficiency: zero_sd(pop.wrist_efficiency),
+            stop_position_mm: zero_sd(pop.stop_position_mm),
+            stop_orientation_deg: zero_sd(pop.stop_orientation_deg),
+            gentle_force: zero_sd(pop.gentle_force),
+            grip_offset: pop.grip_offset.map(zero_sd),
+            grip_compensation: zero_sd(pop.grip_compensation),
+            incidental_force: zero_sd(pop.incidental_force),
+            mode_switch_s: zero_sd(pop.mode_switch_s),
+            contact_patience_s: zero_sd(pop.contact_patience_s),
+            comfortable_speed: zero_sd(pop.comfortable_speed),
+            braking_time: zero_sd(pop.braking_time),
+            speed_adaptation: zero_sd(pop.speed_adaptation),
+            ..pop.noise_free()
+        };
+        Subject {
+            tremor_force: 0.0,
+            ..Subject::draw(&p, &mut ChaCha8Rng::seed_from_u64(0))
+        }
+    }
+
+    fn run<F: FnMut(usize, &(Vector3<f64>, Vector3<f64>)) -> Vector3<f64>>(
+        op: &mut Operator,
+        tcp: &Frame,
+        target: (&Vector3<f64>, &Matrix3<f64>),
+        steps: usize,
+        mut velocity: F,
+    ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut v = Vector3::zeros();
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let w = op.step(k as f64 * 1e-3, 1e-3, tcp, &v, target.0, target.1, &mut rng);
+            v = velocity(k, &w);
+            out.push(w);
+        }
+        out
+    }
 
     #[test]
-    fn push_torque_is_efficient_only_perpendicular_to_the_push() {
+    fn free_lever_torque_is_efficient_only_perpendicular_to_the_push() {
         let f = Vector3::new(10.0, 0.0, 0.0);
-        let perp = torque_through_grip(&Vector3::new(0.0, 0.5, 0.0), &f, 0.08, 0.4, false);
+        let perp = torque_through_grip(&Vector3::new(0.0, 0.5, 0.0), &f, 0.08, 0.4);
         assert!((perp - Vector3::new(0.0, 0.5, 0.0)).norm() < 1e-12);
-        let along = torque_through_grip(&Vector3::new(0.5, 0.0, 0.0), &f, 0.08, 0.4, false);
+        let along = torque_through_grip(&Vector3::new(0.5, 0.0, 0.0), &f, 0.08, 0.4);
         assert!((along - Vector3::new(0.2, 0.0, 0.0)).norm() < 1e-12);
     }
 
     #[test]
+    fn a_push_at_a_fixed_grip_brings_the_uncancelled_lever_torque() {
+        // Only a position error: the subject intends no torque, yet the sensor feels
+        // (1 - k) r_grip x f, with r_grip = R (0, 0, 0.08) in the base frame. (Without the
+        // incidental force that comes with the wrist's compensating torque.)
+        let s = Subject {
+            incidental_force: 0.0,
+            ..mean_subject()
+        };
+        let tcp = Frame {
+            rotation: so3::exp(&Vector3::new(0.0, 0.6, 0.0)),
+            translation: Vector3::zeros(),
+        };
+        // 12 N of push: its lever torque (<= 0.96 N m) is within the wrist's strength.
+        let target = Vector3::new(0.0, 0.1, 0.0);
+        let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        let w = run(&mut op, &tcp, (&target, &tcp.rotation), 1000, |_, _| {
+            Vector3::zeros()
+        });
+        let (f, tau) = w[999];
+        assert!(
+            f.norm() > 10.0 && f.normalize().dot(&Vector3::y()) > 0.999,
+            "{f}"
+        );
+        let r = tcp.rotation * s.grip_offset;
+        let expect = r.cross(&f) * (1.0 - s.grip_compensation);
+        assert!(
+            (tau - expect).norm() < 1e-3 * expect.norm(),
+            "{tau} vs {expect}"
+        );
+        assert!(tau.norm() > 0.1 && tau.dot(&f).abs() < 1e-9, "{tau}");
+        // A subject who cancels all of it feels no torque.
+        let full = Subject {
+            grip_compensation: 1.0,
+            ..s
+        };
+        let mut op = Operator::new(full, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        let w = run(&mut op, &tcp, (&target, &tcp.rotation), 1000, |_, _| {
+            Vector3::zeros()
+        });
+        assert!(w[999].1.norm() < 1e-9, "{}", w[999].1);
+    }
+
+    #[test]
+    fn the_contact_phase_ends_when_the_net_motion_stops_not_the_chatter() {
+        // +-50 mm/s alternating every step (the bang-bang rule's chatter): no net motion, so the
+        // phase ends by its criterion at SETTLE_MIN_S; a steady 20 mm/s drift runs to the
+        // subject's patience.
+        let s = mean_subject();
+        let tcp = Frame::identity();
+        let target = Vector3::new(0.3, 0.0, 0.0);
+        let rot = Matrix3::identity();
+        let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        run(&mut op, &tcp, (&target, &rot), 6000, |k, _| {
+            Vector3::y() * if k % 2 == 0 { 0.05 } else { -0.05 }
+        });
+        assert!(!op.settle_timed_out, "{}", op.settle_s);
+        assert!((op.settle_s - SETTLE_MIN_S).abs() < 0.01, "{}", op.settle_s);
+        let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        run(&mut op, &tcp, (&target, &rot), 6000, |_, _| {
+            Vector3::y() * 0.02
+        });
+        assert!(op.settle_timed_out && (op.settle_s - s.contact_patience).abs() < 0.01);
+    }
+
+    #[test]
+    fn an_svf_mode_switch_lets_go_of_the_handle_for_its_duration() {
+        let s = mean_subject();
+        let tcp = Frame::identity();
+        // At the target position, 30 deg to turn: S-VF switches to rotation at once.
+        let rot = so3::exp(&Vector3::new(0.0, 0.0, 30f64.to_radians()));
+        let mut op = Operator::new(s, Scheme::Svf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        let w = run(&mut op, &tcp, (&Vector3::zeros(), &rot), 2000, |_, _| {
+            Vector3::zeros()
+        });
+        assert_eq!(op.mode_switches, 1);
+        let off = w
+            .iter()
+            .take_while(|(f, t)| f.norm() == 0.0 && t.norm() == 0.0)
+            .count();
+        assert!(
+            (off as f64 * 1e-3 - s.mode_switch).abs() < 2e-3,
+            "{off} steps without wrench, switch {} s",
+            s.mode_switch
+        );
+        assert_eq!(op.phase, Phase::Rotate);
+        assert_eq!(op.svf_mode(), SvfMode::Rotate);
+        // Twisting the handle comes with an incidental force.
+        let (f, tau) = w[1999];
+        assert!(tau.norm() > 0.1, "{tau}");
+        assert!(f.norm() > 0.2 * s.incidental_force * tau.norm(), "{f}");
+    }
+
+    #[test]
+    fn the_perceived_angle_has_an_absolute_floor() {
+        // At the target orientation the perceived angle is max(0, floor noise): half the time
+        // zero, its mean about 0.4 of the floor's RMS (the mean of a half-normal).
+        let s = Subject {
+            angle_floor: 0.5f64.to_radians(),
+            ..mean_subject()
+        };
+        let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(3));
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (mut sum, n) = (0.0, 400_000);
+        for _ in 0..n {
+            op.floor_err.step(1e-3, &mut rng);
+            sum += op.perceive(&Vector3::zeros(), &Matrix3::identity()).angle;
+        }
+        let mean = sum / n as f64;
+        let expect = s.angle_floor / (2.0 * PI).sqrt();
+        assert!(
+            s.angle_floor > 0.0 && (mean / expect - 1.0).abs() < 0.25,
+            "{mean} vs {expect}"
+        );
+    }
+
+    #[test]
+    fn a_comfortable_speed_operator_pushes_as_hard_as_the_damping_asks() {
+        // A plant v = f / D along the push: the subject ends at the comfortable speed, with a
+        // force D times it, for either damping.
+        let s = Subject {
+            push: PushStrategy::ComfortableSpeed,
+            grip_compensation: 1.0,
+            ..mean_subject()
+        };
+        let far = Vector3::new(5.0, 0.0, 0.0);
+        for damping in [100.0, 250.0] {
+            let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+            let w = run(
+                &mut op,
+                &Frame::identity(),
+                (&far, &Matrix3::identity()),
+                4000,
+                |_, w| w.0 / damping,
+            );
+            let f = w[3999].0.x;
+            assert!(
+                (f / damping - s.comfortable_speed).abs() < 0.05 * s.comfortable_speed,
+                "D = {damping}: {f} N"
+            );
+        }
+    }
+
+    #[test]
+    fn every_scheme_draws_the_same_noise_per_step() {
+        let s = mean_subject();
+        let next = |scheme| {
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            let mut op = Operator::new(s, scheme, 1e-3, &mut rng);
+            let rot = so3::exp(&Vector3::new(0.3, 0.0, 0.0));
+            for k in 0..500 {
+                op.step(
+                    k as f64 * 1e-3,
+                    1e-3,
+                    &Frame::identity(),
+                    &Vector3::zeros(),
+                    &Vector3::new(0.0, 0.001, 0.0),
+                    &rot,
+                    &mut rng,
+                );
+            }
+            rng.random::<u64>()
+        };
+        let v: Vec<u64> = [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm]
+            .map(next)
+            .to_vec();
+        assert!(v.iter().all(|x| *x == v[0]), "{v:?}");
+    }
+
+    #[test]
+    fn operator_option_names_agree_on_the_command_line_and_in_files() {
+        ivf_guidance::options::serde_names_match::<GripModel>().unwrap();
+        ivf_guidance::options::serde_names_match::<PushStrategy>().unwrap();
+    }
+
+    #[test]
     fn tremor_is_in_band_and_of_the_stated_rms() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
         let tr = Tremor::new(0.2, &mut rng);
         let n = 200_000;
         let rms = ((0..n)
@@ -541,5 +1027,4 @@ mod tests {
             .sqrt();
         assert!((rms - 0.2).abs() < 0.03, "{rms}");
     }
-    use rand::SeedableRng;
 }

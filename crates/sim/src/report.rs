@@ -46,7 +46,7 @@ pub fn mean_sd<I: Iterator<Item = f64>>(values: impl Fn() -> I) -> (f64, f64) {
 pub type Metric = fn(&TrialMetrics) -> f64;
 
 /// The metrics of the summary table, with their labels.
-pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
+pub const SUMMARY_METRICS: [(&str, Metric); 13] = [
     ("time (s)", |m| m.time_s),
     ("position error (mm)", |m| m.position_error_mm),
     ("orientation error (deg)", |m| m.orientation_error_deg),
@@ -62,6 +62,7 @@ pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
     }),
     ("beta last 10% mean (legacy)", |m| m.beta_last10_mean_deg),
     ("max cone violation (mm)", |m| m.max_cone_violation_mm),
+    ("contact phase (s)", |m| m.settle_s),
     ("step compute p50 (us)", |m| m.timing.step_time_p50_us),
 ];
 
@@ -263,6 +264,18 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         e.ik.mu_rule,
         if (lo..=hi).contains(&90.0) { "" } else { " (90 deg is not reachable)" }
     );
+    let op = &e.operator;
+    let r = op.grip_offset.map(|x| x.mean * 1e3);
+    s += &format!(
+        "operator: grip {} (r_grip mean ({:.0}, {:.0}, {:.0}) mm in the TCP frame, compensation {}), push {}, S-VF rotation mode {}\n",
+        op.grip,
+        r[0],
+        r[1],
+        r[2],
+        op.grip_compensation.mean,
+        op.push,
+        e.guidance.svf_rotate
+    );
     s += &format!("{:<26}", "median [IQR]");
     for sc in &e.schemes {
         s += &format!(" {:>24}", sc.name());
@@ -294,6 +307,13 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
     s += &format!("{:<26}", "infeasible steps");
     for b in &by {
         s += &format!(" {:>24}", b.iter().map(|m| m.infeasible_steps).sum::<u64>());
+    }
+    s += "\n";
+    s += &format!("{:<26}", "contact time-outs / switch");
+    for b in &by {
+        let t = b.iter().filter(|m| m.settle_timed_out).count();
+        let w: u32 = b.iter().map(|m| m.mode_switches).sum();
+        s += &format!(" {:>24}", format!("{t} / {w}"));
     }
     s += "\n";
     s += &format!("{:<26}", "failures / clip / tcp-lim");
@@ -413,6 +433,9 @@ mod tests {
             effort_torque_nms: 1.0,
             orientation_error_on_arrival_deg: 5.0,
             infeasible_steps: 0,
+            settle_s: 0.0,
+            settle_timed_out: false,
+            mode_switches: 0,
             beta_last10_mean_deg: 80.0,
             beta_last10_sd_deg: 5.0,
             beta_approach_mean_deg: 85.0,

@@ -72,6 +72,12 @@ pub struct TrialMetrics {
     pub orientation_error_on_arrival_deg: f64,
     /// Control steps whose QP was infeasible (the arm was held).
     pub infeasible_steps: u64,
+    /// I-VF: how long the operator's contact phase lasted (s; 0 without one).
+    pub settle_s: f64,
+    /// I-VF: the contact phase ended at its limit, not by its criterion (the robot never stopped).
+    pub settle_timed_out: bool,
+    /// S-VF: mode switches made.
+    pub mode_switches: u32,
     /// Mean beta over the last 10 % of the path (deg).
     pub beta_last10_mean_deg: f64,
     /// Standard deviation of beta over the last 10 % of the path (deg).
@@ -225,7 +231,7 @@ pub fn run_trial<R: Rng>(
     let (mut clipping, mut failures, mut tcp_limited) = (0u64, 0u64, 0u64);
     // Step times (ns) into a histogram allocated here, so the loop does not allocate.
     let mut times = crate::latency::new_histogram();
-    let mut speed = 0.0;
+    let mut velocity = Vector3::zeros();
     let (mut effort_f, mut effort_tau, mut infeasible) = (0.0, 0.0, 0u64);
     let mut arrival_error = f64::NAN;
     let mut steps = 0usize;
@@ -241,7 +247,7 @@ pub fn run_trial<R: Rng>(
             t,
             dt,
             &tcp,
-            speed,
+            &velocity,
             &setup.target.position,
             &setup.target.rotation,
             rng,
@@ -287,8 +293,8 @@ pub fn run_trial<R: Rng>(
         let tcp_velocity: Vector6<f64> = ws.kin.jacobian * ((qn - q) / dt);
         let v: Vector3<f64> = tcp_velocity.fixed_rows::<3>(0).into_owned();
         let w: Vector3<f64> = tcp_velocity.fixed_rows::<3>(3).into_owned();
-        speed = v.norm();
-        path += speed * dt;
+        velocity = v;
+        path += v.norm() * dt;
         energy += (f.dot(&v) + tau.dot(&w)) * dt;
         let b = step
             .diagnostics
@@ -353,6 +359,9 @@ pub fn run_trial<R: Rng>(
         effort_torque_nms: effort_tau,
         orientation_error_on_arrival_deg: arrival_error,
         infeasible_steps: infeasible,
+        settle_s: op.settle_s,
+        settle_timed_out: op.settle_timed_out,
+        mode_switches: op.mode_switches,
         beta_last10_mean_deg: mean,
         beta_last10_sd_deg: sd,
         beta_approach_mean_deg: approach.mean_deg,
