@@ -72,11 +72,20 @@ fn guidance(c: &mut Criterion) {
             )
         })
     });
+    g.bench_function("hessian analytic", |b| {
+        b.iter(|| {
+            k = (k + 1) % n;
+            let d = &kins[k];
+            black_box(
+                beta::hessian_analytic(black_box(&d.tcp), &d.jacobian, &states[k].target).ok(),
+            )
+        })
+    });
     g.bench_function("hessian (numeric of analytic gradient)", |b| {
         b.iter(|| {
             k = (k + 1) % n;
             black_box(
-                beta::hessian(
+                beta::hessian_numeric(
                     &kuka,
                     black_box(&states[k].q),
                     &states[k].target,

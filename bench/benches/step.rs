@@ -12,7 +12,7 @@ use ivf_bench::{
     report::{finish, record, BenchMeta},
 };
 use ivf_control::{BackendKind, Scheme};
-use ivf_guidance::GradientMethod;
+use ivf_guidance::{GradientMethod, HessianMethod};
 use ivf_ik::{Hessian, IkSettings};
 use std::hint::black_box;
 
@@ -24,20 +24,26 @@ fn variants() -> Vec<(String, BackendKind, IkSettings)> {
         .filter(|k| k.available() && **k != BackendKind::QpClarabelFaer)
     {
         for &g in GradientMethod::value_variants() {
-            let hessians: &[Hessian] = if kind.is_qp() {
-                Hessian::value_variants()
+            use HessianMethod::{Analytic, Numeric};
+            let hessians: &[(Hessian, HessianMethod)] = if kind.is_qp() {
+                &[
+                    (Hessian::Off, Analytic),
+                    (Hessian::On, Analytic),
+                    (Hessian::On, Numeric),
+                ]
             } else {
-                &[Hessian::Off] // the projector has no cost to put it in
+                &[(Hessian::Off, Analytic)] // the projector has no cost to put it in
             };
-            for &h in hessians {
-                let name = if kind.is_qp() {
-                    format!("{kind} / {g} / hessian {h}")
-                } else {
-                    format!("{kind} / {g}")
+            for &(h, m) in hessians {
+                let name = match (kind.is_qp(), m) {
+                    (false, _) => format!("{kind} / {g}"),
+                    (true, Numeric) => format!("{kind} / {g} / hessian {h} {m}"),
+                    (true, Analytic) => format!("{kind} / {g} / hessian {h}"),
                 };
                 let ik = IkSettings {
                     gradient: g,
                     hessian: h,
+                    hessian_method: m,
                     ..Default::default()
                 };
                 v.push((name, kind, ik));
@@ -57,7 +63,9 @@ fn step(c: &mut Criterion) {
         let meta = |workload: &str| BenchMeta {
             backend: kind.name(),
             gradient: ik.gradient.name(),
-            hessian: if kind.is_qp() {
+            hessian: if kind.is_qp() && ik.hessian.is_on() {
+                format!("on {}", ik.hessian_method)
+            } else if kind.is_qp() {
                 ik.hessian.name()
             } else {
                 String::new()

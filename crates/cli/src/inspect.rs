@@ -3,7 +3,7 @@
 use crate::input::InputError;
 use crate::state::StateArgs;
 use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::{beta, GradientMethod};
+use ivf_guidance::{beta, GradientMethod, HessianMethod};
 use ivf_ik::IkSettings;
 use serde_json::{json, Value};
 
@@ -60,7 +60,22 @@ pub fn run(args: &StateArgs) -> Result<String, InputError> {
         target,
         &mut scratch,
     );
-    let hess = beta::hessian(&s.robot, &s.q, target, &mut scratch);
+    let hess = beta::hessian(
+        HessianMethod::Analytic,
+        &s.robot,
+        &s.q,
+        &s.kin,
+        target,
+        &mut scratch,
+    );
+    let hess_numeric = beta::hessian(
+        HessianMethod::Numeric,
+        &s.robot,
+        &s.q,
+        &s.kin,
+        target,
+        &mut scratch,
+    );
     let beta_value = beta::beta(&s.kin.tcp, target);
     let f = &out.frame;
     if args.json {
@@ -74,6 +89,7 @@ pub fn run(args: &StateArgs) -> Result<String, InputError> {
             "grad_beta_analytic": or_reason(analytic.map(|g| mat_json(&g.grad))),
             "grad_beta_numeric": or_reason(numeric.map(|g| mat_json(&g.grad))),
             "hessian_beta": or_reason(hess.map(|h| mat_json(&h))),
+            "hessian_beta_numeric": or_reason(hess_numeric.map(|h| mat_json(&h))),
             "beta_undefined": beta_value.err().map(|e| e.to_string()).or_else(|| analytic.err().map(|e| e.to_string())),
         });
         return Ok(v.to_string());
@@ -104,11 +120,15 @@ pub fn run(args: &StateArgs) -> Result<String, InputError> {
         }
         (Err(e), _) | (_, Err(e)) => t += &format!("grad beta:              {e}\n"),
     }
-    if let Ok(h) = hess {
-        t += "hessian beta:\n";
+    if let (Ok(h), Ok(n)) = (hess, hess_numeric) {
+        t += "hessian beta (analytic):\n";
         for i in 0..7 {
             t += &format!("  {}\n", vec_text(&h.row(i).transpose()));
         }
+        t += &format!(
+            "hessian beta, largest |analytic - numeric|: {:.3e}\n",
+            (h - n).amax()
+        );
     }
     Ok(t.trim_end().to_string())
 }

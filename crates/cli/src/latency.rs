@@ -7,7 +7,7 @@ use crate::provenance::{machine, COMMIT};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
-use ivf_guidance::{GradientMethod, GuidanceParams, Target};
+use ivf_guidance::{GradientMethod, GuidanceParams, HessianMethod, Target};
 use ivf_ik::{Hessian, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
 use ivf_sim::latency::{
@@ -33,6 +33,9 @@ pub struct LatencyArgs {
     /// Hessian off/on (repeatable; the classical back-end has none and runs once).
     #[arg(long = "hessian", value_enum, default_values_t = [Hessian::Off])]
     pub hessians: Vec<Hessian>,
+    /// How the Hessian is computed in the rows with it on.
+    #[arg(long, value_enum, default_value_t = HessianMethod::Analytic)]
+    pub hessian_method: HessianMethod,
     /// `closed-loop` (a recorded exp2 I-VF trial), `random` (1000 random states, every kind),
     /// or an exported problem folder or file (its states: `metadata` of `ivf-qp/1`).
     #[arg(long, default_value = "closed-loop")]
@@ -232,6 +235,7 @@ pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
         let ik = IkSettings {
             gradient: g,
             hessian: h,
+            hessian_method: args.hessian_method,
             ..Default::default()
         };
         let base = k as u64 * args.steps;

@@ -5,7 +5,7 @@ use crate::inspect::{mat_json, vec_text};
 use crate::state::StateArgs;
 use clap::{Args, ValueEnum};
 use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::GradientMethod;
+use ivf_guidance::{GradientMethod, HessianMethod};
 use ivf_ik::{BetaRule, Hessian, IkSettings, MuRule};
 use serde_json::json;
 use std::path::PathBuf;
@@ -34,6 +34,9 @@ pub struct BackendArgs {
     /// Hessian of beta in the QP cost [default: off].
     #[arg(long, value_enum)]
     pub hessian: Option<Hessian>,
+    /// How the Hessian of beta is computed [default: analytic].
+    #[arg(long, value_enum)]
+    pub hessian_method: Option<HessianMethod>,
     /// Joint position and velocity limits as bounds on qdot.
     #[arg(long)]
     pub joint_limits: bool,
@@ -65,6 +68,9 @@ impl BackendArgs {
         }
         if let Some(h) = self.hessian {
             s.hessian = h;
+        }
+        if let Some(m) = self.hessian_method {
+            s.hessian_method = m;
         }
         s.joint_limits |= self.joint_limits;
         if let Some(m) = self.mu_rule {

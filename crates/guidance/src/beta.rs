@@ -253,8 +253,47 @@ pub fn gradient(
     }
 }
 
-/// Hessian `H_beta` of eq. (14): central differences of the analytic gradient, symmetrised.
+/// How `H_beta` of eq. (14) is computed.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum HessianMethod {
+    /// Closed form through the Jacobian and its derivatives (`docs/beta-hessian.md`).
+    #[default]
+    Analytic,
+    /// Central differences of the analytic gradient, 14 FK + Jacobian evaluations.
+    Numeric,
+}
+
+crate::option_names!(HessianMethod);
+
+/// The Hessian by the chosen method. `kin` holds FK and Jacobian at `q` (read by the analytic
+/// method); `scratch` is overwritten by the numeric one.
 pub fn hessian(
+    method: HessianMethod,
+    robot: &Robot7,
+    q: &Q7,
+    kin: &KinematicsData<7>,
+    target: &Target,
+    scratch: &mut KinematicsData<7>,
+) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
+    match method {
+        HessianMethod::Analytic => hessian_analytic(&kin.tcp, &kin.jacobian, target),
+        HessianMethod::Numeric => hessian_numeric(robot, q, target, scratch),
+    }
+}
+
+/// Hessian `H_beta` of eq. (14): central differences of the analytic gradient, symmetrised.
+pub fn hessian_numeric(
     robot: &Robot7,
     q: &Q7,
     target: &Target,
@@ -262,6 +301,114 @@ pub fn hessian(
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
     let h = gradient_differences(robot, q, target, scratch)?;
     Ok((h + h.transpose()) * 0.5)
+}
+
+/// `theta` below which [`jr_inv_coefficient_derivative`] uses its series.
+pub const SERIES_THETA_DERIVATIVE: f64 = 0.2;
+
+/// `dk/dtheta` of [`jr_inv_coefficient`]: `-2/theta^3 + 1/(2 theta (1 - cos)) + (1 + cos) /
+/// (2 theta^2 sin)`. The terms grow as `1/theta^3` and cancel to `theta/360` (relative rounding
+/// error about `720 eps / theta^4`), so below [`SERIES_THETA_DERIVATIVE`] it is the series
+/// `theta/360 + theta^3/7560 + theta^5/201600 + theta^7/5987520` (the derivative of `k`'s series;
+/// the first omitted term is about `5e-9 theta^9`, below 1e-11 relative there; at the switch the
+/// two differ by about 1e-10 relative, the closed form's rounding).
+pub fn jr_inv_coefficient_derivative(theta: f64, sin_theta: f64, cos_theta: f64) -> f64 {
+    if theta < SERIES_THETA_DERIVATIVE {
+        let t2 = theta * theta;
+        theta * (1.0 / 360.0 + t2 * (1.0 / 7560.0 + t2 * (1.0 / 201600.0 + t2 / 5987520.0)))
+    } else {
+        // 1 - cos without cancellation: sin^2 / (1 + cos) while cos > 0.
+        let one_minus_cos = if cos_theta > 0.0 {
+            sin_theta * sin_theta / (1.0 + cos_theta)
+        } else {
+            1.0 - cos_theta
+        };
+        -2.0 / (theta * theta * theta)
+            + 1.0 / (2.0 * theta * one_minus_cos)
+            + (1.0 + cos_theta) / (2.0 * theta * theta * sin_theta)
+    }
+}
+
+/// Analytic Hessian `H_beta` from the TCP pose and Jacobian at `q` (derivation:
+/// `docs/beta-hessian.md`): with `c = cos beta = u . eta`, `w = d c / d x` (the analytic
+/// gradient's pose part) and `M = d w / d x` (x: TCP position and base-frame rotation increment),
+/// `H_c = J^T M J + T`, where `T` holds `w . d J_i / d q_j` from the Jacobian's own columns
+/// (`d J_i / d q_j = z_min(i,j) x J_max(i,j)` on the linear rows, `z_j x z_i` for `j <= i` on the
+/// angular rows), and `H_beta = -H_c / sin beta - cos beta / sin^3 beta grad_c grad_c^T`.
+/// Symmetrised (the raw result is symmetric to rounding; a test checks it).
+pub fn hessian_analytic(
+    tcp: &Frame,
+    jacobian: &SMatrix<f64, 6, 7>,
+    target: &Target,
+) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
+    let h = hessian_analytic_raw(tcp, jacobian, target)?;
+    Ok((h + h.transpose()) * 0.5)
+}
+
+/// [`hessian_analytic`] before symmetrisation.
+fn hessian_analytic_raw(
+    tcp: &Frame,
+    jacobian: &SMatrix<f64, 6, 7>,
+    target: &Target,
+) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
+    let (b, st, ct) = beta_parts(tcp, target)?;
+    let c = b.u.dot(&b.eta).clamp(-1.0, 1.0);
+    let s = (1.0 - c * c).sqrt();
+    if s < SIN_BETA_TOL {
+        return Err(BetaUndefined::Aligned {
+            beta_deg: b.beta.to_degrees(),
+        });
+    }
+    let (u, eta, phi, theta, d) = (b.u, b.eta, b.phi, b.theta, b.dist);
+    let id = Matrix3::identity();
+    let p = id - eta * eta.transpose();
+    let pu = u - eta * c;
+    // Jr^-1(phi) = I + [phi]/2 + k [phi]^2; du/dalpha = -Qm with Qm = (I - u u^T) Jr^-1 / theta.
+    let k = jr_inv_coefficient(theta, st, ct);
+    let phix = phi.cross_matrix();
+    let jr_inv = id + phix * 0.5 + phix * phix * k;
+    let iuu = id - u * u.transpose();
+    let qm = iuu * jr_inv / theta;
+    // w = [w_p; w_a] = d cos(beta) / d x.
+    let w_p = -pu / d;
+    let w_a = -qm.transpose() * eta;
+    // M = d w / d x in blocks.
+    let m_pp = -(p * c + eta * pu.transpose() + pu * eta.transpose()) / (d * d);
+    let m_pa = p * qm / d;
+    let m_ap = qm.transpose() * p / d;
+    // w_a = -f(phi), f = (Jr^-T eta - c u) / theta, and d phi / d alpha = -Jr^-1, so
+    // d w_a / d alpha = (df/dphi) Jr^-1.
+    let pxe = phi.cross(&eta);
+    let g = eta - pxe * 0.5 + phi.cross(&pxe) * k;
+    let dk = jr_inv_coefficient_derivative(theta, st, ct);
+    let dg = eta.cross_matrix() * 0.5
+        + (id * phi.dot(&eta) + phi * eta.transpose() - eta * phi.transpose() * 2.0) * k
+        + phi.cross(&pxe) * u.transpose() * dk;
+    let dh = (u * eta.transpose() * iuu + iuu * c) / theta;
+    let df = (dg - dh) / theta - (g - u * c) * u.transpose() / (theta * theta);
+    let m_aa = df * jr_inv;
+    // J^T M J, by blocks of the linear (v) and angular (o) rows.
+    let jv = jacobian.fixed_rows::<3>(0);
+    let jo = jacobian.fixed_rows::<3>(3);
+    let mj_v = m_pp * jv + m_pa * jo;
+    let mj_o = m_ap * jv + m_aa * jo;
+    let mut hc = jv.transpose() * mj_v + jo.transpose() * mj_o;
+    // T: w . dJ_i/dq_j, as dot products with w_p x z_j and w_a x z_j (a . (b x c) = c . (a x b)):
+    // j <= i: w_p . (z_j x v_i) + w_a . (z_j x z_i); j > i: w_p . (z_i x v_j).
+    let wpz: [Vector3<f64>; 7] = std::array::from_fn(|j| w_p.cross(&jo.column(j)));
+    let waz: [Vector3<f64>; 7] = std::array::from_fn(|j| w_a.cross(&jo.column(j)));
+    for i in 0..7 {
+        let (zi, vi) = (jo.column(i), jv.column(i));
+        for j in 0..7 {
+            hc[(i, j)] += if j <= i {
+                vi.dot(&wpz[j]) + zi.dot(&waz[j])
+            } else {
+                jv.column(j).dot(&wpz[i])
+            };
+        }
+    }
+    let grad_c = jv.transpose() * w_p + jo.transpose() * w_a;
+    Ok(-hc / s - grad_c * grad_c.transpose() * (c / (s * s * s)))
 }
 
 /// Column `i`: central difference of the analytic gradient along `q_i` (not symmetrised).
@@ -397,8 +544,14 @@ mod tests {
                 let res = gradient(m, &kuka, &q, &kin, &t, &mut scratch);
                 assert_eq!(res.map_err(reason).err(), Some(what), "{what} with {m:?}");
             }
-            let res = hessian(&kuka, &q, &t, &mut scratch);
-            assert_eq!(res.map_err(reason).err(), Some(what), "{what}: Hessian");
+            for m in [HessianMethod::Analytic, HessianMethod::Numeric] {
+                let res = hessian(m, &kuka, &q, &kin, &t, &mut scratch);
+                assert_eq!(
+                    res.map_err(reason).err(),
+                    Some(what),
+                    "{what}: Hessian {m:?}"
+                );
+            }
         }
     }
 
@@ -487,7 +640,7 @@ mod tests {
             // error: a wrong analytic gradient would not be.
             let raw = gradient_differences(&kuka, &q, &target, &mut scratch).unwrap();
             prop_assert!((raw - raw.transpose()).amax() < 1e-5 * raw.amax().max(1.0), "{}", raw - raw.transpose());
-            let h = hessian(&kuka, &q, &target, &mut scratch).unwrap();
+            let h = hessian_numeric(&kuka, &q, &target, &mut scratch).unwrap();
             // Independent check: second differences of beta itself, a different step and formula.
             let b = |q: &Q7, s: &mut KinematicsData<7>| {
                 kuka.forward_kinematics(q, s);
@@ -507,6 +660,99 @@ mod tests {
                     prop_assert!((fd - h[(i, j)]).abs() < 1e-4 * scale, "H[{},{}] = {} vs {}", i, j, h[(i, j)], fd);
                 }
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        #[test]
+        fn analytic_hessian_matches_central_differences_of_the_gradient((q, target) in state()) {
+            let kuka = kuka_lbr_med7_r800();
+            let mut kin = KinematicsData::new(&kuka);
+            kuka.fk_jacobian(&q, &mut kin);
+            let raw = hessian_analytic_raw(&kin.tcp, &kin.jacobian, &target).unwrap();
+            let scale = raw.amax().max(1.0);
+            // Symmetric before symmetrisation: each half comes from a different formula.
+            prop_assert!((raw - raw.transpose()).amax() < 1e-10 * scale, "{}", raw - raw.transpose());
+            let mut scratch = KinematicsData::new(&kuka);
+            let n = hessian(HessianMethod::Numeric, &kuka, &q, &kin, &target, &mut scratch).unwrap();
+            let a = hessian(HessianMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
+            let rel = (a - n).amax() / n.amax().max(1.0);
+            prop_assert!(rel < 1e-6, "relative difference {rel:e}\nanalytic {a}\nnumeric {n}");
+        }
+    }
+
+    #[test]
+    fn analytic_hessian_holds_for_small_remaining_rotations_and_joint_placement_arms() {
+        // Below SERIES_THETA_DERIVATIVE (0.2) the series of dk/dtheta takes over; the Panda from its
+        // URDF has a Jacobian of the same structure (rows [v; omega], base frame).
+        let panda = Robot7::from_urdf_file(
+            std::path::Path::new(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../robots/franka_panda.urdf"
+            )),
+            &ivf_kinematics::UrdfChain {
+                base: None,
+                tip: Some("panda_hand_tcp".into()),
+            },
+        )
+        .unwrap();
+        let kuka = kuka_lbr_med7_r800();
+        for robot in [&kuka, &panda] {
+            let q = Q7::from_column_slice(&[0.3, -0.4, 0.2, -1.6, 0.1, 1.2, 0.4]);
+            let mut kin = KinematicsData::new(robot);
+            robot.fk_jacobian(&q, &mut kin);
+            for theta in [0.02, 0.1999, 0.2001, 0.5, 2.9] {
+                let target = Target {
+                    position: kin.tcp.translation + Vector3::new(0.1, 0.2, -0.05),
+                    rotation: so3::exp(&(Vector3::new(0.3, -0.5, 0.8).normalize() * theta))
+                        * kin.tcp.rotation,
+                };
+                let mut scratch = KinematicsData::new(robot);
+                let n = hessian(
+                    HessianMethod::Numeric,
+                    robot,
+                    &q,
+                    &kin,
+                    &target,
+                    &mut scratch,
+                )
+                .unwrap();
+                let a = hessian(
+                    HessianMethod::Analytic,
+                    robot,
+                    &q,
+                    &kin,
+                    &target,
+                    &mut scratch,
+                )
+                .unwrap();
+                let rel = (a - n).amax() / n.amax().max(1.0);
+                assert!(rel < 1e-6, "theta {theta}: relative difference {rel:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_derivative_of_the_jr_inverse_coefficient_is_continuous_and_correct() {
+        let k = |t: f64| jr_inv_coefficient(t, t.sin(), t.cos());
+        let dk = |t: f64| jr_inv_coefficient_derivative(t, t.sin(), t.cos());
+        let a = SERIES_THETA_DERIVATIVE;
+        let jump = (dk(a * (1.0 - 1e-12)) - dk(a * (1.0 + 1e-12))).abs();
+        // The closed form's rounding there: about 720 eps / theta^4 = 1e-10 relative.
+        assert!(jump < 1e-9 * dk(a), "jump {jump:e} at {a}");
+        for t in [1e-4f64, 0.05, 0.2, 1.0, 2.5, 3.0] {
+            // k's closed form cancels to about eps / theta^2 above 1e-2, so the differences need
+            // a wide step: truncation and rounding then stay below 1e-5 relative. (A sanity check
+            // of the formula; the Hessian test is the precise one.)
+            let h = if t < 0.01 { 1e-5 } else { 1e-3 };
+            let fd = (k(t + h) - k(t - h)) / (2.0 * h);
+            assert!(
+                (dk(t) - fd).abs() < 1e-5 * dk(t).abs() + 1e-10,
+                "theta {t}: {} vs {fd}",
+                dk(t)
+            );
         }
     }
 }

@@ -14,7 +14,7 @@ pub mod force;
 pub mod options;
 pub mod params;
 
-pub use beta::{BetaGradient, BetaUndefined, BetaValue, GradientMethod, Target};
+pub use beta::{BetaGradient, BetaUndefined, BetaValue, GradientMethod, HessianMethod, Target};
 pub use cone::{Cone, ConeError, GuidanceFrame};
 pub use force::RegulatedForce;
 pub use params::{CpRule, GuidanceParams, ParamError, SvfRotate};

@@ -100,7 +100,7 @@ pub fn evaluate(
         Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
     };
     let hb = if settings.hessian.is_on() {
-        match beta::hessian(robot, q, target, scratch) {
+        match beta::hessian(settings.hessian_method, robot, q, kin, target, scratch) {
             Ok(h) => Some(h),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
         }

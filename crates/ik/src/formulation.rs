@@ -124,9 +124,20 @@ pub struct Convexification {
     pub min_eigenvalue: Option<f64>,
 }
 
-/// Make `p` positive definite with eigenvalues at least `floor`: a Cholesky test first (cheap),
-/// eigenvalue clipping only when it fails.
+/// Make `p` positive definite with eigenvalues at least `floor`: Gershgorin's bound first (every
+/// eigenvalue is at least `min_i (p_ii - sum_j!=i |p_ij|)`: with the Hessian term a small
+/// perturbation of a diagonal `Q`, this settles most steps in 49 additions), then a Cholesky test,
+/// eigenvalue clipping only when that fails.
 pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
+    let gershgorin = (0..7)
+        .map(|i| {
+            let off: f64 = (0..7).filter(|&j| j != i).map(|j| p[(i, j)].abs()).sum();
+            p[(i, i)] - off
+        })
+        .fold(f64::INFINITY, f64::min);
+    if gershgorin >= floor {
+        return Convexification::default();
+    }
     let shifted = *p - SMatrix::<f64, 7, 7>::identity() * floor;
     if shifted.cholesky().is_some() {
         return Convexification::default();
@@ -196,6 +207,12 @@ mod tests {
         assert!(c.clipped && c.min_eigenvalue.unwrap() < -0.5);
         assert!(p.cholesky().is_some());
         assert!(SymmetricEigen::new(p).eigenvalues.min() >= 1e-6 - 1e-12);
+        // Positive definite but not diagonally dominant (eigenvalues 0.7 and 2.8): Gershgorin's
+        // bound (-0.8) cannot show it, the Cholesky test does, and the matrix is left alone.
+        let mut p = SMatrix::<f64, 7, 7>::from_fn(|i, j| if i == j { 1.0 } else { 0.3 });
+        let before = p;
+        assert!(!convexify(&mut p, 1e-6).clipped);
+        assert_eq!(p, before);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Back-end settings with the (ours) defaults the paper does not give.
 
 use clap::ValueEnum;
-use ivf_guidance::GradientMethod;
+use ivf_guidance::{GradientMethod, HessianMethod};
 use serde::{Deserialize, Serialize};
 
 /// How `mu` of eq. (13) scales the delta/h bounds.
@@ -70,6 +70,8 @@ pub struct IkSettings {
     pub gradient: GradientMethod,
     /// `H_beta` in `Q~` (eq. 14).
     pub hessian: Hessian,
+    /// How `H_beta` is computed when it is on.
+    pub hessian_method: HessianMethod,
     /// Joint position and velocity limits as bounds on `qdot` (the paper has none).
     pub joint_limits: bool,
     /// Contact gate: force (N) from which the operator counts as touching the handle. (ours: 0.3,
@@ -117,6 +119,7 @@ impl Default for IkSettings {
             beta_rule: BetaRule::BangBang,
             gradient: GradientMethod::Analytic,
             hessian: Hessian::Off,
+            hessian_method: HessianMethod::Analytic,
             joint_limits: false,
             contact_force: 0.3,
             contact_torque: 0.03,

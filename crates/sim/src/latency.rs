@@ -218,7 +218,12 @@ pub fn measure(
     Ok(LatencyRow {
         backend: backend.name(),
         gradient: ik.gradient.name(),
-        hessian: ik.hessian.name(),
+        // "on analytic" / "on numeric": the method matters only when the Hessian is on.
+        hessian: if ik.hessian.is_on() {
+            format!("on {}", ik.hessian_method)
+        } else {
+            ik.hessian.name()
+        },
         workload: workload.name.clone(),
         steps: hist.len(),
         mean_us: hist.mean() * 1e-3,

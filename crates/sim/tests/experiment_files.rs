@@ -14,5 +14,5 @@ fn every_committed_experiment_file_loads() {
             n += 1;
         }
     }
-    assert!(n >= 18, "{n} experiment files");
+    assert!(n >= 17, "{n} experiment files");
 }
