@@ -288,6 +288,16 @@ pub struct Subject {
 impl Subject {
     /// Draw a subject.
     pub fn draw<R: Rng>(pop: &Population, rng: &mut R) -> Self {
+        let s = Self::draw_each(pop, rng);
+        // The push is clamped between the two: a gentle contact above the largest force (a
+        // population can ask for it) is the largest force.
+        Self {
+            gentle_force: s.gentle_force.min(s.max_force),
+            ..s
+        }
+    }
+
+    fn draw_each<R: Rng>(pop: &Population, rng: &mut R) -> Self {
         Self {
             reaction_delay: pop.reaction_delay.draw(rng, 0.0),
             muscle_lag: pop.muscle_lag.draw(rng, 0.005),
@@ -1013,6 +1023,35 @@ mod tests {
     fn operator_option_names_agree_on_the_command_line_and_in_files() {
         ivf_guidance::options::serde_names_match::<GripModel>().unwrap();
         ivf_guidance::options::serde_names_match::<PushStrategy>().unwrap();
+    }
+
+    #[test]
+    fn a_gentle_force_above_the_largest_force_is_capped_not_a_panic() {
+        let pop = Population {
+            gentle_force: Spread::new(30.0, 0.0),
+            max_force: Spread::new(20.0, 0.0),
+            ..Population::default()
+        };
+        let s = Subject::draw(&pop, &mut ChaCha8Rng::seed_from_u64(0));
+        assert_eq!(s.gentle_force, s.max_force);
+        for push in [PushStrategy::Distance, PushStrategy::ComfortableSpeed] {
+            let mut op = Operator::new(
+                Subject { push, ..s },
+                Scheme::Vf,
+                1e-3,
+                &mut ChaCha8Rng::seed_from_u64(1),
+            );
+            let w = run(
+                &mut op,
+                &Frame::identity(),
+                (&Vector3::x(), &Matrix3::identity()),
+                100,
+                |_, _| Vector3::zeros(),
+            );
+            assert!(w
+                .iter()
+                .all(|(f, t)| f.iter().chain(t.iter()).all(|x| x.is_finite())));
+        }
     }
 
     #[test]
