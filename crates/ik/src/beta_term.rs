@@ -88,21 +88,22 @@ pub fn evaluate(
     contact: bool,
     scratch: &mut KinematicsData<7>,
 ) -> BetaTerm {
-    let beta_now = beta::beta(&kin.tcp, target).ok().map(|b| b.beta);
+    // beta for the diagnostics; when the term acts, the gradient brings it (one log of SO(3)).
+    let beta_now = || beta::beta(&kin.tcp, target).ok().map(|b| b.beta);
     if !enabled || settings.k == 0.0 {
-        return BetaTerm::inactive(BetaTermState::Disabled, beta_now);
+        return BetaTerm::inactive(BetaTermState::Disabled, beta_now());
     }
     if !contact {
-        return BetaTerm::inactive(BetaTermState::NoContact, beta_now);
+        return BetaTerm::inactive(BetaTermState::NoContact, beta_now());
     }
     let g = match beta::gradient(settings.gradient, robot, q, kin, target, scratch) {
         Ok(g) => g,
-        Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
+        Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
     };
     let hb = if settings.hessian.is_on() {
         match beta::hessian(settings.hessian_method, robot, q, kin, target, scratch) {
             Ok(h) => Some(h),
-            Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now),
+            Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     } else {
         None

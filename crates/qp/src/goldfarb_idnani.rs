@@ -3,7 +3,8 @@
 //!
 //! Everything lives on the stack (fixed-size nalgebra types and arrays), a solve makes no heap
 //! allocation, iterations are bounded, and each solve first tries the previous solve's active
-//! set (kept only if it is dual feasible, so the result is the same as a cold start).
+//! set by one KKT solve (kept only if it is optimal: dual and primal feasible, so the result is
+//! the same as a cold start's), else solves cold.
 //!
 //! With `P = L L'`, the method keeps `J = L^{-T} Q` and an upper-triangular `R` such that
 //! `J' N = [R; 0]` for the active normals `N`. Adding a constraint appends a column to `R` after
@@ -104,8 +105,11 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     iterations: u32,
     previous: [Active; N],
     n_previous: usize,
-    /// Whether the last solve kept its warm-start active set.
-    warm_kept: bool,
+    /// Whether `start` found `P` diagonal (then `J` is diagonal until the first add).
+    j_diagonal: bool,
+    /// Whether the last solve was the previous active set verified optimal by one KKT solve
+    /// (then `J` and `R` were not updated, and `x` is already in closed form).
+    guess_kept: bool,
     /// Bit `i`: candidate `i` is active (M + N <= 64 candidates).
     active_mask: u64,
 }
@@ -173,7 +177,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             iterations: 0,
             previous: [Active::default(); N],
             n_previous: 0,
-            warm_kept: false,
+            guess_kept: false,
+            j_diagonal: false,
             active_mask: 0,
         }
     }
@@ -216,10 +221,6 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             x[i - M]
         };
         (v, lo, hi)
-    }
-
-    fn is_active(&self, i: usize) -> bool {
-        self.active_mask >> i & 1 == 1
     }
 
     /// The mask of the active set, after any change of it.
@@ -382,6 +383,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// Returns `false` if `P` is not positive definite.
     fn start(&mut self, p: &QpProblem<N, M>) -> bool {
         let diagonal = (0..N).all(|c| (0..N).all(|i| i == c || p.p[(i, c)] == 0.0));
+        self.j_diagonal = diagonal;
         if diagonal {
             self.j = SMatrix::zeros();
             for i in 0..N {
@@ -418,12 +420,16 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
 
     fn solve_inner(&mut self, p: &QpProblem<N, M>) -> QpStatus {
         self.iterations = 0;
-        self.warm_kept = false;
         if p.validate().is_err() {
             return QpStatus::InvalidInput;
         }
         if !self.start(p) {
             return QpStatus::NonConvex;
+        }
+        self.guess_kept = false;
+        if self.settings.warm_start && self.n_previous > 0 && self.try_previous_set(p) {
+            self.guess_kept = true;
+            return QpStatus::Solved;
         }
         // Equalities first: they are always active.
         for i in 0..M + N {
@@ -443,66 +449,6 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 {
                     return status;
                 }
-            }
-        }
-        // Warm start: re-add the previous inequalities as full steps; keep them only if dual
-        // feasible all the way, else start again from the equalities.
-        // The previous solve's constraints that are inequalities of this problem with a finite
-        // side, not active yet: only these are re-added (and only then is the state saved).
-        let mut readd = [Active::default(); N];
-        let mut n_readd = 0;
-        if self.settings.warm_start {
-            for k in 0..self.n_previous {
-                // As an inequality: a row that was an equality before (the delta/h rows without
-                // the beta term) may be an interval now, and an equality's multiplier has no
-                // sign to keep the set optimal.
-                let c = Active {
-                    equality: false,
-                    ..self.previous[k]
-                };
-                let (lo, hi) = Self::bounds(p, c.index);
-                if lo != hi
-                    && (if c.upper { hi } else { lo }).is_finite()
-                    && !self.is_active(c.index)
-                {
-                    readd[n_readd] = c;
-                    n_readd += 1;
-                }
-            }
-        }
-        if n_readd > 0 {
-            let (j0, r0, x0, a0, m0, q0, it0) = (
-                self.j,
-                self.r,
-                self.x,
-                self.active,
-                self.mult,
-                self.n_active,
-                self.iterations,
-            );
-            let mut ok = true;
-            for &c in &readd[..n_readd] {
-                if self.is_active(c.index) {
-                    continue;
-                }
-                if !matches!(self.add(p, c, true), Step::Added) {
-                    ok = false;
-                    break;
-                }
-            }
-            if ok {
-                self.warm_kept = true;
-            } else {
-                (
-                    self.j,
-                    self.r,
-                    self.x,
-                    self.active,
-                    self.mult,
-                    self.n_active,
-                ) = (j0, r0, x0, a0, m0, q0);
-                self.iterations = it0;
-                self.sync_mask();
             }
         }
         // Candidates with a finite side: the others can never be violated.
@@ -551,6 +497,141 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
     }
 
+    /// Warm start by verification: take this problem's equalities and the previous solve's
+    /// active inequalities (as inequalities, on the same side), solve the KKT system of that
+    /// set once, and keep the answer if it is optimal: every inequality multiplier
+    /// non-negative, every other candidate satisfied, every set member met to 1e-10. Along a
+    /// trajectory the active set rarely changes, so this replaces the adds (the Givens updates
+    /// of `J` and `R`) by one small dense solve; otherwise the solve goes on cold from `start`.
+    /// With `P^-1 = J J'` (from `start`), `N_J = J' N`, the multipliers solve
+    /// `(N_J' N_J) u = b - N' x_u` and `x = x_u + J N_J u` (`x_u` the unconstrained minimiser).
+    fn try_previous_set(&mut self, p: &QpProblem<N, M>) -> bool {
+        // The guess: equalities of this problem, then the previous inequalities with a finite
+        // side that are inequalities now.
+        let mut set = [Active::default(); N];
+        let mut k = 0;
+        let mut mask = 0u64;
+        for i in 0..M + N {
+            let (lo, hi) = Self::bounds(p, i);
+            if lo == hi {
+                if k == N {
+                    return false;
+                }
+                set[k] = Active {
+                    index: i,
+                    upper: false,
+                    equality: true,
+                };
+                k += 1;
+                mask |= 1 << i;
+            }
+        }
+        for c in &self.previous[..self.n_previous] {
+            let (lo, hi) = Self::bounds(p, c.index);
+            if mask >> c.index & 1 == 1 || lo == hi || !(if c.upper { hi } else { lo }).is_finite()
+            {
+                continue;
+            }
+            if k == N {
+                return false;
+            }
+            set[k] = Active {
+                equality: false,
+                ..*c
+            };
+            k += 1;
+            mask |= 1 << c.index;
+        }
+        // N_J = J' N (column m for member m) and the right-hand side b - N' x_u.
+        // (A diagonal J, from a diagonal P, scales instead of multiplying.)
+        let jd = self.j.diagonal();
+        let mut nj = SMatrix::<f64, N, N>::zeros();
+        let mut rhs = [0.0; N];
+        for (m, c) in set[..k].iter().enumerate() {
+            let (n, b) = Self::constraint(p, *c);
+            if self.j_diagonal {
+                nj.set_column(m, &n.component_mul(&jd));
+            } else {
+                nj.set_column(m, &(self.j.transpose() * n));
+            }
+            rhs[m] = b - n.dot(&self.x);
+        }
+        // S = N_J' N_J (k x k, in the top-left block), by Cholesky; a tiny pivot (dependent
+        // members) sends the solve cold.
+        let mut l = SMatrix::<f64, N, N>::zeros();
+        for i in 0..k {
+            for j in 0..=i {
+                let mut acc = nj.column(i).dot(&nj.column(j));
+                for m in 0..j {
+                    acc -= l[(i, m)] * l[(j, m)];
+                }
+                if i == j {
+                    let scale = nj.column(i).norm_squared();
+                    // (NaN fails too.)
+                    if acc.is_nan() || acc <= 1e-12 * scale {
+                        return false;
+                    }
+                    l[(i, i)] = acc.sqrt();
+                } else {
+                    l[(i, j)] = acc / l[(j, j)];
+                }
+            }
+        }
+        let mut u = [0.0; N];
+        for i in 0..k {
+            let mut acc = rhs[i];
+            for m in 0..i {
+                acc -= l[(i, m)] * u[m];
+            }
+            u[i] = acc / l[(i, i)];
+        }
+        for i in (0..k).rev() {
+            let mut acc = u[i];
+            for m in i + 1..k {
+                acc -= l[(m, i)] * u[m];
+            }
+            u[i] = acc / l[(i, i)];
+        }
+        // Dual feasibility (to rounding, relative to the largest multiplier), then x.
+        let scale = 1.0 + u[..k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if (0..k).any(|m| !u[m].is_finite() || (!set[m].equality && u[m] < -1e-9 * scale)) {
+            return false;
+        }
+        let mut w = SVector::<f64, N>::zeros();
+        for m in 0..k {
+            w += nj.column(m) * u[m];
+        }
+        let x = if self.j_diagonal {
+            self.x + w.component_mul(&jd)
+        } else {
+            self.x + self.j * w
+        };
+        // The members are met, the other candidates satisfied.
+        for c in &set[..k] {
+            let (n, b) = Self::constraint(p, *c);
+            if (n.dot(&x) - b).abs() > 1e-10 * (1.0 + b.abs()) {
+                return false;
+            }
+        }
+        let tol = self.settings.primal_tol;
+        for i in 0..M + N {
+            if mask >> i & 1 == 1 {
+                continue;
+            }
+            let (v, lo, hi) = Self::row_value(p, &x, i);
+            if lo - v > tol * (1.0 + lo.abs()) || v - hi > tol * (1.0 + hi.abs()) {
+                return false;
+            }
+        }
+        self.x = x;
+        self.active[..k].copy_from_slice(&set[..k]);
+        self.mult[..k].copy_from_slice(&u[..k]);
+        self.n_active = k;
+        self.active_mask = mask;
+        self.iterations = 1;
+        true
+    }
+
     /// Recompute `x` and the multipliers from the final active set in closed form,
     /// `x = J1 R^{-T} b_A - J2 J2' q`, `u = R^{-1} J1' (P x + q)`, instead of keeping the sum
     /// of the steps: it removes the rounding error the steps accumulate on ill-conditioned `P`.
@@ -580,14 +661,6 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             }
             self.mult[i] = acc / self.r[(i, i)];
         }
-    }
-
-    /// Whether every active inequality's multiplier is non-negative (to rounding, relative to
-    /// the largest multiplier).
-    fn dual_feasible(&self) -> bool {
-        let q = self.n_active;
-        let scale = 1.0 + self.mult[..q].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        (0..q).all(|k| self.active[k].equality || self.mult[k] >= -1e-9 * scale)
     }
 
     /// Multipliers in OSQP's convention from the active set.
@@ -620,19 +693,11 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for GoldfarbIdnani<N, M> {
 
     fn solve(&mut self, problem: &QpProblem<N, M>) -> QpSolution<N, M> {
         let t0 = self.settings.measure_time.then(Instant::now);
-        let mut status = self.solve_inner(problem);
+        let status = self.solve_inner(problem);
         if status == QpStatus::Solved {
-            if self.settings.refine {
+            // A verified guess is in closed form already (and has no factors to refine with).
+            if self.settings.refine && !self.guess_kept {
                 self.finalize(problem);
-            }
-            // Safety net: a kept warm-start set must end dual feasible in the closed form too
-            // (near-dependent rows near a singularity make the two differ); else solve cold.
-            if self.warm_kept && !self.dual_feasible() {
-                self.n_previous = 0;
-                status = self.solve_inner(problem);
-                if status == QpStatus::Solved && self.settings.refine {
-                    self.finalize(problem);
-                }
             }
         }
         let solve_time = t0.map_or(Duration::ZERO, |t| t.elapsed());

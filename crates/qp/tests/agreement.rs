@@ -53,15 +53,37 @@ fn warm_start_gives_the_cold_answer() {
     let mut cold =
         GoldfarbIdnani::<7, 6>::new(ivf_qp::GoldfarbIdnaniSettings::default().warm_start(false));
     let base = random_problem(&mut rng, true);
+    // The warm start verifies the previous active set by one KKT solve (reported as one
+    // iteration); both outcomes must occur here, and both must give the cold answer.
+    let (mut kept, mut rejected) = (0, 0);
+    let mut check = |k: usize, prob: &ivf_qp::QpProblem<7, 6>| {
+        let (w, c) = (warm.solve(prob), cold.solve(prob));
+        assert_eq!((w.status, c.status), (QpStatus::Solved, QpStatus::Solved), "{k}");
+        let scale = c.x.amax().max(1.0);
+        assert!((w.x - c.x).amax() < 1e-10 * scale, "step {k}: x");
+        let mscale = c.y.amax().max(c.z.amax()).max(1.0);
+        assert!((w.y - c.y).amax() < 1e-8 * mscale, "step {k}: y {} vs {}", w.y, c.y);
+        assert!((w.z - c.z).amax() < 1e-8 * mscale, "step {k}: z {} vs {}", w.z, c.z);
+        let r = w.residuals;
+        assert!(r.primal < 1e-9 && r.dual < 1e-9 && r.complementarity < 1e-9, "step {k}: {r:?}");
+        if w.iterations == 1 && c.iterations > 1 {
+            kept += 1;
+        } else {
+            rejected += 1;
+        }
+    };
     for k in 0..300 {
         // A slowly drifting sequence, as in a control loop.
         let mut prob = base.clone();
         let t = k as f64 * 0.01;
         prob.q += nalgebra::SVector::<f64, 7>::from_fn(|i, _| (t + i as f64).sin() * 0.5);
-        let (w, c) = (warm.solve(&prob), cold.solve(&prob));
-        assert_eq!((w.status, c.status), (QpStatus::Solved, QpStatus::Solved));
-        assert!((w.x - c.x).amax() < 1e-10, "step {k}");
+        check(k, &prob);
     }
+    // Unrelated problems one after the other: the guess is mostly wrong.
+    for k in 0..300 {
+        check(300 + k, &random_problem(&mut rng, k % 2 == 1));
+    }
+    assert!(kept > 100 && rejected > 100, "kept {kept}, rejected {rejected}");
 }
 
 #[test]
