@@ -58,14 +58,31 @@ fn warm_start_gives_the_cold_answer() {
     let (mut kept, mut rejected) = (0, 0);
     let mut check = |k: usize, prob: &ivf_qp::QpProblem<7, 6>| {
         let (w, c) = (warm.solve(prob), cold.solve(prob));
-        assert_eq!((w.status, c.status), (QpStatus::Solved, QpStatus::Solved), "{k}");
+        assert_eq!(
+            (w.status, c.status),
+            (QpStatus::Solved, QpStatus::Solved),
+            "{k}"
+        );
         let scale = c.x.amax().max(1.0);
         assert!((w.x - c.x).amax() < 1e-10 * scale, "step {k}: x");
         let mscale = c.y.amax().max(c.z.amax()).max(1.0);
-        assert!((w.y - c.y).amax() < 1e-8 * mscale, "step {k}: y {} vs {}", w.y, c.y);
-        assert!((w.z - c.z).amax() < 1e-8 * mscale, "step {k}: z {} vs {}", w.z, c.z);
+        assert!(
+            (w.y - c.y).amax() < 1e-8 * mscale,
+            "step {k}: y {} vs {}",
+            w.y,
+            c.y
+        );
+        assert!(
+            (w.z - c.z).amax() < 1e-8 * mscale,
+            "step {k}: z {} vs {}",
+            w.z,
+            c.z
+        );
         let r = w.residuals;
-        assert!(r.primal < 1e-9 && r.dual < 1e-9 && r.complementarity < 1e-9, "step {k}: {r:?}");
+        assert!(
+            r.primal < 1e-9 && r.dual < 1e-9 && r.complementarity < 1e-9,
+            "step {k}: {r:?}"
+        );
         if w.iterations == 1 && c.iterations > 1 {
             kept += 1;
         } else {
@@ -83,7 +100,10 @@ fn warm_start_gives_the_cold_answer() {
     for k in 0..300 {
         check(300 + k, &random_problem(&mut rng, k % 2 == 1));
     }
-    assert!(kept > 100 && rejected > 100, "kept {kept}, rejected {rejected}");
+    assert!(
+        kept > 100 && rejected > 100,
+        "kept {kept}, rejected {rejected}"
+    );
 }
 
 #[test]
