@@ -24,6 +24,10 @@ pub struct OsqpSettings {
     pub polish: bool,
     /// Warm-start from the previous solution.
     pub warm_start: bool,
+    /// Iterations between rho updates; `None` is OSQP's automatic choice, which depends on the
+    /// measured setup time, so the iteration path (and a `MaxIterations` near the limit) varies
+    /// with the machine's load.
+    pub adaptive_rho_interval: Option<u32>,
 }
 
 impl Default for OsqpSettings {
@@ -34,17 +38,20 @@ impl Default for OsqpSettings {
             max_iter: 4000,
             polish: true,
             warm_start: true,
+            adaptive_rho_interval: None,
         }
     }
 }
 
 impl OsqpSettings {
-    /// Tight tolerances (1e-9) for validation runs.
+    /// Tight tolerances (1e-9) for validation runs, and a fixed rho-update interval (25, OSQP's
+    /// termination-check interval) so that a run repeats exactly whatever the load.
     pub fn validation() -> Self {
         Self {
             eps_abs: 1e-9,
             eps_rel: 1e-9,
             max_iter: 100_000,
+            adaptive_rho_interval: Some(25),
             ..Self::default()
         }
     }
@@ -58,6 +65,7 @@ impl OsqpSettings {
             .polish(self.polish)
             .polish_refine_iter(10)
             .warm_start(self.warm_start)
+            .adaptive_rho_interval(self.adaptive_rho_interval)
     }
 }
 
