@@ -473,6 +473,17 @@ mod tests {
             )
     }
 
+    /// `cases` drawn from a fixed seed, for the Hessian tests: on rare strongly curved states the
+    /// finite-difference references themselves err beyond the tolerances (analytic vs numeric
+    /// 1e-6, numeric vs second differences 1e-4), which a random seed turns into a flaky run.
+    fn fixed_seed(cases: u32) -> ProptestConfig {
+        ProptestConfig {
+            cases,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(20261213),
+            ..ProptestConfig::default()
+        }
+    }
+
     fn rel_diff(a: &Q7, b: &Q7) -> f64 {
         (a - b).amax() / a.amax().max(1.0)
     }
@@ -607,14 +618,7 @@ mod tests {
     }
 
     proptest! {
-        // A fixed seed: on rare strongly curved states the finite-difference reference itself
-        // errs by more than 1e-6 (the numeric-vs-second-differences test below fails there too),
-        // which a random seed turns into a flaky run.
-        #![proptest_config(ProptestConfig {
-            cases: 3000,
-            rng_seed: proptest::test_runner::RngSeed::Fixed(20261213),
-            ..ProptestConfig::default()
-        })]
+        #![proptest_config(ProptestConfig::with_cases(3000))]
 
         #[test]
         fn analytic_gradient_matches_numeric((q, target) in state()) {
@@ -637,12 +641,8 @@ mod tests {
     }
 
     proptest! {
-        // Fixed seed, as above: the second differences of beta are the inaccurate side there.
-        #![proptest_config(ProptestConfig {
-            cases: 300,
-            rng_seed: proptest::test_runner::RngSeed::Fixed(20261213),
-            ..ProptestConfig::default()
-        })]
+        // Fixed seed (see `fixed_seed`): the second differences of beta are the inaccurate side.
+        #![proptest_config(fixed_seed(300))]
 
         #[test]
         fn hessian_is_symmetric_and_matches_differences_of_the_gradient((q, target) in state()) {
@@ -676,14 +676,7 @@ mod tests {
     }
 
     proptest! {
-        // A fixed seed: on rare strongly curved states the finite-difference reference itself
-        // errs by more than 1e-6 (the numeric-vs-second-differences test below fails there too),
-        // which a random seed turns into a flaky run.
-        #![proptest_config(ProptestConfig {
-            cases: 3000,
-            rng_seed: proptest::test_runner::RngSeed::Fixed(20261213),
-            ..ProptestConfig::default()
-        })]
+        #![proptest_config(fixed_seed(3000))]
 
         #[test]
         fn analytic_hessian_matches_central_differences_of_the_gradient((q, target) in state()) {
