@@ -74,9 +74,9 @@ impl GoldfarbIdnaniSettings {
         self
     }
     /// The control loop's settings: it reads only `x`, so no residuals and no closed-form
-    /// refinement (without it `x` moves by at most 1.4e-10 relative on the 731 solvable
+    /// refinement (without it `x` moves by at most 2.6e-10 relative on the 731 solvable
     /// committed problems; the multipliers are what it repairs, their dual residual reaching
-    /// 1e-5; test in `ivf bench-problems`).
+    /// 1e-4; test in `ivf bench-problems`).
     pub fn control_loop() -> Self {
         Self::default().residuals(false).refine(false)
     }
@@ -221,6 +221,74 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             x[i - M]
         };
         (v, lo, hi)
+    }
+
+    /// Masks of this problem's candidates: equalities (`lo == hi`) and those with a finite
+    /// side (the others can never be violated). One scan serves the warm and the cold path.
+    #[inline]
+    fn classify(p: &QpProblem<N, M>) -> (u64, u64) {
+        let (mut equal, mut bounded) = (0u64, 0u64);
+        for i in 0..M + N {
+            let (lo, hi) = Self::bounds(p, i);
+            equal |= u64::from(lo == hi) << i;
+            bounded |= u64::from(lo != f64::NEG_INFINITY || hi != f64::INFINITY) << i;
+        }
+        (equal, bounded)
+    }
+
+    /// Cold start's equality phase, all at once: append the `k` equality normals to the
+    /// factorisation as the adds would (`d = J'n`, its tail rotated into one entry by Givens
+    /// rotations of `J`), then take the equality-constrained minimiser in closed form,
+    /// `x = x_u + J_1 R^{-T} (b - N_E' x_u)` with multipliers `u = R^{-1} R^{-T} (b - N_E' x_u)`
+    /// (`P x + q = N_E u`). The same `J` and `R` as `k` adds (up to the signs the adds' side
+    /// choices give, which the method does not depend on), without their `k` primal and dual
+    /// steps. Returns `false` when the equalities are more than `N` or (numerically) dependent;
+    /// `J` is then no longer `start`'s and the caller restarts.
+    fn add_equalities(&mut self, p: &QpProblem<N, M>, equal: u64) -> bool {
+        let k = equal.count_ones() as usize;
+        if k > N {
+            return false;
+        }
+        let mut rhs = [0.0; N];
+        let mut bits = equal;
+        for m in 0..k {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let c = Active {
+                index: i,
+                upper: false,
+                equality: true,
+            };
+            let (n, b) = Self::constraint(p, c);
+            rhs[m] = b - n.dot(&self.x);
+            // (Before the first rotation a diagonal J scales.)
+            let d = if m == 0 && self.j_diagonal {
+                n.component_mul(&self.j.diagonal())
+            } else {
+                self.j.transpose() * n
+            };
+            let scale = d.norm_squared();
+            self.append(d, c, 0.0);
+            let pivot = self.r[(m, m)];
+            // (NaN fails too.)
+            if !(pivot * pivot > 1e-24 * scale) {
+                return false;
+            }
+        }
+        // R' w = rhs, x = x_u + J_1 w, then R u = w.
+        let w = self.solve_rt(&rhs);
+        for (i, wi) in w[..k].iter().enumerate() {
+            self.x += self.j.column(i) * *wi;
+        }
+        for i in (0..k).rev() {
+            let mut acc = w[i];
+            for m in i + 1..k {
+                acc -= self.r[(i, m)] * self.mult[m];
+            }
+            self.mult[i] = acc / self.r[(i, i)];
+        }
+        self.iterations += k as u32;
+        true
     }
 
     /// The mask of the active set, after any change of it.
@@ -427,14 +495,19 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             return QpStatus::NonConvex;
         }
         self.guess_kept = false;
-        if self.settings.warm_start && self.n_previous > 0 && self.try_previous_set(p) {
+        let (equal, bounded) = Self::classify(p);
+        if self.settings.warm_start && self.n_previous > 0 && self.try_previous_set(p, equal) {
             self.guess_kept = true;
             return QpStatus::Solved;
         }
         // Equalities first: they are always active.
-        for i in 0..M + N {
-            let (_, lo, hi) = Self::row_value(p, &self.x, i);
-            if lo == hi {
+        if equal != 0 && !self.add_equalities(p, equal) {
+            // Dependent equalities: the adds one by one tell redundant from inconsistent.
+            self.start(p);
+            let mut bits = equal;
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
                 if let Some(status) = self
                     .add(
                         p,
@@ -449,14 +522,6 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 {
                     return status;
                 }
-            }
-        }
-        // Candidates with a finite side: the others can never be violated.
-        let mut bounded = 0u64;
-        for i in 0..M + N {
-            let (lo, hi) = Self::bounds(p, i);
-            if lo != f64::NEG_INFINITY || hi != f64::INFINITY {
-                bounded |= 1 << i;
             }
         }
         loop {
@@ -505,26 +570,25 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// of `J` and `R`) by one small dense solve; otherwise the solve goes on cold from `start`.
     /// With `P^-1 = J J'` (from `start`), `N_J = J' N`, the multipliers solve
     /// `(N_J' N_J) u = b - N' x_u` and `x = x_u + J N_J u` (`x_u` the unconstrained minimiser).
-    fn try_previous_set(&mut self, p: &QpProblem<N, M>) -> bool {
+    fn try_previous_set(&mut self, p: &QpProblem<N, M>, equal: u64) -> bool {
         // The guess: equalities of this problem, then the previous inequalities with a finite
         // side that are inequalities now.
         let mut set = [Active::default(); N];
         let mut k = 0;
-        let mut mask = 0u64;
-        for i in 0..M + N {
-            let (lo, hi) = Self::bounds(p, i);
-            if lo == hi {
-                if k == N {
-                    return false;
-                }
-                set[k] = Active {
-                    index: i,
-                    upper: false,
-                    equality: true,
-                };
-                k += 1;
-                mask |= 1 << i;
-            }
+        let mut mask = equal;
+        if equal.count_ones() as usize > N {
+            return false;
+        }
+        let mut bits = equal;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            set[k] = Active {
+                index: i,
+                upper: false,
+                equality: true,
+            };
+            k += 1;
         }
         for c in &self.previous[..self.n_previous] {
             let (lo, hi) = Self::bounds(p, c.index);
@@ -632,20 +696,29 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         true
     }
 
-    /// Recompute `x` and the multipliers from the final active set in closed form,
-    /// `x = J1 R^{-T} b_A - J2 J2' q`, `u = R^{-1} J1' (P x + q)`, instead of keeping the sum
-    /// of the steps: it removes the rounding error the steps accumulate on ill-conditioned `P`.
-    fn finalize(&mut self, p: &QpProblem<N, M>) {
-        let q = self.n_active;
+    /// Solve `R_1' w = v` for the leading `q x q` block of `R` (forward substitution).
+    fn solve_rt(&self, v: &[f64; N]) -> [f64; N] {
         let mut w = [0.0; N];
-        for i in 0..q {
-            let (_, b) = Self::constraint(p, self.active[i]);
-            let mut acc = b;
+        for i in 0..self.n_active {
+            let mut acc = v[i];
             for k in 0..i {
                 acc -= self.r[(k, i)] * w[k];
             }
             w[i] = acc / self.r[(i, i)];
         }
+        w
+    }
+
+    /// Recompute `x` and the multipliers from the final active set in closed form,
+    /// `x = J1 R^{-T} b_A - J2 J2' q`, `u = R^{-1} J1' (P x + q)`, instead of keeping the sum
+    /// of the steps: it removes the rounding error the steps accumulate on ill-conditioned `P`.
+    fn finalize(&mut self, p: &QpProblem<N, M>) {
+        let q = self.n_active;
+        let mut b = [0.0; N];
+        for (i, bi) in b[..q].iter_mut().enumerate() {
+            *bi = Self::constraint(p, self.active[i]).1;
+        }
+        let w = self.solve_rt(&b);
         let jq = self.j.transpose() * p.q;
         let mut x = SVector::<f64, N>::zeros();
         for k in 0..N {
