@@ -459,7 +459,9 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 if d.is_nan() || d <= 0.0 {
                     return false;
                 }
-                self.j[(i, i)] = 1.0 / d.sqrt();
+                let s = 1.0 / d.sqrt();
+                self.j[(i, i)] = s;
+                self.x[i] = -(s * (s * p.q[i]));
             }
         } else {
             let Some(chol) = p.p.cholesky() else {
@@ -478,11 +480,11 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 }
             }
             self.j = linv.transpose();
+            self.x = -(self.j * (self.j.transpose() * p.q));
         }
         self.r = SMatrix::zeros();
         self.n_active = 0;
         self.active_mask = 0;
-        self.x = -(self.j * (self.j.transpose() * p.q));
         true
     }
 

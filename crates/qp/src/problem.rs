@@ -95,12 +95,15 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
     /// asymmetry within rounding).
     fn plainly_valid(&self) -> bool {
         const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-        // (One fold per slice: a chained iterator here cost 50 ns a solve.)
-        let flag = |v: &[f64]| {
+        // A value is non-finite iff its exponent field is all ones, iff adding 1 to that field
+        // carries into the sign bit: adds and ORs, which vectorise (a 64-bit compare does not
+        // on baseline x86-64). One fold per slice: a chained iterator here cost 50 ns a solve.
+        let carry = |v: &[f64]| {
             v.iter()
-                .fold(0u64, |m, x| m | (!x.to_bits() & EXPONENT == 0) as u64)
+                .fold(0u64, |m, x| m | ((x.to_bits() & EXPONENT) + (1 << 52)))
         };
-        let nonfinite = flag(self.p.as_slice()) | flag(self.q.as_slice()) | flag(self.a.as_slice());
+        let nonfinite =
+            (carry(self.p.as_slice()) | carry(self.q.as_slice()) | carry(self.a.as_slice())) >> 63;
         // `lo <= hi` is false for a NaN on either side.
         let mut ordered = true;
         for i in 0..M {
