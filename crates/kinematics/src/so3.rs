@@ -63,7 +63,16 @@ pub fn log_with_angle(r: &Matrix3<f64>) -> LogResult {
     let cos_t = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let s = vee_skew(r); // = sin(theta) u
     let sin_t = s.norm();
-    let theta = sin_t.atan2(cos_t);
+    // theta = atan2(sin_t, cos_t), from whichever of acos and asin is well conditioned here
+    // (each is half the cost of atan2 in libm; the error stays within an ulp or two of
+    // atan2's because the derivative of the chosen inverse is at most sqrt(2)).
+    let theta = if cos_t.abs() <= std::f64::consts::FRAC_1_SQRT_2 {
+        cos_t.acos()
+    } else if cos_t > 0.0 {
+        sin_t.min(1.0).asin()
+    } else {
+        std::f64::consts::PI - sin_t.min(1.0).asin()
+    };
     let out = |phi| LogResult {
         phi,
         theta,
@@ -157,6 +166,35 @@ mod tests {
                 w.norm()
             );
             assert!(w.normalize().dot(&u).abs() > 1.0 - 1e-9);
+        }
+    }
+
+    /// The angle from acos / asin equals `atan2(sin, cos)` of the same two numbers to an ulp
+    /// or two, on both sides of the switches at pi/4 and 3 pi/4 and near 0 and pi.
+    #[test]
+    fn angle_matches_atan2_across_the_switches() {
+        let u = Vector3::new(0.3, -0.5, 0.8).normalize();
+        let q = std::f64::consts::FRAC_PI_4;
+        let mut angles = vec![1e-7, 1e-3, 0.3, 2.0, 3.1, std::f64::consts::PI - 2e-3];
+        for c in [q, 3.0 * q] {
+            for k in -20..=20 {
+                angles.push(c + k as f64 * 1e-9);
+            }
+        }
+        for theta in angles {
+            let r = exp(&(u * theta));
+            let l = log_with_angle(&r);
+            let reference = l.sin_theta.atan2(l.cos_theta);
+            assert!(
+                (l.theta - reference).abs() <= 4.0 * f64::EPSILON * reference.max(1e-3),
+                "theta {theta}: {} vs atan2 {reference}",
+                l.theta
+            );
+            assert!(
+                (l.theta - theta).abs() < 1e-12,
+                "theta {theta}: {}",
+                l.theta
+            );
         }
     }
 
