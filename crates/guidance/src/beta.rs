@@ -122,7 +122,8 @@ fn beta_parts(tcp: &Frame, target: &Target) -> Result<(BetaValue, f64, f64), Bet
     if dist < AT_TARGET {
         return Err(BetaUndefined::AtTargetPosition { dist });
     }
-    let (u, eta) = (phi / theta, d / dist);
+    // (One reciprocal each: a vector divided by a scalar is three divisions.)
+    let (u, eta) = (phi * (1.0 / theta), d * (1.0 / dist));
     let beta = u.dot(&eta).clamp(-1.0, 1.0).acos();
     Ok((
         BetaValue {
@@ -190,17 +191,17 @@ pub fn gradient_analytic(
             beta_deg: b.beta.to_degrees(),
         });
     }
-    let dcos_dp = -(b.u - b.eta * cos_b) / b.dist;
+    let dcos_dp = -(b.u - b.eta * cos_b) * (1.0 / b.dist);
     // Jr^{-1}(phi)^T eta = eta - (phi x eta)/2 + k phi x (phi x eta), since [phi]^T = -[phi].
     // Minus u (u^T eta), over theta, negated.
     let k = jr_inv_coefficient(b.theta, st, ct);
     let pxe = b.phi.cross(&b.eta);
     let jt_eta = b.eta - pxe * 0.5 + b.phi.cross(&pxe) * k;
-    let dcos_da = -(jt_eta - b.u * cos_b) / b.theta;
+    let dcos_da = -(jt_eta - b.u * cos_b) * (1.0 / b.theta);
     let dcos = nalgebra::Vector6::new(
         dcos_dp.x, dcos_dp.y, dcos_dp.z, dcos_da.x, dcos_da.y, dcos_da.z,
     );
-    let grad = -(jacobian.transpose() * dcos) / sin_b;
+    let grad = -(jacobian.transpose() * dcos) * (1.0 / sin_b);
     Ok(BetaGradient { beta: b.beta, grad })
 }
 
