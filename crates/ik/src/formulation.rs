@@ -144,10 +144,14 @@ pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
     }
     let eig = SymmetricEigen::new(*p);
     let min = eig.eigenvalues.min();
-    let clipped = eig.eigenvalues.map(|l| l.max(floor));
-    *p = eig.eigenvectors
-        * SMatrix::<f64, 7, 7>::from_diagonal(&clipped)
-        * eig.eigenvectors.transpose();
+    // Raise only the eigenvalues below the floor, `p += (floor - l) v v'`: one or two rank-one
+    // updates instead of rebuilding `V diag V'`, and the rest of `p` stays as it was.
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l < floor {
+            let v = eig.eigenvectors.column(i);
+            *p += v * v.transpose() * (floor - l);
+        }
+    }
     *p = (*p + p.transpose()) * 0.5;
     Convexification {
         clipped: true,
@@ -213,6 +217,24 @@ mod tests {
         let before = p;
         assert!(!convexify(&mut p, 1e-6).clipped);
         assert_eq!(p, before);
+    }
+
+    /// The rank-one raises equal the full rebuild `V max(L, floor) V'`, on indefinite matrices
+    /// shaped like `Q~` near the target (`I` minus a large symmetric term).
+    #[test]
+    fn convexify_equals_clipping_by_rebuild() {
+        use nalgebra::SymmetricEigen;
+        for (k, scale) in [1.0, 30.0, 3e3, 1e5].into_iter().enumerate() {
+            let g = SMatrix::<f64, 7, 7>::from_fn(|i, j| ((i * 7 + j + 13 * k) as f64).sin());
+            let p0 = SMatrix::<f64, 7, 7>::identity() - (g + g.transpose()) * scale;
+            let mut p = p0;
+            assert!(convexify(&mut p, 0.1).clipped);
+            let e = SymmetricEigen::new(p0);
+            let d = SMatrix::<f64, 7, 7>::from_diagonal(&e.eigenvalues.map(|l| l.max(0.1)));
+            let want = e.eigenvectors * d * e.eigenvectors.transpose();
+            let err = (p - want).amax() / want.amax();
+            assert!(err < 1e-13, "scale {scale}: relative difference {err:e}");
+        }
     }
 
     #[test]
