@@ -271,7 +271,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             self.append(d, c, 0.0);
             let pivot = self.r[(m, m)];
             // (NaN fails too.)
-            if !(pivot * pivot > 1e-24 * scale) {
+            if pivot.is_nan() || pivot * pivot <= 1e-24 * scale {
                 return false;
             }
         }
@@ -895,6 +895,31 @@ mod tests {
             sol.x
         );
         assert!(sol.residuals.complementarity < 1e-12);
+    }
+
+    /// More equalities than variables (both variables fixed by their bounds and a consistent
+    /// equality row): the batch equality phase declines, the adds one by one skip the redundant
+    /// one.
+    #[test]
+    fn more_equalities_than_variables_fall_back_to_single_adds() {
+        let a = SMatrix::<f64, 1, 2>::new(1.0, 1.0);
+        let mut prob = QpProblem::new(
+            Matrix2::identity(),
+            Vector2::zeros(),
+            a,
+            nalgebra::Vector1::new(3.0),
+            nalgebra::Vector1::new(3.0),
+        );
+        prob.lb = Vector2::new(1.0, 2.0);
+        prob.ub = Vector2::new(1.0, 2.0);
+        let sol = GoldfarbIdnani::<2, 1>::default().solve(&prob);
+        assert_eq!(sol.status, QpStatus::Solved);
+        assert!((sol.x - Vector2::new(1.0, 2.0)).amax() < 1e-12);
+        assert!(sol.residuals.dual < 1e-12, "{:?}", sol.residuals);
+        prob.l[0] = 4.0;
+        prob.u[0] = 4.0;
+        let sol = GoldfarbIdnani::<2, 1>::default().solve(&prob);
+        assert_eq!(sol.status, QpStatus::PrimalInfeasible);
     }
 
     #[test]
