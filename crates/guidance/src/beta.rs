@@ -361,6 +361,9 @@ fn hessian_analytic_raw(
         });
     }
     let (u, eta, phi, theta, d) = (b.u, b.eta, b.phi, b.theta, b.dist);
+    // Reciprocals once: a matrix divided by a scalar is a division per entry (49 for the
+    // result), which cost more than the rest of the arithmetic here.
+    let (inv_theta, inv_d, inv_s) = (1.0 / theta, 1.0 / d, 1.0 / s);
     let id = Matrix3::identity();
     let p = id - eta * eta.transpose();
     let pu = u - eta * c;
@@ -369,14 +372,14 @@ fn hessian_analytic_raw(
     let phix = phi.cross_matrix();
     let jr_inv = id + phix * 0.5 + phix * phix * k;
     let iuu = id - u * u.transpose();
-    let qm = iuu * jr_inv / theta;
+    let qm = iuu * jr_inv * inv_theta;
     // w = [w_p; w_a] = d cos(beta) / d x.
-    let w_p = -pu / d;
+    let w_p = -pu * inv_d;
     let w_a = -qm.transpose() * eta;
     // M = d w / d x in blocks.
-    let m_pp = -(p * c + eta * pu.transpose() + pu * eta.transpose()) / (d * d);
-    let m_pa = p * qm / d;
-    let m_ap = qm.transpose() * p / d;
+    let m_pp = -(p * c + eta * pu.transpose() + pu * eta.transpose()) * (inv_d * inv_d);
+    let m_pa = p * qm * inv_d;
+    let m_ap = qm.transpose() * p * inv_d;
     // w_a = -f(phi), f = (Jr^-T eta - c u) / theta, and d phi / d alpha = -Jr^-1, so
     // d w_a / d alpha = (df/dphi) Jr^-1.
     let pxe = phi.cross(&eta);
@@ -385,8 +388,8 @@ fn hessian_analytic_raw(
     let dg = eta.cross_matrix() * 0.5
         + (id * phi.dot(&eta) + phi * eta.transpose() - eta * phi.transpose() * 2.0) * k
         + phi.cross(&pxe) * u.transpose() * dk;
-    let dh = (u * eta.transpose() * iuu + iuu * c) / theta;
-    let df = (dg - dh) / theta - (g - u * c) * u.transpose() / (theta * theta);
+    let dh = (u * eta.transpose() * iuu + iuu * c) * inv_theta;
+    let df = (dg - dh) * inv_theta - (g - u * c) * u.transpose() * (inv_theta * inv_theta);
     let m_aa = df * jr_inv;
     // J^T M J, by blocks of the linear (v) and angular (o) rows.
     let jv = jacobian.fixed_rows::<3>(0);
@@ -409,7 +412,7 @@ fn hessian_analytic_raw(
         }
     }
     let grad_c = jv.transpose() * w_p + jo.transpose() * w_a;
-    Ok(-hc / s - grad_c * grad_c.transpose() * (c / (s * s * s)))
+    Ok(-hc * inv_s - grad_c * grad_c.transpose() * (c * inv_s * inv_s * inv_s))
 }
 
 /// Column `i`: central difference of the analytic gradient along `q_i` (not symmetrised).

@@ -126,8 +126,8 @@ pub struct Convexification {
 
 /// Make `p` positive definite with eigenvalues at least `floor`: Gershgorin's bound first (every
 /// eigenvalue is at least `min_i (p_ii - sum_j!=i |p_ij|)`: with the Hessian term a small
-/// perturbation of a diagonal `Q`, this settles most steps in 49 additions), then a Cholesky test,
-/// eigenvalue clipping only when that fails.
+/// perturbation of a diagonal `Q`, this settles most steps in 49 additions), then a Cholesky test
+/// (skipped when a diagonal entry is below the floor), eigenvalue clipping only when that fails.
 pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
     let gershgorin = (0..7)
         .map(|i| {
@@ -138,9 +138,19 @@ pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
     if gershgorin >= floor {
         return Convexification::default();
     }
-    let shifted = *p - SMatrix::<f64, 7, 7>::identity() * floor;
-    if shifted.cholesky().is_some() {
+    // A non-finite entry is left for the QP solver to reject (`SymmetricEigen` might not
+    // terminate on it).
+    if !p.iter().all(|v| v.is_finite()) {
         return Convexification::default();
+    }
+    // The smallest eigenvalue is at most the smallest diagonal entry: below the floor, the
+    // Cholesky test would fail anyway (near the target it does on most steps).
+    let min_diagonal = (0..7).map(|i| p[(i, i)]).fold(f64::INFINITY, f64::min);
+    if min_diagonal >= floor {
+        let shifted = *p - SMatrix::<f64, 7, 7>::identity() * floor;
+        if shifted.cholesky().is_some() {
+            return Convexification::default();
+        }
     }
     let eig = SymmetricEigen::new(*p);
     let min = eig.eigenvalues.min();
@@ -217,6 +227,16 @@ mod tests {
         let before = p;
         assert!(!convexify(&mut p, 1e-6).clipped);
         assert_eq!(p, before);
+    }
+
+    /// A non-finite `Q~` is passed on unchanged (the solver rejects it as invalid input).
+    #[test]
+    fn convexify_leaves_a_non_finite_matrix_to_the_solver() {
+        let mut p = SMatrix::<f64, 7, 7>::identity() * -1.0;
+        p[(2, 4)] = f64::NAN;
+        p[(4, 2)] = f64::NAN;
+        assert!(!convexify(&mut p, 0.1).clipped);
+        assert!(p[(2, 4)].is_nan() && p[(0, 0)] == -1.0);
     }
 
     /// The rank-one raises equal the full rebuild `V max(L, floor) V'`, on indefinite matrices
