@@ -120,7 +120,8 @@ pub fn joint_velocity_bounds(robot: &Robot7, q: &Q7, period: f64) -> (Q7, Q7) {
 pub struct Convexification {
     /// Whether eigenvalues were clipped.
     pub clipped: bool,
-    /// Smallest eigenvalue of `Q~` before clipping (computed only when the Cholesky test fails).
+    /// Smallest eigenvalue of `Q~` before clipping (computed only when the eigendecomposition
+    /// runs: the Cholesky test failed, or was skipped for a diagonal entry below the floor).
     pub min_eigenvalue: Option<f64>,
 }
 

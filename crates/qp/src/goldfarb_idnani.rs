@@ -91,6 +91,17 @@ struct Active {
     equality: bool,
 }
 
+impl Active {
+    /// Candidate `index` as an equality (its side is free: `multipliers` reads `upper`).
+    fn equality(index: usize) -> Self {
+        Self {
+            index,
+            upper: false,
+            equality: true,
+        }
+    }
+}
+
 /// The Goldfarb-Idnani solver with its preallocated state. `N` variables, `M` rows.
 #[derive(Clone, Debug)]
 pub struct GoldfarbIdnani<const N: usize, const M: usize> {
@@ -254,11 +265,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         for m in 0..k {
             let i = bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            let c = Active {
-                index: i,
-                upper: false,
-                equality: true,
-            };
+            let c = Active::equality(i);
             let (n, b) = Self::constraint(p, c);
             rhs[m] = b - n.dot(&self.x);
             // (Before the first rotation a diagonal J scales.)
@@ -510,18 +517,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                if let Some(status) = self
-                    .add(
-                        p,
-                        Active {
-                            index: i,
-                            upper: false,
-                            equality: true,
-                        },
-                        false,
-                    )
-                    .failure()
-                {
+                if let Some(status) = self.add(p, Active::equality(i), false).failure() {
                     return status;
                 }
             }
@@ -585,11 +581,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         while bits != 0 {
             let i = bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            set[k] = Active {
-                index: i,
-                upper: false,
-                equality: true,
-            };
+            set[k] = Active::equality(i);
             k += 1;
         }
         for c in &self.previous[..self.n_previous] {
