@@ -2,6 +2,7 @@
 //! `xdot' - mu B xdot_dmax <= J_m qdot <= xdot' + mu B xdot_dmax` and optional joint limits.
 
 use crate::beta_term::BetaTerm;
+use crate::eigen::SymmetricEigen7;
 use crate::settings::{IkSettings, MuRule};
 use ivf_guidance::force::boundary_gain;
 use ivf_guidance::GuidanceOutput;
@@ -130,33 +131,63 @@ pub struct Convexification {
 /// perturbation of a diagonal `Q`, this settles most steps in 49 additions), then a Cholesky test
 /// (skipped when a diagonal entry is below the floor), eigenvalue clipping only when that fails.
 pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
-    let gershgorin = (0..7)
-        .map(|i| {
-            let off: f64 = (0..7).filter(|&j| j != i).map(|j| p[(i, j)].abs()).sum();
-            p[(i, i)] - off
-        })
-        .fold(f64::INFINITY, f64::min);
+    // One pass over the columns (`p` is symmetric: column sums are row sums): Gershgorin's
+    // bound, the smallest diagonal entry, and finiteness (a NaN or infinity makes its column's
+    // sum non-finite).
+    let (mut gershgorin, mut min_diagonal, mut finite) = (f64::INFINITY, f64::INFINITY, true);
+    for (i, col) in p.as_slice().chunks_exact(7).enumerate() {
+        let abs_sum: f64 = col.iter().map(|v| v.abs()).sum();
+        let d = col[i];
+        gershgorin = gershgorin.min(d - (abs_sum - d.abs()));
+        min_diagonal = min_diagonal.min(d);
+        finite &= abs_sum.is_finite();
+    }
     if gershgorin >= floor {
         return Convexification::default();
     }
-    // A non-finite entry is left for the QP solver to reject (`SymmetricEigen` might not
-    // terminate on it).
-    if !p.iter().all(|v| v.is_finite()) {
+    // A non-finite entry is left for the QP solver to reject.
+    if !finite {
         return Convexification::default();
     }
     // The smallest eigenvalue is at most the smallest diagonal entry: below the floor, the
     // Cholesky test would fail anyway (near the target it does on most steps).
-    let min_diagonal = (0..7).map(|i| p[(i, i)]).fold(f64::INFINITY, f64::min);
     if min_diagonal >= floor {
         let shifted = *p - SMatrix::<f64, 7, 7>::identity() * floor;
         if shifted.cholesky().is_some() {
             return Convexification::default();
         }
     }
-    let eig = SymmetricEigen::new(*p);
+    let Some(eig) = SymmetricEigen7::new(p) else {
+        return clip_by_nalgebra(p, floor);
+    };
     let min = eig.eigenvalues.min();
     // Raise only the eigenvalues below the floor, `p += (floor - l) v v'`: one or two rank-one
     // updates instead of rebuilding `V diag V'`, and the rest of `p` stays as it was.
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l < floor {
+            let v = eig.eigenvector(i);
+            let u = v * (floor - l);
+            for c in 0..7 {
+                for r in 0..7 {
+                    p[(r, c)] += u[r] * v[c];
+                }
+            }
+        }
+    }
+    *p = (*p + p.transpose()) * 0.5;
+    Convexification {
+        clipped: true,
+        min_eigenvalue: Some(min),
+    }
+}
+
+/// [`convexify`]'s clipping through nalgebra's decomposition (bounded), should ours not
+/// converge within its bound: not seen in any test, kept so that a step can never loop.
+#[cold]
+fn clip_by_nalgebra(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
+    let Some(eig) = SymmetricEigen::try_new(*p, f64::EPSILON, 1000) else {
+        return Convexification::default();
+    };
     for (i, &l) in eig.eigenvalues.iter().enumerate() {
         if l < floor {
             let v = eig.eigenvectors.column(i);
@@ -166,7 +197,7 @@ pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
     *p = (*p + p.transpose()) * 0.5;
     Convexification {
         clipped: true,
-        min_eigenvalue: Some(min),
+        min_eigenvalue: Some(eig.eigenvalues.min()),
     }
 }
 

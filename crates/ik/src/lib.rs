@@ -12,6 +12,7 @@
 
 pub mod beta_term;
 pub mod classical;
+pub mod eigen;
 pub mod formulation;
 pub mod qp_backend;
 pub mod safety;

@@ -109,6 +109,9 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     pub settings: GoldfarbIdnaniSettings,
     j: SMatrix<f64, N, N>,
     r: SMatrix<f64, N, N>,
+    /// `1 / R_ii` for the active columns: the triangular solves multiply (a division on their
+    /// dependency chain costs about 3x a multiplication).
+    r_inv: [f64; N],
     active: [Active; N],
     mult: [f64; N],
     n_active: usize,
@@ -181,6 +184,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             settings,
             j: SMatrix::zeros(),
             r: SMatrix::zeros(),
+            r_inv: [0.0; N],
             active: [Active::default(); N],
             mult: [0.0; N],
             n_active: 0,
@@ -292,7 +296,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             for m in i + 1..k {
                 acc -= self.r[(i, m)] * self.mult[m];
             }
-            self.mult[i] = acc / self.r[(i, i)];
+            self.mult[i] = acc * self.r_inv[i];
         }
         self.iterations += k as u32;
         true
@@ -335,7 +339,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 for k in i + 1..q {
                     acc -= self.r[(i, k)] * r[k];
                 }
-                r[i] = acc / self.r[(i, i)];
+                r[i] = acc * self.r_inv[i];
             }
             // Partial step: the first active inequality whose multiplier reaches zero.
             let (mut t1, mut drop) = (f64::INFINITY, usize::MAX);
@@ -415,6 +419,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         for i in 0..=q {
             self.r[(i, q)] = d[i];
         }
+        self.r_inv[q] = 1.0 / d[q];
         self.active[q] = c;
         self.mult[q] = mult;
         self.n_active += 1;
@@ -451,6 +456,9 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             self.r[(col + 1, col)] = 0.0;
             rotate_columns(&mut self.j, col, cs, sn);
         }
+        for col in k..self.n_active {
+            self.r_inv[col] = 1.0 / self.r[(col, col)];
+        }
     }
 
     /// `J = L^{-T}` with `P = L L'`, and the unconstrained minimiser `x = -J J' q`.
@@ -475,7 +483,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 return false;
             };
             let l = chol.l();
-            // L^{-1} by forward substitution, column by column.
+            // L^{-1} by forward substitution, column by column (N divisions, not N(N+1)/2).
+            let d_inv: [f64; N] = std::array::from_fn(|i| 1.0 / l[(i, i)]);
             let mut linv = SMatrix::<f64, N, N>::zeros();
             for c in 0..N {
                 for i in c..N {
@@ -483,7 +492,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                     for k in c..i {
                         acc -= l[(i, k)] * linv[(k, c)];
                     }
-                    linv[(i, c)] = acc / l[(i, i)];
+                    linv[(i, c)] = acc * d_inv[i];
                 }
             }
             self.j = linv.transpose();
@@ -698,7 +707,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             for k in 0..i {
                 acc -= self.r[(k, i)] * w[k];
             }
-            w[i] = acc / self.r[(i, i)];
+            w[i] = acc * self.r_inv[i];
         }
         w
     }
@@ -726,7 +735,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             for k in i + 1..q {
                 acc -= self.r[(i, k)] * self.mult[k];
             }
-            self.mult[i] = acc / self.r[(i, i)];
+            self.mult[i] = acc * self.r_inv[i];
         }
     }
 
