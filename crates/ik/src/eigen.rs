@@ -190,16 +190,21 @@ fn implicit_qr(d: &mut [f64; N], e: &mut [f64; N], z: &mut [[f64; N]; N]) -> Opt
         let mu = tnn - tmn * tmn / (h + (h * h + tmn * tmn).sqrt().copysign(h));
         let (mut x, mut y) = (d[start] - mu, e[start]);
         for k in start..end {
-            let r = (x * x + y * y).sqrt();
-            if r == 0.0 {
+            // The sweep's dependency chain needs only c^2, s^2 and cs, which one division gives;
+            // c, s and r (for z, the bulge and the sub-diagonal) come off the chain.
+            let r2 = x * x + y * y;
+            if r2 == 0.0 {
                 break;
             }
-            let (c, s) = (x / r, -y / r);
+            let inv = 1.0 / r2;
+            let (cc, ss, cs) = (x * x * inv, y * y * inv, -(x * y) * inv);
+            let r = r2.sqrt();
+            let r_inv = r * inv;
+            let (c, s) = (x * r_inv, -y * r_inv);
             if k > start {
                 e[k - 1] = r;
             }
             let (a, f, g) = (d[k], e[k], d[k + 1]);
-            let (cc, ss, cs) = (c * c, s * s, c * s);
             let b = 2.0 * cs * f;
             d[k] = cc * a + ss * g - b;
             d[k + 1] = ss * a + cc * g + b;
