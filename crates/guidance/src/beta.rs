@@ -183,7 +183,14 @@ pub fn gradient_analytic(
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<BetaGradient, BetaUndefined> {
-    let (b, st, ct) = beta_parts(tcp, target)?;
+    gradient_from_parts(beta_parts(tcp, target)?, jacobian)
+}
+
+/// [`gradient_analytic`] from [`beta_parts`].
+fn gradient_from_parts(
+    (b, st, ct): (BetaValue, f64, f64),
+    jacobian: &SMatrix<f64, 6, 7>,
+) -> Result<BetaGradient, BetaUndefined> {
     let cos_b = b.u.dot(&b.eta).clamp(-1.0, 1.0);
     let sin_b = (1.0 - cos_b * cos_b).sqrt();
     if sin_b < SIN_BETA_TOL {
@@ -346,13 +353,33 @@ pub fn hessian_analytic(
     Ok((h + h.transpose()) * 0.5)
 }
 
+/// [`gradient_analytic`] and [`hessian_analytic`] together, from one SO(3) log (the results are
+/// the same as the two calls').
+pub fn gradient_and_hessian_analytic(
+    tcp: &Frame,
+    jacobian: &SMatrix<f64, 6, 7>,
+    target: &Target,
+) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
+    let parts = beta_parts(tcp, target)?;
+    let g = gradient_from_parts(parts, jacobian)?;
+    let h = hessian_from_parts(parts, jacobian)?;
+    Ok((g, (h + h.transpose()) * 0.5))
+}
+
 /// [`hessian_analytic`] before symmetrisation.
 fn hessian_analytic_raw(
     tcp: &Frame,
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
-    let (b, st, ct) = beta_parts(tcp, target)?;
+    hessian_from_parts(beta_parts(tcp, target)?, jacobian)
+}
+
+/// [`hessian_analytic_raw`] from [`beta_parts`].
+fn hessian_from_parts(
+    (b, st, ct): (BetaValue, f64, f64),
+    jacobian: &SMatrix<f64, 6, 7>,
+) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
     let c = b.u.dot(&b.eta).clamp(-1.0, 1.0);
     let s = (1.0 - c * c).sqrt();
     if s < SIN_BETA_TOL {
@@ -696,6 +723,10 @@ mod tests {
             let a = hessian(HessianMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
             let rel = (a - n).amax() / n.amax().max(1.0);
             prop_assert!(rel < 1e-6, "relative difference {rel:e}\nanalytic {a}\nnumeric {n}");
+            // The combined call is the two calls, to the bit.
+            let (g2, h2) = gradient_and_hessian_analytic(&kin.tcp, &kin.jacobian, &target).unwrap();
+            prop_assert_eq!(g2, gradient_analytic(&kin.tcp, &kin.jacobian, &target).unwrap());
+            prop_assert_eq!(h2, a);
         }
     }
 

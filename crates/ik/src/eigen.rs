@@ -72,13 +72,20 @@ impl SymmetricEigen7 {
     pub fn eigenvector(&self, i: usize) -> SVector<f64, N> {
         let mut x = self.z[i];
         for (v, beta) in self.reflectors.iter().rev() {
-            let s: f64 = v.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>() * beta;
+            let s = dot(v, &x) * beta;
             for (xi, vi) in x.iter_mut().zip(v) {
                 *xi -= s * vi;
             }
         }
         SVector::from(x)
     }
+}
+
+/// `a . b` summed as a tree (depth 3 instead of a chain of 7 additions).
+#[inline]
+fn dot(a: &[f64; N], b: &[f64; N]) -> f64 {
+    let m: [f64; N] = std::array::from_fn(|i| a[i] * b[i]);
+    ((m[0] + m[1]) + (m[2] + m[3])) + ((m[4] + m[5]) + m[6])
 }
 
 /// Reduce the symmetric `b` (lower triangle, by columns) to tridiagonal form `T = Q' B Q` by
