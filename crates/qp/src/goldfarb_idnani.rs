@@ -32,6 +32,15 @@ pub struct GoldfarbIdnaniSettings {
     /// Recompute `x` and the multipliers from the final active set in closed form (removes
     /// the rounding the steps accumulate). Off: `x` and the multipliers are the steps' sums.
     pub refine: bool,
+    /// Largest spread of `P`'s Cholesky pivots (`max l_ii / min l_ii`) for which an add
+    /// reflects `d = J'n`'s tail into one entry with one Householder reflector instead of
+    /// Givens rotations. The reflector is half the arithmetic on `J` (cold solves on the
+    /// reference set 10 % faster), but it mixes all of `J_2`'s columns at once, so on an
+    /// ill-conditioned `P` the small columns take rounding error relative to the large ones:
+    /// always reflecting raised the refined dual residual of the reference set's worst `Q~`
+    /// (`P` to 1e6) from 1e-10 to 3e-8; rotations mix two columns at a time. `0`: always
+    /// rotate; infinity: always reflect. (ours)
+    pub reflect_max_spread: f64,
 }
 
 impl Default for GoldfarbIdnaniSettings {
@@ -43,6 +52,7 @@ impl Default for GoldfarbIdnaniSettings {
             measure_time: true,
             residuals: true,
             refine: true,
+            reflect_max_spread: 1e2,
         }
     }
 }
@@ -66,6 +76,11 @@ impl GoldfarbIdnaniSettings {
     /// Builder: `refine`.
     pub fn refine(mut self, v: bool) -> Self {
         self.refine = v;
+        self
+    }
+    /// Builder: `reflect_max_spread`.
+    pub fn reflect_max_spread(mut self, v: f64) -> Self {
+        self.reflect_max_spread = v;
         self
     }
     /// Builder: `residuals`.
@@ -121,6 +136,8 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     n_previous: usize,
     /// Whether `start` found `P` diagonal (then `J` is diagonal until the first add).
     j_diagonal: bool,
+    /// Whether adds reflect or rotate ([`GoldfarbIdnaniSettings::reflect_max_spread`]).
+    reflect: bool,
     /// Whether the last solve was the previous active set verified optimal by one KKT solve
     /// (then `J` and `R` were not updated, and `x` is already in closed form).
     guess_kept: bool,
@@ -194,6 +211,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             n_previous: 0,
             guess_kept: false,
             j_diagonal: false,
+            reflect: false,
             active_mask: 0,
         }
     }
@@ -402,10 +420,28 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
     }
 
-    /// Append a constraint whose `d = J'n` is given: rotate `d`'s tail into one entry.
+    /// Append a constraint whose `d = J'n` is given: `d`'s tail into one entry, by a reflector
+    /// or by rotations ([`GoldfarbIdnaniSettings::reflect_max_spread`]).
     fn append(&mut self, mut d: SVector<f64, N>, c: Active, mult: f64) {
         let q = self.n_active;
-        for k in (q + 1..N).rev() {
+        if self.reflect {
+            self.reflect_tail(&mut d);
+        } else {
+            self.rotate_tail(&mut d);
+        }
+        for i in 0..=q {
+            self.r[(i, q)] = d[i];
+        }
+        self.r_inv[q] = 1.0 / d[q];
+        self.active[q] = c;
+        self.mult[q] = mult;
+        self.n_active += 1;
+        self.active_mask |= 1 << c.index;
+    }
+
+    /// `J_2 <- J_2 G` by Givens rotations from the bottom, `G' d_2 = |d_2| e_1`.
+    fn rotate_tail(&mut self, d: &mut SVector<f64, N>) {
+        for k in (self.n_active + 1..N).rev() {
             let (a, b) = (d[k - 1], d[k]);
             if b == 0.0 {
                 continue;
@@ -416,14 +452,42 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             d[k] = 0.0;
             rotate_columns(&mut self.j, k - 1, cs, sn);
         }
-        for i in 0..=q {
-            self.r[(i, q)] = d[i];
+    }
+
+    /// `J_2 <- J_2 H` with one reflector `H = I - beta v v'`, `H d_2 = |d_2| e_1` (the diagonal of
+    /// `R` stays positive, as with rotations).
+    fn reflect_tail(&mut self, d: &mut SVector<f64, N>) {
+        let q = self.n_active;
+        let tail: f64 = (q + 1..N).map(|i| d[i] * d[i]).sum();
+        if tail == 0.0 {
+            return;
         }
-        self.r_inv[q] = 1.0 / d[q];
-        self.active[q] = c;
-        self.mult[q] = mult;
-        self.n_active += 1;
-        self.active_mask |= 1 << c.index;
+        let dq = d[q];
+        let norm = (dq * dq + tail).sqrt();
+        // v = d_2 - |d_2| e_1, its first entry without cancellation (Golub & Van Loan 5.1.3).
+        let v0 = if dq <= 0.0 {
+            dq - norm
+        } else {
+            -tail / (dq + norm)
+        };
+        let mut v = [0.0; N];
+        v[q] = v0;
+        v[q + 1..].copy_from_slice(&d.as_slice()[q + 1..]);
+        let beta = 2.0 / (v0 * v0 + tail);
+        // w = beta J_2 v, then J_2 -= w v'.
+        let mut w = SVector::<f64, N>::zeros();
+        for (i, vi) in v.iter().enumerate().skip(q) {
+            w += self.j.column(i) * *vi;
+        }
+        w *= beta;
+        for (i, vi) in v.iter().enumerate().skip(q) {
+            let mut col = self.j.column_mut(i);
+            col -= w * *vi;
+        }
+        d[q] = norm;
+        for di in d.iter_mut().skip(q + 1) {
+            *di = 0.0;
+        }
     }
 
     /// Drop active constraint `k`, restoring `R` to upper-triangular form.
@@ -478,11 +542,16 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 self.j[(i, i)] = s;
                 self.x[i] = -(s * (s * p.q[i]));
             }
+            let jd = self.j.diagonal();
+            // (J's diagonal is 1 / l_ii.)
+            self.reflect = jd.max() <= self.settings.reflect_max_spread * jd.min();
         } else {
             let Some(chol) = p.p.cholesky() else {
                 return false;
             };
             let l = chol.l();
+            let ld = l.diagonal();
+            self.reflect = ld.max() <= self.settings.reflect_max_spread * ld.min();
             // L^{-1} by forward substitution, column by column (N divisions, not N(N+1)/2).
             let d_inv: [f64; N] = std::array::from_fn(|i| 1.0 / l[(i, i)]);
             let mut linv = SMatrix::<f64, N, N>::zeros();

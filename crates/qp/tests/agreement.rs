@@ -147,3 +147,49 @@ fn infeasible_and_nonconvex_are_never_solved() {
         }
     }
 }
+
+/// The two ways an add folds `d = J'n` into `R` (one reflector, or Givens rotations) give the
+/// same answer, on well- and ill-conditioned `P`; the default choice keeps the refined KKT
+/// residuals below 1e-9 on both.
+#[test]
+fn reflect_and_rotate_adds_agree() {
+    use ivf_qp::GoldfarbIdnaniSettings as S;
+    let mut rng = Rng(23);
+    let mut reflect = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(f64::INFINITY));
+    let mut rotate = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(0.0));
+    let mut default = GoldfarbIdnani::<7, 6>::default();
+    for k in 0..400 {
+        let mut prob = random_problem(&mut rng, k % 2 == 1);
+        if k % 4 >= 2 {
+            // Scale the variables over three decades: cond(P) up to about 1e8.
+            let d = nalgebra::SVector::<f64, 7>::from_fn(|i, _| 10f64.powf(i as f64 / 2.0));
+            prob.p = nalgebra::SMatrix::from_diagonal(&d)
+                * prob.p
+                * nalgebra::SMatrix::from_diagonal(&d);
+            prob.q = prob.q.component_mul(&d);
+        }
+        let (a, b, c) = (
+            reflect.solve(&prob),
+            rotate.solve(&prob),
+            default.solve(&prob),
+        );
+        assert_eq!(
+            (a.status, b.status),
+            (QpStatus::Solved, QpStatus::Solved),
+            "{k}"
+        );
+        let scale = b.x.amax().max(1e-6);
+        assert!(
+            (a.x - b.x).amax() < 1e-7 * scale,
+            "problem {k}: {} vs {}",
+            a.x,
+            b.x
+        );
+        let r = c.residuals;
+        let rscale = 1.0 + prob.p.amax() * c.x.amax() + prob.q.amax();
+        assert!(
+            r.primal < 1e-9 && r.dual < 1e-9 * rscale,
+            "problem {k}: {r:?} (scale {rscale:e})"
+        );
+    }
+}
