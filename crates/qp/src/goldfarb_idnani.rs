@@ -234,6 +234,22 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
     }
 
+    /// `J' n` for candidate `c`'s normal `n`: a bound's normal is `+-e_i`, so its `J' n` is
+    /// row `i` of `J` (no products).
+    #[inline]
+    fn j_t(&self, n: SVector<f64, N>, c: Active) -> SVector<f64, N> {
+        if c.index < M {
+            self.j.transpose() * n
+        } else {
+            let row = self.j.row(c.index - M).transpose();
+            if c.upper {
+                -row
+            } else {
+                row
+            }
+        }
+    }
+
     /// Bounds `(lo, hi)` of candidate `i`: rows `0..M`, then variables.
     #[inline]
     fn bounds(p: &QpProblem<N, M>, i: usize) -> (f64, f64) {
@@ -345,7 +361,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 continue;
             }
             let q = self.n_active;
-            let d = self.j.transpose() * np;
+            let d = self.j_t(np, c);
             // Primal direction z = J2 d2, dual direction r = R^{-1} d1.
             let mut z = SVector::<f64, N>::zeros();
             for k in q..N {
@@ -424,15 +440,15 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// or by rotations ([`GoldfarbIdnaniSettings::reflect_max_spread`]).
     fn append(&mut self, mut d: SVector<f64, N>, c: Active, mult: f64) {
         let q = self.n_active;
-        if self.reflect {
-            self.reflect_tail(&mut d);
+        self.r_inv[q] = if self.reflect {
+            self.reflect_tail(&mut d)
         } else {
             self.rotate_tail(&mut d);
-        }
+            1.0 / d[q]
+        };
         for i in 0..=q {
             self.r[(i, q)] = d[i];
         }
-        self.r_inv[q] = 1.0 / d[q];
         self.active[q] = c;
         self.mult[q] = mult;
         self.n_active += 1;
@@ -455,25 +471,35 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     }
 
     /// `J_2 <- J_2 H` with one reflector `H = I - beta v v'`, `H d_2 = |d_2| e_1` (the diagonal of
-    /// `R` stays positive, as with rotations).
-    fn reflect_tail(&mut self, d: &mut SVector<f64, N>) {
+    /// `R` stays positive, as with rotations). Returns `1 / |d_2|`, the new `1 / R_qq`.
+    fn reflect_tail(&mut self, d: &mut SVector<f64, N>) -> f64 {
         let q = self.n_active;
         let tail: f64 = (q + 1..N).map(|i| d[i] * d[i]).sum();
-        if tail == 0.0 {
-            return;
-        }
         let dq = d[q];
         let norm = (dq * dq + tail).sqrt();
-        // v = d_2 - |d_2| e_1, its first entry without cancellation (Golub & Van Loan 5.1.3).
-        let v0 = if dq <= 0.0 {
-            dq - norm
-        } else {
-            -tail / (dq + norm)
-        };
+        // v = d_2 - |d_2| e_1 without cancellation (Golub & Van Loan 5.1.3), scaled so that one
+        // division gives beta and 1 / |d_2|: with s = |d_2| + |d_q|, v'v = 2 |d_2| s for
+        // dq <= 0 (v = [-s, d_tail]) and 2 |d_2| s tail for dq > 0 (v = [-tail, s d_tail]).
+        let s = norm + dq.abs();
+        let prod = norm * s * tail;
+        if !prod.is_normal() {
+            // Nothing to fold (tail 0), or entries so far from 1 that prod left the range.
+            self.rotate_tail(d);
+            return 1.0 / d[q];
+        }
+        let inv = 1.0 / prod;
         let mut v = [0.0; N];
-        v[q] = v0;
-        v[q + 1..].copy_from_slice(&d.as_slice()[q + 1..]);
-        let beta = 2.0 / (v0 * v0 + tail);
+        let beta = if dq <= 0.0 {
+            v[q] = -s;
+            v[q + 1..].copy_from_slice(&d.as_slice()[q + 1..]);
+            inv * tail
+        } else {
+            v[q] = -tail;
+            for i in q + 1..N {
+                v[i] = s * d[i];
+            }
+            inv
+        };
         // w = beta J_2 v, then J_2 -= w v'.
         let mut w = SVector::<f64, N>::zeros();
         for (i, vi) in v.iter().enumerate().skip(q) {
@@ -488,6 +514,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         for di in d.iter_mut().skip(q + 1) {
             *di = 0.0;
         }
+        inv * s * tail
     }
 
     /// Drop active constraint `k`, restoring `R` to upper-triangular form.
