@@ -187,6 +187,7 @@ pub fn gradient_analytic(
 }
 
 /// [`gradient_analytic`] from [`beta_parts`].
+#[inline(always)]
 fn gradient_from_parts(
     (b, st, ct): (BetaValue, f64, f64),
     jacobian: &SMatrix<f64, 6, 7>,
@@ -376,6 +377,7 @@ fn hessian_analytic_raw(
 }
 
 /// [`hessian_analytic_raw`] from [`beta_parts`].
+#[inline]
 fn hessian_from_parts(
     (b, st, ct): (BetaValue, f64, f64),
     jacobian: &SMatrix<f64, 6, 7>,
