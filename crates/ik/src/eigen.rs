@@ -3,8 +3,8 @@
 //! Van Loan, algorithms 8.3.1 and 8.3.2). Fixed size, no allocation, bounded iterations.
 //!
 //! Why not `nalgebra::SymmetricEigen`: the same algorithm, but it forms the tridiagonal basis
-//! `Q` explicitly and runs through generic views (1.3 us on the `Q~` of a closed-loop trial,
-//! against 1.0 us here); here the rotations act on the identity, and only the eigenvectors a
+//! `Q` explicitly and runs through generic views (1.33 us on the `Q~` of a closed-loop trial,
+//! against 0.90 us here); here the rotations act on the identity, and only the eigenvectors a
 //! caller asks for are taken back through the reflectors. The QR sweeps are the cost: each
 //! rotation waits for the last one's square root and division.
 
