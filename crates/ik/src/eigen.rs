@@ -6,7 +6,7 @@
 //! `Q` explicitly and runs through generic views (1.33 us on the `Q~` of a closed-loop trial,
 //! against 0.90 us here); here the rotations act on the identity, and only the eigenvectors a
 //! caller asks for are taken back through the reflectors. The QR sweeps are the cost: each
-//! rotation waits for the last one's square root and division.
+//! rotation waits for the last one's division (its square root is kept off that chain).
 
 use nalgebra::{SMatrix, SVector};
 
