@@ -193,3 +193,32 @@ fn reflect_and_rotate_adds_agree() {
         );
     }
 }
+
+/// Far from unit scale the reflector's scaled product `|d_2| s tail` leaves the normal range and
+/// the add falls back to rotations: the outcome is the same as rotating throughout (at these
+/// scales the solver's absolute thresholds may call a problem infeasible, both ways alike).
+#[test]
+fn reflect_falls_back_to_rotations_far_from_unit_scale() {
+    use ivf_qp::GoldfarbIdnaniSettings as S;
+    let mut rng = Rng(31);
+    let mut reflect = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(f64::INFINITY));
+    let mut rotate = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(0.0));
+    let mut solved = 0;
+    for k in 0..40 {
+        let mut prob = random_problem(&mut rng, k % 2 == 1);
+        // P and q scaled together keep x; d = J'n scales by 1/sqrt(scale), so |d|^4 leaves the
+        // range of f64 below 1e-154 and above 1e154.
+        let scale = if k % 2 == 0 { 1e-160 } else { 1e160 };
+        prob.p *= scale;
+        prob.q *= scale;
+        let (a, b) = (reflect.solve(&prob), rotate.solve(&prob));
+        assert_eq!(a.status, b.status, "problem {k}");
+        assert!(a.x.iter().all(|v| v.is_finite()), "problem {k}: {}", a.x);
+        if a.status == QpStatus::Solved {
+            solved += 1;
+            let tol = 1e-7 * b.x.amax().max(1e-6);
+            assert!((a.x - b.x).amax() < tol, "problem {k}: {} vs {}", a.x, b.x);
+        }
+    }
+    assert!(solved > 0, "no problem solved at these scales");
+}
