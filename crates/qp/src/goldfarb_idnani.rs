@@ -569,16 +569,11 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 self.j[(i, i)] = s;
                 self.x[i] = -(s * (s * p.q[i]));
             }
-            let jd = self.j.diagonal();
-            // (J's diagonal is 1 / l_ii.)
-            self.reflect = jd.max() <= self.settings.reflect_max_spread * jd.min();
         } else {
             let Some(chol) = p.p.cholesky() else {
                 return false;
             };
             let l = chol.l();
-            let ld = l.diagonal();
-            self.reflect = ld.max() <= self.settings.reflect_max_spread * ld.min();
             // L^{-1} by forward substitution, column by column (N divisions, not N(N+1)/2).
             let d_inv: [f64; N] = std::array::from_fn(|i| 1.0 / l[(i, i)]);
             let mut linv = SMatrix::<f64, N, N>::zeros();
@@ -594,6 +589,9 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             self.j = linv.transpose();
             self.x = -(self.j * (self.j.transpose() * p.q));
         }
+        // J's diagonal is 1 / l_ii either way: its spread is the pivots'.
+        let jd = self.j.diagonal();
+        self.reflect = jd.max() <= self.settings.reflect_max_spread * jd.min();
         self.r = SMatrix::zeros();
         self.n_active = 0;
         self.active_mask = 0;
