@@ -35,11 +35,12 @@ impl SymmetricEigen7 {
         if !scale.is_finite() {
             return None;
         }
+        // The rotations act on the identity (and the zero matrix keeps it).
+        let mut z = [[0.0; N]; N];
+        for (i, col) in z.iter_mut().enumerate() {
+            col[i] = 1.0;
+        }
         if scale == 0.0 {
-            let mut z = [[0.0; N]; N];
-            for (i, col) in z.iter_mut().enumerate() {
-                col[i] = 1.0;
-            }
             return Some(Self {
                 eigenvalues: SVector::zeros(),
                 z,
@@ -55,10 +56,6 @@ impl SymmetricEigen7 {
             }
         }
         let (mut d, mut e, reflectors) = tridiagonalise(&mut b);
-        let mut z = [[0.0; N]; N];
-        for (i, col) in z.iter_mut().enumerate() {
-            col[i] = 1.0;
-        }
         implicit_qr(&mut d, &mut e, &mut z)?;
         Some(Self {
             eigenvalues: SVector::from(d) * scale,

@@ -157,15 +157,35 @@ pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
             return Convexification::default();
         }
     }
-    let Some(eig) = SymmetricEigen7::new(p) else {
-        return clip_by_nalgebra(p, floor);
+    match SymmetricEigen7::new(p) {
+        Some(eig) => raise_to_floor(p, floor, &eig.eigenvalues, |i| eig.eigenvector(i)),
+        None => clip_by_nalgebra(p, floor),
+    }
+}
+
+/// [`convexify`]'s clipping through nalgebra's decomposition (bounded), should ours not
+/// converge within its bound: not seen in any test, kept so that a step can never loop.
+#[cold]
+fn clip_by_nalgebra(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
+    let Some(eig) = SymmetricEigen::try_new(*p, f64::EPSILON, 1000) else {
+        return Convexification::default();
     };
-    let min = eig.eigenvalues.min();
-    // Raise only the eigenvalues below the floor, `p += (floor - l) v v'`: one or two rank-one
-    // updates instead of rebuilding `V diag V'`, and the rest of `p` stays as it was.
-    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+    raise_to_floor(p, floor, &eig.eigenvalues, |i| {
+        eig.eigenvectors.column(i).into_owned()
+    })
+}
+
+/// Raise only the eigenvalues of `p` below the floor, `p += (floor - l) v v'`: one or two
+/// rank-one updates instead of rebuilding `V diag V'`, and the rest of `p` stays as it was.
+fn raise_to_floor(
+    p: &mut SMatrix<f64, 7, 7>,
+    floor: f64,
+    eigenvalues: &Q7,
+    eigenvector: impl Fn(usize) -> Q7,
+) -> Convexification {
+    for (i, &l) in eigenvalues.iter().enumerate() {
         if l < floor {
-            let v = eig.eigenvector(i);
+            let v = eigenvector(i);
             let u = v * (floor - l);
             for c in 0..7 {
                 for r in 0..7 {
@@ -177,27 +197,7 @@ pub fn convexify(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
     *p = (*p + p.transpose()) * 0.5;
     Convexification {
         clipped: true,
-        min_eigenvalue: Some(min),
-    }
-}
-
-/// [`convexify`]'s clipping through nalgebra's decomposition (bounded), should ours not
-/// converge within its bound: not seen in any test, kept so that a step can never loop.
-#[cold]
-fn clip_by_nalgebra(p: &mut SMatrix<f64, 7, 7>, floor: f64) -> Convexification {
-    let Some(eig) = SymmetricEigen::try_new(*p, f64::EPSILON, 1000) else {
-        return Convexification::default();
-    };
-    for (i, &l) in eig.eigenvalues.iter().enumerate() {
-        if l < floor {
-            let v = eig.eigenvectors.column(i);
-            *p += v * v.transpose() * (floor - l);
-        }
-    }
-    *p = (*p + p.transpose()) * 0.5;
-    Convexification {
-        clipped: true,
-        min_eigenvalue: Some(eig.eigenvalues.min()),
+        min_eigenvalue: Some(eigenvalues.min()),
     }
 }
 
