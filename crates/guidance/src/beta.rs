@@ -301,6 +301,25 @@ pub fn hessian(
     }
 }
 
+/// [`gradient`] and [`hessian`] by their methods, from one SO(3) log when both are analytic
+/// (the results are the two calls').
+#[allow(clippy::too_many_arguments)]
+pub fn gradient_and_hessian(
+    gradient_method: GradientMethod,
+    hessian_method: HessianMethod,
+    robot: &Robot7,
+    q: &Q7,
+    kin: &KinematicsData<7>,
+    target: &Target,
+    scratch: &mut KinematicsData<7>,
+) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
+    if (gradient_method, hessian_method) == (GradientMethod::Analytic, HessianMethod::Analytic) {
+        return gradient_and_hessian_analytic(&kin.tcp, &kin.jacobian, target);
+    }
+    let g = gradient(gradient_method, robot, q, kin, target, scratch)?;
+    Ok((g, hessian(hessian_method, robot, q, kin, target, scratch)?))
+}
+
 /// Hessian `H_beta` of eq. (14): central differences of the analytic gradient, symmetrised.
 pub fn hessian_numeric(
     robot: &Robot7,

@@ -1,7 +1,7 @@
 //! The beta term of eq. (9)-(14): whether it acts, its sign, gradient and Hessian.
 
 use crate::settings::{BetaRule, IkSettings};
-use ivf_guidance::{beta, BetaUndefined, GradientMethod, HessianMethod, Target};
+use ivf_guidance::{beta, BetaUndefined, Target};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use nalgebra::{SMatrix, Vector3};
 
@@ -96,28 +96,24 @@ pub fn evaluate(
     if !contact {
         return BetaTerm::inactive(BetaTermState::NoContact, beta_now());
     }
-    let both_analytic = settings.gradient == GradientMethod::Analytic
-        && settings.hessian_method == HessianMethod::Analytic;
-    let (g, hb) = if settings.hessian.is_on() && both_analytic {
-        // One SO(3) log for both.
-        match beta::gradient_and_hessian_analytic(&kin.tcp, &kin.jacobian, target) {
+    let (g, hb) = if settings.hessian.is_on() {
+        match beta::gradient_and_hessian(
+            settings.gradient,
+            settings.hessian_method,
+            robot,
+            q,
+            kin,
+            target,
+            scratch,
+        ) {
             Ok((g, h)) => (g, Some(h)),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     } else {
-        let g = match beta::gradient(settings.gradient, robot, q, kin, target, scratch) {
-            Ok(g) => g,
+        match beta::gradient(settings.gradient, robot, q, kin, target, scratch) {
+            Ok(g) => (g, None),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
-        };
-        let hb = if settings.hessian.is_on() {
-            match beta::hessian(settings.hessian_method, robot, q, kin, target, scratch) {
-                Ok(h) => Some(h),
-                Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
-            }
-        } else {
-            None
-        };
-        (g, hb)
+        }
     };
     let b = g.beta;
     let k = settings.k;
