@@ -148,15 +148,33 @@ fn infeasible_and_nonconvex_are_never_solved() {
     }
 }
 
+/// Solvers that always reflect and always rotate in their adds.
+fn reflect_and_rotate() -> (GoldfarbIdnani<7, 6>, GoldfarbIdnani<7, 6>) {
+    use ivf_qp::GoldfarbIdnaniSettings as S;
+    (
+        GoldfarbIdnani::new(S::default().reflect_max_spread(f64::INFINITY)),
+        GoldfarbIdnani::new(S::default().reflect_max_spread(0.0)),
+    )
+}
+
+/// `a.x` equals `b.x` to 1e-7 relative (absolute below 1e-6).
+fn assert_same_x(k: usize, a: &ivf_qp::QpSolution<7, 6>, b: &ivf_qp::QpSolution<7, 6>) {
+    let scale = b.x.amax().max(1e-6);
+    assert!(
+        (a.x - b.x).amax() < 1e-7 * scale,
+        "problem {k}: {} vs {}",
+        a.x,
+        b.x
+    );
+}
+
 /// The two ways an add folds `d = J'n` into `R` (one reflector, or Givens rotations) give the
 /// same answer, on well- and ill-conditioned `P`; the default choice keeps the refined KKT
 /// residuals below 1e-9 on both.
 #[test]
 fn reflect_and_rotate_adds_agree() {
-    use ivf_qp::GoldfarbIdnaniSettings as S;
     let mut rng = Rng(23);
-    let mut reflect = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(f64::INFINITY));
-    let mut rotate = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(0.0));
+    let (mut reflect, mut rotate) = reflect_and_rotate();
     let mut default = GoldfarbIdnani::<7, 6>::default();
     for k in 0..400 {
         let mut prob = random_problem(&mut rng, k % 2 == 1);
@@ -178,13 +196,7 @@ fn reflect_and_rotate_adds_agree() {
             (QpStatus::Solved, QpStatus::Solved),
             "{k}"
         );
-        let scale = b.x.amax().max(1e-6);
-        assert!(
-            (a.x - b.x).amax() < 1e-7 * scale,
-            "problem {k}: {} vs {}",
-            a.x,
-            b.x
-        );
+        assert_same_x(k, &a, &b);
         let r = c.residuals;
         let rscale = 1.0 + prob.p.amax() * c.x.amax() + prob.q.amax();
         assert!(
@@ -199,10 +211,8 @@ fn reflect_and_rotate_adds_agree() {
 /// scales the solver's absolute thresholds may call a problem infeasible, both ways alike).
 #[test]
 fn reflect_falls_back_to_rotations_far_from_unit_scale() {
-    use ivf_qp::GoldfarbIdnaniSettings as S;
     let mut rng = Rng(31);
-    let mut reflect = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(f64::INFINITY));
-    let mut rotate = GoldfarbIdnani::<7, 6>::new(S::default().reflect_max_spread(0.0));
+    let (mut reflect, mut rotate) = reflect_and_rotate();
     let mut solved = 0;
     for k in 0..40 {
         let mut prob = random_problem(&mut rng, k % 2 == 1);
@@ -216,8 +226,7 @@ fn reflect_falls_back_to_rotations_far_from_unit_scale() {
         assert!(a.x.iter().all(|v| v.is_finite()), "problem {k}: {}", a.x);
         if a.status == QpStatus::Solved {
             solved += 1;
-            let tol = 1e-7 * b.x.amax().max(1e-6);
-            assert!((a.x - b.x).amax() < tol, "problem {k}: {} vs {}", a.x, b.x);
+            assert_same_x(k, &a, &b);
         }
     }
     assert!(solved > 0, "no problem solved at these scales");
