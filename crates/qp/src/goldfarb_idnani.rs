@@ -570,26 +570,47 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 self.x[i] = -(s * (s * p.q[i]));
             }
         } else {
-            let Some(chol) = p.p.cholesky() else {
-                return false;
-            };
-            let l = chol.l();
-            // L^{-1} by forward substitution, column by column (N divisions, not N(N+1)/2).
-            let d_inv: [f64; N] = std::array::from_fn(|i| 1.0 / l[(i, i)]);
-            let mut linv = SMatrix::<f64, N, N>::zeros();
-            for c in 0..N {
-                for i in c..N {
-                    let mut acc = if i == c { 1.0 } else { 0.0 };
-                    for k in c..i {
-                        acc -= l[(i, k)] * linv[(k, c)];
+            // P = L D L' (unit L), right-looking. Unlike a Cholesky factorisation, the pivot
+            // chain holds one division per column and no square root: `D^{-1/2}` comes after,
+            // seven independent square roots of the reciprocals. `J = L^{-T} D^{-1/2}`.
+            let mut a = p.p;
+            let mut d_inv = [0.0; N];
+            for k in 0..N {
+                let d = a[(k, k)];
+                // Not `d <= 0`: a NaN pivot fails too.
+                if !(d > 0.0 && d.is_finite()) {
+                    return false;
+                }
+                let inv = 1.0 / d;
+                d_inv[k] = inv;
+                for c in k + 1..N {
+                    let l = a[(c, k)] * inv;
+                    for i in c..N {
+                        a[(i, c)] -= a[(i, k)] * l;
                     }
-                    linv[(i, c)] = acc * d_inv[i];
+                    a[(c, k)] = l;
                 }
             }
-            self.j = linv.transpose();
+            // L^{-1} (unit: no division) by forward substitution, column by column; its
+            // transpose, columns scaled by D^{-1/2}, is J.
+            let s: [f64; N] = std::array::from_fn(|i| d_inv[i].sqrt());
+            self.j = SMatrix::zeros();
+            for c in 0..N {
+                let mut col = [0.0; N];
+                col[c] = 1.0;
+                self.j[(c, c)] = s[c];
+                for i in c + 1..N {
+                    let mut acc = -a[(i, c)];
+                    for k in c + 1..i {
+                        acc -= a[(i, k)] * col[k];
+                    }
+                    col[i] = acc;
+                    self.j[(c, i)] = acc * s[i];
+                }
+            }
             self.x = -(self.j * (self.j.transpose() * p.q));
         }
-        // J's diagonal is 1 / l_ii either way: its spread is the pivots'.
+        // J's diagonal is 1 / sqrt(d_ii) either way: its spread is the pivots'.
         let jd = self.j.diagonal();
         self.reflect = jd.max() <= self.settings.reflect_max_spread * jd.min();
         self.r = SMatrix::zeros();
