@@ -570,4 +570,34 @@ mod refine_tests {
         assert!(worst < 1e-9, "worst relative x difference {worst:e}");
         println!("unrefined vs refined x on {n} problems: worst relative difference {worst:e}");
     }
+
+    /// With refinement on, a kept warm guess meets the KKT conditions as tightly as a refined
+    /// cold solve: warm starts chained through every committed folder (as `bench-problems`
+    /// runs them) keep primal and dual residuals below 1e-9. Without the guess's refinement
+    /// step the dual residual reached 4e-7 (ivf_reference/ivf_cl_00015: cond(P) 1e6,
+    /// multipliers near 1e5).
+    #[test]
+    fn refined_warm_guesses_meet_the_kkt_conditions_on_every_committed_problem() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems");
+        let (mut worst, mut kept) = (ivf_qp::Residuals::default(), 0);
+        for d in std::fs::read_dir(&root).unwrap() {
+            let d = d.unwrap().path();
+            if !d.is_dir() {
+                continue;
+            }
+            let mut warm = GoldfarbIdnani::<7, 6>::default();
+            for l in load(&d).unwrap() {
+                let s = warm.solve(&l.problem);
+                if s.status.is_solved() {
+                    // One iteration: the guess was kept (a cold solve of these problems
+                    // appends at least their equalities).
+                    kept += usize::from(s.iterations == 1);
+                    worst.primal = worst.primal.max(s.residuals.primal);
+                    worst.dual = worst.dual.max(s.residuals.dual);
+                }
+            }
+        }
+        assert!(kept > 200, "{kept} guesses kept");
+        assert!(worst.primal < 1e-9 && worst.dual < 1e-9, "{worst:?}");
+    }
 }

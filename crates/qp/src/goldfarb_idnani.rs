@@ -686,7 +686,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
 
     /// Warm start by verification: take this problem's equalities and the previous solve's
     /// active inequalities (as inequalities, on the same side), solve the KKT system of that
-    /// set once, and keep the answer if it is optimal: every inequality multiplier
+    /// set once (refined by one more solve when `refine` is on), and keep the answer if it is
+    /// optimal: every inequality multiplier
     /// non-negative, every other candidate satisfied, every set member met to 1e-10. Along a
     /// trajectory the active set rarely changes, so this replaces the adds (the Givens updates
     /// of `J` and `R`) by one small dense solve; otherwise the solve goes on cold from `start`.
@@ -738,56 +739,100 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             }
             rhs[m] = b - n.dot(&self.x);
         }
-        // S = N_J' N_J (k x k, in the top-left block), by Cholesky; a tiny pivot (dependent
-        // members) sends the solve cold.
+        // S = N_J' N_J (k x k, in the top-left block) = L D L' (unit L, below the diagonal of
+        // `l`; `1/D` in `d_inv`): one division per pivot and none in the two substitutions,
+        // which are on the dependency chain. A tiny pivot (dependent members) sends the solve
+        // cold.
         let mut l = SMatrix::<f64, N, N>::zeros();
+        let mut d_inv = [0.0; N];
         for i in 0..k {
-            for j in 0..=i {
+            // Row i: e_ij = S_ij - sum_m l_im d_m l_jm, kept unscaled (l_ij = e_ij / d_j) in
+            // `e` so that the pivot's sum needs no division.
+            let mut e = [0.0; N];
+            for j in 0..i {
                 let mut acc = nj.column(i).dot(&nj.column(j));
                 for m in 0..j {
-                    acc -= l[(i, m)] * l[(j, m)];
+                    acc -= e[m] * l[(j, m)];
                 }
-                if i == j {
-                    let scale = nj.column(i).norm_squared();
-                    // (NaN fails too.)
-                    if acc.is_nan() || acc <= 1e-12 * scale {
-                        return false;
-                    }
-                    l[(i, i)] = acc.sqrt();
-                } else {
-                    l[(i, j)] = acc / l[(j, j)];
-                }
+                e[j] = acc;
+                l[(i, j)] = acc * d_inv[j];
             }
-        }
-        let mut u = [0.0; N];
-        for i in 0..k {
-            let mut acc = rhs[i];
+            let mut pivot = nj.column(i).norm_squared();
+            let scale = pivot;
             for m in 0..i {
-                acc -= l[(i, m)] * u[m];
+                pivot -= e[m] * l[(i, m)];
             }
-            u[i] = acc / l[(i, i)];
-        }
-        for i in (0..k).rev() {
-            let mut acc = u[i];
-            for m in i + 1..k {
-                acc -= l[(m, i)] * u[m];
+            // (NaN fails too.)
+            if pivot.is_nan() || pivot <= 1e-12 * scale {
+                return false;
             }
-            u[i] = acc / l[(i, i)];
+            d_inv[i] = 1.0 / pivot;
         }
-        // Dual feasibility (to rounding, relative to the largest multiplier), then x.
+        // S u = rhs by L D L' u = rhs.
+        let solve_s = |rhs: &[f64; N]| {
+            let mut u = [0.0; N];
+            for i in 0..k {
+                let mut acc = rhs[i];
+                for m in 0..i {
+                    acc -= l[(i, m)] * u[m];
+                }
+                u[i] = acc;
+            }
+            for i in (0..k).rev() {
+                let mut acc = u[i] * d_inv[i];
+                for m in i + 1..k {
+                    acc -= l[(m, i)] * u[m];
+                }
+                u[i] = acc;
+            }
+            u
+        };
+        // x = x_u + J w with w = N_J u.
+        let step = |u: &[f64; N], w0: SVector<f64, N>| {
+            let mut w = w0;
+            for m in 0..k {
+                w += nj.column(m) * u[m];
+            }
+            if self.j_diagonal {
+                w.component_mul(&jd)
+            } else {
+                self.j * w
+            }
+        };
+        let mut u = solve_s(&rhs);
+        let mut x = self.x + step(&u, SVector::zeros());
+        if self.settings.refine {
+            // One step of iterative refinement of the set's KKT system (`P x + q = N u`,
+            // `N' x = b`): the closed form carries P's conditioning into the dual residual
+            // (4e-7 on a reference problem with cond(P) 1e6 and multipliers near 1e5), as the
+            // cold path's steps do before `finalize`. With `r = P x + q - N u`:
+            // `S du = (b - N'x) + N_J' J' r` and `dx = J (N_J du - J' r)`.
+            let mut r = p.p * x + p.q;
+            let mut rp = [0.0; N];
+            for (m, c) in set[..k].iter().enumerate() {
+                let (n, b) = Self::constraint(p, *c);
+                r -= n * u[m];
+                rp[m] = b - n.dot(&x);
+            }
+            let jr = if self.j_diagonal {
+                r.component_mul(&jd)
+            } else {
+                self.j.transpose() * r
+            };
+            for m in 0..k {
+                rp[m] += nj.column(m).dot(&jr);
+            }
+            let du = solve_s(&rp);
+            x += step(&du, -jr);
+            for m in 0..k {
+                u[m] += du[m];
+            }
+        }
+        // Dual feasibility (to rounding, relative to the largest multiplier).
         let scale = 1.0 + u[..k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if (0..k).any(|m| !u[m].is_finite() || (!set[m].equality && u[m] < -1e-9 * scale)) {
             return false;
         }
-        let mut w = SVector::<f64, N>::zeros();
-        for m in 0..k {
-            w += nj.column(m) * u[m];
-        }
-        let x = if self.j_diagonal {
-            self.x + w.component_mul(&jd)
-        } else {
-            self.x + self.j * w
-        };
         // The members are met, the other candidates satisfied.
         for c in &set[..k] {
             let (n, b) = Self::constraint(p, *c);
