@@ -6,9 +6,10 @@
 //! set by one KKT solve (kept only if it is optimal: dual and primal feasible, so the result is
 //! the same as a cold start's), else solves cold.
 //!
-//! With `P = L L'`, the method keeps `J = L^{-T} Q` and an upper-triangular `R` such that
-//! `J' N = [R; 0]` for the active normals `N`. Adding a constraint appends a column to `R` after
-//! Givens rotations of `J`'s trailing columns; dropping one restores `R` by rotations too.
+//! With `P = L L'` (`start` factors `P = L_1 D L_1'`, so `L = L_1 D^{1/2}`), the method keeps
+//! `J = L^{-T} Q` and an upper-triangular `R` such that `J' N = [R; 0]` for the active normals
+//! `N`. Adding a constraint appends a column to `R` after a Householder reflector (or Givens
+//! rotations) of `J`'s trailing columns; dropping one restores `R` by rotations.
 
 use crate::problem::{QpProblem, QpSolution, QpSolver, QpStatus};
 use nalgebra::{SMatrix, SVector};
@@ -488,10 +489,13 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             return 1.0 / d[q];
         }
         let inv = 1.0 / prod;
-        let mut v = [0.0; N];
+        // v is zero above q: full-size products (fixed bounds, unrolled) leave J_1 unchanged.
+        let mut v = SVector::<f64, N>::zeros();
         let beta = if dq <= 0.0 {
             v[q] = -s;
-            v[q + 1..].copy_from_slice(&d.as_slice()[q + 1..]);
+            for i in q + 1..N {
+                v[i] = d[i];
+            }
             inv * tail
         } else {
             v[q] = -tail;
@@ -501,14 +505,11 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             inv
         };
         // w = beta J_2 v, then J_2 -= w v'.
-        let mut w = SVector::<f64, N>::zeros();
-        for (i, vi) in v.iter().enumerate().skip(q) {
-            w += self.j.column(i) * *vi;
-        }
-        w *= beta;
-        for (i, vi) in v.iter().enumerate().skip(q) {
-            let mut col = self.j.column_mut(i);
-            col -= w * *vi;
+        let w = (self.j * v) * beta;
+        for c in 0..N {
+            for r in 0..N {
+                self.j[(r, c)] -= w[r] * v[c];
+            }
         }
         d[q] = norm;
         for di in d.iter_mut().skip(q + 1) {
@@ -1016,6 +1017,20 @@ mod tests {
             GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
             QpStatus::NonConvex
         );
+        // Dense: indefinite (eigenvalues -1, 3), singular, and one whose second pivot is
+        // negative only after elimination (1 - 4/2).
+        for p in [
+            Matrix2::new(1.0, 2.0, 2.0, 1.0),
+            Matrix2::new(1.0, 1.0, 1.0, 1.0),
+            Matrix2::new(2.0, 2.0, 2.0, 1.0),
+        ] {
+            prob2.p = p;
+            assert_eq!(
+                GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
+                QpStatus::NonConvex,
+                "{p}"
+            );
+        }
         prob2.p = Matrix2::new(1.0, 0.0, 0.0, f64::NAN);
         assert_eq!(
             GoldfarbIdnani::<2, 2>::default().solve(&prob2).status,
