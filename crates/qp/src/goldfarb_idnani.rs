@@ -489,13 +489,10 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             return 1.0 / d[q];
         }
         let inv = 1.0 / prod;
-        // v is zero above q: full-size products (fixed bounds, unrolled) leave J_1 unchanged.
-        let mut v = SVector::<f64, N>::zeros();
+        let mut v = [0.0; N];
         let beta = if dq <= 0.0 {
             v[q] = -s;
-            for i in q + 1..N {
-                v[i] = d[i];
-            }
+            v[q + 1..].copy_from_slice(&d.as_slice()[q + 1..]);
             inv * tail
         } else {
             v[q] = -tail;
@@ -505,11 +502,14 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             inv
         };
         // w = beta J_2 v, then J_2 -= w v'.
-        let w = (self.j * v) * beta;
-        for c in 0..N {
-            for r in 0..N {
-                self.j[(r, c)] -= w[r] * v[c];
-            }
+        let mut w = SVector::<f64, N>::zeros();
+        for (i, vi) in v.iter().enumerate().skip(q) {
+            w += self.j.column(i) * *vi;
+        }
+        w *= beta;
+        for (i, vi) in v.iter().enumerate().skip(q) {
+            let mut col = self.j.column_mut(i);
+            col -= w * *vi;
         }
         d[q] = norm;
         for di in d.iter_mut().skip(q + 1) {
