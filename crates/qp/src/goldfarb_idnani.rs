@@ -557,7 +557,16 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     /// A diagonal `P` (the I-VF QP with the Hessian off) skips the factorisation.
     /// Returns `false` if `P` is not positive definite.
     fn start(&mut self, p: &QpProblem<N, M>) -> bool {
-        let diagonal = (0..N).all(|c| (0..N).all(|i| i == c || p.p[(i, c)] == 0.0));
+        // Branch-free: OR of the off-diagonal entries' bits without the sign (-0.0 is zero).
+        let mut off = 0u64;
+        for c in 0..N {
+            for i in 0..N {
+                if i != c {
+                    off |= p.p[(i, c)].to_bits() << 1;
+                }
+            }
+        }
+        let diagonal = off == 0;
         self.j_diagonal = diagonal;
         if diagonal {
             self.j = SMatrix::zeros();
