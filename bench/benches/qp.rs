@@ -54,6 +54,20 @@ fn qp(c: &mut Criterion) {
                 &probs,
                 &mut GoldfarbIdnani::new(dense.warm_start(false)),
             );
+            // As the control loop runs it: no KKT residuals, no refinement (it reads only x).
+            let control = GoldfarbIdnaniSettings::control_loop().measure_time(false);
+            bench_solver(
+                c,
+                &id("goldfarb-idnani warm, control loop"),
+                &probs,
+                &mut GoldfarbIdnani::new(control),
+            );
+            bench_solver(
+                c,
+                &id("goldfarb-idnani cold, control loop"),
+                &probs,
+                &mut GoldfarbIdnani::new(control.warm_start(false)),
+            );
             bench_solver(
                 c,
                 &id("clarabel update"),
