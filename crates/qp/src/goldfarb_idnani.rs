@@ -811,6 +811,30 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         };
         let mut u = solve_s(&rhs);
         let mut x = self.x + step(&u, SVector::zeros());
+        // Dual feasibility (to rounding, relative to the largest multiplier).
+        let scale = 1.0 + u[..k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if (0..k).any(|m| !u[m].is_finite() || (!set[m].equality && u[m] < -1e-9 * scale)) {
+            return false;
+        }
+        // The members are met, the other candidates satisfied.
+        for c in &set[..k] {
+            let (n, b) = Self::constraint(p, *c);
+            if (n.dot(&x) - b).abs() > 1e-10 * (1.0 + b.abs()) {
+                return false;
+            }
+        }
+        let tol = self.settings.primal_tol;
+        for i in 0..M + N {
+            if mask >> i & 1 == 1 {
+                continue;
+            }
+            let (v, lo, hi) = Self::row_value(p, &x, i);
+            if lo - v > tol * (1.0 + lo.abs()) || v - hi > tol * (1.0 + hi.abs()) {
+                return false;
+            }
+        }
+        // Kept. (The checks above read the unrefined answer, so that the control loop, which
+        // does not refine, keeps the same guesses.)
         if self.settings.refine {
             // One step of iterative refinement of the set's KKT system (`P x + q = N u`,
             // `N' x = b`): the closed form carries P's conditioning into the dual residual
@@ -836,28 +860,6 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             x += step(&du, -jr);
             for m in 0..k {
                 u[m] += du[m];
-            }
-        }
-        // Dual feasibility (to rounding, relative to the largest multiplier).
-        let scale = 1.0 + u[..k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if (0..k).any(|m| !u[m].is_finite() || (!set[m].equality && u[m] < -1e-9 * scale)) {
-            return false;
-        }
-        // The members are met, the other candidates satisfied.
-        for c in &set[..k] {
-            let (n, b) = Self::constraint(p, *c);
-            if (n.dot(&x) - b).abs() > 1e-10 * (1.0 + b.abs()) {
-                return false;
-            }
-        }
-        let tol = self.settings.primal_tol;
-        for i in 0..M + N {
-            if mask >> i & 1 == 1 {
-                continue;
-            }
-            let (v, lo, hi) = Self::row_value(p, &x, i);
-            if lo - v > tol * (1.0 + lo.abs()) || v - hi > tol * (1.0 + hi.abs()) {
-                return false;
             }
         }
         self.x = x;
