@@ -696,11 +696,11 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
 
     /// Warm start by verification: take this problem's equalities and the previous solve's
     /// active inequalities (as inequalities, on the same side), solve the KKT system of that
-    /// set once (refined by one more solve when `refine` is on), and keep the answer if it is
-    /// optimal: every inequality multiplier
-    /// non-negative, every other candidate satisfied, every set member met to 1e-10. Along a
-    /// trajectory the active set rarely changes, so this replaces the adds (the Givens updates
-    /// of `J` and `R`) by one small dense solve; otherwise the solve goes on cold from `start`.
+    /// set once, and keep the answer if it is optimal: every inequality multiplier
+    /// non-negative, every other candidate satisfied, every set member met to 1e-10 (with
+    /// `refine` on, a kept answer then gets one step of iterative refinement). Along a
+    /// trajectory the active set rarely changes, so this replaces the adds (the updates of `J`
+    /// and `R`) by one small dense solve; otherwise the solve goes on cold from `start`.
     /// With `P^-1 = J J'` (from `start`), `N_J = J' N`, the multipliers solve
     /// `(N_J' N_J) u = b - N' x_u` and `x = x_u + J N_J u` (`x_u` the unconstrained minimiser).
     fn try_previous_set(&mut self, p: &QpProblem<N, M>, equal: u64) -> bool {
