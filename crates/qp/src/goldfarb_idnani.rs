@@ -251,6 +251,26 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         }
     }
 
+    /// `J' v` while `J` is `start`'s (before any add): a diagonal `J` scales.
+    #[inline]
+    fn start_j_t(&self, v: &SVector<f64, N>) -> SVector<f64, N> {
+        if self.j_diagonal {
+            v.component_mul(&self.j.diagonal())
+        } else {
+            self.j.transpose() * v
+        }
+    }
+
+    /// `J v` while `J` is `start`'s (before any add): a diagonal `J` scales.
+    #[inline]
+    fn start_j(&self, v: &SVector<f64, N>) -> SVector<f64, N> {
+        if self.j_diagonal {
+            v.component_mul(&self.j.diagonal())
+        } else {
+            self.j * v
+        }
+    }
+
     /// Bounds `(lo, hi)` of candidate `i`: rows `0..M`, then variables.
     #[inline]
     fn bounds(p: &QpProblem<N, M>, i: usize) -> (f64, f64) {
@@ -307,7 +327,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             let c = Active::equality(i);
             let (n, b) = Self::constraint(p, c);
             rhs[m] = b - n.dot(&self.x);
-            // (Before the first rotation a diagonal J scales.)
+            // (Before the first rotation a diagonal J scales: `start_j_t`, written out because
+            // calling it here made cold solves 12 % slower, by code layout.)
             let d = if m == 0 && self.j_diagonal {
                 n.component_mul(&self.j.diagonal())
             } else {
@@ -736,17 +757,11 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             mask |= 1 << c.index;
         }
         // N_J = J' N (column m for member m) and the right-hand side b - N' x_u.
-        // (A diagonal J, from a diagonal P, scales instead of multiplying.)
-        let jd = self.j.diagonal();
         let mut nj = SMatrix::<f64, N, N>::zeros();
         let mut rhs = [0.0; N];
         for (m, c) in set[..k].iter().enumerate() {
             let (n, b) = Self::constraint(p, *c);
-            if self.j_diagonal {
-                nj.set_column(m, &n.component_mul(&jd));
-            } else {
-                nj.set_column(m, &(self.j.transpose() * n));
-            }
+            nj.set_column(m, &self.start_j_t(&n));
             rhs[m] = b - n.dot(&self.x);
         }
         // S = N_J' N_J (k x k, in the top-left block) = L D L' (unit L, below the diagonal of
@@ -803,11 +818,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             for m in 0..k {
                 w += nj.column(m) * u[m];
             }
-            if self.j_diagonal {
-                w.component_mul(&jd)
-            } else {
-                self.j * w
-            }
+            self.start_j(&w)
         };
         let mut u = solve_s(&rhs);
         let mut x = self.x + step(&u, SVector::zeros());
@@ -848,11 +859,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
                 r -= n * u[m];
                 rp[m] = b - n.dot(&x);
             }
-            let jr = if self.j_diagonal {
-                r.component_mul(&jd)
-            } else {
-                self.j.transpose() * r
-            };
+            let jr = self.start_j_t(&r);
             for m in 0..k {
                 rp[m] += nj.column(m).dot(&jr);
             }
