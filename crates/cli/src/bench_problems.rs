@@ -541,20 +541,26 @@ mod tests {
 mod refine_tests {
     use super::*;
 
+    /// Every committed problem folder, loaded (in directory order; problems in file order).
+    fn committed_folders() -> Vec<Vec<Loaded>> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems");
+        std::fs::read_dir(&root)
+            .unwrap()
+            .map(|d| d.unwrap().path())
+            .filter(|d| d.is_dir())
+            .map(|d| load(&d).unwrap())
+            .collect()
+    }
+
     /// The control loop reads only `x`: without the closed-form refinement it stays within
     /// 1e-9 of the refined one (relative to |x|) on every committed problem. (The multipliers
     /// are what the refinement repairs: their dual residual grows to 1e-5 without it.)
     #[test]
     fn unrefined_x_equals_the_refined_one_on_every_committed_problem() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems");
         let mut worst = 0.0f64;
         let mut n = 0;
-        for d in std::fs::read_dir(&root).unwrap() {
-            let d = d.unwrap().path();
-            if !d.is_dir() {
-                continue;
-            }
-            for l in load(&d).unwrap() {
+        for folder in committed_folders() {
+            for l in folder {
                 let a = GoldfarbIdnani::<7, 6>::default().solve(&l.problem);
                 let b =
                     GoldfarbIdnani::<7, 6>::new(GoldfarbIdnaniSettings::default().refine(false))
@@ -578,15 +584,10 @@ mod refine_tests {
     /// multipliers near 1e5).
     #[test]
     fn refined_warm_guesses_meet_the_kkt_conditions_on_every_committed_problem() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../problems");
         let (mut worst, mut kept) = (ivf_qp::Residuals::default(), 0);
-        for d in std::fs::read_dir(&root).unwrap() {
-            let d = d.unwrap().path();
-            if !d.is_dir() {
-                continue;
-            }
+        for folder in committed_folders() {
             let mut warm = GoldfarbIdnani::<7, 6>::default();
-            for l in load(&d).unwrap() {
+            for l in folder {
                 let s = warm.solve(&l.problem);
                 if s.status.is_solved() {
                     // One iteration: the guess was kept (a cold solve of these problems
