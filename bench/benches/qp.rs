@@ -41,33 +41,22 @@ fn qp(c: &mut Criterion) {
             ("trajectory", trajectory_problems(1000, jl)),
         ] {
             let id = |s: &str| format!("{s} / {lim} / {set}");
-            let dense = GoldfarbIdnaniSettings::default().measure_time(false);
-            bench_solver(
-                c,
-                &id("goldfarb-idnani warm"),
-                &probs,
-                &mut GoldfarbIdnani::new(dense),
-            );
-            bench_solver(
-                c,
-                &id("goldfarb-idnani cold"),
-                &probs,
-                &mut GoldfarbIdnani::new(dense.warm_start(false)),
-            );
-            // As the control loop runs it: no KKT residuals, no refinement (it reads only x).
-            let control = GoldfarbIdnaniSettings::control_loop().measure_time(false);
-            bench_solver(
-                c,
-                &id("goldfarb-idnani warm, control loop"),
-                &probs,
-                &mut GoldfarbIdnani::new(control),
-            );
-            bench_solver(
-                c,
-                &id("goldfarb-idnani cold, control loop"),
-                &probs,
-                &mut GoldfarbIdnani::new(control.warm_start(false)),
-            );
+            // Validation settings (KKT residuals, closed-form refinement), and the control
+            // loop's (no residuals, no refinement: it reads only x); warm and cold each.
+            for (suffix, dense) in [
+                ("", GoldfarbIdnaniSettings::default()),
+                (", control loop", GoldfarbIdnaniSettings::control_loop()),
+            ] {
+                let dense = dense.measure_time(false);
+                for (start, warm) in [("warm", true), ("cold", false)] {
+                    bench_solver(
+                        c,
+                        &id(&format!("goldfarb-idnani {start}{suffix}")),
+                        &probs,
+                        &mut GoldfarbIdnani::new(dense.warm_start(warm)),
+                    );
+                }
+            }
             bench_solver(
                 c,
                 &id("clarabel update"),
