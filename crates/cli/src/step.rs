@@ -88,7 +88,9 @@ impl BackendArgs {
 /// Run `ivf step`.
 pub fn run(args: &StepArgs) -> Result<String, InputError> {
     let s = args.state.parse()?;
-    let (kind, settings) = args.backend.parse()?;
+    let (kind, mut settings) = args.backend.parse()?;
+    // One step, read by a person: report the solve's own time too.
+    settings.time_solve = true;
     let c = Controller::new(&s.robot, s.guidance.clone(), Scheme::Ivf, kind, settings)?;
     let mut ws = c.workspace();
     let o = c.step(&mut ws, &s.q, &s.force, &s.torque)?;

@@ -69,12 +69,15 @@ impl BackendKind {
             backend: self.name(),
             feature: self.feature().unwrap_or("?"),
         };
+        let time_solve = settings.time_solve;
         Ok(match self {
             BackendKind::Classical => Box::new(Classical::new(robot, settings)),
             BackendKind::QpGoldfarbIdnani => Box::new(QpBackend::new(
                 robot,
                 settings,
-                GoldfarbIdnani::new(GoldfarbIdnaniSettings::control_loop()),
+                GoldfarbIdnani::new(
+                    GoldfarbIdnaniSettings::control_loop().measure_time(time_solve),
+                ),
             )),
             BackendKind::QpClarabel => Box::new(QpBackend::new(
                 robot,

@@ -6,7 +6,7 @@ use crate::{finish, prepare, safety, IkBackend, StepDiagnostics, StepInput, Step
 use ivf_kinematics::{KinematicsData, Robot7};
 use ivf_qp::{QpProblem, QpStatus};
 use nalgebra::{SMatrix, SVector};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Damping `lambda^2` of a pseudo-inverse from the manipulability `w` (Nakamura & Hanafusa
 /// 1986): 0 above `w0`, growing to `lambda_0^2` as `w -> 0`.
@@ -94,7 +94,7 @@ impl IkBackend for Classical {
         let s = &self.settings;
         let (term, rows) = prepare(s, &self.robot, input, &mut self.scratch);
         let mut diag = StepDiagnostics::new(&term, &rows);
-        let t0 = Instant::now();
+        let t0 = s.time_solve.then(Instant::now);
         let raw = classical_qdot(
             s,
             &input.kin.jacobian,
@@ -102,7 +102,7 @@ impl IkBackend for Classical {
             &input.guidance.xdot_vf(),
             &term.grad,
         );
-        diag.solve_time = t0.elapsed();
+        diag.solve_time = t0.map_or(Duration::ZERO, |t| t.elapsed());
         let raw = match raw {
             Ok((qd, lambda_sq)) => {
                 diag.pinv_lambda_sq = lambda_sq;

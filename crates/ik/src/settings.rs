@@ -105,6 +105,11 @@ pub struct IkSettings {
     /// Hold the robot (zero `qdot`) while the wrench is below the contact gate: with nobody on
     /// the handle, sensor noise must not move the arm. (ours: on)
     pub hold_without_contact: bool,
+    /// Time the back-end's solve on its own (`StepDiagnostics::solve_time`; two clock reads,
+    /// about 45 ns here). Off, `solve_time` is zero: the control loop does not read it, and the
+    /// controller times the whole step either way (`SafetyReport::compute_us`). Clarabel and
+    /// OSQP report their own timers regardless. (ours: off; `ivf step` turns it on)
+    pub time_solve: bool,
 }
 
 impl Default for IkSettings {
@@ -131,6 +136,7 @@ impl Default for IkSettings {
             step_deadline_us: 1000.0,
             beta_fade_radius: 0.01,
             hold_without_contact: true,
+            time_solve: false,
         }
     }
 }

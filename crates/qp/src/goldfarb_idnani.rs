@@ -89,12 +89,15 @@ impl GoldfarbIdnaniSettings {
         self.residuals = v;
         self
     }
-    /// The control loop's settings: it reads only `x`, so no residuals and no closed-form
-    /// refinement (without it `x` moves by at most 2.6e-10 relative on the 731 solvable
+    /// The control loop's settings: it reads only `x`, so no residuals, no timer (the
+    /// controller times the whole step) and no closed-form refinement (without it `x` moves by at most 2.6e-10 relative on the 731 solvable
     /// committed problems; the multipliers are what it repairs, their dual residual reaching
     /// 1e-4; test in `ivf bench-problems`).
     pub fn control_loop() -> Self {
-        Self::default().residuals(false).refine(false)
+        Self::default()
+            .residuals(false)
+            .refine(false)
+            .measure_time(false)
     }
 }
 

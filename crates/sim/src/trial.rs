@@ -110,7 +110,8 @@ pub struct TrialMetrics {
 /// The final zone left out of the approach metric (m): within it `eta_g` points anywhere. (ours)
 pub const APPROACH_EXCLUDE_M: f64 = 0.005;
 
-/// Compute time of the control steps of a trial ([`Controller::step`]), in microseconds.
+/// Compute time of the control steps of a trial, in microseconds: the FK and Jacobian at the
+/// step's `q` (timed by the trial) plus [`Controller::step`]'s own `compute_us`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StepTiming {
     /// Mean.
@@ -239,10 +240,11 @@ pub fn run_trial<R: Rng>(
     while steps < max_steps {
         let t = steps as f64 * dt;
         // The operator feels the pose at q; the step below reuses this FK, so the step's compute
-        // time is this call's plus the step's.
+        // time is this call's plus the step's own (the controller times itself: reading the
+        // clock again around it cost 8 % of a trial).
         let t0 = Instant::now();
         let tcp = controller.kinematics(&mut ws, &q).tcp;
-        let fk_time = t0.elapsed();
+        let fk_ns = t0.elapsed().as_nanos() as u64;
         let (f, tau) = op.step(
             t,
             dt,
@@ -257,16 +259,16 @@ pub fn run_trial<R: Rng>(
             break;
         }
         ws.svf_mode = op.svf_mode();
-        let t1 = Instant::now();
         let step = controller.step(&mut ws, &q, &f, &tau);
-        let elapsed_ns = (fk_time + t1.elapsed()).as_nanos() as u64;
-        times.saturating_record(elapsed_ns.max(1));
         let Ok(step) = step else {
-            // The operator model gives finite wrenches: a refusal is a failure, and no motion.
+            // The operator model gives finite wrenches: a refusal is a failure, no motion, and
+            // no time recorded (nothing was computed).
             failures += 1;
             steps += 1;
             continue;
         };
+        let step_ns = (step.safety.compute_us * 1e3).round() as u64;
+        times.saturating_record((fk_ns + step_ns).max(1));
         if !step.diagnostics.status.is_solved() || step.safety.held {
             failures += 1;
         }
