@@ -397,15 +397,42 @@ impl PerceptionError {
 }
 
 /// Tremor: a sum of sinusoids with random frequencies in 8-12 Hz and random phases, per axis.
+///
+/// Evaluated once per control period, each sinusoid is kept as a phasor `(cos, sin)` of its
+/// phase and turned by its angle per period: a complex product instead of a `sin` (the nine or
+/// eighteen `sin` per step were 6 % of a closed-loop trial). A stream is re-anchored with
+/// `sin_cos` every [`TREMOR_REANCHOR_STEPS`] steps and whenever it is not read exactly one period
+/// after its last read, so it stays within rounding of the direct sum (test).
 #[derive(Clone, Copy, Debug)]
 struct Tremor {
     freq: [[f64; 3]; 3],
     phase: [[f64; 3]; 3],
     amplitude: f64,
+    /// Control period (s).
+    dt: f64,
+    /// `(cos, sin)` of each sinusoid's phase advance over one period.
+    turn: [[(f64, f64); 3]; 3],
+    /// One stream per time offset read: the force's (`t`) and the free lever's (`t + 17.3`).
+    streams: [TremorStream; 2],
 }
 
+/// The phasors of one [`Tremor`] stream at the time of its last read.
+#[derive(Clone, Copy, Debug)]
+struct TremorStream {
+    /// Time of the last read (NaN before the first).
+    t: f64,
+    /// `(cos, sin)` of each sinusoid's phase at `t`.
+    z: [[(f64, f64); 3]; 3],
+    /// Periods turned since the last anchor.
+    turned: u32,
+}
+
+/// Periods a tremor stream is turned before it is recomputed from `sin_cos` (rounding grows by
+/// a few ulp per turn). (ours)
+const TREMOR_REANCHOR_STEPS: u32 = 1000;
+
 impl Tremor {
-    fn new<R: Rng>(amplitude: f64, rng: &mut R) -> Self {
+    fn new<R: Rng>(amplitude: f64, dt: f64, rng: &mut R) -> Self {
         let mut freq = [[0.0; 3]; 3];
         let mut phase = [[0.0; 3]; 3];
         for a in 0..3 {
@@ -414,22 +441,65 @@ impl Tremor {
                 phase[a][k] = rng.random_range(0.0..2.0 * PI);
             }
         }
+        let turn = freq.map(|fa| {
+            fa.map(|f| {
+                let (s, c) = (2.0 * PI * f * dt).sin_cos();
+                (c, s)
+            })
+        });
+        let stream = TremorStream {
+            t: f64::NAN,
+            z: [[(1.0, 0.0); 3]; 3],
+            turned: 0,
+        };
         Self {
             freq,
             phase,
             amplitude,
+            dt,
+            turn,
+            streams: [stream; 2],
         }
     }
 
-    /// Tremor at time `t`: RMS `amplitude` per axis (three unit sinusoids of RMS 1/sqrt(2) each,
-    /// scaled by sqrt(2/3)).
-    fn at(&self, t: f64) -> Vector3<f64> {
-        let mut v = Vector3::zeros();
-        for a in 0..3 {
-            for k in 0..3 {
-                v[a] += (2.0 * PI * self.freq[a][k] * t + self.phase[a][k]).sin();
-            }
+    /// Tremor at time `t` read through `stream`: RMS `amplitude` per axis (three unit sinusoids
+    /// of RMS 1/sqrt(2) each, scaled by sqrt(2/3)).
+    fn at(&mut self, stream: usize, t: f64) -> Vector3<f64> {
+        if self.amplitude == 0.0 {
+            return Vector3::zeros();
         }
+        let st = &mut self.streams[stream];
+        let next = (t - (st.t + self.dt)).abs() <= 1e-6 * self.dt;
+        if next && st.turned < TREMOR_REANCHOR_STEPS {
+            for a in 0..3 {
+                for k in 0..3 {
+                    let ((c, s), (tc, ts)) = (st.z[a][k], self.turn[a][k]);
+                    st.z[a][k] = (c * tc - s * ts, s * tc + c * ts);
+                }
+            }
+            st.turned += 1;
+        } else {
+            for a in 0..3 {
+                for k in 0..3 {
+                    let (s, c) = (2.0 * PI * self.freq[a][k] * t + self.phase[a][k]).sin_cos();
+                    st.z[a][k] = (c, s);
+                }
+            }
+            st.turned = 0;
+        }
+        st.t = t;
+        let v = Vector3::from_fn(|a, _| st.z[a].iter().map(|z| z.1).sum::<f64>());
+        v * (self.amplitude * (2.0f64 / 3.0).sqrt())
+    }
+
+    /// The direct sum of [`Self::at`], for the tests.
+    #[cfg(test)]
+    fn direct(&self, t: f64) -> Vector3<f64> {
+        let v = Vector3::from_fn(|a, _| {
+            (0..3)
+                .map(|k| (2.0 * PI * self.freq[a][k] * t + self.phase[a][k]).sin())
+                .sum::<f64>()
+        });
         v * (self.amplitude * (2.0f64 / 3.0).sqrt())
     }
 }
@@ -500,7 +570,7 @@ impl Operator {
         let axis_err = PerceptionError::new(subject.axis_noise, rng);
         let weber_dist = 1.0 + subject.weber * n.sample(rng);
         let weber_angle = 1.0 + subject.weber * n.sample(rng);
-        let tremor = Tremor::new(subject.tremor_force, rng);
+        let tremor = Tremor::new(subject.tremor_force, dt, rng);
         // Drawn after the session-2 state, so that state keeps its values per seed. The floor's
         // two components have different scales: draw unit noise and scale per component.
         let floor_err = PerceptionError::new(1.0, rng);
@@ -720,10 +790,10 @@ impl Operator {
             tau *= s.max_torque / tau.norm();
         }
         // What the hand adds without intent: tremor, and the force that comes with twisting.
-        f += self.tremor.at(t) + self.incidental_dir * (s.incidental_force * tau.norm());
+        f += self.tremor.at(0, t) + self.incidental_dir * (s.incidental_force * tau.norm());
         let tau = match s.grip {
             GripModel::FixedOffset => tau + r_grip.cross(&f),
-            GripModel::FreeLever => tau + self.tremor.at(t + 17.3) * s.lever_arm,
+            GripModel::FreeLever => tau + self.tremor.at(1, t + 17.3) * s.lever_arm,
         };
         (f, tau)
     }
@@ -1057,13 +1127,32 @@ mod tests {
     #[test]
     fn tremor_is_in_band_and_of_the_stated_rms() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let tr = Tremor::new(0.2, &mut rng);
+        let mut tr = Tremor::new(0.2, 1e-3, &mut rng);
         let n = 200_000;
         let rms = ((0..n)
-            .map(|k| tr.at(k as f64 * 1e-3).x.powi(2))
+            .map(|k| tr.at(0, k as f64 * 1e-3).x.powi(2))
             .sum::<f64>()
             / n as f64)
             .sqrt();
         assert!((rms - 0.2).abs() < 0.03, "{rms}");
+    }
+
+    #[test]
+    fn turned_tremor_phasors_agree_with_the_direct_sum() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let dt = 1e-3;
+        let mut tr = Tremor::new(0.2, dt, &mut rng);
+        let mut worst = 0.0f64;
+        // Two streams read in step, with gaps (as in an S-VF mode switch) that force re-anchors.
+        for k in (0..120_000u32).filter(|k| !(50_000..50_300).contains(k)) {
+            let t = f64::from(k) * dt;
+            for (stream, offset) in [(0, 0.0), (1, 17.3)] {
+                let err = (tr.at(stream, t + offset) - tr.direct(t + offset)).amax();
+                worst = worst.max(err);
+            }
+        }
+        // Arguments reach 2 pi 12 Hz 137 s = 1e4 rad, whose own rounding is about 1e-12 rad.
+        assert!(worst < 1e-11, "largest difference {worst:e} N");
+        assert!(worst > 0.0, "the phasors were not used");
     }
 }
