@@ -3,6 +3,7 @@
 use crate::frame::Frame;
 use crate::placement::PlacementStep;
 use crate::robot::{Chain, Joint, LinkTwistAngle, Robot};
+use crate::trig::sin_cos_all;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Preallocated evaluation state for a [`Robot`] (the "Data" of a Model/Data split).
@@ -79,6 +80,8 @@ fn dh_frames<const N: usize>(
     // Columns of the running rotation and its origin.
     let (mut x, mut y, mut z) = (Vector3::x(), Vector3::y(), Vector3::z());
     let mut p = Vector3::zeros();
+    let angles: [f64; N] = std::array::from_fn(|i| q[i] + joints[i].offset);
+    let (sin, cos) = sin_cos_all(&angles);
     for (i, j) in joints.iter().enumerate() {
         // A = R RotX(alpha): x stays, (y, z) turn by alpha. Exact for the common 0 and
         // +-90 deg twists, which skips 12 multiplications per joint.
@@ -91,7 +94,7 @@ fn dh_frames<const N: usize>(
         // Origin: p + R (a, 0, 0) + A (0, 0, d).
         p += x * j.a + az * j.d;
         // R' = A RotZ(theta).
-        let (st, ct) = (q[i] + j.offset).sin_cos();
+        let (st, ct) = (sin[i], cos[i]);
         let nx = x * ct + ay * st;
         y = ay * ct - x * st;
         x = nx;
@@ -112,13 +115,14 @@ fn placement_frames<const N: usize>(
 ) {
     let mut r = Matrix3::identity();
     let mut p = Vector3::zeros();
+    let (sin, cos) = sin_cos_all::<N>(&std::array::from_fn(|i| q[i]));
     for (i, s) in steps.iter().enumerate() {
         p += r * s.translation;
         if let Some(rot) = &s.rotation {
             r *= rot;
         }
         let (x, y) = (r.column(0).into_owned(), r.column(1).into_owned());
-        let (st, ct) = q[i].sin_cos();
+        let (st, ct) = (sin[i], cos[i]);
         r.set_column(0, &(x * ct + y * st));
         r.set_column(1, &(y * ct - x * st));
         data.frames[i] = Frame {

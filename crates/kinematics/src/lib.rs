@@ -20,6 +20,7 @@ mod frame;
 pub mod placement;
 mod robot;
 pub mod so3;
+mod trig;
 mod urdf;
 
 pub use fk::{conditioning, express_in, Conditioning, KinematicsData};
