@@ -36,6 +36,21 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + k * a + k * k * b
 }
 
+/// `exp(w) x` without forming the matrix: Rodrigues' formula on the vector,
+/// `x + a (w x x) + b (w x (w x x))` with [`exp`]'s coefficients (two cross products instead of
+/// a matrix product).
+pub fn rotate(w: &Vector3<f64>, x: &Vector3<f64>) -> Vector3<f64> {
+    let t2 = w.norm_squared();
+    let (a, b) = if t2 < 1e-8 {
+        (1.0 - t2 / 6.0, 0.5 - t2 / 24.0)
+    } else {
+        let t = t2.sqrt();
+        (t.sin() / t, (1.0 - t.cos()) / t2)
+    };
+    let wx = w.cross(x);
+    x + wx * a + w.cross(&wx) * b
+}
+
 /// Logarithm map: the rotation vector `theta u` with `theta` in `[0, pi]` and `exp(log(R)) = R`.
 ///
 /// At `theta = pi` the sign of `u` is arbitrary; it is chosen so that the result is continuous
@@ -144,6 +159,16 @@ mod tests {
 
     fn vec3() -> impl Strategy<Value = Vector3<f64>> {
         (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64).prop_map(|(x, y, z)| Vector3::new(x, y, z))
+    }
+
+    proptest! {
+        #[test]
+        fn rotate_is_exp_times_the_vector(w in vec3(), x in vec3(), scale in -8.0..1.0f64) {
+            // Angles from 1e-8 rad (the series branch) to 17 rad.
+            let w = w * 10f64.powf(scale);
+            let err = (rotate(&w, &x) - exp(&w) * x).amax();
+            prop_assert!(err < 1e-15, "{err:e}");
+        }
     }
 
     #[test]

@@ -390,9 +390,9 @@ impl PerceptionError {
         self.v = self.v * a + Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng));
     }
 
-    /// As a rotation (the vector is a rotation vector).
-    fn rotation(&self) -> Matrix3<f64> {
-        so3::exp(&self.v)
+    /// `x` turned by the error (the vector is a rotation vector).
+    fn rotate(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        so3::rotate(&self.v, x)
     }
 }
 
@@ -645,14 +645,14 @@ impl Operator {
         let d = target_p - pose.translation;
         let dist = d.norm();
         let direction = if dist > 0.0 {
-            self.dir_err.rotation() * (d / dist)
+            self.dir_err.rotate(&(d / dist))
         } else {
             Vector3::zeros()
         };
         let g = so3::log(&(target_r * pose.rotation.transpose()));
         let angle = g.norm();
         let axis = if angle > 0.0 {
-            self.axis_err.rotation() * (g / angle)
+            self.axis_err.rotate(&(g / angle))
         } else {
             Vector3::zeros()
         };
