@@ -41,7 +41,8 @@ criterion_group!(benches, kinematics);
 fn trig(c: &mut Criterion) {
     let qs = sample_configurations(64);
     let mut k = 0;
-    // The floor under FK: the seven sin/cos pairs it cannot avoid.
+    // The seven sin/cos pairs by libm, one call each: what the FK spent before it took all seven
+    // from wide's four-lane kernel (session 8: FK + Jacobian 102 -> 84 ns).
     c.benchmark_group("kinematics")
         .bench_function("sin_cos x7", |b| {
             b.iter(|| {
