@@ -7,7 +7,14 @@ use nalgebra::{Matrix3, Vector3};
 /// `R^d (R^e)^T`: rotating about `u` by `theta` takes the TCP to the target orientation.
 #[inline]
 pub fn preferred_direction(r_e: &Matrix3<f64>, r_d: &Matrix3<f64>) -> Vector3<f64> {
-    so3::log(&(r_d * r_e.transpose()))
+    orientation_log(r_e, r_d).phi
+}
+
+/// The SO(3) log of `R^d (R^e)^T` with its angle, sine and cosine: `g` of eq. (4) is its `phi`,
+/// and beta, eq. (8), needs the same log at the same pose (the step computes it once).
+#[inline]
+pub fn orientation_log(r_e: &Matrix3<f64>, r_d: &Matrix3<f64>) -> so3::LogResult {
+    so3::log_with_angle(&(r_d * r_e.transpose()))
 }
 
 /// `omega = c ([g] + c_tau <g>) tau`, eq. (4), with `[g] = g g^T/(g^T g + theta_reg^2)`.

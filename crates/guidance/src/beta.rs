@@ -7,7 +7,8 @@
 //! `grad beta(q) = -(J_v^T d cos/d p_e + J_w^T d cos/d alpha) / sin(beta)`.
 
 use crate::cone::AT_TARGET;
-use ivf_kinematics::{so3, Frame, KinematicsData, Robot7, Q7};
+use ivf_kinematics::so3::{self, LogResult};
+use ivf_kinematics::{Frame, KinematicsData, Robot7, Q7};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use std::f64::consts::PI;
@@ -104,12 +105,30 @@ pub struct BetaValue {
 
 /// beta at a TCP pose, eq. (8).
 pub fn beta(tcp: &Frame, target: &Target) -> Result<BetaValue, BetaUndefined> {
-    beta_parts(tcp, target).map(|(b, _, _)| b)
+    beta_with_log(&orientation_log(tcp, target), tcp, target)
+}
+
+/// [`beta`] from the pose's [`orientation_log`], computed already (the guidance's
+/// `orientation_log`): the same result without a second log.
+pub fn beta_with_log(
+    log: &LogResult,
+    tcp: &Frame,
+    target: &Target,
+) -> Result<BetaValue, BetaUndefined> {
+    beta_parts(log, tcp, target).map(|(b, _, _)| b)
+}
+
+/// The SO(3) log of `R^d (R^e)^T` at `tcp`, with its angle, sine and cosine.
+pub fn orientation_log(tcp: &Frame, target: &Target) -> LogResult {
+    crate::admittance::orientation_log(&tcp.rotation, &target.rotation)
 }
 
 /// beta with `sin(theta)` and `cos(theta)`, which the analytic gradient reuses.
-fn beta_parts(tcp: &Frame, target: &Target) -> Result<(BetaValue, f64, f64), BetaUndefined> {
-    let log = so3::log_with_angle(&(target.rotation * tcp.rotation.transpose()));
+fn beta_parts(
+    log: &LogResult,
+    tcp: &Frame,
+    target: &Target,
+) -> Result<(BetaValue, f64, f64), BetaUndefined> {
     let (phi, theta) = (log.phi, log.theta);
     if theta < THETA_TOL {
         return Err(BetaUndefined::AtTargetOrientation { theta });
@@ -183,7 +202,17 @@ pub fn gradient_analytic(
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<BetaGradient, BetaUndefined> {
-    gradient_from_parts(beta_parts(tcp, target)?, jacobian)
+    gradient_analytic_with_log(&orientation_log(tcp, target), tcp, jacobian, target)
+}
+
+/// [`gradient_analytic`] from the pose's [`orientation_log`], computed already.
+pub fn gradient_analytic_with_log(
+    log: &LogResult,
+    tcp: &Frame,
+    jacobian: &SMatrix<f64, 6, 7>,
+    target: &Target,
+) -> Result<BetaGradient, BetaUndefined> {
+    gradient_from_parts(beta_parts(log, tcp, target)?, jacobian)
 }
 
 /// [`gradient_analytic`] from [`beta_parts`].
@@ -256,8 +285,32 @@ pub fn gradient(
     target: &Target,
     scratch: &mut KinematicsData<7>,
 ) -> Result<BetaGradient, BetaUndefined> {
+    gradient_with_log(
+        method,
+        robot,
+        q,
+        kin,
+        target,
+        &orientation_log(&kin.tcp, target),
+        scratch,
+    )
+}
+
+/// [`gradient`] with the [`orientation_log`] at `kin`'s TCP computed already (the analytic
+/// method reads it; the numeric one evaluates beta at displaced poses of its own).
+pub fn gradient_with_log(
+    method: GradientMethod,
+    robot: &Robot7,
+    q: &Q7,
+    kin: &KinematicsData<7>,
+    target: &Target,
+    log: &LogResult,
+    scratch: &mut KinematicsData<7>,
+) -> Result<BetaGradient, BetaUndefined> {
     match method {
-        GradientMethod::Analytic => gradient_analytic(&kin.tcp, &kin.jacobian, target),
+        GradientMethod::Analytic => {
+            gradient_analytic_with_log(log, &kin.tcp, &kin.jacobian, target)
+        }
         GradientMethod::Numeric => gradient_numeric(robot, q, target, scratch),
     }
 }
@@ -313,10 +366,35 @@ pub fn gradient_and_hessian(
     target: &Target,
     scratch: &mut KinematicsData<7>,
 ) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
+    let log = orientation_log(&kin.tcp, target);
+    gradient_and_hessian_with_log(
+        gradient_method,
+        hessian_method,
+        robot,
+        q,
+        kin,
+        target,
+        &log,
+        scratch,
+    )
+}
+
+/// [`gradient_and_hessian`] with the [`orientation_log`] at `kin`'s TCP computed already.
+#[allow(clippy::too_many_arguments)]
+pub fn gradient_and_hessian_with_log(
+    gradient_method: GradientMethod,
+    hessian_method: HessianMethod,
+    robot: &Robot7,
+    q: &Q7,
+    kin: &KinematicsData<7>,
+    target: &Target,
+    log: &LogResult,
+    scratch: &mut KinematicsData<7>,
+) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
     if (gradient_method, hessian_method) == (GradientMethod::Analytic, HessianMethod::Analytic) {
-        return gradient_and_hessian_analytic(&kin.tcp, &kin.jacobian, target);
+        return gradient_and_hessian_analytic_with_log(log, &kin.tcp, &kin.jacobian, target);
     }
-    let g = gradient(gradient_method, robot, q, kin, target, scratch)?;
+    let g = gradient_with_log(gradient_method, robot, q, kin, target, log, scratch)?;
     Ok((g, hessian(hessian_method, robot, q, kin, target, scratch)?))
 }
 
@@ -380,7 +458,17 @@ pub fn gradient_and_hessian_analytic(
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
-    let parts = beta_parts(tcp, target)?;
+    gradient_and_hessian_analytic_with_log(&orientation_log(tcp, target), tcp, jacobian, target)
+}
+
+/// [`gradient_and_hessian_analytic`] from the pose's [`orientation_log`], computed already.
+pub fn gradient_and_hessian_analytic_with_log(
+    log: &LogResult,
+    tcp: &Frame,
+    jacobian: &SMatrix<f64, 6, 7>,
+    target: &Target,
+) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
+    let parts = beta_parts(log, tcp, target)?;
     let g = gradient_from_parts(parts, jacobian)?;
     let h = hessian_from_parts(parts, jacobian)?;
     Ok((g, (h + h.transpose()) * 0.5))
@@ -392,7 +480,10 @@ fn hessian_analytic_raw(
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
-    hessian_from_parts(beta_parts(tcp, target)?, jacobian)
+    hessian_from_parts(
+        beta_parts(&orientation_log(tcp, target), tcp, target)?,
+        jacobian,
+    )
 }
 
 /// [`hessian_analytic_raw`] from [`beta_parts`].

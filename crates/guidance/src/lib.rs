@@ -58,6 +58,9 @@ pub struct GuidanceOutput {
     pub v: Vector3<f64>,
     /// Preferred rotation direction `g = theta u` (rad, base frame).
     pub g: Vector3<f64>,
+    /// The SO(3) log behind `g` ([`admittance::orientation_log`]: `g` is its `phi`), kept for
+    /// beta, eq. (8), which needs the same log at the same pose.
+    pub orientation_log: ivf_kinematics::so3::LogResult,
     /// Angular velocity from eq. (4) (rad/s, base frame).
     pub omega: Vector3<f64>,
 }
@@ -131,7 +134,9 @@ impl Guidance {
         let frame = self.frame(state, &tcp.translation);
         let force = force::regulate(&frame, f_u, p.eps_r, p.cp_rule);
         let damping = damping::ellipsoid_damping(&frame, &force.f_r, p.d_min, p.d_mid(), p.d_max);
-        let g = admittance::preferred_direction(&tcp.rotation, &self.fixture.target.rotation);
+        let orientation_log =
+            admittance::orientation_log(&tcp.rotation, &self.fixture.target.rotation);
+        let g = orientation_log.phi;
         let omega = admittance::rotational_admittance(&g, tau, p.c, p.c_tau, p.theta_reg);
         GuidanceOutput {
             frame,
@@ -139,6 +144,7 @@ impl Guidance {
             damping,
             v: force.f_r / damping,
             g,
+            orientation_log,
             omega,
         }
     }
@@ -361,5 +367,27 @@ mod tests {
             &Vector3::zeros(),
         );
         assert_eq!(out.xdot_vf(), Vector6::zeros());
+    }
+
+    /// The beta term reads the guidance's log instead of taking its own: it must be the log at
+    /// the same pose and target, to the bit.
+    #[test]
+    fn the_orientation_log_is_betas_at_the_same_pose() {
+        let gd = guidance(CpRule::Paper);
+        let mut st = GuidanceState::default();
+        for k in 0..50 {
+            let a = k as f64 * 0.37;
+            let mut tcp = tcp_at(Vector3::new(0.45, 0.1 * a.sin(), 0.5));
+            tcp.rotation = ivf_kinematics::so3::exp(&Vector3::new(a.cos(), 0.3, a.sin() * 0.8));
+            let out = gd.evaluate(
+                &mut st,
+                &tcp,
+                &Vector3::new(1.0, 2.0, 0.5),
+                &Vector3::zeros(),
+            );
+            let log = beta::orientation_log(&tcp, &gd.fixture.target);
+            assert_eq!(out.orientation_log, log);
+            assert_eq!(out.g, log.phi);
+        }
     }
 }

@@ -2,6 +2,7 @@
 
 use crate::settings::{BetaRule, IkSettings};
 use ivf_guidance::{beta, BetaUndefined, Target};
+use ivf_kinematics::so3::LogResult;
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use nalgebra::{SMatrix, Vector3};
 
@@ -76,7 +77,8 @@ pub fn in_contact(settings: &IkSettings, force: &Vector3<f64>, torque: &Vector3<
     force.norm() >= settings.contact_force || torque.norm() >= settings.contact_torque
 }
 
-/// Evaluate the beta term. `kin` holds FK and Jacobian at `q`; `scratch` is overwritten.
+/// Evaluate the beta term. `kin` holds FK and Jacobian at `q`, `log` the [`beta::orientation_log`]
+/// at its TCP (the guidance output's); `scratch` is overwritten.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     settings: &IkSettings,
@@ -85,11 +87,17 @@ pub fn evaluate(
     q: &Q7,
     kin: &KinematicsData<7>,
     target: &Target,
+    log: &LogResult,
     contact: bool,
     scratch: &mut KinematicsData<7>,
 ) -> BetaTerm {
-    // beta for the diagnostics; when the term acts, the gradient brings it (one log of SO(3)).
-    let beta_now = || beta::beta(&kin.tcp, target).ok().map(|b| b.beta);
+    // beta for the diagnostics; when the term acts, the gradient brings it. Both read the
+    // guidance's log of SO(3) at this pose.
+    let beta_now = || {
+        beta::beta_with_log(log, &kin.tcp, target)
+            .ok()
+            .map(|b| b.beta)
+    };
     if !enabled || settings.k == 0.0 {
         return BetaTerm::inactive(BetaTermState::Disabled, beta_now());
     }
@@ -97,20 +105,21 @@ pub fn evaluate(
         return BetaTerm::inactive(BetaTermState::NoContact, beta_now());
     }
     let (g, hb) = if settings.hessian.is_on() {
-        match beta::gradient_and_hessian(
+        match beta::gradient_and_hessian_with_log(
             settings.gradient,
             settings.hessian_method,
             robot,
             q,
             kin,
             target,
+            log,
             scratch,
         ) {
             Ok((g, h)) => (g, Some(h)),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     } else {
-        match beta::gradient(settings.gradient, robot, q, kin, target, scratch) {
+        match beta::gradient_with_log(settings.gradient, robot, q, kin, target, log, scratch) {
             Ok(g) => (g, None),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
@@ -167,7 +176,18 @@ mod tests {
                 position: kin.tcp.translation + Vector3::new(1.0, 1.0, 0.0).normalize() * dist,
                 rotation: ivf_kinematics::so3::exp(&Vector3::new(0.2, 0.1, 0.4)) * kin.tcp.rotation,
             };
-            evaluate(&s, true, &robot, &q, &kin, &target, true, &mut scratch)
+            let log = beta::orientation_log(&kin.tcp, &target);
+            evaluate(
+                &s,
+                true,
+                &robot,
+                &q,
+                &kin,
+                &target,
+                &log,
+                true,
+                &mut scratch,
+            )
         };
         let r = 0.01;
         let (inside, unfaded) = (at(r / 4.0, r), at(r / 4.0, 0.0));

@@ -39,7 +39,9 @@ pub struct StepInput<'a> {
     pub kin: &'a KinematicsData<7>,
     /// The fixture (cone and target pose; beta is measured against its target).
     pub fixture: &'a Fixture,
-    /// The guidance layer's output at this pose and wrench, after the scheme.
+    /// The guidance layer's output at this pose and wrench, after the scheme. Its
+    /// `orientation_log` is read as the log at `kin`'s TCP (beta's, eq. 8): it is when it comes
+    /// from `Guidance::evaluate` at that pose.
     pub guidance: &'a GuidanceOutput,
     /// Operator force (N, base frame).
     pub force: &'a Vector3<f64>,
@@ -164,6 +166,7 @@ fn prepare(
         input.q,
         input.kin,
         &input.fixture.target,
+        &input.guidance.orientation_log,
         contact,
         scratch,
     );
