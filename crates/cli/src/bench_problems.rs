@@ -190,9 +190,7 @@ fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 
         // As in the control loop (residuals are computed after the timing, for every solver);
         // at high accuracy with the closed-form refinement, which makes the multipliers exact.
         SolverName::Dense => Box::new(GoldfarbIdnani::<7, 6>::new(
-            GoldfarbIdnaniSettings::control_loop()
-                .measure_time(false)
-                .refine(level == SettingsLevel::HighAccuracy),
+            GoldfarbIdnaniSettings::control_loop().refine(level == SettingsLevel::HighAccuracy),
         )),
         SolverName::Clarabel => {
             let mut s = ClarabelSettings::default();

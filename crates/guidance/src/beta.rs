@@ -206,7 +206,7 @@ pub fn gradient_analytic(
 }
 
 /// [`gradient_analytic`] from the pose's [`orientation_log`], computed already.
-pub fn gradient_analytic_with_log(
+fn gradient_analytic_with_log(
     log: &LogResult,
     tcp: &Frame,
     jacobian: &SMatrix<f64, 6, 7>,
@@ -462,7 +462,7 @@ pub fn gradient_and_hessian_analytic(
 }
 
 /// [`gradient_and_hessian_analytic`] from the pose's [`orientation_log`], computed already.
-pub fn gradient_and_hessian_analytic_with_log(
+fn gradient_and_hessian_analytic_with_log(
     log: &LogResult,
     tcp: &Frame,
     jacobian: &SMatrix<f64, 6, 7>,
