@@ -496,7 +496,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
     }
 
     /// `J_2 <- J_2 H` with one reflector `H = I - beta v v'`, `H d_2 = |d_2| e_1` (the diagonal of
-    /// `R` stays positive, as with rotations). Returns `1 / |d_2|`, the new `1 / R_qq`.
+    /// `R` stays positive, as with rotations): sets `d_q = |d_2|` and leaves the rest of `d_2`
+    /// (zero after `H`) unwritten. Returns `1 / |d_2|`, the new `1 / R_qq`.
     fn reflect_tail(&mut self, d: &mut SVector<f64, N>) -> f64 {
         let q = self.n_active;
         let tail: f64 = (q + 1..N).map(|i| d[i] * d[i]).sum();
@@ -527,18 +528,17 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         };
         // w = beta J_2 v, then J_2 -= w v'.
         let mut w = SVector::<f64, N>::zeros();
-        for (i, vi) in v.iter().enumerate().skip(q) {
-            w += self.j.column(i) * *vi;
+        for i in q..N {
+            w += self.j.column(i) * v[i];
         }
         w *= beta;
-        for (i, vi) in v.iter().enumerate().skip(q) {
+        for i in q..N {
             let mut col = self.j.column_mut(i);
-            col -= w * *vi;
+            col -= w * v[i];
         }
+        // `d`'s tail is left as it was: `append` reads `d[..=q]` only (zeroing it through
+        // nalgebra's iterator was 5 % of a cold solve's instructions).
         d[q] = norm;
-        for di in d.iter_mut().skip(q + 1) {
-            *di = 0.0;
-        }
         inv * s * tail
     }
 
@@ -645,9 +645,15 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             self.x = -(self.j * (self.j.transpose() * p.q));
         }
         // J's diagonal is 1 / sqrt(d_ii) either way: its spread is the pivots'.
-        let jd = self.j.diagonal();
-        self.reflect = jd.max() <= self.settings.reflect_max_spread * jd.min();
-        self.r = SMatrix::zeros();
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..N {
+            lo = lo.min(self.j[(i, i)]);
+            hi = hi.max(self.j[(i, i)]);
+        }
+        self.reflect = hi <= self.settings.reflect_max_spread * lo;
+        // `R` is not cleared: only its upper triangle over the active columns is read (`append`
+        // writes rows `..=q` of column `q`; `drop` reads the one subdiagonal entry its shift
+        // creates, a former diagonal entry).
         self.n_active = 0;
         self.active_mask = 0;
         true
