@@ -211,8 +211,10 @@ pub fn build_qp(
     qp: &mut QpProblem<7, 6>,
 ) -> Convexification {
     // Q~ = Q - (k/T) T^2 H phi = Q - T (k H phi);  F = -(k/T) T grad phi = -(k grad phi).
-    qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight)) - term.hess * settings.period;
+    // With the Hessian off `k H phi` is zero: `Q~ = Q` (the same bits, without 49 products).
+    qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight));
     let conv = if settings.hessian.is_on() {
+        qp.p -= term.hess * settings.period;
         convexify(
             &mut qp.p,
             settings.convexify_floor
