@@ -514,10 +514,10 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             return 1.0 / d[q];
         }
         let inv = 1.0 / prod;
-        let mut v = [0.0; N];
+        // All of `d` (a fixed-size copy; the tail alone was a call to memcpy); `v[..q]` is unread.
+        let mut v: [f64; N] = (*d).into();
         let beta = if dq <= 0.0 {
             v[q] = -s;
-            v[q + 1..].copy_from_slice(&d.as_slice()[q + 1..]);
             inv * tail
         } else {
             v[q] = -tail;
