@@ -593,15 +593,18 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
         let diagonal = off == 0;
         self.j_diagonal = diagonal;
         if diagonal {
+            // The test first, then the square roots and divisions in a loop without an exit,
+            // which vectorises (they were a chain of 14 scalar ones).
+            let d: [f64; N] = std::array::from_fn(|i| p.p[(i, i)]);
+            // (NaN fails too.)
+            if !d.iter().fold(true, |ok, &v| ok & (v > 0.0)) {
+                return false;
+            }
+            let s: [f64; N] = std::array::from_fn(|i| 1.0 / d[i].sqrt());
             self.j = SMatrix::zeros();
             for i in 0..N {
-                let d = p.p[(i, i)];
-                if d.is_nan() || d <= 0.0 {
-                    return false;
-                }
-                let s = 1.0 / d.sqrt();
-                self.j[(i, i)] = s;
-                self.x[i] = -(s * (s * p.q[i]));
+                self.j[(i, i)] = s[i];
+                self.x[i] = -(s[i] * (s[i] * p.q[i]));
             }
         } else {
             // P = L D L' (unit L), right-looking. Unlike a Cholesky factorisation, the pivot
