@@ -124,7 +124,7 @@ pub fn evaluate(
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     };
-    let b = g.beta;
+    let (b, hb_on) = (g.beta, hb.is_some());
     let k = settings.k;
     let (grad, hess) = match settings.beta_rule {
         BetaRule::BangBang => {
@@ -145,7 +145,9 @@ pub fn evaluate(
         }
     };
     let fade = fade_factor(settings, (target.position - kin.tcp.translation).norm());
-    let (grad, hess) = (grad * fade, hess * fade);
+    // With the Hessian off `hess` is zero: no 49 products (the same bits, `fade` is in [0, 1]).
+    let grad = grad * fade;
+    let hess = if hb_on { hess * fade } else { hess };
     BetaTerm {
         weight: fade,
         state: BetaTermState::Active,
