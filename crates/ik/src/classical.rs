@@ -2,7 +2,10 @@
 //! `qdot = J^+ xdot_vf + N zeta`, `N = I - pinv(J'_m) J'_m`, `zeta = k grad beta`.
 
 use crate::settings::IkSettings;
-use crate::{finish, prepare, safety, IkBackend, StepDiagnostics, StepInput, StepOutput};
+use crate::{
+    finish, prepare, safety, BetaTerm, BetaTermState, IkBackend, StepDiagnostics, StepInput,
+    StepOutput, TaskRows,
+};
 use ivf_kinematics::{KinematicsData, Robot7};
 use ivf_qp::{QpProblem, QpStatus};
 use nalgebra::{SMatrix, SVector};
@@ -72,6 +75,9 @@ pub struct Classical {
     robot: Robot7,
     settings: IkSettings,
     scratch: KinematicsData<7>,
+    /// The beta term and task rows of the last step (written in place).
+    term: BetaTerm,
+    rows: TaskRows,
 }
 
 impl Classical {
@@ -80,6 +86,8 @@ impl Classical {
         Self {
             robot: robot.clone(),
             scratch: KinematicsData::new(robot),
+            term: BetaTerm::inactive(BetaTermState::Disabled, None),
+            rows: TaskRows::zeros(),
             settings,
         }
     }
@@ -92,8 +100,9 @@ impl IkBackend for Classical {
 
     fn step(&mut self, input: &StepInput<'_>) -> StepOutput {
         let s = &self.settings;
-        let (term, rows) = prepare(s, &self.robot, input, &mut self.scratch);
-        let mut diag = StepDiagnostics::new(&term, &rows);
+        let (term, rows) = (&mut self.term, &mut self.rows);
+        prepare(s, &self.robot, input, &mut self.scratch, term, rows);
+        let mut diag = StepDiagnostics::new(term, rows);
         let t0 = s.time_solve.then(Instant::now);
         let raw = classical_qdot(
             s,
@@ -118,7 +127,7 @@ impl IkBackend for Classical {
                 None
             }
         };
-        finish(&self.robot, &rows, raw, diag)
+        finish(&self.robot, rows, raw, diag)
     }
 
     fn last_problem(&self) -> Option<&QpProblem<7, 6>> {

@@ -31,6 +31,17 @@ pub struct TaskRows {
 }
 
 impl TaskRows {
+    /// All rows zero (a back-end's state before its first step).
+    pub fn zeros() -> Self {
+        Self {
+            jm: SMatrix::zeros(),
+            xdot: Vector6::zeros(),
+            mu: 0.0,
+            lower: Vector6::zeros(),
+            upper: Vector6::zeros(),
+        }
+    }
+
     /// Build the rows for a guidance output and Jacobian. The delta/h intervals exist for the
     /// beta adjustment only, so their width is `xdot_dmax` times the beta term's weight: with the
     /// term inactive they close (`xdot_vf` is tracked exactly: a scheme without beta term, or an

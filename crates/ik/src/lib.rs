@@ -151,15 +151,19 @@ fn finish(
     }
 }
 
-/// The beta term and the task rows of a step: what both back-ends compute first.
+/// The beta term and the task rows of a step: what both back-ends compute first. Written into
+/// the back-end's own `term` and `rows` (returning them moved about 0.9 kB through two `memcpy`
+/// calls per step).
 fn prepare(
     settings: &IkSettings,
     robot: &Robot7,
     input: &StepInput<'_>,
     scratch: &mut KinematicsData<7>,
-) -> (BetaTerm, TaskRows) {
+    term: &mut BetaTerm,
+    rows: &mut TaskRows,
+) {
     let contact = beta_term::in_contact(settings, input.force, input.torque);
-    let term = beta_term::evaluate(
+    *term = beta_term::evaluate(
         settings,
         input.beta_enabled,
         robot,
@@ -170,8 +174,7 @@ fn prepare(
         contact,
         scratch,
     );
-    let rows = TaskRows::new(settings, input.guidance, input.kin, term.weight);
-    (term, rows)
+    *rows = TaskRows::new(settings, input.guidance, input.kin, term.weight);
 }
 
 #[cfg(test)]

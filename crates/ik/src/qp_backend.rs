@@ -2,7 +2,10 @@
 
 use crate::formulation::build_qp;
 use crate::settings::IkSettings;
-use crate::{finish, prepare, IkBackend, StepDiagnostics, StepInput, StepOutput};
+use crate::{
+    finish, prepare, BetaTerm, BetaTermState, IkBackend, StepDiagnostics, StepInput, StepOutput,
+    TaskRows,
+};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_qp::{QpProblem, QpSolver};
 use nalgebra::{SMatrix, Vector6};
@@ -13,6 +16,9 @@ pub struct QpBackend<S> {
     settings: IkSettings,
     solver: S,
     scratch: KinematicsData<7>,
+    /// The beta term and task rows of the last step (written in place).
+    term: BetaTerm,
+    rows: TaskRows,
     /// The QP of the last step (`None` before the first).
     qp: Option<QpProblem<7, 6>>,
 }
@@ -25,6 +31,8 @@ impl<S: QpSolver<7, 6>> QpBackend<S> {
             settings,
             solver,
             scratch: KinematicsData::new(robot),
+            term: BetaTerm::inactive(BetaTermState::Disabled, None),
+            rows: TaskRows::zeros(),
             qp: None,
         }
     }
@@ -42,8 +50,9 @@ impl<S: QpSolver<7, 6>> IkBackend for QpBackend<S> {
 
     fn step(&mut self, input: &StepInput<'_>) -> StepOutput {
         let s = &self.settings;
-        let (term, rows) = prepare(s, &self.robot, input, &mut self.scratch);
-        let mut diag = StepDiagnostics::new(&term, &rows);
+        let (term, rows) = (&mut self.term, &mut self.rows);
+        prepare(s, &self.robot, input, &mut self.scratch, term, rows);
+        let mut diag = StepDiagnostics::new(term, rows);
         let qp = self.qp.get_or_insert_with(|| {
             QpProblem::new(
                 SMatrix::identity(),
@@ -53,14 +62,14 @@ impl<S: QpSolver<7, 6>> IkBackend for QpBackend<S> {
                 Vector6::zeros(),
             )
         });
-        diag.convexification = build_qp(s, &self.robot, input.q, &rows, &term, qp);
+        diag.convexification = build_qp(s, &self.robot, input.q, rows, term, qp);
         let sol = self.solver.solve(qp);
         diag.status = sol.status;
         diag.iterations = sol.iterations;
         diag.solve_time = sol.solve_time;
         finish(
             &self.robot,
-            &rows,
+            rows,
             sol.status.is_solved().then_some(sol.x),
             diag,
         )
