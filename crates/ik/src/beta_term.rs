@@ -124,7 +124,7 @@ pub fn evaluate(
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     };
-    let (b, hb_on) = (g.beta, hb.is_some());
+    let b = g.beta;
     let k = settings.k;
     let (grad, hess) = match settings.beta_rule {
         BetaRule::BangBang => {
@@ -147,7 +147,11 @@ pub fn evaluate(
     let fade = fade_factor(settings, (target.position - kin.tcp.translation).norm());
     // With the Hessian off `hess` is zero: no 49 products (the same bits, `fade` is in [0, 1]).
     let grad = grad * fade;
-    let hess = if hb_on { hess * fade } else { hess };
+    let hess = if settings.hessian.is_on() {
+        hess * fade
+    } else {
+        hess
+    };
     BetaTerm {
         weight: fade,
         state: BetaTermState::Active,
