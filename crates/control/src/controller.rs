@@ -5,13 +5,13 @@
 //! Goldfarb-Idnani back-end; Clarabel and OSQP allocate inside their libraries).
 
 use crate::backend::{BackendKind, Unavailable};
+use crate::clock::StepClock;
 use crate::scheme::{Scheme, SvfMode};
 use ivf_guidance::{Guidance, GuidanceOutput, GuidanceParams, GuidanceState, Target};
 use ivf_ik::{IkBackend, IkSettings, SettingsError, StepDiagnostics, StepInput};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_qp::QpProblem;
 use nalgebra::Vector3;
-use std::time::Instant;
 
 /// The controller could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -78,7 +78,7 @@ pub struct SafetyReport {
     pub held: bool,
     /// The wrench was below the contact gate and `hold_without_contact` is on: zero `qdot`.
     pub no_contact: bool,
-    /// Compute time of the step (us), clock reads included.
+    /// Compute time of the step (us), clock reads included ([`StepClock`]).
     pub compute_us: f64,
     /// The step took longer than `step_deadline_us`.
     pub over_deadline: bool,
@@ -92,6 +92,8 @@ pub struct Controller {
     scheme: Scheme,
     ik: IkSettings,
     backend: BackendKind,
+    /// Times each step (`SafetyReport::compute_us`).
+    clock: StepClock,
 }
 
 /// The mutable part of a control loop, preallocated by [`Controller::workspace`].
@@ -190,6 +192,7 @@ impl Controller {
             scheme,
             ik,
             backend,
+            clock: StepClock::new(),
         })
     }
 
@@ -236,7 +239,7 @@ impl Controller {
         force: &Vector3<f64>,
         torque: &Vector3<f64>,
     ) -> Result<ControlOutput, StepError> {
-        let t0 = Instant::now();
+        let t0 = self.clock.now();
         check_finite("q", q.as_slice())?;
         check_finite("force", force.as_slice())?;
         check_finite("torque", torque.as_slice())?;
@@ -269,7 +272,7 @@ impl Controller {
         } else {
             self.limit(&ws.kin, s.qdot)
         };
-        let compute_us = t0.elapsed().as_secs_f64() * 1e6;
+        let compute_us = self.clock.nanos_since(t0) as f64 * 1e-3;
         Ok(ControlOutput {
             qdot,
             guidance: out,
@@ -339,6 +342,11 @@ impl Controller {
     /// The back-end kind.
     pub fn backend(&self) -> BackendKind {
         self.backend
+    }
+    /// The clock that times each step, for callers that time their own part of a period on the
+    /// same scale (the trial's FK, the latency harness).
+    pub fn clock(&self) -> &StepClock {
+        &self.clock
     }
 }
 

@@ -22,10 +22,12 @@
 //! ```
 
 pub mod backend;
+pub mod clock;
 pub mod controller;
 pub mod scheme;
 
 pub use backend::{BackendKind, Unavailable};
+pub use clock::{Reading, StepClock};
 pub use controller::{
     ControlError, ControlOutput, Controller, SafetyReport, StepError, Workspace, MAX_FORCE,
     MAX_TORQUE,

@@ -1,21 +1,21 @@
 //! The control-loop latency harness behind `ivf latency`: a deterministic workload replayed
-//! through [`Controller::step`], every step timed on its own with the monotonic clock
-//! (`std::time::Instant`) into an HdrHistogram, and the distribution summarised per back-end and
-//! option. The clock's own cost (one `Instant::now` pair, measured and reported as
-//! `clock_overhead_ns`) is inside every sample and is not subtracted.
+//! through [`Controller::step`], every step timed on its own with the controller's clock
+//! ([`StepClock`]: the time-stamp counter, calibrated against the monotonic clock) into an
+//! HdrHistogram, and the distribution summarised per back-end and option. The clock's own cost
+//! (one reading pair, measured and reported as `clock_overhead_ns`) is inside every sample and
+//! is not subtracted.
 
 use crate::experiment::Experiment;
 use crate::runner::subjects;
 use crate::trial::run_trial;
 use hdrhistogram::Histogram;
-use ivf_control::{BackendKind, ControlError, Controller, Scheme, Workspace};
+use ivf_control::{BackendKind, ControlError, Controller, Scheme, StepClock, Workspace};
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_ik::IkSettings;
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use serde::Serialize;
-use std::time::Instant;
 
 /// One fixture and the states replayed under it, in order.
 #[derive(Clone, Debug)]
@@ -142,16 +142,9 @@ pub struct LatencyRow {
     pub machine: String,
 }
 
-/// Cost of one `Instant::now()` pair (ns): the median of 10001 back-to-back pairs.
+/// Cost of one [`StepClock`] reading pair (ns): the median of 10001 back-to-back pairs.
 pub fn clock_overhead_ns() -> f64 {
-    let mut v: Vec<u128> = (0..10001)
-        .map(|_| {
-            let t = Instant::now();
-            t.elapsed().as_nanos()
-        })
-        .collect();
-    v.sort_unstable();
-    v[v.len() / 2] as f64
+    StepClock::new().pair_cost_ns()
 }
 
 /// A histogram for step times in ns: 1 ns to 10 s, 3 significant digits.
@@ -194,9 +187,9 @@ pub fn measure(
     for n in 0..total {
         let (c, ws, run) = &mut loops[run_k];
         let (q, f, tau) = &run.states[state_k];
-        let t0 = Instant::now();
+        let t0 = c.clock().now();
         let out = c.step(ws, q, f, tau);
-        let ns = t0.elapsed().as_nanos() as u64;
+        let ns = c.clock().nanos_since(t0);
         if n >= cfg.warmup {
             hist.saturating_record(ns.max(1));
             failed += out.map_or(true, |o| !o.diagnostics.status.is_solved()) as u64;

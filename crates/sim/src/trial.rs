@@ -10,7 +10,6 @@ use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use nalgebra::{Vector3, Vector6};
 use rand::Rng;
 use serde::Serialize;
-use std::time::Instant;
 
 /// Everything a trial needs besides the subject.
 #[derive(Clone, Debug)]
@@ -242,9 +241,9 @@ pub fn run_trial<R: Rng>(
         // The operator feels the pose at q; the step below reuses this FK, so the step's compute
         // time is this call's plus the step's own (the controller times itself: reading the
         // clock again around it cost 8 % of a trial).
-        let t0 = Instant::now();
+        let t0 = controller.clock().now();
         let tcp = controller.kinematics(&mut ws, &q).tcp;
-        let fk_ns = t0.elapsed().as_nanos() as u64;
+        let fk_ns = controller.clock().nanos_since(t0);
         let (f, tau) = op.step(
             t,
             dt,
