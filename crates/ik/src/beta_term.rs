@@ -80,6 +80,7 @@ pub fn in_contact(settings: &IkSettings, force: &Vector3<f64>, torque: &Vector3<
 /// Evaluate the beta term. `kin` holds FK and Jacobian at `q`, `log` the [`beta::orientation_log`]
 /// at its TCP (the guidance output's); `scratch` is overwritten.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn evaluate(
     settings: &IkSettings,
     enabled: bool,

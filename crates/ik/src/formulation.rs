@@ -48,6 +48,7 @@ impl TaskRows {
     /// operator not in contact, gets exactly the fixture's velocity), and they narrow with its
     /// fade near the target (an open interval lets the minimum-norm `qdot` drift off the
     /// fixture's velocity even without a gradient).
+    #[inline(always)]
     pub fn new(
         settings: &IkSettings,
         out: &GuidanceOutput,
