@@ -147,6 +147,10 @@ pub struct GoldfarbIdnani<const N: usize, const M: usize> {
     guess_kept: bool,
     /// Bit `i`: candidate `i` is active (M + N <= 64 candidates).
     active_mask: u64,
+    /// The warm guess's `N_J = J' N` and the unit factor of `N_J' N_J`, kept here so that a solve
+    /// does not clear two matrices (two memset calls): each guess reads only what it wrote.
+    guess_nj: SMatrix<f64, N, N>,
+    guess_l: SMatrix<f64, N, N>,
 }
 
 /// Givens rotation of columns `k` and `k + 1` of `j`: `(a, b) <- (c a + s b, -s a + c b)`, on
@@ -217,6 +221,8 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             j_diagonal: false,
             reflect: false,
             active_mask: 0,
+            guess_nj: SMatrix::zeros(),
+            guess_l: SMatrix::zeros(),
         }
     }
 
@@ -769,18 +775,18 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             mask |= 1 << c.index;
         }
         // N_J = J' N (column m for member m) and the right-hand side b - N' x_u.
-        let mut nj = SMatrix::<f64, N, N>::zeros();
         let mut rhs = [0.0; N];
         for (m, c) in set[..k].iter().enumerate() {
             let (n, b) = Self::constraint(p, *c);
-            nj.set_column(m, &self.start_j_t(&n));
+            let column = self.start_j_t(&n);
+            self.guess_nj.set_column(m, &column);
             rhs[m] = b - n.dot(&self.x);
         }
         // S = N_J' N_J (k x k, in the top-left block) = L D L' (unit L, below the diagonal of
         // `l`; `1/D` in `d_inv`): one division per pivot and none in the two substitutions,
         // which are on the dependency chain. A tiny pivot (dependent members) sends the solve
         // cold.
-        let mut l = SMatrix::<f64, N, N>::zeros();
+        let (nj, l) = (&self.guess_nj, &mut self.guess_l);
         let mut d_inv = [0.0; N];
         for i in 0..k {
             // Row i: e_ij = S_ij - sum_m l_im d_m l_jm, kept unscaled (l_ij = e_ij / d_j) in
@@ -805,6 +811,7 @@ impl<const N: usize, const M: usize> GoldfarbIdnani<N, M> {
             }
             d_inv[i] = 1.0 / pivot;
         }
+        let l = &self.guess_l;
         // S u = rhs by L D L' u = rhs.
         let solve_s = |rhs: &[f64; N]| {
             let mut u = [0.0; N];
