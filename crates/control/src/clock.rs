@@ -1,8 +1,8 @@
 //! The control loop's clock: the CPU's time-stamp counter through `quanta`, calibrated once per
 //! process against the OS monotonic clock (on a CPU without an invariant TSC, the OS clock
-//! itself). A pair of readings costs about 23 ns on the project's 2-core VM against about 62 for
-//! `Instant::now` and `elapsed` (the vDSO's ordered counter read and conversion), and a simulated
-//! step reads the clock four times (the FK's pair and the controller's own).
+//! itself). A pair of readings costs about 25 ns of wall time on the project's 2-core VM against
+//! about 65 for `Instant::now` and `elapsed` (the vDSO's ordered counter read and conversion), and
+//! a simulated step reads the clock four times (the FK's pair and the controller's own).
 
 /// A clock for step times: readings, and the nanoseconds between two of them.
 #[derive(Clone, Debug)]
@@ -21,8 +21,8 @@ impl Default for StepClock {
 
 impl StepClock {
     /// The clock. The first one in a process calibrates the counter (busy, until its error is
-    /// below 10 ns or for at most 200 ms; about a millisecond here); later ones copy that
-    /// calibration.
+    /// below 10 ns or for at most 200 ms; a whole `ivf step` run takes under 10 ms here, with
+    /// the machine loaded); later ones copy that calibration.
     pub fn new() -> Self {
         Self(quanta::Clock::new())
     }
