@@ -1,15 +1,15 @@
 //! The control-loop latency harness behind `ivf latency`: a deterministic workload replayed
 //! through [`Controller::step`], every step timed on its own with the controller's clock
-//! ([`StepClock`]: the time-stamp counter, calibrated against the monotonic clock) into an
-//! HdrHistogram, and the distribution summarised per back-end and option. The clock's own cost
-//! (one reading pair, measured and reported as `clock_overhead_ns`) is inside every sample and
-//! is not subtracted.
+//! ([`StepClock`](ivf_control::StepClock): the time-stamp counter, calibrated against the
+//! monotonic clock) into an HdrHistogram, and the distribution summarised per back-end and
+//! option. The clock's own cost (one reading pair of that clock, measured and reported as
+//! `clock_overhead_ns`) is inside every sample and is not subtracted.
 
 use crate::experiment::Experiment;
 use crate::runner::subjects;
 use crate::trial::run_trial;
 use hdrhistogram::Histogram;
-use ivf_control::{BackendKind, ControlError, Controller, Scheme, StepClock, Workspace};
+use ivf_control::{BackendKind, ControlError, Controller, Scheme, Workspace};
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_ik::IkSettings;
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
@@ -142,11 +142,6 @@ pub struct LatencyRow {
     pub machine: String,
 }
 
-/// Cost of one [`StepClock`] reading pair (ns): the median of 10001 back-to-back pairs.
-pub fn clock_overhead_ns() -> f64 {
-    StepClock::new().pair_cost_ns()
-}
-
 /// A histogram for step times in ns: 1 ns to 10 s, 3 significant digits.
 pub fn new_histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid bounds")
@@ -232,7 +227,8 @@ pub fn measure(
         over_10us: hist.count_between(10_001, u64::MAX),
         failed_steps: failed,
         warmup: cfg.warmup,
-        clock_overhead_ns: clock_overhead_ns(),
+        // The clock that timed the samples (every controller's shares one calibration).
+        clock_overhead_ns: loops[0].0.clock().pair_cost_ns(),
         pinned: String::new(),
         commit: String::new(),
         machine: String::new(),
