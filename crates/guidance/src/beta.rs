@@ -441,14 +441,17 @@ pub fn jr_inv_coefficient_derivative(theta: f64, sin_theta: f64, cos_theta: f64)
 /// `H_c = J^T M J + T`, where `T` holds `w . d J_i / d q_j` from the Jacobian's own columns
 /// (`d J_i / d q_j = z_min(i,j) x J_max(i,j)` on the linear rows, `z_j x z_i` for `j <= i` on the
 /// angular rows), and `H_beta = -H_c / sin beta - cos beta / sin^3 beta grad_c grad_c^T`.
-/// Symmetrised (the raw result is symmetric to rounding; a test checks it).
+/// Symmetric by construction: the lower triangle, mirrored (computing both triangles, each by
+/// its own formula for `T`, agrees to rounding; a test checks it).
 pub fn hessian_analytic(
     tcp: &Frame,
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
-    let h = hessian_analytic_raw(tcp, jacobian, target)?;
-    Ok((h + h.transpose()) * 0.5)
+    hessian_from_parts::<false>(
+        beta_parts(&orientation_log(tcp, target), tcp, target)?,
+        jacobian,
+    )
 }
 
 /// [`gradient_analytic`] and [`hessian_analytic`] together, from one SO(3) log (the results are
@@ -470,25 +473,27 @@ fn gradient_and_hessian_analytic_with_log(
 ) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
     let parts = beta_parts(log, tcp, target)?;
     let g = gradient_from_parts(parts, jacobian)?;
-    let h = hessian_from_parts(parts, jacobian)?;
-    Ok((g, (h + h.transpose()) * 0.5))
+    Ok((g, hessian_from_parts::<false>(parts, jacobian)?))
 }
 
-/// [`hessian_analytic`] before symmetrisation.
+/// [`hessian_analytic`] with each triangle from its own formula for `w . dJ_i/dq_j` (a test of
+/// the derivation: the two agree to rounding only if it is right).
+#[cfg(test)]
 fn hessian_analytic_raw(
     tcp: &Frame,
     jacobian: &SMatrix<f64, 6, 7>,
     target: &Target,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
-    hessian_from_parts(
+    hessian_from_parts::<true>(
         beta_parts(&orientation_log(tcp, target), tcp, target)?,
         jacobian,
     )
 }
 
-/// [`hessian_analytic_raw`] from [`beta_parts`].
+/// [`hessian_analytic`] from [`beta_parts`]: the lower triangle, mirrored (symmetric by
+/// construction), or with `RAW` both triangles, each from its own formula.
 #[inline]
-fn hessian_from_parts(
+fn hessian_from_parts<const RAW: bool>(
     (b, st, ct): (BetaValue, f64, f64),
     jacobian: &SMatrix<f64, 6, 7>,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
@@ -535,11 +540,30 @@ fn hessian_from_parts(
     let jo = jacobian.fixed_rows::<3>(3);
     let mj_v = m_pp * jv + m_pa * jo;
     let mj_o = m_ap * jv + m_aa * jo;
-    let mut hc = jv.transpose() * mj_v + jo.transpose() * mj_o;
     // T: w . dJ_i/dq_j, as dot products with w_p x z_j and w_a x z_j (a . (b x c) = c . (a x b)):
     // j <= i: w_p . (z_j x v_i) + w_a . (z_j x z_i); j > i: w_p . (z_i x v_j).
     let wpz: [Vector3<f64>; 7] = std::array::from_fn(|j| w_p.cross(&jo.column(j)));
     let waz: [Vector3<f64>; 7] = std::array::from_fn(|j| w_a.cross(&jo.column(j)));
+    let grad_c = jv.transpose() * w_p + jo.transpose() * w_a;
+    let outer = c * inv_s * inv_s * inv_s;
+    if !RAW {
+        // For j <= i, (J'MJ + T)_ij = [v_i; z_i] . ([MJ_j]_v + w_p x z_j; [MJ_j]_o + w_a x z_j):
+        // 28 dot products of six instead of two 7x3 by 3x7 products, the T loop and a
+        // symmetrisation.
+        let mut h = SMatrix::<f64, 7, 7>::zeros();
+        for j in 0..7 {
+            let cv = mj_v.column(j) + wpz[j];
+            let co = mj_o.column(j) + waz[j];
+            for i in j..7 {
+                let x = jv.column(i).dot(&cv) + jo.column(i).dot(&co);
+                let v = -x * inv_s - grad_c[i] * grad_c[j] * outer;
+                h[(i, j)] = v;
+                h[(j, i)] = v;
+            }
+        }
+        return Ok(h);
+    }
+    let mut hc = jv.transpose() * mj_v + jo.transpose() * mj_o;
     for i in 0..7 {
         let (zi, vi) = (jo.column(i), jv.column(i));
         for j in 0..7 {
@@ -550,8 +574,7 @@ fn hessian_from_parts(
             };
         }
     }
-    let grad_c = jv.transpose() * w_p + jo.transpose() * w_a;
-    Ok(-hc * inv_s - grad_c * grad_c.transpose() * (c * inv_s * inv_s * inv_s))
+    Ok(-hc * inv_s - grad_c * grad_c.transpose() * outer)
 }
 
 /// Column `i`: central difference of the analytic gradient along `q_i` (not symmetrised).
@@ -835,6 +858,10 @@ mod tests {
             let a = hessian(HessianMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
             let rel = (a - n).amax() / n.amax().max(1.0);
             prop_assert!(rel < 1e-6, "relative difference {rel:e}\nanalytic {a}\nnumeric {n}");
+            // The mirrored lower triangle is the raw matrix's symmetric part, to rounding.
+            let sym = (raw + raw.transpose()) * 0.5;
+            prop_assert!((a - sym).amax() < 1e-12 * scale, "{}", a - sym);
+            prop_assert_eq!(a, a.transpose());
             // The combined call is the two calls, to the bit.
             let (g2, h2) = gradient_and_hessian_analytic(&kin.tcp, &kin.jacobian, &target).unwrap();
             prop_assert_eq!(g2, gradient_analytic(&kin.tcp, &kin.jacobian, &target).unwrap());
