@@ -9,7 +9,7 @@ use gungraun::{library_benchmark, library_benchmark_group, main};
 use ivf_bench::{active_states, controller, pipeline_problems};
 use ivf_control::{BackendKind, Controller, Scheme, Workspace};
 use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState};
-use ivf_ik::IkSettings;
+use ivf_ik::{Hessian, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7};
 use ivf_qp::{GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem, QpSolver};
 use ivf_testkit::IvfState;
@@ -124,11 +124,24 @@ struct Loops {
 }
 
 fn loops(backend: BackendKind) -> Loops {
+    loops_with(backend, IkSettings::default())
+}
+
+/// The QP step with the analytic Hessian of beta (eq. 14's `Q~`, convexified).
+fn hessian_on() -> Loops {
+    let ik = IkSettings {
+        hessian: Hessian::On,
+        ..Default::default()
+    };
+    loops_with(BackendKind::QpGoldfarbIdnani, ik)
+}
+
+fn loops_with(backend: BackendKind, ik: IkSettings) -> Loops {
     let states = active_states(BATCH);
     let loops = states
         .iter()
         .map(|s| {
-            let c = controller(s, Scheme::Ivf, backend, IkSettings::default());
+            let c = controller(s, Scheme::Ivf, backend, ik.clone());
             let ws = c.workspace();
             (c, ws)
         })
@@ -138,6 +151,7 @@ fn loops(backend: BackendKind) -> Loops {
 
 #[library_benchmark]
 #[bench::qp_goldfarb_idnani(loops(BackendKind::QpGoldfarbIdnani))]
+#[bench::qp_goldfarb_idnani_hessian_on(hessian_on())]
 #[bench::classical(loops(BackendKind::Classical))]
 #[bench::qp_clarabel(loops(BackendKind::QpClarabel))]
 fn control_step(mut l: Loops) -> (f64, Loops) {
