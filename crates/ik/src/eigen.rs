@@ -6,7 +6,10 @@
 //! `Q` explicitly and runs through generic views (1.33 us on the `Q~` of a closed-loop trial,
 //! against 0.90 us here); here the rotations act on the identity, and only the eigenvectors a
 //! caller asks for are taken back through the reflectors. The QR sweeps are the cost: each
-//! rotation waits for the last one's division (its square root is kept off that chain).
+//! rotation waits for the last one's division (its square root is kept off that chain); on the
+//! trial's clipped `Q~` about eight sweeps and 28 rotations a decomposition
+//! (`cargo bench --bench convexify`: 0.93-0.95 us there, 0.96-0.98 before the reflections ran
+//! over whole columns).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -48,11 +51,14 @@ impl SymmetricEigen7 {
             });
         }
         let inv = 1.0 / scale;
-        // Lower triangle, column by column: `b[j][i] = a[(i, j)]` for `i >= j`.
+        // Both triangles from the lower one, column by column (`b[j][i]` is entry `(i, j)`): the
+        // reflections then run over whole columns, which vectorise.
         let mut b = [[0.0; N]; N];
-        for (j, col) in b.iter_mut().enumerate() {
-            for (i, v) in col.iter_mut().enumerate().skip(j) {
-                *v = a[(i, j)] * inv;
+        for j in 0..N {
+            for i in j..N {
+                let x = a[(i, j)] * inv;
+                b[j][i] = x;
+                b[i][j] = x;
             }
         }
         let (mut d, mut e, reflectors) = tridiagonalise(&mut b);
@@ -85,9 +91,11 @@ fn dot(a: &[f64; N], b: &[f64; N]) -> f64 {
     ((m[0] + m[1]) + (m[2] + m[3])) + ((m[4] + m[5]) + m[6])
 }
 
-/// Reduce the symmetric `b` (lower triangle, by columns) to tridiagonal form `T = Q' B Q` by
+/// Reduce the symmetric `b` (by columns, both triangles) to tridiagonal form `T = Q' B Q` by
 /// Householder reflections `H_k = I - beta v v'`. Returns `T`'s diagonal, its sub-diagonal
-/// (`e[k]` couples `k` and `k+1`; `e[6] = 0`) and the reflectors.
+/// (`e[k]` couples `k` and `k+1`; `e[6] = 0`) and the reflectors. Only the trailing block and
+/// column `k` are read at step `k`; the rows above the block are updated too (with `v`'s zeros
+/// there, to values never read) so that every loop runs over whole columns.
 #[allow(clippy::type_complexity)]
 fn tridiagonalise(b: &mut [[f64; N]; N]) -> ([f64; N], [f64; N], [([f64; N], f64); N - 2]) {
     let mut d = [0.0; N];
@@ -110,31 +118,29 @@ fn tridiagonalise(b: &mut [[f64; N]; N]) -> ([f64; N], [f64; N], [([f64; N], f64
         v[k + 2..N].copy_from_slice(&b[k][k + 2..N]);
         let beta = 2.0 / (v[k + 1] * v[k + 1] + tail);
         e[k] = alpha;
-        // p = beta B' v on the trailing block (symmetric, lower triangle stored).
+        // p = beta B v (whole columns; only rows k+1.. are used).
         let mut p = [0.0; N];
         for j in k + 1..N {
-            for i in j..N {
-                let bij = b[j][i];
-                p[i] += bij * v[j];
-                if i != j {
-                    p[j] += bij * v[i];
-                }
+            let vj = v[j];
+            for (pi, bji) in p.iter_mut().zip(&b[j]) {
+                *pi += bji * vj;
             }
         }
         let mut pv = 0.0;
-        for i in k + 1..N {
+        for i in 0..N {
             p[i] *= beta;
             pv += p[i] * v[i];
         }
         // w = p - (beta p'v / 2) v;  B -= v w' + w v'.
         let kk = 0.5 * beta * pv;
         let mut w = [0.0; N];
-        for i in k + 1..N {
+        for i in 0..N {
             w[i] = p[i] - kk * v[i];
         }
         for j in k + 1..N {
-            for i in j..N {
-                b[j][i] -= v[i] * w[j] + w[i] * v[j];
+            let (vj, wj) = (v[j], w[j]);
+            for ((bji, vi), wi) in b[j].iter_mut().zip(&v).zip(&w) {
+                *bji -= vi * wj + wi * vj;
             }
         }
         reflectors[k] = (v, beta);
