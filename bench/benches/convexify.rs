@@ -87,7 +87,7 @@ fn bench(c: &mut Criterion) {
         hessian: Hessian::On,
         ..Default::default()
     };
-    let floor = ik.convexify_floor * ik.q_weight.iter().copied().fold(f64::INFINITY, f64::min);
+    let floor = ik.eigenvalue_floor();
     let (all, by_controller) = trial_matrices(&ik);
     census(&all, floor, by_controller);
     let clipped: Vec<_> = all

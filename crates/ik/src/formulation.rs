@@ -227,15 +227,7 @@ pub fn build_qp(
     qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight));
     let conv = if settings.hessian.is_on() {
         qp.p -= term.hess * settings.period;
-        convexify(
-            &mut qp.p,
-            settings.convexify_floor
-                * settings
-                    .q_weight
-                    .iter()
-                    .copied()
-                    .fold(f64::INFINITY, f64::min),
-        )
+        convexify(&mut qp.p, settings.eigenvalue_floor())
     } else {
         Convexification::default()
     };

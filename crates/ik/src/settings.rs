@@ -154,6 +154,12 @@ pub struct SettingsError {
 }
 
 impl IkSettings {
+    /// The eigenvalue floor of `Q~` itself: [`Self::convexify_floor`] times the smallest `Q`
+    /// weight.
+    pub fn eigenvalue_floor(&self) -> f64 {
+        self.convexify_floor * self.q_weight.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let check = |field, v: f64, ok: bool, expected| {
