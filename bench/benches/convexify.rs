@@ -57,29 +57,37 @@ fn trial_matrices(ik: &IkSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize) {
     (out, clipped)
 }
 
-fn census(matrices: &[SMatrix<f64, 7, 7>], floor: f64, by_controller: usize) {
-    let (mut clipped, mut below) = (0usize, [0usize; 8]);
+/// Print the census; returns the matrices that need clipping.
+fn census(
+    matrices: &[SMatrix<f64, 7, 7>],
+    floor: f64,
+    by_controller: usize,
+) -> Vec<SMatrix<f64, 7, 7>> {
+    let (mut clipped, mut below) = (Vec::new(), [0usize; 8]);
     for p in matrices {
         if convexify(&mut p.clone_owned(), floor).clipped {
-            clipped += 1;
+            clipped.push(*p);
             let eig = SymmetricEigen7::new(p).expect("finite");
             below[eig.eigenvalues.iter().filter(|&&l| l < floor).count()] += 1;
         }
     }
     assert_eq!(
-        clipped, by_controller,
+        clipped.len(),
+        by_controller,
         "the rebuilt Q~ are not the controller's: it clipped {by_controller}"
     );
     eprintln!(
-        "convexify: {} active-term Q~ along the trial, {clipped} clipped; eigenvalues below the \
-         floor per clipped Q~ (count: matrices): {:?}",
+        "convexify: {} active-term Q~ along the trial, {} clipped; eigenvalues below the floor \
+         per clipped Q~ (count: matrices): {:?}",
         matrices.len(),
+        clipped.len(),
         below
             .iter()
             .enumerate()
             .filter(|(_, &n)| n > 0)
             .collect::<Vec<_>>()
     );
+    clipped
 }
 
 fn bench(c: &mut Criterion) {
@@ -89,12 +97,7 @@ fn bench(c: &mut Criterion) {
     };
     let floor = ik.eigenvalue_floor();
     let (all, by_controller) = trial_matrices(&ik);
-    census(&all, floor, by_controller);
-    let clipped: Vec<_> = all
-        .iter()
-        .filter(|p| convexify(&mut p.clone_owned(), floor).clipped)
-        .copied()
-        .collect();
+    let clipped = census(&all, floor, by_controller);
     let mut g = c.benchmark_group("convexify");
     let meta = |w: &str| BenchMeta {
         backend: "qp-goldfarb-idnani".into(),
