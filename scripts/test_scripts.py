@@ -4,6 +4,8 @@
 * validate_qp.py: every malformed input exits 2 with a message naming the file and no traceback.
 * compare_solvers.py: on a few problems, qpbenchmark rows and ivf bench-problems rows give one
   table with at least 6 solvers and a success rate and shifted geometric means per level.
+* speed_targets.py: its parsers read the real outputs of ivf bench-problems and bench_daqp.py
+  (on three problems), and its summary takes the round with the fastest DAQP probe.
 """
 
 import csv
@@ -105,6 +107,52 @@ def test_compare_solvers(tmp):
     print(f"ok: compare_solvers on 6 problems, {len(solvers)} solvers")
 
 
+def test_speed_targets(tmp):
+    sys.path.insert(0, os.path.join(ROOT, "scripts"))
+    import speed_targets as st
+
+    d = os.path.join(tmp, "three")
+    os.makedirs(d)
+    for k in range(3):
+        shutil.copy(os.path.join(ROOT, "problems", "ivf_reference", f"ivf_0000{k}.json"), d)
+    r = run([IVF, "bench-problems", d, "--solver", "dense", "--repeat", "2", "--cold-only",
+             "--out", os.path.join(tmp, "three_dense.csv")])
+    assert r.returncode == 0, r.stderr
+    assert 0 < st.parse_summary_median(r.stdout + r.stderr, "dense") < 1e3
+    r = run([PY, "scripts/bench_daqp.py", d, "--repeat", "2", "--out", os.path.join(tmp, "three_daqp.csv")])
+    assert r.returncode == 0, r.stderr
+    assert 0 < st.parse_summary_median(r.stdout + r.stderr, "daqp") < 1e3
+    try:
+        st.parse_summary_median("no summary here", "daqp")
+        raise AssertionError("a missing median was accepted")
+    except ValueError:
+        pass
+    table = ("scheme / back-end      simulated s  median wall s  sim s/wall s\n"
+             "ivf / classical              10.0          0.010        1000.0\n"
+             "ivf / qp-goldfarb-idnani     10.0          0.014         714.3\n")
+    assert st.parse_sim_ratio(table, "ivf / qp-goldfarb-idnani") == 714.3
+    rows = "group,benchmark,median_ns,date\nstep,a,1000.5,2026-12-18T12:00:00Z\n"
+    assert st.bench_median(rows, "step", "a", "2026-12-18T11:59:59Z") == 1000.5
+    try:
+        st.bench_median(rows, "step", "a", "2026-12-18T12:00:01Z")
+        raise AssertionError("a row older than the run was accepted")
+    except ValueError:
+        pass
+    base = dict(dense_us=0.6, qp_warm=300.0, qp_cold=500.0, step_off=1000.0, step_on=2100.0,
+                fk_j=100.0, fk_j_beta=215.0, sim_x=700.0)
+    rounds = [dict(base, round=1, daqp_us=2.0), dict(base, round=2, daqp_us=1.5, dense_us=0.45)]
+    summary = st.summarise(rounds)
+    assert [r["target"] for r in summary] == [t[0] for t in st.TARGETS]
+    cold, ratio, warm, off, on, beta, sim = summary
+    assert cold["quietest_round"] == 2 and cold["value"] == "0.45" and cold["met"] == "yes", cold
+    assert cold["low"] == "0.45" and cold["high"] == "0.6" and cold["over_daqp"] == "0.3", cold
+    assert ratio["value"] == f"{1.5 / 0.45:.4g}" and ratio["over_daqp"] == "", ratio
+    assert warm["met"] == "yes" and off["met"] == "yes" and on["met"] == "no", (warm, off, on)
+    assert beta["value"] == "115" and beta["met"] == "no", beta
+    assert sim["met"] == "no" and sim["over_daqp"] == f"{1e3 / 700 / 1.5:.4g}", sim
+    print("ok: speed_targets parses bench-problems and DAQP summaries, picks the quietest round")
+
+
 def main():
     if not os.access(IVF, os.X_OK):
         print(f"error: {IVF} is not an executable (cargo build --bin ivf)", file=sys.stderr)
@@ -113,6 +161,7 @@ def main():
     try:
         test_validate_qp(tmp)
         test_compare_solvers(tmp)
+        test_speed_targets(tmp)
     finally:
         shutil.rmtree(tmp)
     return 0
