@@ -42,7 +42,12 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from compare_solvers import ROOT, commit, machine  # noqa: E402
+try:
+    from compare_solvers import ROOT, commit, machine  # noqa: E402
+except ImportError as e:
+    print(f"error: {e}: run this with the scripts' venv (scripts/.venv/bin/python; "
+          "bash scripts/venv.sh creates it)", file=sys.stderr)
+    sys.exit(2)
 
 REFERENCE = "problems/ivf_reference"
 
@@ -213,13 +218,13 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "speed_targets"))
     a = ap.parse_args()
     if a.rounds < 1:
-        raise SystemExit(f"error: --rounds {a.rounds}: expected at least 1")
+        ap.error(f"--rounds {a.rounds}: expected at least 1")
     if a.warm_up <= 0 or a.measure <= 0:
-        raise SystemExit(f"error: --warm-up {a.warm_up} / --measure {a.measure}: expected positive seconds")
+        ap.error(f"--warm-up {a.warm_up} / --measure {a.measure}: expected positive seconds")
     if a.cpu < 0:
         a.cpu = None
     elif a.cpu >= (os.cpu_count() or 1):
-        raise SystemExit(f"error: --cpu {a.cpu}: this machine has cores 0-{(os.cpu_count() or 1) - 1}")
+        ap.error(f"--cpu {a.cpu}: this machine has cores 0-{(os.cpu_count() or 1) - 1}")
     exes = build()
     out = os.path.abspath(a.out)
     parent = os.path.dirname(out)
