@@ -1,32 +1,35 @@
 #!/usr/bin/env python3
-"""Issue 11's speed figures by their protocols, each round beside a DAQP probe.
+"""Issue 11's speed figures by their protocols, in rounds, beside a DAQP probe.
 
 The issue's targets are absolute times set on one host; this machine's speed changes with the VM
 behind it (an Intel Xeon up to session 8, an AMD EPYC since, about 1.5x slower for this code)
-and with its neighbours (slow spells of minutes). So every round measures DAQP's wheel on the
-reference set by the same protocol as our dense solver, and every figure is written beside the
-DAQP time of its own round: the ratios carry from host to host, the absolute times do not.
+and with its neighbours (slow spells of seconds to minutes). So every round also measures DAQP's
+wheel on the reference set by the same protocol as our dense solver: the times as multiples of
+DAQP's carry from host to host, the absolute times do not.
 
 One round, every process pinned to ``--cpu`` (``taskset``):
 1. DAQP (``scripts/bench_daqp.py problems/ivf_reference --repeat 30``): setup + solve by its own
    timers, best of 30 per problem, median over the solvable problems;
 2. our dense solver, cold (``ivf bench-problems problems/ivf_reference --solver dense --repeat 30
    --cold-only``), the same protocol;
-3. criterion medians (``results/bench.csv``, written by the benches): the step (qp-goldfarb-idnani,
-   analytic gradient, Hessian off and on, the recorded trajectory), beta + analytic gradient
-   beyond FK + Jacobian, the dense solver warm and cold along the trajectory (control-loop
-   settings), the closed loop (simulated seconds per wall second, ivf / qp-goldfarb-idnani);
-4. DAQP again: a round's probe is the slower of its two DAQP readings, and the round with the
-   fastest probe is the quietest.
+3. criterion medians (``results/bench.csv``, written by the benches), one invocation per bench so
+   that the pairs compared run back to back: the step (qp-goldfarb-idnani, analytic gradient,
+   Hessian off and on, the recorded trajectory), FK + Jacobian with and without beta + analytic
+   gradient, the dense solver warm and cold along the trajectory (control-loop settings), the
+   closed loop (simulated seconds per wall second, ivf / qp-goldfarb-idnani);
+4. DAQP again.
+
+A slow spell can fall on any part of a round, so each reading is taken at its best over the
+rounds (the fastest time, the highest rate: the least disturbed one, as the protocol's best of 30
+per problem), DAQP's over all its readings, and the targets' figures are computed from those.
 
 Writes ``--out`` (default ``results/speed_targets``) whole or not at all: ``rounds.csv`` (every
-reading), ``summary.csv`` and ``summary.md`` (per target: the quietest round's figure and its
-DAQP probe, the range over rounds, whether the target is met in the quietest round) and
-``manifest.json`` (command, commit, machine, date). A rerun replaces the folder. The column
-``over_daqp`` gives each time as a multiple of the quietest round's DAQP probe (the closed loop
-as the wall time of a simulated millisecond): the figure to compare across hosts. The issue's
-host (the Intel Xeon of sessions up to 8) read DAQP at 1.00-1.09 us, so there its 0.5 us target
-is about 0.48 DAQP, 1 us about 0.96 and 2 us about 1.9.
+reading of every round, and the round's own figures), ``summary.csv`` and ``summary.md`` (per
+target: the figure, the range of the rounds' own figures, met or not, and ``over_daqp``: a time
+as a multiple of DAQP's best probe, the closed loop as the wall time of a simulated millisecond)
+and ``manifest.json`` (command, commit, machine, date). A rerun replaces the folder. The issue's
+host read DAQP at 1.00-1.09 us (session 8), so there 0.5 us is about 0.48 DAQP, 1 us about 0.96,
+2 us about 1.9, 100 ns about 0.096 and 1000x (1 us a simulated millisecond) about 0.96.
 """
 
 import argparse
@@ -51,21 +54,24 @@ except ImportError as e:
 
 REFERENCE = "problems/ivf_reference"
 
-# (key, bench target, criterion group, benchmark id) read from results/bench.csv.
-CRITERION = [
-    ("step_off", "step", "step", "trajectory / qp-goldfarb-idnani / analytic / hessian off"),
-    ("step_on", "step", "step", "trajectory / qp-goldfarb-idnani / analytic / hessian on"),
-    ("fk_j", "guidance", "guidance", "fk+jacobian"),
-    ("fk_j_beta", "guidance", "guidance", "fk+jacobian+beta+analytic gradient"),
-    ("qp_warm", "qp", "qp", "goldfarb-idnani warm, control loop / paper / trajectory"),
-    ("qp_cold", "qp", "qp", "goldfarb-idnani cold, control loop / paper / trajectory"),
-    ("sim", "sim", "sim", "ivf / qp-goldfarb-idnani"),
-]
+# Per bench target, the benchmarks read from results/bench.csv as (key, benchmark id); those of one
+# target run in one invocation, back to back, so that a pair compared (warm and cold, FK + J with
+# and without beta) shares the machine's state.
+CRITERION = {
+    "step": [("step_off", "trajectory / qp-goldfarb-idnani / analytic / hessian off"),
+             ("step_on", "trajectory / qp-goldfarb-idnani / analytic / hessian on")],
+    "guidance": [("fk_j", "fk+jacobian"), ("fk_j_beta", "fk+jacobian+beta+analytic gradient")],
+    "qp": [("qp_warm", "goldfarb-idnani warm, control loop / paper / trajectory"),
+           ("qp_cold", "goldfarb-idnani cold, control loop / paper / trajectory")],
+    "sim": [("sim", "ivf / qp-goldfarb-idnani")],
+}
+# Raw readings where more is better; every other raw reading is a time.
+RATES = {"sim_x"}
 
 # The issue's targets: (name, reading, unit, comparison, bound). "le": at most, "ge": at least.
 TARGETS = [
     ("dense cold solve, reference set (median of best of 30)", "dense_us", "us", "le", 0.5),
-    ("DAQP setup + solve / dense cold (same round)", "daqp_over_dense", "x", "ge", 2.5),
+    ("DAQP setup + solve / dense cold", "daqp_over_dense", "x", "ge", 2.5),
     ("warm / cold along the trajectory (control loop)", "warm_over_cold", "x", "lt", 1.0),
     ("step, Hessian off, trajectory", "step_off_us", "us", "le", 1.0),
     ("step, Hessian on (analytic), trajectory", "step_on_us", "us", "le", 2.0),
@@ -130,27 +136,36 @@ def over_daqp(value, unit, daqp_us):
     return f"{per_us[unit] / daqp_us:.4g}" if unit in per_us else ""
 
 
+def best(rounds):
+    """Every raw reading at its best over the rounds (the least disturbed by the neighbours: the
+    fastest time, the highest rate), DAQP's probe likewise over both readings of every round."""
+    b = {k: (max if k in RATES else min)(r[k] for r in rounds) for k in rounds[0]
+         if k not in ("round", "daqp_first_us", "daqp_second_us", "daqp_us")}
+    b["daqp_us"] = min(min(r["daqp_first_us"], r["daqp_second_us"]) for r in rounds)
+    return b
+
+
 def summarise(rounds):
-    """Per target: the quietest round's reading (fastest DAQP probe), the range, met or not."""
-    quiet = min(rounds, key=lambda r: r["daqp_us"])
+    """Per target: the figure from the best readings, the range of the rounds' own figures, and
+    whether the best figure meets the target."""
+    b = best(rounds)
     rows = []
     for name, key, unit, comparison, bound in TARGETS:
         values = [readings(r)[key] for r in rounds]
-        v = readings(quiet)[key]
+        v = readings(b)[key]
         rows.append(dict(
-            target=name, unit=unit, bound=f"{SIGN[comparison]} {bound:g}",
-            quietest_round=quiet["round"], daqp_probe_us=f"{quiet['daqp_us']:.3f}",
+            target=name, unit=unit, bound=f"{SIGN[comparison]} {bound:g}", daqp_probe_us=f"{b['daqp_us']:.3f}",
             value=f"{v:.4g}", low=f"{min(values):.4g}", high=f"{max(values):.4g}",
             met="yes" if met(v, comparison, bound) else "no",
-            over_daqp=over_daqp(v, unit, quiet["daqp_us"]),
+            over_daqp=over_daqp(v, unit, b["daqp_us"]),
         ))
     return rows
 
 
 def markdown(rows, meta):
     out = [f"Issue 11's targets, {meta['rounds']} rounds on {meta['machine']} "
-           f"(commit {meta['commit'][:12]}, {meta['date']}); the figure is the quietest round's "
-           f"(fastest DAQP probe, {rows[0]['daqp_probe_us']} us), the range is over all rounds.", "",
+           f"(commit {meta['commit'][:12]}, {meta['date']}). Figure: from each reading's best round "
+           f"(DAQP's best probe: {rows[0]['daqp_probe_us']} us); range: the rounds' own figures.", "",
            "| target | bound | figure | range | met | figure / DAQP |", "| --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         out.append(f"| {r['target']} | {r['bound']} {r['unit']} | {r['value']} | {r['low']}-{r['high']} | {r['met']} "
@@ -171,7 +186,7 @@ def build():
     exes = {}
     for cmd in (["cargo", "build", "--release", "--bin", "ivf", "--message-format=json"],
                 ["cargo", "bench", "-p", "ivf-bench", "--no-run", "--message-format=json"]
-                + [a for b in sorted({c[1] for c in CRITERION}) for a in ("--bench", b)]):
+                + [a for b in sorted(CRITERION) for a in ("--bench", b)]):
         p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
         if p.returncode != 0:
             raise SystemExit(f"error: {' '.join(cmd)} failed:\n{p.stderr[-3000:]}")
@@ -182,10 +197,16 @@ def build():
                 continue
             if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
                 exes[msg["target"]["name"]] = msg["executable"]
-    missing = ({"ivf"} | {c[1] for c in CRITERION}) - set(exes)
+    missing = ({"ivf"} | set(CRITERION)) - set(exes)
     if missing:
         raise SystemExit(f"error: no executable built for {sorted(missing)}")
     return exes
+
+
+def rust_regex_literal(text):
+    """`text` as a literal in criterion's filter (Rust's regex: Python's `re.escape` also
+    escapes spaces, which that syntax refuses)."""
+    return "".join("\\" + c if c in "\\.+*?()|[]{}^$" else c for c in text)
 
 
 def one_round(k, exes, a, tmp):
@@ -197,13 +218,16 @@ def one_round(k, exes, a, tmp):
         [exes["ivf"], "bench-problems", REFERENCE, "--solver", "dense", "--repeat", "30", "--cold-only",
          "--force", "--out", os.path.join(tmp, f"dense_{k}.csv")], a.cpu), "dense")
     timing = ["--bench", "--warm-up-time", str(a.warm_up), "--measurement-time", str(a.measure)]
-    for key, target, group, bench in CRITERION:
+    for group, benches in CRITERION.items():
         since = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-        out = run([exes[target]] + timing + ["--exact", f"{group}/{bench}"], a.cpu)
-        if key == "sim":
-            r["sim_x"] = parse_sim_ratio(out, bench)
+        ids = "|".join(rust_regex_literal(f"{group}/{bench}") for _, bench in benches)
+        out = run([exes[group]] + timing + [f"^({ids})$"], a.cpu)
         with open(os.path.join(ROOT, "results", "bench.csv")) as f:
-            r[key] = bench_median(f.read(), group, bench, since)
+            rows = f.read()
+        for key, bench in benches:
+            r[key] = bench_median(rows, group, bench, since)
+            if group == "sim":
+                r["sim_x"] = parse_sim_ratio(out, bench)
     second = parse_summary_median(run(daqp, a.cpu), "daqp")
     r["daqp_first_us"], r["daqp_second_us"], r["daqp_us"] = first, second, max(first, second)
     return r

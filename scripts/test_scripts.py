@@ -5,7 +5,7 @@
 * compare_solvers.py: on a few problems, qpbenchmark rows and ivf bench-problems rows give one
   table with at least 6 solvers and a success rate and shifted geometric means per level.
 * speed_targets.py: its parsers read the real outputs of ivf bench-problems and bench_daqp.py
-  (on three problems), and its summary takes the round with the fastest DAQP probe.
+  (on three problems), and its summary takes each reading at its best over the rounds.
 """
 
 import csv
@@ -138,19 +138,23 @@ def test_speed_targets(tmp):
         raise AssertionError("a row older than the run was accepted")
     except ValueError:
         pass
+    # Each reading at its best over the rounds (a time's minimum, a rate's maximum), DAQP over
+    # both of its readings in every round.
     base = dict(dense_us=0.6, qp_warm=300.0, qp_cold=500.0, step_off=1000.0, step_on=2100.0,
-                fk_j=100.0, fk_j_beta=215.0, sim_x=700.0)
-    rounds = [dict(base, round=1, daqp_us=2.0), dict(base, round=2, daqp_us=1.5, dense_us=0.45)]
+                fk_j=100.0, fk_j_beta=215.0, sim_x=700.0, daqp_first_us=2.0, daqp_second_us=2.2, daqp_us=2.2)
+    rounds = [dict(base, round=1, sim_x=800.0, daqp_second_us=1.5),
+              dict(base, round=2, dense_us=0.45, step_on=1900.0, daqp_first_us=1.9)]
     summary = st.summarise(rounds)
     assert [r["target"] for r in summary] == [t[0] for t in st.TARGETS]
     cold, ratio, warm, off, on, beta, sim = summary
-    assert cold["quietest_round"] == 2 and cold["value"] == "0.45" and cold["met"] == "yes", cold
+    assert cold["value"] == "0.45" and cold["met"] == "yes" and cold["daqp_probe_us"] == "1.500", cold
     assert cold["low"] == "0.45" and cold["high"] == "0.6" and cold["over_daqp"] == "0.3", cold
     assert ratio["value"] == f"{1.5 / 0.45:.4g}" and ratio["over_daqp"] == "", ratio
-    assert warm["met"] == "yes" and off["met"] == "yes" and on["met"] == "no", (warm, off, on)
+    assert warm["met"] == "yes" and off["met"] == "yes" and on["met"] == "yes", (warm, off, on)
     assert beta["value"] == "115" and beta["met"] == "no", beta
-    assert sim["met"] == "no" and sim["over_daqp"] == f"{1e3 / 700 / 1.5:.4g}", sim
-    print("ok: speed_targets parses bench-problems and DAQP summaries, picks the quietest round")
+    assert sim["value"] == "800" and sim["met"] == "no", sim
+    assert sim["over_daqp"] == f"{1e3 / 800 / 1.5:.4g}" and sim["low"] == "700", sim
+    print("ok: speed_targets parses bench-problems and DAQP summaries, takes the best readings")
 
 
 def main():
