@@ -162,8 +162,9 @@ pub fn problem_document(
     beta_term: &str,
 ) -> Value {
     let mut doc = ivf_qp::io::to_json(qp);
-    // "dense" is our Goldfarb-Idnani solver (the key of schema ivf-qp/1).
-    #[allow(unused_mut)]
+    // "dense" is our Goldfarb-Idnani solver (the key of schema ivf-qp/1). A `Vec` for OSQP's row
+    // in builds with it (without, clippy would have an array).
+    #[allow(unused_mut, clippy::useless_vec)]
     let mut sols = vec![
         ("dense", GoldfarbIdnani::<7, 6>::default().solve(qp)),
         (

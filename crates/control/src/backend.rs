@@ -46,6 +46,8 @@ impl BackendKind {
     }
 
     /// Whether this build has it.
+    // The arms' values are the build's features: without both, clippy reads them as `matches!`.
+    #[allow(clippy::match_like_matches_macro)]
     pub fn available(self) -> bool {
         match self {
             BackendKind::QpClarabelFaer => cfg!(feature = "faer"),
