@@ -15,6 +15,10 @@ use nalgebra::{SMatrix, SVector};
 
 const N: usize = 7;
 
+/// Rows of the stored eigenvectors: `N` padded to an even count, so that a rotation of two
+/// columns runs in whole two-lane vectors (the padding row stays zero).
+const PADDED: usize = 8;
+
 /// QR sweeps allowed per eigenvalue (EISPACK allows 30; about two are typical).
 const MAX_ITERATIONS: usize = 30;
 
@@ -23,8 +27,8 @@ const MAX_ITERATIONS: usize = 30;
 pub struct SymmetricEigen7 {
     /// Eigenvalues, in no particular order.
     pub eigenvalues: SVector<f64, N>,
-    /// Eigenvectors of the tridiagonal matrix, column `i` for eigenvalue `i`.
-    z: [[f64; N]; N],
+    /// Eigenvectors of the tridiagonal matrix, column `i` for eigenvalue `i` (rows `N..` zero).
+    z: [[f64; PADDED]; N],
     /// Householder vectors `v_k` (entries `k+1..`, the rest zero) and their `2 / v'v`.
     reflectors: [([f64; N], f64); N - 2],
 }
@@ -38,17 +42,18 @@ impl SymmetricEigen7 {
         if !scale.is_finite() {
             return None;
         }
-        // The rotations act on the identity (and the zero matrix keeps it).
-        let mut z = [[0.0; N]; N];
-        for (i, col) in z.iter_mut().enumerate() {
+        // The rotations act on the identity (and the zero matrix keeps it). Built in place: the
+        // 0.8 kB result was copied twice on its way out.
+        let mut out = Self {
+            eigenvalues: SVector::zeros(),
+            z: [[0.0; PADDED]; N],
+            reflectors: [([0.0; N], 0.0); N - 2],
+        };
+        for (i, col) in out.z.iter_mut().enumerate() {
             col[i] = 1.0;
         }
         if scale == 0.0 {
-            return Some(Self {
-                eigenvalues: SVector::zeros(),
-                z,
-                reflectors: [([0.0; N], 0.0); N - 2],
-            });
+            return Some(out);
         }
         let inv = 1.0 / scale;
         // Both triangles from the lower one, column by column (`b[j][i]` is entry `(i, j)`): the
@@ -61,19 +66,16 @@ impl SymmetricEigen7 {
                 b[i][j] = x;
             }
         }
-        let (mut d, mut e, reflectors) = tridiagonalise(&mut b);
-        implicit_qr(&mut d, &mut e, &mut z)?;
-        Some(Self {
-            eigenvalues: SVector::from(d) * scale,
-            z,
-            reflectors,
-        })
+        let (mut d, mut e) = tridiagonalise(&mut b, &mut out.reflectors);
+        implicit_qr(&mut d, &mut e, &mut out.z)?;
+        out.eigenvalues = SVector::from(d) * scale;
+        Some(out)
     }
 
     /// The unit eigenvector of eigenvalue `i`: the tridiagonal one taken back through the
     /// reflectors, `Q z_i = H_0 H_1 ... H_4 z_i`.
     pub fn eigenvector(&self, i: usize) -> SVector<f64, N> {
-        let mut x = self.z[i];
+        let mut x: [f64; N] = std::array::from_fn(|r| self.z[i][r]);
         for (v, beta) in self.reflectors.iter().rev() {
             let s = dot(v, &x) * beta;
             for (xi, vi) in x.iter_mut().zip(v) {
@@ -93,14 +95,17 @@ fn dot(a: &[f64; N], b: &[f64; N]) -> f64 {
 
 /// Reduce the symmetric `b` (by columns, both triangles) to tridiagonal form `T = Q' B Q` by
 /// Householder reflections `H_k = I - beta v v'`. Returns `T`'s diagonal, its sub-diagonal
-/// (`e[k]` couples `k` and `k+1`; `e[6] = 0`) and the reflectors. Only the trailing block and
+/// (`e[k]` couples `k` and `k+1`; `e[6] = 0`); the reflectors go to `reflectors` (those of
+/// columns already tridiagonal stay as the caller set them). Only the trailing block and
 /// column `k` are read at step `k`; the rows above the block are updated too (with `v`'s zeros
 /// there, to values never read) so that every loop runs over whole columns.
-#[allow(clippy::type_complexity)]
-fn tridiagonalise(b: &mut [[f64; N]; N]) -> ([f64; N], [f64; N], [([f64; N], f64); N - 2]) {
+#[inline(always)]
+fn tridiagonalise(
+    b: &mut [[f64; N]; N],
+    reflectors: &mut [([f64; N], f64); N - 2],
+) -> ([f64; N], [f64; N]) {
     let mut d = [0.0; N];
     let mut e = [0.0; N];
-    let mut reflectors = [([0.0; N], 0.0); N - 2];
     for k in 0..N - 2 {
         // x = B[k+1.., k]; v = x - alpha e_1 with alpha = -sign(x_0) |x| (no cancellation).
         let x0 = b[k][k + 1];
@@ -148,7 +153,7 @@ fn tridiagonalise(b: &mut [[f64; N]; N]) -> ([f64; N], [f64; N], [([f64; N], f64
     d[N - 2] = b[N - 2][N - 2];
     d[N - 1] = b[N - 1][N - 1];
     e[N - 2] = b[N - 2][N - 1];
-    (d, e, reflectors)
+    (d, e)
 }
 
 /// Implicit symmetric QR with Wilkinson shifts on the tridiagonal `(d, e)` (`e[k]` couples `k`
@@ -156,7 +161,7 @@ fn tridiagonalise(b: &mut [[f64; N]; N]) -> ([f64; N], [f64; N], [([f64; N], f64
 /// Jacobi rotation), rotating the columns of `z`. On return `d` holds the eigenvalues and `z[i]`
 /// the eigenvector of `d[i]` in the basis `z` started in. `None` after
 /// `MAX_ITERATIONS * N` sweeps.
-fn implicit_qr(d: &mut [f64; N], e: &mut [f64; N], z: &mut [[f64; N]; N]) -> Option<()> {
+fn implicit_qr(d: &mut [f64; N], e: &mut [f64; N], z: &mut [[f64; PADDED]; N]) -> Option<()> {
     let negligible = |e: f64, a: f64, b: f64| e.abs() <= f64::EPSILON * (a.abs() + b.abs());
     let mut end = N - 1;
     let mut sweeps = 0;
@@ -231,7 +236,7 @@ fn implicit_qr(d: &mut [f64; N], e: &mut [f64; N], z: &mut [[f64; N]; N]) -> Opt
 
 /// `[z_k, z_k+1] <- [z_k, z_k+1] G` with `G = [c s; -s c]`.
 #[inline]
-fn rotate(z: &mut [[f64; N]; N], k: usize, c: f64, s: f64) {
+fn rotate(z: &mut [[f64; PADDED]; N], k: usize, c: f64, s: f64) {
     let (lo, hi) = z.split_at_mut(k + 1);
     for (a, b) in lo[k].iter_mut().zip(hi[0].iter_mut()) {
         let (za, zb) = (*a, *b);

@@ -6,7 +6,7 @@ use crate::eigen::SymmetricEigen7;
 use crate::settings::{IkSettings, MuRule};
 use ivf_guidance::force::boundary_gain;
 use ivf_guidance::GuidanceOutput;
-use ivf_kinematics::{express_in, KinematicsData, Robot7, Q7};
+use ivf_kinematics::{express_in_to, KinematicsData, Robot7, Q7};
 use ivf_qp::QpProblem;
 use nalgebra::{SMatrix, SymmetricEigen, Vector6};
 
@@ -55,8 +55,23 @@ impl TaskRows {
         kin: &KinematicsData<7>,
         beta_weight: f64,
     ) -> Self {
+        let mut rows = Self::zeros();
+        rows.update(settings, out, kin, beta_weight);
+        rows
+    }
+
+    /// [`Self::new`] in place (a back-end's rows at every step: `J_m` written where it stays,
+    /// not built aside and copied).
+    #[inline(always)]
+    pub fn update(
+        &mut self,
+        settings: &IkSettings,
+        out: &GuidanceOutput,
+        kin: &KinematicsData<7>,
+        beta_weight: f64,
+    ) {
         let r = out.frame.rotation();
-        let jm = express_in(&r, &kin.jacobian);
+        express_in_to(&r, &kin.jacobian, &mut self.jm);
         let v = r.transpose() * out.v;
         let w = r.transpose() * out.omega;
         let xdot = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
@@ -80,13 +95,10 @@ impl TaskRows {
                 upper[2] += g * width;
             }
         }
-        Self {
-            jm,
-            xdot,
-            mu,
-            lower,
-            upper,
-        }
+        self.xdot = xdot;
+        self.mu = mu;
+        self.lower = lower;
+        self.upper = upper;
     }
 
     /// Largest violation of the equality rows by `qdot`.

@@ -174,7 +174,7 @@ fn prepare(
         contact,
         scratch,
     );
-    *rows = TaskRows::new(settings, input.guidance, input.kin, term.weight);
+    rows.update(settings, input.guidance, input.kin, term.weight);
 }
 
 #[cfg(test)]

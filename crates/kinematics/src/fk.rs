@@ -139,13 +139,30 @@ pub fn express_in<const N: usize>(
     rotation: &Matrix3<f64>,
     jacobian: &SMatrix<f64, 6, N>,
 ) -> SMatrix<f64, 6, N> {
-    let rt = rotation.transpose();
     let mut out = SMatrix::<f64, 6, N>::zeros();
-    out.fixed_rows_mut::<3>(0)
-        .copy_from(&(rt * jacobian.fixed_rows::<3>(0)));
-    out.fixed_rows_mut::<3>(3)
-        .copy_from(&(rt * jacobian.fixed_rows::<3>(3)));
+    express_in_to(rotation, jacobian, &mut out);
     out
+}
+
+/// [`express_in`] into `out` (a control step's buffer: no 6xN temporary to copy).
+#[inline]
+pub fn express_in_to<const N: usize>(
+    rotation: &Matrix3<f64>,
+    jacobian: &SMatrix<f64, 6, N>,
+    out: &mut SMatrix<f64, 6, N>,
+) {
+    // Entry (i, c) of a block is column i of R dotted with the block's column c.
+    for c in 0..N {
+        let (v, w) = (
+            jacobian.fixed_view::<3, 1>(0, c),
+            jacobian.fixed_view::<3, 1>(3, c),
+        );
+        for i in 0..3 {
+            let axis = rotation.column(i);
+            out[(i, c)] = axis.dot(&v);
+            out[(i + 3, c)] = axis.dot(&w);
+        }
+    }
 }
 
 /// Singular values of a 6xN Jacobian that describe how well it moves the TCP.

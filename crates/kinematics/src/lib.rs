@@ -23,7 +23,7 @@ pub mod so3;
 mod trig;
 mod urdf;
 
-pub use fk::{conditioning, express_in, Conditioning, KinematicsData};
+pub use fk::{conditioning, express_in, express_in_to, Conditioning, KinematicsData};
 pub use frame::{Frame, XyzRpy};
 pub use placement::JointPlacement;
 pub use robot::{
