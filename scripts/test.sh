@@ -14,7 +14,8 @@ cargo test --workspace --all-features
 # The same feature set as the tests: no second build of the binary.
 cargo build --all-features --bin ivf
 "$bin/python" scripts/validate_urdf.py --ivf target/debug/ivf
-# The scripts themselves: malformed inputs, and the solver comparison on a few problems.
+# The scripts themselves: malformed inputs, the solver comparison on a few problems, and the
+# parsers and summary of the speed figures (speed_targets.py).
 IVF=target/debug/ivf "$bin/python" scripts/test_scripts.py
 if [ -f scripts/validate_qp.py ] && compgen -G "problems/*/*.json" >/dev/null; then
     bash scripts/validate.sh
