@@ -110,7 +110,8 @@ def bench_median(csv_text, group, benchmark, since):
 
 
 def readings(r):
-    """The targets' readings of one round from its raw figures."""
+    """The targets' readings from one round's raw figures (DAQP's: the slower of its two
+    probes) or from the best ones."""
     return {
         "dense_us": r["dense_us"],
         "daqp_over_dense": r["daqp_us"] / r["dense_us"],
@@ -130,7 +131,7 @@ def met(value, comparison, bound):
 
 
 def over_daqp(value, unit, daqp_us):
-    """A time as a multiple of the round's DAQP probe (a rate: the wall time of a simulated
+    """A time as a multiple of DAQP's probe `daqp_us` (a rate: the wall time of a simulated
     millisecond); empty for a ratio, which carries from host to host as it is."""
     per_us = {"us": value, "ns": value * 1e-3, "sim s / wall s": 1e3 / value if value > 0 else float("inf")}
     return f"{per_us[unit] / daqp_us:.4g}" if unit in per_us else ""
