@@ -8,15 +8,14 @@ Each experiment runs with its own seed into OUT/NAME/ (the folder is replaced: a
 mixes with an old one). The table gives, per file and scheme, the median time, final position
 error, orientation error on arrival, beta on the approach, effort and work, and per comparison
 scheme the paired difference (other - I-VF) of the arrival error: its median and the share of
-pairs in which I-VF is lower. Confidence intervals and Wilcoxon p are in each NAME_summary.txt.
-The commit and the command come from each NAME_manifest.json and are printed under the table.
+pairs in which I-VF is lower. Confidence intervals and Wilcoxon p are in each NAME/summary.txt.
+The commit and the command come from each NAME/manifest.json and are printed under the table.
 Standard library only.
 """
 import argparse
 import csv
 import json
 import pathlib
-import shutil
 import statistics
 import subprocess
 import sys
@@ -35,17 +34,15 @@ def median(xs):
 def run(ivf, spec, out):
     name = pathlib.Path(spec).stem if spec.endswith(".toml") else spec
     folder = out / name
-    if folder.exists():
-        shutil.rmtree(folder)
-    cmd = [ivf, "experiment", spec, "--out", str(folder), "--no-figures"]
+    # ivf replaces only an earlier output of its own there (--force), whole.
+    cmd = [ivf, "experiment", spec, "--out", str(out), "--no-figures", "--force"]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed (exit {r.returncode}):\n{r.stderr}")
-    csvs = [p for p in folder.glob("*.csv") if p.stem == name]
-    if len(csvs) != 1:
-        sys.exit(f"{folder}: expected {name}.csv, found {sorted(p.name for p in folder.iterdir())}")
-    rows = list(csv.DictReader(open(csvs[0])))
-    manifest = json.load(open(folder / f"{name}_manifest.json"))
+    if not (folder / "trials.csv").is_file():
+        sys.exit(f"{folder}: expected trials.csv (the experiment's name must be the file's stem)")
+    rows = list(csv.DictReader(open(folder / "trials.csv")))
+    manifest = json.load(open(folder / "manifest.json"))
     return name, rows, manifest
 
 

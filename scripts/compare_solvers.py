@@ -181,11 +181,11 @@ def write_atomic(path, text):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--qpbenchmark", default=os.path.join(ROOT, "results", "qpbenchmark", "ivf_testset.csv"))
-    ap.add_argument("--rust", action="append", default=None, help="ivf bench-problems CSV (repeatable)")
+    ap.add_argument("--rust", action="append", default=None, help="ivf bench-problems results.csv (repeatable)")
     ap.add_argument("--daqp", action="append", default=None, help="scripts/bench_daqp.py CSV (repeatable)")
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "solver_comparison.csv"))
     a = ap.parse_args()
-    rust = a.rust or [os.path.join(ROOT, "results", "bench_problems.csv")]
+    rust = a.rust or [os.path.join(ROOT, "results", "bench_problems", "results.csv")]
     # With no file named, the default files of results/ (the DAQP one when it exists).
     default_daqp = os.path.join(ROOT, "results", "daqp_own_timers.csv")
     daqp = a.daqp if a.daqp is not None else ([default_daqp] if a.rust is None and os.path.exists(default_daqp) else [])

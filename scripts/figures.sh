@@ -10,7 +10,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 ./target/release/ivf experiment paper --out "$work/results" --no-figures >/dev/null
 [ -d results/latency ] && cp -r results/latency "$work/results/"
-[ -f results/bench_problems.csv ] && cp results/bench_problems.csv "$work/results/"
+[ -d results/bench_problems ] && cp -r results/bench_problems "$work/results/"
 [ -f results/daqp_own_timers.csv ] && cp results/daqp_own_timers.csv "$work/results/"
 [ -f results/qpbenchmark/ivf_testset.csv ] && mkdir -p "$work/results/qpbenchmark" && cp results/qpbenchmark/ivf_testset.csv "$work/results/qpbenchmark/"
 ./target/release/ivf report --from "$work/results" --out "$work/figures"

@@ -217,7 +217,7 @@ def one_round(k, exes, a, tmp):
     first = parse_summary_median(run(daqp, a.cpu), "daqp")
     r["dense_us"] = parse_summary_median(run(
         [exes["ivf"], "bench-problems", REFERENCE, "--solver", "dense", "--repeat", "30", "--cold-only",
-         "--force", "--out", os.path.join(tmp, f"dense_{k}.csv")], a.cpu), "dense")
+         "--out", os.path.join(tmp, f"dense_{k}")], a.cpu), "dense")
     timing = ["--bench", "--warm-up-time", str(a.warm_up), "--measurement-time", str(a.measure)]
     for group, benches in CRITERION.items():
         since = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

@@ -82,9 +82,9 @@ def test_compare_solvers(tmp):
         for n in names:
             shutil.copy(os.path.join(ROOT, "problems", fam, n), d)
         sets.append(d)
-    rust = os.path.join(tmp, "rust.csv")
+    rust = os.path.join(tmp, "rust", "results.csv")
     r = run([IVF, "bench-problems", *sets, "--solver", "dense,clarabel", "--settings",
-             "default,high_accuracy,low_accuracy", "--repeat", "3", "--out", rust])
+             "default,high_accuracy,low_accuracy", "--repeat", "3", "--out", os.path.dirname(rust)])
     assert r.returncode == 0, r.stderr
     out = os.path.join(tmp, "comparison.csv")
     r = run([PY, "scripts/compare_solvers.py", "--qpbenchmark", qpb, "--rust", rust, "--out", out])
@@ -116,7 +116,7 @@ def test_speed_targets(tmp):
     for k in range(3):
         shutil.copy(os.path.join(ROOT, "problems", "ivf_reference", f"ivf_0000{k}.json"), d)
     r = run([IVF, "bench-problems", d, "--solver", "dense", "--repeat", "2", "--cold-only",
-             "--out", os.path.join(tmp, "three_dense.csv")])
+             "--out", os.path.join(tmp, "three_dense")])
     assert r.returncode == 0, r.stderr
     assert 0 < st.parse_summary_median(r.stdout + r.stderr, "dense") < 1e3
     r = run([PY, "scripts/bench_daqp.py", d, "--repeat", "2", "--out", os.path.join(tmp, "three_daqp.csv")])

@@ -6,8 +6,10 @@
 //! the best (qpbenchmark's `runtime`) and the median of the repeats. Rows are in qpbenchmark's
 //! results columns, so one file holds Rust and Python solvers.
 
-use crate::input::{check_count, InputError};
+use crate::input::check_count;
 use clap::{Args, ValueEnum};
+use ivf_harness::output::{OutputDir, OutputOptions};
+use ivf_harness::Error;
 use ivf_qp::{
     ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem,
     QpSolution, QpSolver,
@@ -73,10 +75,11 @@ pub struct BenchProblemsArgs {
     /// Leave out the warm-start rows.
     #[arg(long)]
     pub cold_only: bool,
-    /// Results CSV (qpbenchmark's columns and ours); a `.manifest.json` is written beside it.
+    /// Output folder: `results.csv` (qpbenchmark's columns and ours) and `manifest.json`.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Replace an existing `--out` file.
+    /// Replace an earlier output of `ivf bench-problems` in `--out` (only the files its manifest
+    /// lists are deleted).
     #[arg(long)]
     pub force: bool,
 }
@@ -128,9 +131,9 @@ pub struct Loaded {
 }
 
 /// Every `*.json` problem of `dir`, in name order.
-pub fn load(dir: &Path) -> Result<Vec<Loaded>, InputError> {
+pub fn load(dir: &Path) -> Result<Vec<Loaded>, Error> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| InputError(format!("{}: cannot read the folder: {e}", dir.display())))?
+        .map_err(|e| Error::input(format!("{}: cannot read the folder: {e}", dir.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             p.extension().is_some_and(|x| x == "json")
@@ -139,7 +142,7 @@ pub fn load(dir: &Path) -> Result<Vec<Loaded>, InputError> {
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(InputError(format!(
+        return Err(Error::input(format!(
             "{}: no .json problem files",
             dir.display()
         )));
@@ -152,11 +155,11 @@ pub fn load(dir: &Path) -> Result<Vec<Loaded>, InputError> {
         .iter()
         .map(|f| {
             let text = std::fs::read_to_string(f)
-                .map_err(|e| InputError(format!("cannot read {}: {e}", f.display())))?;
+                .map_err(|e| Error::input(format!("cannot read {}: {e}", f.display())))?;
             let doc: Value = serde_json::from_str(&text)
-                .map_err(|e| InputError(format!("{}: not JSON: {e}", f.display())))?;
+                .map_err(|e| Error::input(format!("{}: not JSON: {e}", f.display())))?;
             let problem = ivf_qp::io::from_json::<7, 6>(&doc)
-                .map_err(|e| InputError(format!("{}: {e}", f.display())))?;
+                .map_err(|e| Error::input(format!("{}: {e}", f.display())))?;
             let reference_cost = ["clarabel", "dense"].iter().find_map(|s| {
                 let sol = doc.get("solutions")?.get(s)?;
                 (sol.get("status")?.as_str()? == "solved").then_some(())?;
@@ -179,7 +182,7 @@ pub fn load(dir: &Path) -> Result<Vec<Loaded>, InputError> {
 }
 
 /// A solver at a settings level.
-fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 6>>, InputError> {
+fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 6>>, Error> {
     // qpbenchmark's levels: an absolute tolerance, relative tolerances 0.
     let abs = match level {
         SettingsLevel::Default => None,
@@ -210,8 +213,8 @@ fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 
         }
         #[cfg(not(feature = "osqp"))]
         SolverName::Osqp => {
-            return Err(InputError(
-                "--solver osqp: not in this build (rebuild with -p ivf-cli --features osqp)".into(),
+            return Err(Error::input(
+                "--solver osqp: not in this build (rebuild with -p ivf-cli --features osqp)",
             ))
         }
     })
@@ -262,8 +265,8 @@ fn row(
     times: &[f64],
     sol: &QpSolution<7, 6>,
 ) -> ResultRow {
-    let found = sol.status.is_solved();
-    let (pr, dr, gap, cost) = if found {
+    let solved = sol.status.is_solved();
+    let (pr, dr, gap, cost) = if solved {
         // Computed here, outside the timed solve, the same way for every solver.
         let r = l.problem.residuals(&sol.x, &sol.y, &sol.z);
         (
@@ -276,6 +279,8 @@ fn row(
     } else {
         (f64::INFINITY, f64::INFINITY, f64::INFINITY, None)
     };
+    // A solution whose residuals overflow (data near the f64 limit) is not a solution.
+    let found = solved && pr.is_finite() && dr.is_finite() && gap.is_finite();
     ResultRow {
         problem: l.name.clone(),
         solver,
@@ -312,7 +317,7 @@ pub fn bench(
     levels: &[SettingsLevel],
     repeat: u64,
     warm: bool,
-) -> Result<Vec<ResultRow>, InputError> {
+) -> Result<Vec<ResultRow>, Error> {
     let mut rows = Vec::new();
     for &level in levels {
         for &solver in solvers {
@@ -386,16 +391,19 @@ pub fn summary(rows: &[ResultRow]) -> String {
 }
 
 /// Run `ivf bench-problems`.
-pub fn run(args: &BenchProblemsArgs) -> Result<String, InputError> {
+pub fn run(args: &BenchProblemsArgs) -> Result<String, Error> {
     check_count("repeat", args.repeat, 1, 100_000)?;
-    if let Some(out) = &args.out {
-        if out.exists() && !args.force {
-            return Err(InputError(format!(
-                "--out {}: exists; pass --force to replace it",
-                out.display()
-            )));
+    // The output folder is claimed before any solve: a refusal costs no compute.
+    let out = match &args.out {
+        Some(o) => {
+            let mut opts = OutputOptions::new("bench-problems", args.force);
+            for d in &args.dir {
+                opts = opts.protecting(d);
+            }
+            Some(OutputDir::create(o, &opts)?)
         }
-    }
+        None => None,
+    };
     for &s in &args.solver {
         make(s, SettingsLevel::Default)?;
     }
@@ -420,12 +428,11 @@ pub fn run(args: &BenchProblemsArgs) -> Result<String, InputError> {
         args.repeat
     );
     text += &summary(&rows);
-    if let Some(out) = &args.out {
+    if let (Some(out), Some(shown)) = (out, &args.out) {
         write_rows(out, &rows, args)?;
         text += &format!(
-            "rows: {} (provenance: {})",
-            out.display(),
-            manifest_path(out).display()
+            "rows: {} (provenance: manifest.json beside it)",
+            shown.join("results.csv").display(),
         );
     } else {
         text.pop();
@@ -433,36 +440,16 @@ pub fn run(args: &BenchProblemsArgs) -> Result<String, InputError> {
     Ok(text)
 }
 
-fn manifest_path(out: &Path) -> PathBuf {
-    let mut m = out.as_os_str().to_owned();
-    m.push(".manifest.json");
-    PathBuf::from(m)
-}
-
-/// Write the rows and the manifest, each through a temporary file renamed into place.
-fn write_rows(out: &Path, rows: &[ResultRow], args: &BenchProblemsArgs) -> Result<(), InputError> {
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| InputError(format!("cannot create {}: {e}", parent.display())))?;
-    }
-    let tmp = out.with_extension("csv.partial");
-    crate::output::write_csv(&tmp, rows)?;
-    let manifest = serde_json::json!({
-        "command": std::env::args().collect::<Vec<_>>(),
-        "commit": crate::provenance::COMMIT,
-        "machine": crate::provenance::machine(),
+/// Write the rows and the manifest into the output folder, whole.
+fn write_rows(out: OutputDir, rows: &[ResultRow], args: &BenchProblemsArgs) -> Result<(), Error> {
+    out.write_with("results.csv", |p| ivf_harness::output::write_csv(p, rows))?;
+    out.finish_with(serde_json::json!({
         "dirs": args.dir.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
         "repeat": args.repeat,
         "rows": rows.len(),
         "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers; the dense solver without KKT residuals, as in the control loop), best of repeat; residual columns computed afterwards for every solver; cold = reset() before each solve, warm = after solving the previous problem of the folder (the first after the last)",
-    });
-    let mpath = manifest_path(out);
-    let mtmp = mpath.with_extension("partial");
-    std::fs::write(&mtmp, format!("{manifest:#}\n"))
-        .map_err(|e| InputError(format!("cannot write {}: {e}", mtmp.display())))?;
-    std::fs::rename(&tmp, out)
-        .and_then(|()| std::fs::rename(&mtmp, &mpath))
-        .map_err(|e| InputError(format!("cannot write {}: {e}", out.display())))
+    }))?;
+    Ok(())
 }
 
 #[cfg(test)]

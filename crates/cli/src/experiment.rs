@@ -2,12 +2,12 @@
 //! simulated operators; one CSV row per trial, optional per-trial trajectories, a summary per
 //! scheme beside the paper's figures.
 
-use crate::input::InputError;
-use crate::output::{write_csv, OutputDir};
 use crate::report::figure_data;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
+use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
+use ivf_harness::Error;
 use ivf_sim::report::{self, TimingRow};
 use ivf_sim::{run_experiment, Experiment, TrialMetrics, TrialResult};
 use serde_json::json;
@@ -30,13 +30,18 @@ pub struct ExperimentArgs {
     /// Seed (default: the experiment's).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Output folder.
+    /// Results folder: each experiment writes its own folder `OUT/NAME/` and the figures go to
+    /// `OUT/figures/` (each written whole).
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
+    /// Replace earlier outputs of these experiments (and the figures) in `--out`: only the files
+    /// their manifests list are deleted.
+    #[arg(long)]
+    pub force: bool,
     /// Also write one CSV per trial of the per-step state.
     #[arg(long)]
     pub trajectories: bool,
-    /// Trials per scheme whose sampled TCP path goes into `NAME_paths.csv` (the first subjects,
+    /// Trials per scheme whose sampled TCP path goes into `OUT/NAME/paths.csv` (the first subjects,
     /// trial 0 each; for the path figure).
     #[arg(long, default_value_t = 3)]
     pub paths: usize,
@@ -46,20 +51,47 @@ pub struct ExperimentArgs {
 }
 
 /// A trajectory as CSV (the csv crate does not flatten arrays with headers).
-fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), InputError> {
-    let err = |e: csv::Error| InputError(format!("cannot write {}: {e}", path.display()));
+fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), Error> {
+    let err = |e: csv::Error| match e.into_kind() {
+        csv::ErrorKind::Io(e) => Error::io("write", path, e),
+        other => Error::input(format!("cannot write {}: {other:?}", path.display())),
+    };
     let mut w = csv::Writer::from_path(path).map_err(err)?;
     w.write_record(report::trajectory_header()).map_err(err)?;
     for s in &r.trajectory {
         w.write_record(report::trajectory_record(s).iter().map(|x| x.to_string()))
             .map_err(err)?;
     }
-    w.flush()
-        .map_err(|e| InputError(format!("cannot write {}: {e}", path.display())))
+    w.flush().map_err(|e| Error::io("write", path, e))
+}
+
+/// Folder names the results folder holds besides experiments.
+const RESERVED: [&str; 4] = ["figures", "latency", "bench_problems", "qpbenchmark"];
+
+/// An experiment name is its folder's name in the results folder: a plain name (letters,
+/// digits, `-`, `_`, `.`; not starting with `.`), not one of the other commands' folders.
+pub fn check_name(name: &str) -> Result<(), Error> {
+    let plain = !name.is_empty()
+        && name.len() <= 100
+        && !name.starts_with('.')
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"-_.".contains(&b));
+    if !plain {
+        return Err(Error::input(format!(
+            "experiment name {name:?}: expected a plain name of at most 100 letters, digits, '-', '_' or '.', not starting with '.' (it names the experiment's folder)"
+        )));
+    }
+    if RESERVED.contains(&name) {
+        return Err(Error::input(format!(
+            "experiment name {name:?}: the results folder keeps {name}/ for another command; choose another name"
+        )));
+    }
+    Ok(())
 }
 
 /// Run `ivf experiment`.
-pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
+pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
     let backend = args.backend;
     crate::input::require_available(backend)?;
     let names: Vec<&str> = if args.name == "paper" {
@@ -81,15 +113,47 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
         }
         // The overrides obey the file's bounds; the error names the field they set.
         e.validate(&robot).map_err(|m| {
-            InputError(format!("experiment {n} with the command-line options: {m}"))
+            Error::input(format!("experiment {n} with the command-line options: {m}"))
         })?;
-        exps.push((e, robot));
+        check_name(&e.name).map_err(|m| m.context(format!("experiment {n}")))?;
+        if args.trajectories
+            && e.trajectory_bytes_bound() > ivf_sim::experiment::MAX_TRAJECTORY_BYTES
+        {
+            return Err(Error::input(format!(
+                "--trajectories with experiment {n}: up to {:.1} GiB of trajectories ({} trials of up to {} steps), expected at most {:.0} GiB; record fewer trials or a shorter timeout_s",
+                e.trajectory_bytes_bound() / (1u64 << 30) as f64,
+                e.schemes.len() * e.subjects * e.trials,
+                ivf_kinematics::show(e.steps_per_trial()),
+                ivf_sim::experiment::MAX_TRAJECTORY_BYTES / (1u64 << 30) as f64,
+            )));
+        }
+        if exps
+            .iter()
+            .any(|(x, _, _): &(Experiment, _, _)| x.name == e.name)
+        {
+            return Err(Error::input(format!(
+                "experiment {n}: two experiments are named {:?}; each needs its own folder",
+                e.name
+            )));
+        }
+        // Every output folder is claimed before any trial runs: a refusal costs no compute.
+        let dir = OutputDir::create(
+            &args.out.join(&e.name),
+            &OutputOptions::new("experiment", args.force),
+        )?;
+        exps.push((e, robot, dir));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| InputError(format!("cannot create {}: {e}", args.out.display())))?;
+    let figures_dir = if args.no_figures {
+        None
+    } else {
+        Some(OutputDir::create(
+            &args.out.join("figures"),
+            &OutputOptions::new("report", args.force),
+        )?)
+    };
     let total: usize = exps
         .iter()
-        .map(|(e, _)| e.schemes.len() * e.subjects * e.trials)
+        .map(|(e, _, _)| e.schemes.len() * e.subjects * e.trials)
         .sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
@@ -97,116 +161,69 @@ pub fn run(args: &ExperimentArgs) -> Result<String, InputError> {
             .expect("valid template"),
     );
     let mut text = String::new();
-    for (e, robot) in &exps {
-        let results = run_experiment(e, robot, backend, args.trajectories, &|| bar.inc(1))?;
+    let mut done = Vec::new();
+    for (e, robot, dir) in exps {
+        let results = run_experiment(&e, &robot, backend, args.trajectories, &|| bar.inc(1))?;
         let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
-        // Everything of this run is written into a staging folder first, then moved into
-        // `--out` (replacing this experiment's previous files, trajectories included): every file
-        // is whole, and the manifest, moved last, says which run the files are from.
-        let stage = OutputDir::create(&args.out.join(format!(".{}.staging", e.name)), true)?;
-        let csv_name = format!("{}.csv", e.name);
-        let timing_name = format!("{}_timing.csv", e.name);
-        let traj_name = format!("{}_trajectories", e.name);
-        let profiles_name = format!("{}_profiles.csv", e.name);
-        let paths_name = format!("{}_paths.csv", e.name);
-        stage.write_with(&csv_name, |p| write_csv(p, &rows))?;
-        stage.write_with(&timing_name, |p| {
+        dir.write_with("trials.csv", |p| write_csv(p, &rows))?;
+        dir.write_with("timing.csv", |p| {
             write_csv(p, rows.iter().map(TimingRow::from))
         })?;
         let profiles = figure_data::profile_rows(&results);
-        stage.write_with(&profiles_name, |p| write_csv(p, &profiles))?;
+        dir.write_with("profiles.csv", |p| write_csv(p, &profiles))?;
         let paths = figure_data::path_rows(&results, args.paths);
-        stage.write_with(&paths_name, |p| write_csv(p, &paths))?;
+        dir.write_with("paths.csv", |p| write_csv(p, &paths))?;
         let mut files = vec![
-            json!({"file": csv_name, "rows": rows.len()}),
-            json!({"file": timing_name, "rows": rows.len()}),
-            json!({"file": profiles_name, "rows": profiles.len()}),
-            json!({"file": paths_name, "rows": paths.len()}),
+            json!({"file": "trials.csv", "rows": rows.len()}),
+            json!({"file": "timing.csv", "rows": rows.len()}),
+            json!({"file": "profiles.csv", "rows": profiles.len()}),
+            json!({"file": "paths.csv", "rows": paths.len()}),
         ];
         if args.trajectories {
-            let dir = stage.path(&traj_name);
-            std::fs::create_dir_all(&dir)
-                .map_err(|err| InputError(format!("cannot create {}: {err}", dir.display())))?;
+            let traj = dir.create_dir("trajectories")?;
             for r in &results {
                 let m = &r.metrics;
                 let name = format!("{}_s{:02}_t{:02}.csv", m.scheme, m.subject, m.trial);
-                trajectory_csv(&dir.join(&name), r)?;
+                trajectory_csv(&traj.join(&name), r)?;
                 files.push(
-                    json!({"file": format!("{traj_name}/{name}"), "rows": r.trajectory.len()}),
+                    json!({"file": format!("trajectories/{name}"), "rows": r.trajectory.len()}),
                 );
             }
         }
-        let experiment = toml::to_string(e)
-            .map_err(|err| InputError(format!("cannot describe experiment {}: {err}", e.name)))?;
-        stage.finish_with(json!({
+        let summary = report::summary(&e, &rows);
+        dir.write("summary.txt", &summary)?;
+        let experiment = toml::to_string(&e)
+            .map_err(|err| Error::input(format!("cannot describe experiment {}: {err}", e.name)))?;
+        dir.finish_with(json!({
             "experiment_name": e.name,
             "seed": e.seed,
             "subjects": e.subjects,
             "trials": e.trials,
             "backend": backend.name(),
             "robot": robot.name,
-            "geometry": figure_data::geometry(e, robot),
+            "geometry": figure_data::geometry(&e, &robot),
             "files": files,
             "experiment": experiment,
         }))?;
-        let staged = args.out.join(format!(".{}.staging", e.name));
-        let manifest = format!("{}_manifest.json", e.name);
-        let names = [
-            &csv_name,
-            &timing_name,
-            &profiles_name,
-            &paths_name,
-            &traj_name,
-            &manifest,
-        ];
-        for name in names {
-            let old = args.out.join(name);
-            if old.is_dir() {
-                std::fs::remove_dir_all(&old)
-            } else if old.exists() {
-                std::fs::remove_file(&old)
-            } else {
-                Ok(())
-            }
-            .map_err(|err| InputError(format!("cannot replace {}: {err}", old.display())))?;
-        }
-        for to in names {
-            let from = if to == &manifest { "manifest.json" } else { to };
-            let src = staged.join(from);
-            if src.exists() {
-                std::fs::rename(&src, args.out.join(to)).map_err(|err| {
-                    InputError(format!("cannot move {} into place: {err}", src.display()))
-                })?;
-            }
-        }
-        let _ = std::fs::remove_dir(&staged);
-        let summary = report::summary(e, &rows);
-        // The summary beside the rows, for the report page (written whole: temporary + rename).
-        let summary_path = args.out.join(format!("{}_summary.txt", e.name));
-        let tmp = args.out.join(format!(".{}_summary.txt.partial", e.name));
-        std::fs::write(&tmp, &summary)
-            .and_then(|()| std::fs::rename(&tmp, &summary_path))
-            .map_err(|err| InputError(format!("cannot write {}: {err}", summary_path.display())))?;
         text += &summary;
         text += &format!(
-            "rows: {} (compute times: {}; provenance: {})\n",
-            args.out.join(&csv_name).display(),
-            args.out.join(&timing_name).display(),
-            args.out.join(&manifest).display()
+            "rows: {} (compute times: timing.csv, provenance: manifest.json beside it)\n",
+            args.out.join(&e.name).join("trials.csv").display(),
         );
+        done.push(e.name.clone());
     }
     bar.finish_and_clear();
-    if !args.no_figures {
+    if let Some(dir) = figures_dir {
         // The figures of what is in --out now (this run's experiments and any earlier ones).
-        let (e1, e2) = match exps.as_slice() {
-            [(a, _), (b, _)] => (a.name.clone(), b.name.clone()),
-            [(a, _)] if a.name.starts_with("exp1") => (a.name.clone(), "exp2".into()),
-            [(a, _)] => ("exp1".into(), a.name.clone()),
+        let (e1, e2) = match done.as_slice() {
+            [a, b] => (a.clone(), b.clone()),
+            [a] if a.starts_with("exp1") => (a.clone(), "exp2".into()),
+            [a] => ("exp1".into(), a.clone()),
             _ => ("exp1".into(), "exp2".into()),
         };
         let figures = args.out.join("figures");
         let c = crate::report::collect(&args.out, &e1, &e2)?;
-        crate::report::write(&c, &args.out, &figures, crate::report::Format::Svg, false)?;
+        crate::report::write(&c, &args.out, &figures, crate::report::Format::Svg, dir)?;
         let names: Vec<&str> = c.figures.iter().map(|f| f.file).collect();
         text += &format!(
             "figures: {} ({}) and report.html\n",

@@ -1,12 +1,13 @@
 //! `ivf export-problems`: QP instances from the I-VF pipeline, as JSON (our schema, with
 //! metadata and every Rust solver's solution) and as qpsolvers `.npz` files.
 
-use crate::input::{check_count, InputError};
+use crate::input::check_count;
 use crate::inspect::mat_json;
-use crate::output::OutputDir;
 use clap::Args;
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::{beta, GradientMethod, GuidanceParams};
+use ivf_harness::output::{OutputDir, OutputOptions};
+use ivf_harness::Error;
 use ivf_ik::{Hessian, IkSettings, MuRule};
 use ivf_kinematics::{kuka_lbr_med7_r800, so3};
 use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolver};
@@ -217,7 +218,7 @@ pub fn problem_document(
 pub fn problem_of(
     state: &IvfState,
     settings: &IkSettings,
-) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), InputError> {
+) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), Error> {
     let robot = kuka_lbr_med7_r800();
     let c = Controller::for_fixture(
         &robot,
@@ -236,7 +237,7 @@ pub fn problem_of(
     let qp = ws
         .last_problem()
         .cloned()
-        .ok_or_else(|| InputError("the QP back-end built no QP".into()))?;
+        .ok_or_else(|| Error::input("the QP back-end built no QP"))?;
     Ok((qp, beta_deg, o.diagnostics.beta_term.name()))
 }
 
@@ -245,23 +246,21 @@ fn write(
     name: &str,
     doc: &Value,
     qp: &QpProblem<7, 6>,
-) -> Result<(), InputError> {
+) -> Result<(), Error> {
     let json_path = dir.join(format!("{name}.json"));
     std::fs::write(
         &json_path,
         serde_json::to_string(doc).expect("serialisable"),
     )
-    .map_err(|e| InputError(format!("cannot write {}: {e}", json_path.display())))?;
+    .map_err(|e| Error::io("write", &json_path, e))?;
     let npz_path = dir.join("npz").join(format!("{name}.npz"));
-    let f = std::fs::File::create(&npz_path)
-        .map_err(|e| InputError(format!("cannot write {}: {e}", npz_path.display())))?;
-    ivf_qp::npz::write_npz(qp, f)
-        .map_err(|e| InputError(format!("cannot write {}: {e}", npz_path.display())))
+    let f = std::fs::File::create(&npz_path).map_err(|e| Error::io("write", &npz_path, e))?;
+    ivf_qp::npz::write_npz(qp, f).map_err(|e| Error::io("write", &npz_path, e))
 }
 
 /// Run `ivf export-problems`: random states over the workspace (cycling through the state kinds
 /// and back-end options).
-pub fn run(args: &ExportArgs) -> Result<String, InputError> {
+pub fn run(args: &ExportArgs) -> Result<String, Error> {
     check_count("count", args.count as u64, 1, MAX_PROBLEMS as u64)?;
     check_count(
         "closed-loop",
@@ -269,10 +268,12 @@ pub fn run(args: &ExportArgs) -> Result<String, InputError> {
         0,
         MAX_PROBLEMS as u64,
     )?;
-    let out = OutputDir::create(&args.out, args.force)?;
+    let out = OutputDir::create(
+        &args.out,
+        &OutputOptions::new("export-problems", args.force),
+    )?;
     let dir = out.path("");
-    std::fs::create_dir_all(dir.join("npz"))
-        .map_err(|e| InputError(format!("cannot create {}: {e}", dir.display())))?;
+    out.create_dir("npz")?;
     if args.family == Family::ClosedLoop {
         let states = consecutive_closed_loop_states(args.count, args.seed)?;
         for (k, (scheme, state, settings)) in states.iter().enumerate() {
@@ -361,7 +362,7 @@ type Run = (
     IkSettings,
 );
 
-fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, InputError> {
+fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
     let robot = kuka_lbr_med7_r800();
     let mut runs = Vec::new();
     for name in ["exp1", "exp2"] {
@@ -407,7 +408,7 @@ fn state_at(
 fn consecutive_closed_loop_states(
     n: usize,
     seed: u64,
-) -> Result<Vec<(String, IvfState, IkSettings)>, InputError> {
+) -> Result<Vec<(String, IvfState, IkSettings)>, Error> {
     let runs = closed_loop_runs(seed)?;
     let per = n.div_ceil(runs.len());
     let mut out = Vec::with_capacity(n);
@@ -424,7 +425,7 @@ fn consecutive_closed_loop_states(
 
 /// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,
 /// qp-dense), evenly spaced in time.
-fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, InputError> {
+fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, Error> {
     if n == 0 {
         return Ok(Vec::new());
     }

@@ -1,7 +1,8 @@
 //! `ivf fk`: TCP pose and Jacobian at a joint configuration.
 
-use crate::input::{parse_q, InputError, RobotArgs};
+use crate::input::{parse_q, RobotArgs};
 use clap::Args;
+use ivf_harness::Error;
 use ivf_kinematics::{conditioning, KinematicsData};
 use serde_json::json;
 
@@ -23,7 +24,7 @@ pub struct FkArgs {
 }
 
 /// Run `ivf fk`.
-pub fn run(args: &FkArgs) -> Result<String, InputError> {
+pub fn run(args: &FkArgs) -> Result<String, Error> {
     let robot = args.robot.load()?;
     let q = parse_q(&args.q, &robot, args.allow_outside_limits)?;
     let mut data = KinematicsData::new(&robot);

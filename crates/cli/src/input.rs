@@ -1,24 +1,8 @@
 //! Parsing and checking of command-line numbers, with errors that name the offending value.
 
+use ivf_harness::Error;
 use ivf_kinematics::{Robot7, Q7};
-use std::fmt;
 use std::path::Path;
-
-/// A user-input error: printed on stderr, exit code 2.
-#[derive(Debug)]
-pub struct InputError(pub String);
-
-impl fmt::Display for InputError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl<E: std::error::Error> From<E> for InputError {
-    fn from(e: E) -> Self {
-        InputError(e.to_string())
-    }
-}
 
 /// Parse `text` as exactly `N` comma-separated finite numbers for option `--opt`;
 /// `names` names each entry in errors.
@@ -26,10 +10,10 @@ pub fn parse_list<const N: usize>(
     opt: &str,
     text: &str,
     names: &[&str; N],
-) -> Result<[f64; N], InputError> {
+) -> Result<[f64; N], Error> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != N {
-        return Err(InputError(format!(
+        return Err(Error::input(format!(
             "--{opt} has {} values ({text:?}), expected {N}: {}",
             parts.len(),
             names.join(",")
@@ -39,9 +23,9 @@ pub fn parse_list<const N: usize>(
     for (i, p) in parts.iter().enumerate() {
         let v: f64 = p
             .parse()
-            .map_err(|_| InputError(format!("--{opt}: {} = {p:?} is not a number", names[i])))?;
+            .map_err(|_| Error::input(format!("--{opt}: {} = {p:?} is not a number", names[i])))?;
         if !v.is_finite() {
-            return Err(InputError(format!(
+            return Err(Error::input(format!(
                 "--{opt}: {} = {p} is not finite, expected a finite number",
                 names[i]
             )));
@@ -52,20 +36,20 @@ pub fn parse_list<const N: usize>(
 }
 
 /// Check a count option: `--opt v` must lie in `lo..=hi`.
-pub fn check_count(opt: &str, v: u64, lo: u64, hi: u64) -> Result<(), InputError> {
+pub fn check_count(opt: &str, v: u64, lo: u64, hi: u64) -> Result<(), Error> {
     if (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(InputError(format!("--{opt} {v}: expected {lo} to {hi}")))
+        Err(Error::input(format!("--{opt} {v}: expected {lo} to {hi}")))
     }
 }
 
 /// Refuse a back-end this build lacks, naming the build that has it.
-pub fn require_available(b: ivf_control::BackendKind) -> Result<(), InputError> {
+pub fn require_available(b: ivf_control::BackendKind) -> Result<(), Error> {
     if b.available() {
         Ok(())
     } else {
-        Err(InputError(format!(
+        Err(Error::input(format!(
             "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
             b.feature().unwrap_or("?")
         )))
@@ -88,7 +72,7 @@ pub struct RobotArgs {
 
 impl RobotArgs {
     /// The robot these options name.
-    pub fn load(&self) -> Result<Robot7, InputError> {
+    pub fn load(&self) -> Result<Robot7, Error> {
         load_robot(self.robot.as_deref(), &self.chain())
     }
 
@@ -102,10 +86,7 @@ impl RobotArgs {
 }
 
 /// The robot: the KUKA preset or a robot file (`.toml` or `.urdf`).
-pub fn load_robot(
-    path: Option<&Path>,
-    chain: &ivf_kinematics::UrdfChain,
-) -> Result<Robot7, InputError> {
+pub fn load_robot(path: Option<&Path>, chain: &ivf_kinematics::UrdfChain) -> Result<Robot7, Error> {
     match path {
         None => Ok(ivf_kinematics::kuka_lbr_med7_r800()),
         Some(p) => Ok(Robot7::from_path(p, chain)?),
@@ -113,7 +94,7 @@ pub fn load_robot(
 }
 
 /// Joint positions from `--q`, checked against the robot's limits unless `allow_outside`.
-pub fn parse_q(text: &str, robot: &Robot7, allow_outside: bool) -> Result<Q7, InputError> {
+pub fn parse_q(text: &str, robot: &Robot7, allow_outside: bool) -> Result<Q7, Error> {
     let q = Q7::from(parse_list(
         "q",
         text,
@@ -121,7 +102,7 @@ pub fn parse_q(text: &str, robot: &Robot7, allow_outside: bool) -> Result<Q7, In
     )?);
     if !allow_outside {
         robot.check_limits(&q).map_err(|e| {
-            InputError(format!(
+            Error::input(format!(
                 "--q: {e} (pass --allow-outside-limits to override)"
             ))
         })?;
@@ -136,13 +117,19 @@ mod tests {
     #[test]
     fn errors_name_the_value() {
         let kuka = ivf_kinematics::kuka_lbr_med7_r800();
-        let e = parse_q("0,0,0", &kuka, false).unwrap_err().0;
+        let e = parse_q("0,0,0", &kuka, false).unwrap_err().to_string();
         assert!(e.contains("3 values") && e.contains("expected 7"), "{e}");
-        let e = parse_q("0,0,x,0,0,0,0", &kuka, false).unwrap_err().0;
+        let e = parse_q("0,0,x,0,0,0,0", &kuka, false)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("q3") && e.contains("\"x\""), "{e}");
-        let e = parse_q("0,0,0,NaN,0,0,0", &kuka, false).unwrap_err().0;
+        let e = parse_q("0,0,0,NaN,0,0,0", &kuka, false)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("q4") && e.contains("finite"), "{e}");
-        let e = parse_q("0,0,0,0,0,2.5,0", &kuka, false).unwrap_err().0;
+        let e = parse_q("0,0,0,0,0,2.5,0", &kuka, false)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("A6") && e.contains("2.5") && e.contains("120"),
             "{e}"
@@ -154,12 +141,12 @@ mod tests {
     fn counts_are_bounded_by_name() {
         assert!(check_count("steps", 5, 1, 10).is_ok());
         assert_eq!(
-            check_count("steps", 0, 1, 10).unwrap_err().0,
+            check_count("steps", 0, 1, 10).unwrap_err().to_string(),
             "--steps 0: expected 1 to 10"
         );
         assert!(check_count("warmup", 11, 0, 10)
             .unwrap_err()
-            .0
+            .to_string()
             .contains("--warmup 11"));
     }
 }

@@ -1,9 +1,9 @@
 //! `ivf inspect`: everything the guidance layer computes at one state.
 
-use crate::input::InputError;
 use crate::state::StateArgs;
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::{beta, GradientMethod, HessianMethod};
+use ivf_harness::Error;
 use ivf_ik::IkSettings;
 use serde_json::{json, Value};
 
@@ -29,7 +29,7 @@ pub fn vec_text<R: nalgebra::Dim, S: nalgebra::RawStorage<f64, R>>(
 }
 
 /// Run `ivf inspect`.
-pub fn run(args: &StateArgs) -> Result<String, InputError> {
+pub fn run(args: &StateArgs) -> Result<String, Error> {
     let s = args.parse()?;
     let target = &s.guidance.fixture.target;
     // The guidance output of one control step (the I-VF scheme passes the fixture's command).

@@ -1,13 +1,14 @@
 //! `ivf latency`: time every control step of a deterministic workload, per back-end and option,
 //! into an HdrHistogram; print the percentiles, write `latency.csv` and one `.hgrm` per row.
 
-use crate::input::{check_count, InputError};
-use crate::output::{write_csv, OutputDir};
-use crate::provenance::{machine, COMMIT};
+use crate::input::check_count;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
 use ivf_guidance::{GradientMethod, GuidanceParams, HessianMethod, Target};
+use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
+use ivf_harness::provenance::{machine, COMMIT};
+use ivf_harness::Error;
 use ivf_ik::{Hessian, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
 use ivf_sim::latency::{
@@ -63,10 +64,10 @@ pub struct LatencyArgs {
     pub json: bool,
 }
 
-fn workload(spec: &str) -> Result<Workload, InputError> {
+fn workload(spec: &str) -> Result<Workload, Error> {
     let robot = kuka_lbr_med7_r800();
     match spec {
-        "closed-loop" => Workload::closed_loop(&robot).map_err(InputError),
+        "closed-loop" => Workload::closed_loop(&robot).map_err(Error::input),
         "random" => {
             let states = ivf_testkit::random_states(1, 1000, &robot, &GuidanceParams::default());
             Ok(Workload::from_runs(
@@ -83,10 +84,10 @@ fn workload(spec: &str) -> Result<Workload, InputError> {
 }
 
 /// The states of exported problems: a folder of `ivf-qp/1` JSON files, or one file.
-fn problem_workload(path: &Path) -> Result<Workload, InputError> {
+fn problem_workload(path: &Path) -> Result<Workload, Error> {
     let files: Vec<PathBuf> = if path.is_dir() {
         let mut v: Vec<PathBuf> = std::fs::read_dir(path)
-            .map_err(|e| InputError(format!("--workload {}: {e}", path.display())))?
+            .map_err(|e| Error::input(format!("--workload {}: {e}", path.display())))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "json"))
             .collect();
@@ -95,7 +96,7 @@ fn problem_workload(path: &Path) -> Result<Workload, InputError> {
     } else if path.is_file() {
         vec![path.to_path_buf()]
     } else {
-        return Err(InputError(format!(
+        return Err(Error::input(format!(
             "--workload {:?}: expected closed-loop, random, or an exported problem folder or file",
             path.display().to_string()
         )));
@@ -103,27 +104,37 @@ fn problem_workload(path: &Path) -> Result<Workload, InputError> {
     let mut runs = Vec::with_capacity(files.len());
     for f in &files {
         let text = std::fs::read_to_string(f)
-            .map_err(|e| InputError(format!("--workload {}: {e}", f.display())))?;
+            .map_err(|e| Error::input(format!("--workload {}: {e}", f.display())))?;
         let doc: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| InputError(format!("--workload {}: not JSON: {e}", f.display())))?;
+            .map_err(|e| Error::input(format!("--workload {}: not JSON: {e}", f.display())))?;
+        // A folder holds problems beside other JSON (the exporter's manifest): read problems only.
+        if doc.get("schema").and_then(|s| s.as_str()) != Some("ivf-qp/1") {
+            if path.is_dir() {
+                continue;
+            }
+            return Err(Error::input(format!(
+                "--workload {}: not an exported problem (no \"schema\": \"ivf-qp/1\")",
+                f.display()
+            )));
+        }
         let m = &doc["metadata"];
-        let vec = |field: &str, v: &serde_json::Value| -> Result<Vec<f64>, InputError> {
+        let vec = |field: &str, v: &serde_json::Value| -> Result<Vec<f64>, Error> {
             v.as_array()
                 .and_then(|a| a.iter().map(|x| x.as_f64()).collect::<Option<Vec<f64>>>())
                 .ok_or_else(|| {
-                    InputError(format!(
+                    Error::input(format!(
                         "--workload {}: metadata.{field} is missing or not a list of numbers",
                         f.display()
                     ))
                 })
         };
         let q = vec("q", &m["q"])?;
-        let v3 = |field: &str, v: &serde_json::Value| -> Result<Vector3<f64>, InputError> {
+        let v3 = |field: &str, v: &serde_json::Value| -> Result<Vector3<f64>, Error> {
             let x = vec(field, v)?;
             (x.len() == 3)
                 .then(|| Vector3::new(x[0], x[1], x[2]))
                 .ok_or_else(|| {
-                    InputError(format!(
+                    Error::input(format!(
                         "--workload {}: metadata.{field} has {} numbers, expected 3",
                         f.display(),
                         x.len()
@@ -131,7 +142,7 @@ fn problem_workload(path: &Path) -> Result<Workload, InputError> {
                 })
         };
         if q.len() != 7 {
-            return Err(InputError(format!(
+            return Err(Error::input(format!(
                 "--workload {}: metadata.q has {} numbers, expected 7",
                 f.display(),
                 q.len()
@@ -151,22 +162,22 @@ fn problem_workload(path: &Path) -> Result<Workload, InputError> {
         });
     }
     if runs.is_empty() {
-        return Err(InputError(format!(
-            "--workload {}: no .json problem files",
+        return Err(Error::input(format!(
+            "--workload {}: no problem files (.json of schema ivf-qp/1)",
             path.display()
         )));
     }
     Ok(Workload::from_runs(&path.display().to_string(), runs))
 }
 
-fn pin(core: Option<usize>) -> Result<String, InputError> {
+fn pin(core: Option<usize>) -> Result<String, Error> {
     let Some(core) = core else {
         return Ok("no".into());
     };
     let ids = core_affinity::get_core_ids().unwrap_or_default();
     let Some(id) = ids.iter().find(|c| c.id == core) else {
         let have: Vec<String> = ids.iter().map(|c| c.id.to_string()).collect();
-        return Err(InputError(format!(
+        return Err(Error::input(format!(
             "--pin {core}: no such core (this machine has {})",
             if have.is_empty() {
                 "none that the OS reports".to_string()
@@ -184,11 +195,11 @@ fn pin(core: Option<usize>) -> Result<String, InputError> {
 }
 
 /// Run `ivf latency`.
-pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
+pub fn run(args: &LatencyArgs) -> Result<String, Error> {
     check_count("steps", args.steps, 1, MAX_STEPS)?;
     check_count("warmup", args.warmup, 0, MAX_STEPS)?;
     if !(args.budget_us.is_finite() && args.budget_us > 0.0) {
-        return Err(InputError(format!(
+        return Err(Error::input(format!(
             "--budget-us {}: expected a time > 0 (us)",
             args.budget_us
         )));
@@ -196,7 +207,7 @@ pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
     for &b in &args.backends {
         crate::input::require_available(b)?;
     }
-    let out = OutputDir::create(&args.out, args.force)?;
+    let out = OutputDir::create(&args.out, &OutputOptions::new("latency", args.force))?;
     // Read before pinning: pinning narrows what the thread sees as available cores.
     let machine = machine();
     let pinned = pin(args.pin)?;
@@ -217,6 +228,11 @@ pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
                 &[Hessian::Off]
             };
             for &h in hessians {
+                if variants.contains(&(b, g, h)) {
+                    return Err(Error::input(format!(
+                        "--backend {b} --gradient {g} --hessian {h}: given twice; each row is measured once"
+                    )));
+                }
                 variants.push((b, g, h));
             }
         }
@@ -247,7 +263,7 @@ pub fn run(args: &LatencyArgs) -> Result<String, InputError> {
         row.machine = machine.clone();
         out.write(
             &format!("{b}_{g}_hessian-{h}.hgrm"),
-            &percentile_distribution(&hist),
+            percentile_distribution(&hist),
         )?;
         rows.push(row);
     }

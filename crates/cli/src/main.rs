@@ -7,8 +7,6 @@ mod fk;
 mod input;
 mod inspect;
 mod latency;
-mod output;
-mod provenance;
 mod report;
 mod state;
 mod step;
@@ -19,7 +17,7 @@ use std::process::ExitCode;
 
 /// I-VF workbench: kinematics, guidance, IK back-ends and experiments for the KUKA LBR Med 7.
 #[derive(Parser, Debug)]
-#[command(name = "ivf", version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("IVF_COMMIT"), ")"), about)]
+#[command(name = "ivf", version = ivf_harness::provenance::VERSION, about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -89,7 +87,7 @@ fn main() -> ExitCode {
         Ok(text) => emit(&text),
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

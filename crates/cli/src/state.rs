@@ -1,8 +1,9 @@
 //! The arguments shared by `ivf inspect` and `ivf step`: a robot state, a fixture and a wrench.
 
-use crate::input::{parse_list, parse_q, InputError, RobotArgs};
+use crate::input::{parse_list, parse_q, RobotArgs};
 use clap::Args;
 use ivf_guidance::{Guidance, GuidanceParams, Target};
+use ivf_harness::Error;
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -57,7 +58,7 @@ pub struct State {
 
 impl StateArgs {
     /// Parse and check every value.
-    pub fn parse(&self) -> Result<State, InputError> {
+    pub fn parse(&self) -> Result<State, Error> {
         let robot = self.robot.load()?;
         let q = parse_q(&self.q, &robot, self.allow_outside_limits)?;
         let start = Vector3::from(parse_list("start", &self.start, &["x", "y", "z"])?);
@@ -72,7 +73,13 @@ impl StateArgs {
             Some(p) => GuidanceParams::from_toml_file(p)?,
             None => GuidanceParams::default(),
         };
-        let guidance = Guidance::new(params, &start, target)?;
+        let guidance = Guidance::new(params, &start, target).map_err(|e| {
+            let from = self
+                .params
+                .as_ref()
+                .map_or(String::new(), |p| format!(" and --params {}", p.display()));
+            Error::input(format!("the fixture of --start and --target{from}: {e}"))
+        })?;
         let mut kin = KinematicsData::new(&robot);
         robot.fk_jacobian(&q, &mut kin);
         Ok(State {

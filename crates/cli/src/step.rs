@@ -1,11 +1,11 @@
 //! `ivf step` (one control step through a chosen back-end) and `ivf backends`.
 
-use crate::input::InputError;
 use crate::inspect::{mat_json, vec_text};
 use crate::state::StateArgs;
 use clap::{Args, ValueEnum};
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::{GradientMethod, HessianMethod};
+use ivf_harness::Error;
 use ivf_ik::{BetaRule, Hessian, IkSettings, MuRule};
 use serde_json::json;
 use std::path::PathBuf;
@@ -53,13 +53,13 @@ pub struct BackendArgs {
 
 impl BackendArgs {
     /// The back-end kind and its settings: the file (or the defaults), then the options given.
-    pub fn parse(&self) -> Result<(BackendKind, IkSettings), InputError> {
+    pub fn parse(&self) -> Result<(BackendKind, IkSettings), Error> {
         let mut s = match &self.ik_settings {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
-                    .map_err(|e| InputError(format!("--ik-settings {}: {e}", p.display())))?;
+                    .map_err(|e| Error::input(format!("--ik-settings {}: {e}", p.display())))?;
                 toml::from_str::<IkSettings>(&text)
-                    .map_err(|e| InputError(format!("--ik-settings {}: {e}", p.display())))?
+                    .map_err(|e| Error::input(format!("--ik-settings {}: {e}", p.display())))?
             }
             None => IkSettings::default(),
         };
@@ -79,14 +79,20 @@ impl BackendArgs {
         if let Some(b) = self.beta_rule {
             s.beta_rule = b;
         }
-        s.validate()?;
+        s.validate().map_err(|e| match &self.ik_settings {
+            Some(p) => Error::input(format!(
+                "--ik-settings {} (with the options given): {e}",
+                p.display()
+            )),
+            None => Error::from(e),
+        })?;
         crate::input::require_available(self.backend)?;
         Ok((self.backend, s))
     }
 }
 
 /// Run `ivf step`.
-pub fn run(args: &StepArgs) -> Result<String, InputError> {
+pub fn run(args: &StepArgs) -> Result<String, Error> {
     let s = args.state.parse()?;
     let (kind, mut settings) = args.backend.parse()?;
     // One step, read by a person: report the solve's own time too.

@@ -7,10 +7,11 @@
 //! The pool of fixtures includes degenerate cones (TCP on the axis, TCP at the apex); a fixture
 //! with the start at the target is refused at set-up, and counted.
 
-use crate::input::{check_count, InputError};
+use crate::input::check_count;
 use clap::Args;
 use ivf_control::{BackendKind, Controller, Scheme, Workspace};
 use ivf_guidance::{GuidanceParams, GuidanceState};
+use ivf_harness::Error;
 use ivf_ik::IkSettings;
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7, Q7};
 use ivf_testkit::IvfState;
@@ -233,7 +234,7 @@ pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
 }
 
 /// Run `ivf stress`; `Ok((text, passed))`.
-pub fn run(args: &StressArgs) -> Result<(String, bool), InputError> {
+pub fn run(args: &StressArgs) -> Result<(String, bool), Error> {
     check_count("steps", args.steps, 1, 100_000_000)?;
     for &b in &args.backends {
         crate::input::require_available(b)?;

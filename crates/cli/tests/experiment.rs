@@ -1,5 +1,6 @@
-//! `ivf experiment` end to end: a rerun replaces its own files whole (no stale trajectories), a
-//! manifest says which run they are from, and bad experiment files exit 2 naming the field.
+//! `ivf experiment` end to end: a rerun needs --force and replaces its own folder whole (no stale
+//! trajectories), a manifest says which run the files are from, and bad experiment files exit 2
+//! naming the field.
 
 use std::process::Command;
 
@@ -25,28 +26,35 @@ fn reruns_replace_their_own_files() {
         "--out",
         o,
     ];
-    let r = ivf(&[&args[..], &["--trajectories", "--seed", "6"]].concat());
+    let r = ivf(&[
+        &args[..],
+        &["--trajectories", "--seed", "6", "--no-figures"],
+    ]
+    .concat());
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let exp = out.join("exp1");
     assert_eq!(
-        std::fs::read_dir(out.join("exp1_trajectories"))
-            .unwrap()
-            .count(),
+        std::fs::read_dir(exp.join("trajectories")).unwrap().count(),
         2
     );
-    let m = std::fs::read_to_string(out.join("exp1_manifest.json")).unwrap();
+    let m = std::fs::read_to_string(exp.join("manifest.json")).unwrap();
     assert!(
         m.contains("\"seed\": 6") && m.contains("\"rows\": 2"),
         "{m}"
     );
-    // Without --trajectories the old trajectory files go: they belong to another run.
+    // A rerun is refused without --force, before any trial runs.
     let r = ivf(&[&args[..], &["--seed", "7"]].concat());
-    assert!(r.status.success());
-    assert!(!out.join("exp1_trajectories").exists());
-    let m = std::fs::read_to_string(out.join("exp1_manifest.json")).unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--force"));
+    // With it, the old trajectory files go: they belong to another run.
+    let r = ivf(&[&args[..], &["--seed", "7", "--force"]].concat());
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(!exp.join("trajectories").exists());
+    let m = std::fs::read_to_string(exp.join("manifest.json")).unwrap();
     assert!(m.contains("\"seed\": 7"), "{m}");
-    let csv = std::fs::read_to_string(out.join("exp1.csv")).unwrap();
+    let csv = std::fs::read_to_string(exp.join("trials.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "header + ivf + svf");
-    // No staging folder is left behind.
+    // No staging folder or lock is left behind.
     let hidden = std::fs::read_dir(&out)
         .unwrap()
         .filter_map(|e| e.ok())
@@ -121,9 +129,9 @@ fn an_experiment_runs_on_an_arm_from_its_urdf() {
         o,
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let m = std::fs::read_to_string(out.join("exp2-panda_manifest.json")).unwrap();
+    let m = std::fs::read_to_string(out.join("exp2-panda/manifest.json")).unwrap();
     assert!(m.contains("panda (panda_link0 -> panda_hand_tcp)"), "{m}");
-    let rows = std::fs::read_to_string(out.join("exp2-panda.csv")).unwrap();
+    let rows = std::fs::read_to_string(out.join("exp2-panda/trials.csv")).unwrap();
     assert_eq!(rows.lines().count(), 4, "{rows}");
     // A broken robot reference.
     let text = std::fs::read_to_string(file)

@@ -62,8 +62,9 @@ fn experiment_and_report_draw_the_figures() {
         "  Value Percentile TotalCount 1/(1-Percentile)\n\n  1.4 0.0 1 1.0\n  1.5 0.5 5 2.0\n  5.0 0.999 9 1000.0\n  9.0 1.0 10\n",
     )
     .unwrap();
+    std::fs::create_dir_all(out.join("bench_problems")).unwrap();
     std::fs::write(
-        out.join("bench_problems.csv"),
+        out.join("bench_problems/results.csv"),
         "problem,solver,settings,runtime,found\nref/a,dense,default,1e-6,true\nref/a,clarabel,default,3e-5,True\nref/b,dense,default,2e-6,true\nref/b,clarabel,default,2e-5,false\n",
     )
     .unwrap();
@@ -85,7 +86,10 @@ fn experiment_and_report_draw_the_figures() {
         );
     }
     assert!(links_resolve(&figs) >= 4);
-    // PNG, and a rerun replaces an earlier report without --force.
+    // A rerun is refused without --force; with it, PNG replaces the earlier report.
+    let r = ivf(&["report", "--from", o, "--out", figs.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--force"));
     let r = ivf(&[
         "report",
         "--from",
@@ -94,20 +98,28 @@ fn experiment_and_report_draw_the_figures() {
         figs.to_str().unwrap(),
         "--format",
         "png",
+        "--force",
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(figs.join("fig7.png").is_file() && !figs.join("fig7.svg").exists());
     assert!(links_resolve(&figs) >= 10);
-    // A folder that is not a report is not replaced.
-    let r = ivf(&["report", "--from", o, "--out", o]);
+    // The folder it reads is never its output, even with --force.
+    let r = ivf(&["report", "--from", o, "--out", o, "--force"]);
     assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--force"));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("reads"));
     // A malformed input: exit 2 naming the file and row.
-    std::fs::write(out.join("exp1.csv"), "scheme,subject\nivf,x\n").unwrap();
-    let r = ivf(&["report", "--from", o, "--out", figs.to_str().unwrap()]);
+    std::fs::write(out.join("exp1/trials.csv"), "scheme,subject\nivf,x\n").unwrap();
+    let r = ivf(&[
+        "report",
+        "--from",
+        o,
+        "--out",
+        figs.to_str().unwrap(),
+        "--force",
+    ]);
     assert_eq!(r.status.code(), Some(2));
     let e = String::from_utf8_lossy(&r.stderr);
-    assert!(e.contains("exp1.csv") && e.contains("row 1"), "{e}");
+    assert!(e.contains("trials.csv") && e.contains("row 1"), "{e}");
     // Missing inputs are skipped with the command that makes them.
     let empty = out.join("empty");
     std::fs::create_dir_all(&empty).unwrap();

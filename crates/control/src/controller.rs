@@ -32,7 +32,7 @@ pub enum ControlError {
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum StepError {
     /// A component is NaN or infinite.
-    #[error("control step input {input}[{index}] = {value}: expected a finite number")]
+    #[error("control step input {input}[{index}] = {}: expected a finite number", ivf_kinematics::show(*.value))]
     NotFinite {
         /// `q`, `force` or `torque`.
         input: &'static str,
@@ -42,7 +42,7 @@ pub enum StepError {
         value: f64,
     },
     /// A wrench larger than a person can apply (a sensor fault).
-    #[error("control step input |{input}| = {norm:e}: expected at most {max:e}")]
+    #[error("control step input |{input}| = {}: expected at most {}", ivf_kinematics::show(*.norm), ivf_kinematics::show(*.max))]
     OutOfRange {
         /// `force` or `torque`.
         input: &'static str,

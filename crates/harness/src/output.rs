@@ -257,10 +257,9 @@ impl Lock {
 
 /// The hidden sibling `.NAME.ivf-WHAT` of `target`.
 fn sibling(target: &Path, what: &str) -> PathBuf {
-    let name = target.file_name().map_or_else(
-        || "out".to_string(),
-        |n| n.to_string_lossy().into_owned(),
-    );
+    let name = target
+        .file_name()
+        .map_or_else(|| "out".to_string(), |n| n.to_string_lossy().into_owned());
     target.with_file_name(format!(".{name}.ivf-{what}"))
 }
 
@@ -390,7 +389,10 @@ fn remove_listed(dir: &Path) -> Vec<String> {
             if t.is_dir() {
                 let _ = std::fs::remove_dir(&p);
             } else {
-                left.push(format!("{}: not listed in its manifest", dir.join(rel).display()));
+                left.push(format!(
+                    "{}: not listed in its manifest",
+                    dir.join(rel).display()
+                ));
             }
         }
     }
@@ -546,6 +548,11 @@ impl OutputDir {
     /// place of the target, whole.
     pub fn finish(self, provenance: &Provenance, extra: serde_json::Value) -> Result<Finished> {
         self.finish_until(provenance, extra, None)
+    }
+
+    /// [`Self::finish`] with the provenance of this process.
+    pub fn finish_with(self, extra: serde_json::Value) -> Result<Finished> {
+        self.finish(&Provenance::of_this_process(), extra)
     }
 
     /// [`Self::finish`], stopped after `stop` as if the process were killed there (the tests).

@@ -4,3 +4,11 @@
 pub const COMMIT: &str = env!("IVF_COMMIT");
 
 pub use ivf_sim::provenance::{cpu_model, machine};
+
+/// The version with its commit, as `ivf --version` prints it.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("IVF_COMMIT"),
+    ")"
+);

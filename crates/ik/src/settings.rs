@@ -57,6 +57,7 @@ pub struct IkSettings {
     /// is `k / T` so that both move beta equally fast when unconstrained. (ours: 0.2)
     pub k: f64,
     /// Diagonal of `Q` (joint-velocity weight). (ours: identity)
+    #[serde(deserialize_with = "ivf_kinematics::strict::array")]
     pub q_weight: [f64; 7],
     /// `xdot_dmax`: largest delta/h velocity for beta adjustment (m/s), eq. (12). (ours: 0.05)
     pub xdot_dmax: f64,

@@ -59,9 +59,11 @@ impl Frame {
 pub struct XyzRpy {
     /// Translation (m).
     #[serde(default)]
+    #[serde(deserialize_with = "crate::strict::array")]
     pub xyz: [f64; 3],
     /// Roll, pitch, yaw (rad), composed as `Rz(yaw) Ry(pitch) Rx(roll)`.
     #[serde(default)]
+    #[serde(deserialize_with = "crate::strict::array")]
     pub rpy: [f64; 3],
 }
 

@@ -17,9 +17,11 @@
 
 mod fk;
 mod frame;
+pub mod num;
 pub mod placement;
 mod robot;
 pub mod so3;
+pub mod strict;
 mod trig;
 mod urdf;
 
@@ -34,12 +36,7 @@ pub use urdf::{UrdfChain, CONTINUOUS_LIMIT};
 /// A number for messages: plain where that is short, scientific below 1e-4 and from 1e6 on
 /// (so 1e308 is not printed with 309 digits), and NaN/inf as such.
 pub fn show(v: f64) -> String {
-    let a = v.abs();
-    if v.is_finite() && a != 0.0 && !(1e-4..1e6).contains(&a) {
-        format!("{v:e}")
-    } else {
-        v.to_string()
-    }
+    num::Sig(v).to_string()
 }
 
 /// Joint-space vector of the 7-joint arm.

@@ -76,7 +76,7 @@ pub enum ModelError {
         det: f64,
     },
     /// A value is NaN or infinite.
-    #[error("{field} is {value}, expected a finite number")]
+    #[error("{field} is {}, expected a finite number", crate::num::Sig(*.value))]
     NotFinite {
         /// Which field (e.g. `joints[2].d`).
         field: String,
@@ -84,7 +84,7 @@ pub enum ModelError {
         value: f64,
     },
     /// Position limits are not ordered.
-    #[error("joint {joint}: lower limit {lower} deg is not below upper limit {upper} deg")]
+    #[error("joint {joint}: lower limit {} deg is not below upper limit {} deg", crate::num::Sig(*.lower), crate::num::Sig(*.upper))]
     LimitsNotOrdered {
         /// Joint name.
         joint: String,
@@ -109,8 +109,19 @@ pub enum ModelError {
         /// The axis found.
         axis: [f64; 3],
     },
+    /// A value beyond the range a robot arm can have (a typo, or a number meant to break the
+    /// model).
+    #[error("{field} = {}: expected {expected}", crate::num::Sig(*.value))]
+    OutOfRange {
+        /// Which field (e.g. `joints[2].d`).
+        field: String,
+        /// The value found.
+        value: f64,
+        /// The range expected, with its unit.
+        expected: &'static str,
+    },
     /// A velocity limit is not positive.
-    #[error("joint {joint}: velocity limit {value} deg/s, expected > 0")]
+    #[error("joint {joint}: velocity limit {} deg/s, expected > 0", crate::num::Sig(*.value))]
     BadVelocity {
         /// Joint name.
         joint: String,
@@ -235,6 +246,34 @@ fn finite(field: impl Into<String>, value: f64) -> Result<(), ModelError> {
     }
 }
 
+/// Longest link length, flange or tool offset of a robot file (m).
+pub const MAX_LENGTH_M: f64 = 100.0;
+/// Farthest joint origin of a URDF (m).
+pub const MAX_ORIGIN_M: f64 = 1e3;
+/// Largest angle of a robot file: a twist, an offset, a position limit (rad; about 16 turns).
+pub const MAX_ANGLE_RAD: f64 = 100.0;
+/// Largest joint velocity limit (rad/s).
+pub const MAX_VELOCITY_RAD_S: f64 = 1e3;
+
+fn within(
+    field: impl Into<String>,
+    value: f64,
+    max: f64,
+    expected: &'static str,
+) -> Result<(), ModelError> {
+    let field = field.into();
+    finite(field.clone(), value)?;
+    if value.abs() <= max {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange {
+            field,
+            value,
+            expected,
+        })
+    }
+}
+
 /// Tolerance of the rotation check of flange and tool.
 const ROTATION_TOL: f64 = 1e-9;
 
@@ -261,13 +300,21 @@ impl<const N: usize> Robot<N> {
         tool: Frame,
     ) -> Result<Self, ModelError> {
         for (i, j) in joints.iter().enumerate() {
-            for (f, v) in [
-                ("alpha", j.alpha),
-                ("a", j.a),
-                ("d", j.d),
-                ("offset", j.offset),
-            ] {
-                finite(format!("joints[{i}].{f}"), v)?;
+            for (f, v) in [("alpha", j.alpha), ("offset", j.offset)] {
+                within(
+                    format!("joints[{i}].{f}"),
+                    v,
+                    MAX_ANGLE_RAD,
+                    "at most 100 rad in magnitude",
+                )?;
+            }
+            for (f, v) in [("a", j.a), ("d", j.d)] {
+                within(
+                    format!("joints[{i}].{f}"),
+                    v,
+                    MAX_LENGTH_M,
+                    "a length of at most 100 m in magnitude",
+                )?;
             }
         }
         let limits = std::array::from_fn(|i| {
@@ -291,8 +338,16 @@ impl<const N: usize> Robot<N> {
     ) -> Result<Self, ModelError> {
         for (i, j) in joints.iter().enumerate() {
             let what = format!("joint {} (joints[{i}])", j.name);
-            for v in j.origin.rotation.iter().chain(j.origin.translation.iter()) {
+            for v in j.origin.rotation.iter() {
                 finite(format!("{what} origin"), *v)?;
+            }
+            for v in j.origin.translation.iter() {
+                within(
+                    format!("{what} origin"),
+                    *v,
+                    MAX_ORIGIN_M,
+                    "an offset of at most 1000 m in magnitude",
+                )?;
             }
             check_rotation(&format!("{what} origin"), &j.origin.rotation)?;
             for v in j.axis.iter() {
@@ -334,9 +389,20 @@ impl<const N: usize> Robot<N> {
             return Err(ModelError::NoJoints);
         }
         for (i, (joint, lower, upper, velocity)) in limits.iter().enumerate() {
-            for (f, v) in [("lower", lower), ("upper", upper), ("velocity", velocity)] {
-                finite(format!("joints[{i}] ({joint}).{f}"), *v)?;
+            for (f, v) in [("lower", lower), ("upper", upper)] {
+                within(
+                    format!("joints[{i}] ({joint}).{f}"),
+                    *v,
+                    MAX_ANGLE_RAD,
+                    "a position limit of at most 100 rad in magnitude",
+                )?;
             }
+            within(
+                format!("joints[{i}] ({joint}).velocity"),
+                *velocity,
+                MAX_VELOCITY_RAD_S,
+                "a velocity limit of at most 1000 rad/s",
+            )?;
             if lower >= upper {
                 return Err(ModelError::LimitsNotOrdered {
                     joint: joint.clone(),
@@ -352,8 +418,16 @@ impl<const N: usize> Robot<N> {
             }
         }
         for (what, f) in [("flange", &flange), ("tool", &tool)] {
-            for v in f.rotation.iter().chain(f.translation.iter()) {
+            for v in f.rotation.iter() {
                 finite(what, *v)?;
+            }
+            for v in f.translation.iter() {
+                within(
+                    format!("{what}.xyz"),
+                    *v,
+                    MAX_LENGTH_M,
+                    "an offset of at most 100 m in magnitude",
+                )?;
             }
             check_rotation(what, &f.rotation)?;
         }
@@ -561,8 +635,9 @@ impl<const N: usize> Robot<N> {
 /// A joint position outside its limits (or not finite).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "joint {joint} (q{n}) = {value:.6} rad ({deg:.6} deg) is outside its limits [{lo:.6}, {hi:.6}] deg",
-    n = index + 1, deg = value.to_degrees(), lo = lower.to_degrees(), hi = upper.to_degrees()
+    "joint {joint} (q{n}) = {v} rad ({deg} deg) is outside its limits [{lo}, {hi}] deg",
+    n = index + 1, v = crate::num::Sig(*.value), deg = crate::num::Sig(value.to_degrees()),
+    lo = crate::num::Sig(lower.to_degrees()), hi = crate::num::Sig(upper.to_degrees())
 )]
 pub struct LimitViolation {
     /// Joint name.
@@ -751,8 +826,12 @@ mod tests {
         let e = kuka.check_limits(&q).unwrap_err();
         let msg = e.to_string();
         assert!(
-            msg.contains("A4") && msg.contains("126.05") && msg.contains("120.00"),
+            msg.contains("A4") && msg.contains("126.051 deg") && msg.contains("[-120, 120] deg"),
             "{msg}"
         );
+        // A value of 309 digits is shown with six.
+        q[3] = 1e308;
+        let msg = kuka.check_limits(&q).unwrap_err().to_string();
+        assert!(msg.contains("= 1e308 rad") && msg.len() < 120, "{msg}");
     }
 }

@@ -17,6 +17,36 @@ use std::path::Path;
 /// need finite numbers; two turns either way.
 pub const CONTINUOUS_LIMIT: f64 = 4.0 * std::f64::consts::PI;
 
+/// Deepest element nesting read from a URDF (the parser recurses per level).
+pub const MAX_URDF_DEPTH: usize = 64;
+/// Most joints (and most links) of a URDF.
+pub const MAX_URDF_JOINTS: usize = 10_000;
+
+/// Refuse a text nested deeper than [`MAX_URDF_DEPTH`] before the recursive parser sees it.
+fn check_nesting(text: &str) -> Result<(), ModelError> {
+    let (mut depth, mut line) = (0usize, 1usize);
+    let mut rest = text;
+    while let Some(k) = rest.find('<') {
+        line += rest[..k].matches('\n').count();
+        let tag = &rest[k..];
+        let end = tag.find('>').map_or(tag.len(), |e| e + 1);
+        let body = &tag[..end];
+        if body.starts_with("</") {
+            depth = depth.saturating_sub(1);
+        } else if !(body.starts_with("<?") || body.starts_with("<!") || body.ends_with("/>")) {
+            depth += 1;
+            if depth > MAX_URDF_DEPTH {
+                return Err(ModelError::Parse(format!(
+                    "line {line}: elements nested more than {MAX_URDF_DEPTH} deep; a URDF needs a few levels"
+                )));
+            }
+        }
+        line += body.matches('\n').count();
+        rest = &tag[end..];
+    }
+    Ok(())
+}
+
 /// Which chain of a URDF to use: from `base` (default: the root link) to `tip` (default: the
 /// single leaf below the base; an error names the candidates when there are several).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -165,18 +195,58 @@ fn select_chain<'a>(
 impl<const N: usize> Robot<N> {
     /// A joint-placement model of the chain `chain` of a URDF text.
     pub fn from_urdf_str(text: &str, chain: &UrdfChain) -> Result<Self, ModelError> {
+        check_nesting(text)?;
         let urdf = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse(e.to_string()))?;
+        for (what, n) in [("joints", urdf.joints.len()), ("links", urdf.links.len())] {
+            if n > MAX_URDF_JOINTS {
+                return Err(bad(
+                    "robot",
+                    format!("has {n} {what}, expected at most {MAX_URDF_JOINTS}"),
+                ));
+            }
+        }
         let (path, base, tip) = select_chain(&urdf, chain)?;
         let mut pending = Frame::identity();
         let mut joints = Vec::with_capacity(N);
         for j in path {
+            for (k, v) in j.origin.xyz.0.iter().enumerate() {
+                if !(v.is_finite() && v.abs() <= crate::robot::MAX_ORIGIN_M) {
+                    return Err(bad(
+                        format!("joint {}", j.name),
+                        format!(
+                            "origin xyz[{k}] = {}: expected an offset of at most 1000 m in magnitude",
+                            crate::num::Sig(*v)
+                        ),
+                    ));
+                }
+            }
+            for (k, v) in j.origin.rpy.0.iter().enumerate() {
+                if !(v.is_finite() && v.abs() <= crate::robot::MAX_ANGLE_RAD) {
+                    return Err(bad(
+                        format!("joint {}", j.name),
+                        format!(
+                            "origin rpy[{k}] = {}: expected an angle of at most 100 rad in magnitude",
+                            crate::num::Sig(*v)
+                        ),
+                    ));
+                }
+            }
             let origin = pending.compose(&pose_frame(&j.origin));
             let (lower, upper) = match j.joint_type {
                 urdf_rs::JointType::Fixed => {
                     pending = origin;
                     continue;
                 }
-                urdf_rs::JointType::Revolute => (j.limit.lower, j.limit.upper),
+                urdf_rs::JointType::Revolute => {
+                    let l = &j.limit;
+                    if l.lower == 0.0 && l.upper == 0.0 && l.velocity == 0.0 {
+                        return Err(bad(
+                            format!("joint {}", j.name),
+                            "is revolute without <limit lower=.. upper=.. velocity=..> (or with all three 0); a revolute joint needs its limits",
+                        ));
+                    }
+                    (l.lower, l.upper)
+                }
                 urdf_rs::JointType::Continuous => (-CONTINUOUS_LIMIT, CONTINUOUS_LIMIT),
                 ref other => {
                     return Err(bad(

@@ -27,7 +27,7 @@ pub struct QpProblem<const N: usize, const M: usize> {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProblemError {
     /// A matrix or vector entry is NaN or infinite where it must be finite.
-    #[error("{field}[{index}] = {value}: expected a finite number")]
+    #[error("{field}[{index}] = {value:.5e}: expected a finite number")]
     NotFinite {
         /// `P`, `q`, `A`, `l`, `u`, `lb` or `ub`.
         field: &'static str,
@@ -37,7 +37,7 @@ pub enum ProblemError {
         value: f64,
     },
     /// A lower bound exceeds its upper bound.
-    #[error("{field} row {index}: lower {lower} > upper {upper}")]
+    #[error("{field} row {index}: lower {lower:.5e} > upper {upper:.5e}")]
     BoundsCrossed {
         /// `l/u` or `lb/ub`.
         field: &'static str,

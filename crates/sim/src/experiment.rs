@@ -16,6 +16,7 @@ use std::path::Path;
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
     /// Direction from the start to the target position (base frame; normalised).
+    #[serde(deserialize_with = "ivf_kinematics::strict::array")]
     pub direction: [f64; 3],
     /// Path length, start to target (m).
     pub distance_m: f64,
@@ -25,6 +26,7 @@ pub struct TargetSpec {
     pub beta0_deg: f64,
     /// A vector that, with `direction`, spans the plane of the rotation axis (default: base z).
     #[serde(default = "default_hint")]
+    #[serde(deserialize_with = "ivf_kinematics::strict::array")]
     pub axis_hint: [f64; 3],
 }
 
@@ -77,6 +79,7 @@ pub struct Experiment {
     /// Time-out per trial (s).
     pub timeout_s: f64,
     /// Start configuration (rad).
+    #[serde(deserialize_with = "ivf_kinematics::strict::array")]
     pub q0: [f64; 7],
     /// Target.
     pub target: TargetSpec,
@@ -118,6 +121,12 @@ pub const MAX_COUNT: usize = 10_000;
 pub const MAX_TRIALS: usize = 100_000;
 /// Longest trial (s).
 pub const MAX_TIMEOUT_S: f64 = 3600.0;
+/// Most control steps of one trial (`timeout_s / ik.period`): an hour at 1 kHz. A trial keeps a
+/// few numbers per step in memory; the bound keeps that under about 100 MB a trial.
+pub const MAX_STEPS_PER_TRIAL: f64 = 3.6e6;
+/// Most bytes of recorded trajectories an experiment may hold (upper bound: every trial running
+/// to its time-out).
+pub const MAX_TRAJECTORY_BYTES: f64 = 8.0 * (1u64 << 30) as f64;
 
 /// The built-in experiments: `exp1` (invisible target, I-VF vs S-VF) and `exp2` (puzzle
 /// placement, I-VF vs VF vs Adm), from `experiments/`.
@@ -198,6 +207,17 @@ impl Experiment {
         Self::from_toml_str(&text, name_or_path, robot)
     }
 
+    /// Control steps of a trial that runs to its time-out.
+    pub fn steps_per_trial(&self) -> f64 {
+        (self.timeout_s / self.ik.period).ceil()
+    }
+
+    /// Upper bound of the bytes that recording every trial's trajectory takes.
+    pub fn trajectory_bytes_bound(&self) -> f64 {
+        let trials = (self.schemes.len() * self.subjects * self.trials) as f64;
+        trials * self.steps_per_trial() * std::mem::size_of::<crate::trial::TrajectoryRow>() as f64
+    }
+
     /// Check every field (also after command-line overrides); the error names the field.
     pub fn validate(&self, robot: &Robot7) -> Result<(), String> {
         let pos = |field: &str, v: f64| {
@@ -254,14 +274,25 @@ impl Experiment {
                 ivf_kinematics::show(self.timeout_s)
             ));
         }
+        self.ik.validate().map_err(|e| format!("ik: {e}"))?;
+        let steps = self.steps_per_trial();
+        if steps > MAX_STEPS_PER_TRIAL {
+            return Err(format!(
+                "timeout_s / ik.period = {} / {} = {} control steps per trial: expected at most {}",
+                ivf_kinematics::show(self.timeout_s),
+                ivf_kinematics::show(self.ik.period),
+                ivf_kinematics::show(steps),
+                ivf_kinematics::show(MAX_STEPS_PER_TRIAL)
+            ));
+        }
         let q = Q7::from(self.q0);
         robot.check_limits(&q).map_err(|e| format!("q0: {e}"))?;
         let t = &self.target;
         let d = Vector3::from(t.direction);
         if !(d.iter().all(|x| x.is_finite()) && d.norm() > 1e-9) {
             return Err(format!(
-                "target.direction = {:?}: expected a non-zero finite vector",
-                t.direction
+                "target.direction = [{}]: expected a non-zero finite vector",
+                t.direction.map(ivf_kinematics::show).join(", ")
             ));
         }
         if !(t.distance_m.is_finite() && (1e-3..=3.0).contains(&t.distance_m)) {
@@ -273,18 +304,21 @@ impl Experiment {
         if !(t.rotation_deg.is_finite() && t.rotation_deg > 0.0 && t.rotation_deg < 180.0) {
             return Err(format!(
                 "target.rotation_deg = {}: expected an angle in (0, 180)",
-                t.rotation_deg
+                ivf_kinematics::show(t.rotation_deg)
             ));
         }
         if !(t.beta0_deg.is_finite() && (0.0..=180.0).contains(&t.beta0_deg)) {
             return Err(format!(
                 "target.beta0_deg = {}: expected an angle in [0, 180]",
-                t.beta0_deg
+                ivf_kinematics::show(t.beta0_deg)
             ));
         }
         let h = Vector3::from(t.axis_hint);
         if !(h.iter().all(|x| x.is_finite()) && d.normalize().cross(&h).norm() > 1e-6) {
-            return Err(format!("target.axis_hint = {:?}: expected a finite vector not parallel to target.direction", t.axis_hint));
+            return Err(format!(
+                "target.axis_hint = [{}]: expected a finite vector not parallel to target.direction",
+                t.axis_hint.map(ivf_kinematics::show).join(", ")
+            ));
         }
         pos("success.position_mm", self.success.position_mm)?;
         pos("success.orientation_deg", self.success.orientation_deg)?;

@@ -128,8 +128,10 @@ pub struct LatencyRow {
     pub over_budget: u64,
     /// Steps over 10 us.
     pub over_10us: u64,
-    /// Steps the controller refused (non-finite input) or whose solver failed.
+    /// Timed steps whose solver did not report solved (the step's fallback ran).
     pub failed_steps: u64,
+    /// Steps the controller refused (an input out of its contract): not timed, not in `steps`.
+    pub refused_steps: u64,
     /// Untimed warm-up steps before them.
     pub warmup: u64,
     /// Cost of one clock read pair (ns), inside every sample, not subtracted.
@@ -177,7 +179,7 @@ pub fn measure(
         loops.push((c, ws, run));
     }
     hist.reset();
-    let (mut run_k, mut state_k, mut failed) = (0usize, 0usize, 0u64);
+    let (mut run_k, mut state_k, mut failed, mut refused) = (0usize, 0usize, 0u64, 0u64);
     let total = cfg.warmup + cfg.steps;
     for n in 0..total {
         let (c, ws, run) = &mut loops[run_k];
@@ -186,8 +188,13 @@ pub fn measure(
         let out = c.step(ws, q, f, tau);
         let ns = c.clock().nanos_since(t0);
         if n >= cfg.warmup {
-            hist.saturating_record(ns.max(1));
-            failed += out.map_or(true, |o| !o.diagnostics.status.is_solved()) as u64;
+            match out {
+                Ok(o) => {
+                    hist.saturating_record(ns.max(1));
+                    failed += !o.diagnostics.status.is_solved() as u64;
+                }
+                Err(_) => refused += 1,
+            }
             if (n - cfg.warmup + 1).is_multiple_of(10_000) {
                 progress(n - cfg.warmup + 1);
             }
@@ -226,6 +233,7 @@ pub fn measure(
         over_budget: hist.count_between((cfg.budget_us * 1e3) as u64 + 1, u64::MAX),
         over_10us: hist.count_between(10_001, u64::MAX),
         failed_steps: failed,
+        refused_steps: refused,
         warmup: cfg.warmup,
         // The clock that timed the samples (every controller's shares one calibration).
         clock_overhead_ns: loops[0].0.clock().pair_cost_ns(),

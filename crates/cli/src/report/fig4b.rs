@@ -4,8 +4,8 @@
 
 use super::plot::{legend, sample, svg, Drawn};
 use super::Figure;
-use crate::input::InputError;
 use ivf_guidance::admittance;
+use ivf_harness::Error;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 
@@ -32,7 +32,7 @@ pub fn curves() -> Vec<(f64, f64, f64)> {
 }
 
 /// Draw `fig4b.svg`.
-pub fn draw() -> Result<Figure, InputError> {
+pub fn draw() -> Result<Figure, Error> {
     let data = curves();
     let svg = svg("fig4b.svg", (720, 460), |root| -> Drawn {
         let mut ch = ChartBuilder::on(root)

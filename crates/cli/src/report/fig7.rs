@@ -6,7 +6,7 @@ use super::plot::{
     box_elements, five_numbers, jitter, padded_range, scheme_color, scheme_label, svg, Drawn,
 };
 use super::Figure;
-use crate::input::InputError;
+use ivf_harness::Error;
 use plotters::prelude::*;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -132,7 +132,7 @@ pub fn box_panel(
 }
 
 /// Draw `fig7.svg` from the rows of `exp1.csv`.
-pub fn draw(rows: &[TrialRow]) -> Result<Figure, InputError> {
+pub fn draw(rows: &[TrialRow]) -> Result<Figure, Error> {
     let names = schemes(rows);
     // The paper: "S-VF takes about 1.5x as long" as I-VF; drawn at 1.5x our I-VF median.
     let reference = match (

@@ -5,7 +5,7 @@
 use super::figure_data::{Geometry, PathRow};
 use super::plot::{legend, padded_range, sample, scheme_color, scheme_label, svg, Drawn};
 use super::Figure;
-use crate::input::InputError;
+use ivf_harness::Error;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -31,7 +31,7 @@ pub fn section_axes(g: &Geometry) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, 
 }
 
 /// Draw `fig8.svg`.
-pub fn draw(paths: &[PathRow], g: &Geometry) -> Result<Figure, InputError> {
+pub fn draw(paths: &[PathRow], g: &Geometry) -> Result<Figure, Error> {
     let (a, e1, e2, len) = section_axes(g);
     let start = Vector3::from(g.start);
     let tan = g.cone_half_angle_deg.to_radians().tan();

@@ -6,7 +6,7 @@ use super::fig7::{box_panel, TrialRow};
 use super::figure_data::ProfileRow;
 use super::plot::{five_numbers, legend, sample, scheme_color, scheme_label, svg, Drawn};
 use super::Figure;
-use crate::input::InputError;
+use ivf_harness::Error;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 
@@ -46,7 +46,7 @@ pub fn bands(profiles: &[ProfileRow]) -> Vec<(String, Vec<Band>)> {
 }
 
 /// Draw `fig9.svg` from the profiles and the trial rows of experiment 2.
-pub fn draw(profiles: &[ProfileRow], rows: &[TrialRow]) -> Result<Figure, InputError> {
+pub fn draw(profiles: &[ProfileRow], rows: &[TrialRow]) -> Result<Figure, Error> {
     let bands = bands(profiles);
     let ivf_index = super::fig7::schemes(rows).iter().position(|s| s == "ivf");
     let svg = svg("fig9.svg", (1200, 480), |root| -> Drawn {

@@ -2,7 +2,7 @@
 //! tables, links to the input files and the provenance of every input. No server, no scripts.
 
 use super::{Collected, Format};
-use crate::input::InputError;
+use ivf_harness::Error;
 use std::path::{Component, Path, PathBuf};
 
 /// A table of the report.
@@ -24,9 +24,9 @@ const MAX_ROWS: usize = 60;
 
 impl Table {
     /// A preformatted text file (an experiment summary).
-    pub fn text(path: &Path) -> Result<Self, InputError> {
+    pub fn text(path: &Path) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+            .map_err(|e| Error::input(format!("cannot read {}: {e}", path.display())))?;
         Ok(Self {
             title: path
                 .file_name()
@@ -39,9 +39,10 @@ impl Table {
     }
 
     /// A CSV file with a header.
-    pub fn csv(path: &Path) -> Result<Self, InputError> {
-        let err =
-            |e: csv::Error| InputError(format!("{}: not a readable CSV file: {e}", path.display()));
+    pub fn csv(path: &Path) -> Result<Self, Error> {
+        let err = |e: csv::Error| {
+            Error::input(format!("{}: not a readable CSV file: {e}", path.display()))
+        };
         let mut r = csv::Reader::from_path(path).map_err(err)?;
         let header = r.headers().map_err(err)?.iter().map(String::from).collect();
         let mut rows = Vec::new();
@@ -61,11 +62,11 @@ impl Table {
 }
 
 /// A manifest's provenance fields.
-pub fn manifest(path: &Path) -> Result<(String, serde_json::Value), InputError> {
+pub fn manifest(path: &Path) -> Result<(String, serde_json::Value), Error> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+        .map_err(|e| Error::input(format!("cannot read {}: {e}", path.display())))?;
     let v = serde_json::from_str(&text)
-        .map_err(|e| InputError(format!("{}: not JSON: {e}", path.display())))?;
+        .map_err(|e| Error::input(format!("{}: not JSON: {e}", path.display())))?;
     Ok((path.display().to_string(), v))
 }
 
@@ -192,7 +193,7 @@ pub fn page(c: &Collected, _from: &Path, out: &Path, format: Format) -> String {
     h += &format!(
         "</table>\n<p>Report drawn by ivf {} (commit {}).</p>\n</body></html>\n",
         env!("CARGO_PKG_VERSION"),
-        crate::provenance::COMMIT
+        ivf_harness::provenance::COMMIT
     );
     h
 }

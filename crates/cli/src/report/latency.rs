@@ -3,14 +3,14 @@
 
 use super::plot::{legend, palette, sample, svg, Drawn};
 use super::Figure;
-use crate::input::InputError;
+use ivf_harness::Error;
 use plotters::prelude::*;
 use std::path::Path;
 
 /// One `.hgrm` file: `(value us, percentile)` rows.
-pub fn read_hgrm(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
+pub fn read_hgrm(path: &Path) -> Result<Vec<(f64, f64)>, Error> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+        .map_err(|e| Error::input(format!("cannot read {}: {e}", path.display())))?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let t = line.trim();
@@ -20,9 +20,15 @@ pub fn read_hgrm(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
         let mut f = t.split_whitespace();
         let parse = |s: Option<&str>| s.and_then(|x| x.parse::<f64>().ok());
         match (parse(f.next()), parse(f.next())) {
-            (Some(v), Some(p)) if v.is_finite() && (0.0..=1.0).contains(&p) => out.push((v, p)),
+            (Some(v), Some(p))
+                if v.is_finite()
+                    && v.abs() <= super::figure_data::MAX_FIGURE_VALUE
+                    && (0.0..=1.0).contains(&p) =>
+            {
+                out.push((v, p))
+            }
             _ => {
-                return Err(InputError(format!(
+                return Err(Error::input(format!(
                     "{}: line {} is not `value percentile ...`: {t:?}",
                     path.display(),
                     i + 1
@@ -31,7 +37,7 @@ pub fn read_hgrm(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
         }
     }
     if out.is_empty() {
-        return Err(InputError(format!(
+        return Err(Error::input(format!(
             "{}: no percentile rows (expected ivf latency's .hgrm format)",
             path.display()
         )));
@@ -43,7 +49,7 @@ pub fn read_hgrm(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
 const X_MAX: f64 = 1e5;
 
 /// Draw `latency.svg` from named percentile distributions.
-pub fn draw(curves: &[(String, Vec<(f64, f64)>)]) -> Result<Figure, InputError> {
+pub fn draw(curves: &[(String, Vec<(f64, f64)>)]) -> Result<Figure, Error> {
     let ymax = curves
         .iter()
         .flat_map(|c| c.1.iter().map(|p| p.0))

@@ -16,9 +16,9 @@ mod latency;
 mod plot;
 mod solvers;
 
-use crate::input::InputError;
-use crate::output::OutputDir;
 use clap::{Args, ValueEnum};
+use ivf_harness::output::{OutputDir, OutputOptions};
+use ivf_harness::Error;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -50,7 +50,8 @@ pub struct ReportArgs {
     /// Folder the other commands wrote into.
     #[arg(long, default_value = "results")]
     pub from: PathBuf,
-    /// Output folder (replaced whole; a folder that is not an earlier report needs --force).
+    /// Output folder (written whole; an existing one is replaced only with --force, and only if it
+    /// is an earlier report).
     #[arg(long, default_value = "results/figures")]
     pub out: PathBuf,
     /// Figure format.
@@ -62,7 +63,7 @@ pub struct ReportArgs {
     /// Experiment drawn as Fig. 8 and 9 (paths, beta).
     #[arg(long, default_value = "exp2")]
     pub exp2: String,
-    /// Replace a non-empty output folder that is not an earlier report.
+    /// Replace an earlier report in `--out` (only the files its manifest lists are deleted).
     #[arg(long)]
     pub force: bool,
 }
@@ -84,7 +85,16 @@ fn exists(p: &Path) -> bool {
 }
 
 /// Draw every figure whose inputs exist in `from`.
-pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputError> {
+pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> {
+    if !from.is_dir() {
+        return Err(Error::input(format!(
+            "--from {}: no such folder, expected the folder the other commands wrote into",
+            from.display()
+        )));
+    }
+    for (opt, name) in [("exp1", exp1), ("exp2", exp2)] {
+        crate::experiment::check_name(name).map_err(|e| e.context(format!("--{opt}")))?;
+    }
     let mut c = Collected {
         figures: vec![fig4b::draw()?],
         skipped: Vec::new(),
@@ -97,7 +107,7 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
             format!("{} is missing; `{cmd}` writes it", need.display()),
         ))
     };
-    let rows1 = from.join(format!("{exp1}.csv"));
+    let rows1 = from.join(exp1).join("trials.csv");
     if exists(&rows1) {
         let rows: Vec<fig7::TrialRow> = figure_data::read_csv(&rows1)?;
         c.figures.push(fig7::draw(&rows)?);
@@ -111,8 +121,8 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
     }
     let cmd2 = format!("ivf experiment {exp2} --out {}", from.display());
     let (paths, manifest) = (
-        from.join(format!("{exp2}_paths.csv")),
-        from.join(format!("{exp2}_manifest.json")),
+        from.join(exp2).join("paths.csv"),
+        from.join(exp2).join("manifest.json"),
     );
     match (exists(&paths), exists(&manifest)) {
         (true, true) => {
@@ -124,8 +134,8 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
         (_, false) => skip(&mut c, "fig8.svg", &manifest, &cmd2),
     }
     let (profiles, rows2) = (
-        from.join(format!("{exp2}_profiles.csv")),
-        from.join(format!("{exp2}.csv")),
+        from.join(exp2).join("profiles.csv"),
+        from.join(exp2).join("trials.csv"),
     );
     match (exists(&profiles), exists(&rows2)) {
         (true, true) => {
@@ -138,7 +148,7 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
     }
     // Rust rows, qpbenchmark's results of problems/ivf_testset.py, DAQP by its own timers.
     let solver_files: Vec<PathBuf> = [
-        "bench_problems.csv",
+        "bench_problems/results.csv",
         "qpbenchmark/ivf_testset.csv",
         "daqp_own_timers.csv",
     ]
@@ -150,8 +160,8 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
         skip(
             &mut c,
             "solvers.svg",
-            &from.join("bench_problems.csv"),
-            "ivf bench-problems problems/ivf_reference --out results/bench_problems.csv",
+            &from.join("bench_problems/results.csv"),
+            "ivf bench-problems problems/ivf_reference --out results/bench_problems",
         );
     } else {
         let mut rows = Vec::new();
@@ -199,11 +209,11 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
     }
     // Tables and provenance.
     for exp in [exp1, exp2] {
-        let s = from.join(format!("{exp}_summary.txt"));
+        let s = from.join(exp).join("summary.txt");
         if exists(&s) {
             c.tables.push(html::Table::text(&s)?);
         }
-        let m = from.join(format!("{exp}_manifest.json"));
+        let m = from.join(exp).join("manifest.json");
         if exists(&m) {
             c.provenance.push(html::manifest(&m)?);
         }
@@ -224,11 +234,6 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, InputEr
     Ok(c)
 }
 
-/// Whether `dir` holds an earlier report (so it may be replaced without --force).
-fn is_report(dir: &Path) -> bool {
-    std::fs::read_to_string(dir.join("manifest.json")).is_ok_and(|t| t.contains("\"ivf-report\""))
-}
-
 /// Write the figures and `report.html` into `out`, whole or not at all.
 /// Returns the files written and any warnings.
 pub fn write(
@@ -236,9 +241,8 @@ pub fn write(
     from: &Path,
     out: &Path,
     format: Format,
-    force: bool,
-) -> Result<(Vec<String>, Vec<String>), InputError> {
-    let dir = OutputDir::create(out, force || is_report(out))?;
+    dir: OutputDir,
+) -> Result<(Vec<String>, Vec<String>), Error> {
     let mut files = Vec::new();
     let mut warnings = Vec::new();
     for f in &c.figures {
@@ -256,9 +260,7 @@ pub fn write(
                             .to_string(),
                     );
                 }
-                let p = dir.path(&name);
-                std::fs::write(&p, png)
-                    .map_err(|e| InputError(format!("cannot write {}: {e}", p.display())))?;
+                dir.write(&name, png)?;
                 files.push(name);
             }
         }
@@ -268,7 +270,6 @@ pub fn write(
     dir.write("report.html", &html)?;
     files.push("report.html".into());
     dir.finish_with(json!({
-        "kind": "ivf-report",
         "from": from.display().to_string(),
         "files": files,
         "skipped": c.skipped.iter().map(|(f, why)| json!({"figure": f, "why": why})).collect::<Vec<_>>(),
@@ -277,9 +278,13 @@ pub fn write(
 }
 
 /// Run `ivf report`.
-pub fn run(args: &ReportArgs) -> Result<String, InputError> {
+pub fn run(args: &ReportArgs) -> Result<String, Error> {
     let c = collect(&args.from, &args.exp1, &args.exp2)?;
-    let (files, warnings) = write(&c, &args.from, &args.out, args.format, args.force)?;
+    let dir = OutputDir::create(
+        &args.out,
+        &OutputOptions::new("report", args.force).protecting(&args.from),
+    )?;
+    let (files, warnings) = write(&c, &args.from, &args.out, args.format, dir)?;
     let mut s = String::new();
     for f in &files {
         s += &format!("wrote {}\n", args.out.join(f).display());

@@ -1,6 +1,6 @@
 //! Shared drawing: an SVG canvas into a string, scheme colours, box plots with their points.
 
-use crate::input::InputError;
+use ivf_harness::Error;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -12,15 +12,15 @@ pub fn svg(
     name: &str,
     (w, h): (u32, u32),
     draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Drawn,
-) -> Result<String, InputError> {
+) -> Result<String, Error> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
         root.fill(&WHITE)
-            .map_err(|e| InputError(format!("{name}: {e}")))?;
-        draw(&root).map_err(|e| InputError(format!("{name}: {e}")))?;
+            .map_err(|e| Error::input(format!("{name}: {e}")))?;
+        draw(&root).map_err(|e| Error::input(format!("{name}: {e}")))?;
         root.present()
-            .map_err(|e| InputError(format!("{name}: {e}")))?;
+            .map_err(|e| Error::input(format!("{name}: {e}")))?;
     }
     Ok(out)
 }
@@ -49,7 +49,7 @@ pub fn sample(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathElemen
 
 /// Rasterise an SVG document to PNG with resvg; also says whether a font was found for the
 /// text (without one the labels are left out).
-pub fn rasterize(svg: &str) -> Result<(Vec<u8>, bool), InputError> {
+pub fn rasterize(svg: &str) -> Result<(Vec<u8>, bool), Error> {
     use resvg::{tiny_skia, usvg};
     let mut opt = usvg::Options::default();
     let db = opt.fontdb_mut();
@@ -70,14 +70,14 @@ pub fn rasterize(svg: &str) -> Result<(Vec<u8>, bool), InputError> {
     }
     let fonts = sans.is_some();
     let tree = usvg::Tree::from_str(svg, &opt)
-        .map_err(|e| InputError(format!("cannot read the figure's SVG: {e}")))?;
+        .map_err(|e| Error::input(format!("cannot read the figure's SVG: {e}")))?;
     let size = tree.size().to_int_size();
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
-        .ok_or_else(|| InputError(format!("figure of size {size:?} cannot be rasterised")))?;
+        .ok_or_else(|| Error::input(format!("figure of size {size:?} cannot be rasterised")))?;
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
     let png = pixmap
         .encode_png()
-        .map_err(|e| InputError(format!("cannot encode PNG: {e}")))?;
+        .map_err(|e| Error::input(format!("cannot encode PNG: {e}")))?;
     Ok((png, fonts))
 }
 

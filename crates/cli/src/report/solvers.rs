@@ -4,7 +4,7 @@
 
 use super::plot::{legend, palette, sample, svg, Drawn};
 use super::Figure;
-use crate::input::InputError;
+use ivf_harness::Error;
 use plotters::prelude::*;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -81,7 +81,7 @@ pub fn profiles(rows: &[ResultRow]) -> (BTreeMap<String, Vec<f64>>, usize) {
 }
 
 /// Draw `solvers.svg` from the rows of one settings level.
-pub fn draw(rows: &[ResultRow], sources: &str) -> Result<Figure, InputError> {
+pub fn draw(rows: &[ResultRow], sources: &str) -> Result<Figure, Error> {
     let level = if rows.iter().any(|r| r.settings == "default") {
         "default".to_string()
     } else {

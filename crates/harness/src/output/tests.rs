@@ -24,7 +24,10 @@ fn opts(force: bool) -> OutputOptions<'static> {
 fn ours(out: &Path, files: &[(&str, &str)], force: bool) -> Result<Finished> {
     let o = OutputDir::create(out, &opts(force))?;
     for (name, text) in files {
-        if let Some(p) = Path::new(name).parent().filter(|p| !p.as_os_str().is_empty()) {
+        if let Some(p) = Path::new(name)
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+        {
             o.create_dir(p.to_str().unwrap())?;
         }
         o.write(name, text)?;
@@ -66,7 +69,10 @@ fn a_non_empty_folder_needs_force_and_force_replaces_only_ours() {
     let out = d.join("res");
     ours(&out, &[("old.csv", "old"), ("t/old.csv", "o")], false).unwrap();
     let e = ours(&out, &[("new.csv", "new")], false).unwrap_err();
-    assert!(e.to_string().contains("--force") && e.exit_code() == 2, "{e}");
+    assert!(
+        e.to_string().contains("--force") && e.exit_code() == 2,
+        "{e}"
+    );
     assert!(out.join("old.csv").exists());
     let f = ours(&out, &[("new.csv", "new")], true).unwrap();
     assert!(f.replaced && f.left.is_empty(), "{f:?}");
@@ -83,14 +89,20 @@ fn a_file_we_did_not_write_is_never_deleted_even_with_force() {
     std::fs::write(out.join("thesis.tex"), "my thesis").unwrap();
     let e = ours(&out, &[("b.csv", "b")], true).unwrap_err();
     assert!(e.to_string().contains("thesis.tex"), "{e}");
-    assert_eq!(std::fs::read_to_string(out.join("thesis.tex")).unwrap(), "my thesis");
+    assert_eq!(
+        std::fs::read_to_string(out.join("thesis.tex")).unwrap(),
+        "my thesis"
+    );
     // A folder of somebody else's (no manifest of ours) is refused as well.
     let theirs = d.join("theirs");
     std::fs::create_dir(&theirs).unwrap();
     std::fs::write(theirs.join("data.txt"), "data").unwrap();
     let e = ours(&theirs, &[("b.csv", "b")], true).unwrap_err();
     assert!(e.to_string().contains("not an output of ivf"), "{e}");
-    assert_eq!(std::fs::read_to_string(theirs.join("data.txt")).unwrap(), "data");
+    assert_eq!(
+        std::fs::read_to_string(theirs.join("data.txt")).unwrap(),
+        "data"
+    );
     // A manifest that merely mentions our format does not make the folder ours.
     std::fs::write(theirs.join(MANIFEST), "{\"kind\": \"ivf-report\"}").unwrap();
     assert!(ours(&theirs, &[("b.csv", "b")], true).is_err());
@@ -106,8 +118,14 @@ fn a_listed_file_that_changed_is_left_and_named() {
     ours(&out, &[("a.csv", "a"), ("b.csv", "b")], false).unwrap();
     std::fs::write(out.join("b.csv"), "edited by hand").unwrap();
     let e = ours(&out, &[("c.csv", "c")], true).unwrap_err();
-    assert!(e.to_string().contains("b.csv") && e.to_string().contains("changed"), "{e}");
-    assert_eq!(std::fs::read_to_string(out.join("b.csv")).unwrap(), "edited by hand");
+    assert!(
+        e.to_string().contains("b.csv") && e.to_string().contains("changed"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("b.csv")).unwrap(),
+        "edited by hand"
+    );
     assert!(out.join("a.csv").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
@@ -126,8 +144,17 @@ fn force_replaces_only_an_output_of_the_same_command() {
 #[test]
 fn folders_that_hold_other_things_are_never_replaced() {
     let d = scratch("protected");
-    for bad in [Path::new("/"), Path::new("."), Path::new(".."), Path::new("")] {
-        assert!(OutputDir::create(bad, &opts(true)).is_err(), "{}", bad.display());
+    for bad in [
+        Path::new("/"),
+        Path::new("."),
+        Path::new(".."),
+        Path::new(""),
+    ] {
+        assert!(
+            OutputDir::create(bad, &opts(true)).is_err(),
+            "{}",
+            bad.display()
+        );
     }
     // An input folder and every folder holding it.
     let from = d.join("results");
@@ -148,7 +175,11 @@ fn folders_that_hold_other_things_are_never_replaced() {
     assert!(e.to_string().contains("not a folder"), "{e}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
     let fifo = d.join("fifo");
-    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
     assert!(OutputDir::create(&fifo, &opts(true)).is_err());
     assert!(fifo.symlink_metadata().unwrap().file_type().is_fifo());
     assert!(OutputDir::create(Path::new("/dev/null"), &opts(true)).is_err());
@@ -216,7 +247,8 @@ fn a_run_killed_at_any_step_leaves_the_old_set_or_the_new_set() {
         for (n, t) in new {
             o.write(n, t).unwrap();
         }
-        o.finish_until(&prov(), serde_json::json!({}), Some(stop)).unwrap();
+        o.finish_until(&prov(), serde_json::json!({}), Some(stop))
+            .unwrap();
         let (is_old, is_new) = (holds(&out, &old), holds(&out, &new));
         assert!(is_old != is_new, "{stop:?}: {:?}", names(&out));
         assert_eq!(is_new, stop >= FinishStep::Swapped, "{stop:?}");
@@ -225,7 +257,10 @@ fn a_run_killed_at_any_step_leaves_the_old_set_or_the_new_set() {
         ours(&out, &again, true).unwrap();
         assert!(holds(&out, &again), "{stop:?}");
         assert_eq!(names(&d), ["mine.txt", "res"], "{stop:?}");
-        assert_eq!(std::fs::read_to_string(d.join("mine.txt")).unwrap(), "user file");
+        assert_eq!(
+            std::fs::read_to_string(d.join("mine.txt")).unwrap(),
+            "user file"
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 }
