@@ -18,7 +18,8 @@ use std::hint::black_box;
 /// them the controller's own diagnostics report clipped (a check that they are the step's).
 fn trial_matrices(ik: &IkSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize) {
     let robot = ivf_kinematics::kuka_lbr_med7_r800();
-    let recorded = ivf_sim::latency::Workload::closed_loop(&robot).expect("built-in experiment");
+    let recorded =
+        ivf_harness::latency::Workload::closed_loop(&robot).expect("built-in experiment");
     let run = &recorded.runs[0];
     let c = Controller::for_fixture(
         &robot,

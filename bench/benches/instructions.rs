@@ -9,10 +9,10 @@ use gungraun::{library_benchmark, library_benchmark_group, main};
 use ivf_bench::{active_states, controller, pipeline_problems};
 use ivf_control::{BackendKind, Controller, Scheme, Workspace};
 use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState};
+use ivf_harness::states::IvfState;
 use ivf_ik::{Hessian, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7};
 use ivf_qp::{GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem, QpSolver};
-use ivf_testkit::IvfState;
 use std::hint::black_box;
 
 /// Inputs per benchmark.

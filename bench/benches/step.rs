@@ -55,7 +55,8 @@ fn variants() -> Vec<(String, BackendKind, IkSettings)> {
 
 fn step(c: &mut Criterion) {
     let robot = ivf_kinematics::kuka_lbr_med7_r800();
-    let recorded = ivf_sim::latency::Workload::closed_loop(&robot).expect("built-in experiment");
+    let recorded =
+        ivf_harness::latency::Workload::closed_loop(&robot).expect("built-in experiment");
     let run = &recorded.runs[0];
     let states = active_states(32);
     let mut g = c.benchmark_group("step");

@@ -1,15 +1,15 @@
 //! Shared inputs for the benchmarks, all drawn with the workspace's one state generator
-//! (`ivf_testkit`) and run through the one controller (`ivf_control`), so that a benchmark
+//! (`ivf_harness::states`) and run through the one controller (`ivf_control`), so that a benchmark
 //! times exactly what the control loop runs.
 
 pub mod report;
 
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::GuidanceParams;
+use ivf_harness::states::{random_state, IvfState, StateKind};
 use ivf_ik::{BetaTermState, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
 use ivf_qp::QpProblem;
-use ivf_testkit::{random_state, IvfState, StateKind};
 use rand::SeedableRng;
 
 /// Seed of every benchmark input.

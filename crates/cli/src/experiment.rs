@@ -2,10 +2,10 @@
 //! simulated operators; one CSV row per trial, optional per-trial trajectories, a summary per
 //! scheme beside the paper's figures.
 
-use crate::report::figure_data;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
+use ivf_figures::figure_data;
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
 use ivf_harness::Error;
 use ivf_sim::report::{self, TimingRow};
@@ -65,31 +65,6 @@ fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), Error> {
     w.flush().map_err(|e| Error::io("write", path, e))
 }
 
-/// Folder names the results folder holds besides experiments.
-const RESERVED: [&str; 4] = ["figures", "latency", "bench_problems", "qpbenchmark"];
-
-/// An experiment name is its folder's name in the results folder: a plain name (letters,
-/// digits, `-`, `_`, `.`; not starting with `.`), not one of the other commands' folders.
-pub fn check_name(name: &str) -> Result<(), Error> {
-    let plain = !name.is_empty()
-        && name.len() <= 100
-        && !name.starts_with('.')
-        && name
-            .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || b"-_.".contains(&b));
-    if !plain {
-        return Err(Error::input(format!(
-            "experiment name {name:?}: expected a plain name of at most 100 letters, digits, '-', '_' or '.', not starting with '.' (it names the experiment's folder)"
-        )));
-    }
-    if RESERVED.contains(&name) {
-        return Err(Error::input(format!(
-            "experiment name {name:?}: the results folder keeps {name}/ for another command; choose another name"
-        )));
-    }
-    Ok(())
-}
-
 /// Run `ivf experiment`.
 pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
     let backend = args.backend;
@@ -115,7 +90,8 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
         e.validate(&robot).map_err(|m| {
             Error::input(format!("experiment {n} with the command-line options: {m}"))
         })?;
-        check_name(&e.name).map_err(|m| m.context(format!("experiment {n}")))?;
+        ivf_harness::results::check_name(&e.name)
+            .map_err(|m| m.context(format!("experiment {n}")))?;
         if args.trajectories
             && e.trajectory_bytes_bound() > ivf_sim::experiment::MAX_TRAJECTORY_BYTES
         {
@@ -222,8 +198,8 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
             _ => ("exp1".into(), "exp2".into()),
         };
         let figures = args.out.join("figures");
-        let c = crate::report::collect(&args.out, &e1, &e2)?;
-        crate::report::write(&c, &args.out, &figures, crate::report::Format::Svg, dir)?;
+        let c = ivf_figures::collect(&args.out, &e1, &e2)?;
+        ivf_figures::write(&c, &args.out, &figures, ivf_figures::Format::Svg, dir)?;
         let names: Vec<&str> = c.figures.iter().map(|f| f.file).collect();
         text += &format!(
             "figures: {} ({}) and report.html\n",

@@ -7,18 +7,7 @@ use ivf_harness::Error;
 use ivf_ik::IkSettings;
 use serde_json::{json, Value};
 
-/// A vector or matrix as JSON (row-major).
-pub fn mat_json<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorage<f64, R, C>>(
-    m: &nalgebra::Matrix<f64, R, C, S>,
-) -> Value {
-    if m.ncols() == 1 {
-        json!(m.iter().copied().collect::<Vec<f64>>())
-    } else {
-        json!((0..m.nrows())
-            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<f64>>())
-            .collect::<Vec<_>>())
-    }
-}
+pub use ivf_harness::json::mat_json;
 
 /// Format a vector for text output.
 pub fn vec_text<R: nalgebra::Dim, S: nalgebra::RawStorage<f64, R>>(

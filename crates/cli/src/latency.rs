@@ -5,18 +5,17 @@ use crate::input::check_count;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::BackendKind;
-use ivf_guidance::{GradientMethod, GuidanceParams, HessianMethod, Target};
+use ivf_guidance::{GradientMethod, GuidanceParams, HessianMethod};
+use ivf_harness::latency::{
+    measure, new_histogram, percentile_distribution, LatencyConfig, Workload,
+};
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
 use ivf_harness::provenance::{machine, COMMIT};
 use ivf_harness::Error;
 use ivf_ik::{Hessian, IkSettings};
-use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
-use ivf_sim::latency::{
-    measure, new_histogram, percentile_distribution, LatencyConfig, Run, Workload,
-};
-use nalgebra::Vector3;
+use ivf_kinematics::kuka_lbr_med7_r800;
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Most timed steps per row (a histogram takes them all; the bound keeps a typo from running for
 /// days).
@@ -64,112 +63,6 @@ pub struct LatencyArgs {
     pub json: bool,
 }
 
-fn workload(spec: &str) -> Result<Workload, Error> {
-    let robot = kuka_lbr_med7_r800();
-    match spec {
-        "closed-loop" => Workload::closed_loop(&robot).map_err(Error::input),
-        "random" => {
-            let states = ivf_testkit::random_states(1, 1000, &robot, &GuidanceParams::default());
-            Ok(Workload::from_runs(
-                "random",
-                states.into_iter().map(|s| Run {
-                    start: s.start,
-                    target: s.target,
-                    states: vec![(s.q, s.force, s.torque)],
-                }),
-            ))
-        }
-        path => problem_workload(Path::new(path)),
-    }
-}
-
-/// The states of exported problems: a folder of `ivf-qp/1` JSON files, or one file.
-fn problem_workload(path: &Path) -> Result<Workload, Error> {
-    let files: Vec<PathBuf> = if path.is_dir() {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(path)
-            .map_err(|e| Error::input(format!("--workload {}: {e}", path.display())))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "json"))
-            .collect();
-        v.sort();
-        v
-    } else if path.is_file() {
-        vec![path.to_path_buf()]
-    } else {
-        return Err(Error::input(format!(
-            "--workload {:?}: expected closed-loop, random, or an exported problem folder or file",
-            path.display().to_string()
-        )));
-    };
-    let mut runs = Vec::with_capacity(files.len());
-    for f in &files {
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| Error::input(format!("--workload {}: {e}", f.display())))?;
-        let doc: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| Error::input(format!("--workload {}: not JSON: {e}", f.display())))?;
-        // A folder holds problems beside other JSON (the exporter's manifest): read problems only.
-        if doc.get("schema").and_then(|s| s.as_str()) != Some("ivf-qp/1") {
-            if path.is_dir() {
-                continue;
-            }
-            return Err(Error::input(format!(
-                "--workload {}: not an exported problem (no \"schema\": \"ivf-qp/1\")",
-                f.display()
-            )));
-        }
-        let m = &doc["metadata"];
-        let vec = |field: &str, v: &serde_json::Value| -> Result<Vec<f64>, Error> {
-            v.as_array()
-                .and_then(|a| a.iter().map(|x| x.as_f64()).collect::<Option<Vec<f64>>>())
-                .ok_or_else(|| {
-                    Error::input(format!(
-                        "--workload {}: metadata.{field} is missing or not a list of numbers",
-                        f.display()
-                    ))
-                })
-        };
-        let q = vec("q", &m["q"])?;
-        let v3 = |field: &str, v: &serde_json::Value| -> Result<Vector3<f64>, Error> {
-            let x = vec(field, v)?;
-            (x.len() == 3)
-                .then(|| Vector3::new(x[0], x[1], x[2]))
-                .ok_or_else(|| {
-                    Error::input(format!(
-                        "--workload {}: metadata.{field} has {} numbers, expected 3",
-                        f.display(),
-                        x.len()
-                    ))
-                })
-        };
-        if q.len() != 7 {
-            return Err(Error::input(format!(
-                "--workload {}: metadata.q has {} numbers, expected 7",
-                f.display(),
-                q.len()
-            )));
-        }
-        runs.push(Run {
-            start: v3("start", &m["start"])?,
-            target: Target::from_rotation_vector(
-                v3("target.position", &m["target"]["position"])?,
-                v3("target.rotation_vector", &m["target"]["rotation_vector"])?,
-            ),
-            states: vec![(
-                Q7::from_column_slice(&q),
-                v3("force", &m["force"])?,
-                v3("torque", &m["torque"])?,
-            )],
-        });
-    }
-    if runs.is_empty() {
-        return Err(Error::input(format!(
-            "--workload {}: no problem files (.json of schema ivf-qp/1)",
-            path.display()
-        )));
-    }
-    Ok(Workload::from_runs(&path.display().to_string(), runs))
-}
-
 fn pin(core: Option<usize>) -> Result<String, Error> {
     let Some(core) = core else {
         return Ok("no".into());
@@ -211,7 +104,7 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
     // Read before pinning: pinning narrows what the thread sees as available cores.
     let machine = machine();
     let pinned = pin(args.pin)?;
-    let w = workload(&args.workload)?;
+    let w = Workload::parse(&args.workload)?;
     let robot = kuka_lbr_med7_r800();
     let params = GuidanceParams::default();
     let cfg = LatencyConfig {

@@ -100,9 +100,16 @@ fn experiment_and_report_draw_the_figures() {
         "png",
         "--force",
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    assert!(figs.join("fig7.png").is_file() && !figs.join("fig7.svg").exists());
-    assert!(links_resolve(&figs) >= 10);
+    if cfg!(feature = "png") {
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        assert!(figs.join("fig7.png").is_file() && !figs.join("fig7.svg").exists());
+        assert!(links_resolve(&figs) >= 10);
+    } else {
+        // A build without the rasteriser says how to get it, and the old report stays whole.
+        assert_eq!(r.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&r.stderr).contains("--features png"));
+        assert!(figs.join("fig7.svg").is_file());
+    }
     // The folder it reads is never its output, even with --force.
     let r = ivf(&["report", "--from", o, "--out", o, "--force"]);
     assert_eq!(r.status.code(), Some(2));

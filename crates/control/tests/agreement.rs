@@ -4,10 +4,10 @@
 
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::GuidanceParams;
+use ivf_harness::states::{random_state, StateKind};
 use ivf_ik::{Hessian, IkSettings};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_qp::{GoldfarbIdnani, QpSolver, QpStatus};
-use ivf_testkit::{random_state, StateKind};
 use rand::SeedableRng;
 
 #[test]

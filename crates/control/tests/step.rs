@@ -4,11 +4,11 @@
 use clap::ValueEnum;
 use ivf_control::{BackendKind, Controller, Scheme};
 use ivf_guidance::GuidanceParams;
+use ivf_harness::states::{random_states, IvfState};
 use ivf_ik::{BetaTermState, Hessian, IkSettings};
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
 use ivf_qp::QpStatus;
 use ivf_testkit::alloc::{count_allocations, CountingAllocator};
-use ivf_testkit::{random_states, IvfState};
 use nalgebra::Vector3;
 
 #[global_allocator]

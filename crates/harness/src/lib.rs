@@ -1,10 +1,18 @@
 //! The I-VF workbench's measuring instruments, apart from the `ivf` binary that drives them:
-//! outputs written whole under one policy ([`output`]), errors by cause ([`Error`]: input or
-//! I/O), and the provenance of every result ([`provenance`]).
+//! the workloads ([`states`]), fault injection ([`stress`]), outputs written whole under one
+//! policy ([`output`]), errors by cause ([`Error`]: input or I/O), and the provenance of every
+//! result ([`provenance`]).
 
+pub mod bench_problems;
 pub mod error;
+pub mod export;
+pub mod json;
+pub mod latency;
 pub mod output;
 pub mod provenance;
+pub mod results;
+pub mod states;
+pub mod stress;
 
 pub use error::{Error, Result};
 pub use output::{OutputDir, OutputOptions, Provenance};

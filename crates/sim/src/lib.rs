@@ -1,18 +1,18 @@
 //! Closed-loop I-VF simulation on the KUKA model: a kinematic robot at `T = 1 ms` driven by the
 //! controller of `ivf-control`, simulated operators ([`operator`], documented in
 //! `docs/operator-model.md`), trials with their metrics ([`trial`]), experiments as data
-//! ([`experiment`]), a deterministic parallel runner ([`runner`]), the statistics and tables of
-//! the results ([`report`]) and the control-loop latency harness ([`latency`]).
+//! ([`experiment`]), a deterministic parallel runner ([`runner`]), the statistics at the bottom
+//! ([`stats`]) and the tables of the results ([`report`]).
 //!
 //! The paper ran human subjects on a real robot; this runs simulated operators, and its figures
 //! are those of the model, not of people.
 
 pub mod experiment;
-pub mod latency;
 pub mod operator;
 pub mod provenance;
 pub mod report;
 pub mod runner;
+pub mod stats;
 pub mod trial;
 
 pub use experiment::{Experiment, ExperimentError};

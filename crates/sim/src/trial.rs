@@ -230,7 +230,7 @@ pub fn run_trial<R: Rng>(
     let (mut path, mut energy, mut cone_viol) = (0.0, 0.0, 0.0f64);
     let (mut clipping, mut failures, mut tcp_limited) = (0u64, 0u64, 0u64);
     // Step times (ns) into a histogram allocated here, so the loop does not allocate.
-    let mut times = crate::latency::new_histogram();
+    let mut times = crate::stats::new_histogram();
     let mut velocity = Vector3::zeros();
     let (mut effort_f, mut effort_tau, mut infeasible) = (0.0, 0.0, 0u64);
     let mut arrival_error = f64::NAN;
@@ -341,7 +341,7 @@ pub fn run_trial<R: Rng>(
             .filter(|(s, _, b)| *s >= 0.9 * path && b.is_finite())
             .map(|(_, _, b)| *b)
     };
-    let (mean, sd) = crate::report::mean_sd(last);
+    let (mean, sd) = crate::stats::mean_sd(last);
     let approach = approach_beta(&betas, dist0);
     let metrics = TrialMetrics {
         scheme: setup.scheme,

@@ -1,15 +1,13 @@
-//! Test support for the I-VF workbench, kept out of the product crates: the one generator of
-//! random I-VF states ([`states`]), random strictly convex QPs ([`qp`]) and a counting global
-//! allocator for no-allocation tests ([`alloc`]).
+//! Test support for the I-VF workbench, kept out of the product crates (a dev-dependency only):
+//! random strictly convex QPs ([`qp`]), a counting global allocator for no-allocation tests
+//! ([`alloc`]) and text mutations for parser fuzzing. The random I-VF states are a workload of
+//! the harness (`ivf_harness::states`).
 //!
 //! It depends on the crates below the controller only (kinematics, guidance, qp), so that any
-//! crate's integration tests, benchmarks and the problem exporter can use it.
+//! crate's tests can use it.
 
 pub mod alloc;
 pub mod qp;
-pub mod states;
-
-pub use states::{random_state, random_states, IvfState, StateKind};
 
 /// Text mutations for parser fuzzing: `text` with the byte at `at` (modulo the length) replaced
 /// by `with`, or with `insert` put there; kept valid UTF-8 (invalid sequences become U+FFFD).

@@ -1,23 +1,23 @@
-//! `ivf report`: figures (SVG, drawn with plotters: no system fonts needed) and one
-//! self-contained `report.html`, from what the other commands wrote.
+//! The workbench's figures (SVG, drawn with plotters: no system fonts needed; PNG through resvg
+//! with the `png` feature) and one self-contained `report.html`, from what the other commands
+//! wrote.
 //!
 //! One figure per file: `fig4b` (from the guidance code), `fig7` (exp1 boxes), `fig8` (exp2
 //! paths), `fig9` (exp2 beta), `solvers` (performance profile), `latency` (percentile curves).
 //! A missing input skips its figure with the command that makes it; a malformed one is an
 //! error (exit 2) naming the file.
 
-mod fig4b;
-mod fig7;
-mod fig8;
-mod fig9;
+pub mod fig4b;
+pub mod fig7;
+pub mod fig8;
+pub mod fig9;
 pub mod figure_data;
-mod html;
-mod latency;
-mod plot;
-mod solvers;
+pub mod html;
+pub mod latency;
+pub mod plot;
+pub mod solvers;
 
-use clap::{Args, ValueEnum};
-use ivf_harness::output::{OutputDir, OutputOptions};
+use ivf_harness::output::OutputDir;
 use ivf_harness::Error;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -34,38 +34,27 @@ pub struct Figure {
     pub caption: String,
 }
 
+impl Format {
+    /// The format named `s` (`svg`, `png`).
+    pub fn parse(s: &str) -> Result<Self, Error> {
+        match s {
+            "svg" => Ok(Format::Svg),
+            "png" => Ok(Format::Png),
+            other => Err(Error::input(format!(
+                "--format {other:?}: expected svg or png"
+            ))),
+        }
+    }
+}
+
 /// Output format of the figures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     /// SVG (vector; inlined in report.html).
     Svg,
     /// PNG, rasterised from the SVG with resvg (text needs a system font; without one the
     /// labels are missing and a warning says so).
     Png,
-}
-
-/// Arguments of `ivf report`.
-#[derive(Args, Debug)]
-pub struct ReportArgs {
-    /// Folder the other commands wrote into.
-    #[arg(long, default_value = "results")]
-    pub from: PathBuf,
-    /// Output folder (written whole; an existing one is replaced only with --force, and only if it
-    /// is an earlier report).
-    #[arg(long, default_value = "results/figures")]
-    pub out: PathBuf,
-    /// Figure format.
-    #[arg(long, value_enum, default_value_t = Format::Svg)]
-    pub format: Format,
-    /// Experiment drawn as Fig. 7 (box plots).
-    #[arg(long, default_value = "exp1")]
-    pub exp1: String,
-    /// Experiment drawn as Fig. 8 and 9 (paths, beta).
-    #[arg(long, default_value = "exp2")]
-    pub exp2: String,
-    /// Replace an earlier report in `--out` (only the files its manifest lists are deleted).
-    #[arg(long)]
-    pub force: bool,
 }
 
 /// Everything found in the input folder.
@@ -93,7 +82,7 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
         )));
     }
     for (opt, name) in [("exp1", exp1), ("exp2", exp2)] {
-        crate::experiment::check_name(name).map_err(|e| e.context(format!("--{opt}")))?;
+        ivf_harness::results::check_name(name).map_err(|e| e.context(format!("--{opt}")))?;
     }
     let mut c = Collected {
         figures: vec![fig4b::draw()?],
@@ -275,28 +264,6 @@ pub fn write(
         "skipped": c.skipped.iter().map(|(f, why)| json!({"figure": f, "why": why})).collect::<Vec<_>>(),
     }))?;
     Ok((files, warnings))
-}
-
-/// Run `ivf report`.
-pub fn run(args: &ReportArgs) -> Result<String, Error> {
-    let c = collect(&args.from, &args.exp1, &args.exp2)?;
-    let dir = OutputDir::create(
-        &args.out,
-        &OutputOptions::new("report", args.force).protecting(&args.from),
-    )?;
-    let (files, warnings) = write(&c, &args.from, &args.out, args.format, dir)?;
-    let mut s = String::new();
-    for f in &files {
-        s += &format!("wrote {}\n", args.out.join(f).display());
-    }
-    for (f, why) in &c.skipped {
-        s += &format!("skipped {f}: {why}\n");
-    }
-    for w in warnings {
-        s += &format!("warning: {w}\n");
-    }
-    s.pop();
-    Ok(s)
 }
 
 #[cfg(test)]

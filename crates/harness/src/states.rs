@@ -1,6 +1,6 @@
-//! Random I-VF states for tests, problem export and benchmarks: a configuration, a fixture and a
-//! wrench, drawn by seed over the workspace and in the hard places (cone boundary, target,
-//! singular configurations). The one generator of the workspace.
+//! Random I-VF states, the workload of tests, problem export, latency, stress and benchmarks: a
+//! configuration, a fixture and a wrench, drawn by seed over the workspace and in the hard places
+//! (cone boundary, target, singular configurations). The one generator of the workspace.
 
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};

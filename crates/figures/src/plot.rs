@@ -47,6 +47,7 @@ pub fn sample(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathElemen
     move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)
 }
 
+#[cfg(feature = "png")]
 /// Rasterise an SVG document to PNG with resvg; also says whether a font was found for the
 /// text (without one the labels are left out).
 pub fn rasterize(svg: &str) -> Result<(Vec<u8>, bool), Error> {
@@ -79,6 +80,14 @@ pub fn rasterize(svg: &str) -> Result<(Vec<u8>, bool), Error> {
         .encode_png()
         .map_err(|e| Error::input(format!("cannot encode PNG: {e}")))?;
     Ok((png, fonts))
+}
+
+/// Without the `png` feature there is no rasteriser: the error says how to get one.
+#[cfg(not(feature = "png"))]
+pub fn rasterize(_svg: &str) -> Result<(Vec<u8>, bool), Error> {
+    Err(Error::input(
+        "--format png: this build has no PNG rasteriser (rebuild with -p ivf-cli --features png, or use --format svg)",
+    ))
 }
 
 /// One colour per scheme (and a grey for anything else), fixed so figures agree.

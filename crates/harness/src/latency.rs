@@ -1,21 +1,21 @@
-//! The control-loop latency harness behind `ivf latency`: a deterministic workload replayed
+//! The control-loop latency harness: a deterministic workload replayed
 //! through [`Controller::step`], every step timed on its own with the controller's clock
 //! ([`StepClock`](ivf_control::StepClock): the time-stamp counter, calibrated against the
 //! monotonic clock) into an HdrHistogram, and the distribution summarised per back-end and
 //! option. The clock's own cost (one reading pair of that clock, measured and reported as
 //! `clock_overhead_ns`) is inside every sample and is not subtracted.
 
-use crate::experiment::Experiment;
-use crate::runner::subjects;
-use crate::trial::run_trial;
 use hdrhistogram::Histogram;
 use ivf_control::{BackendKind, ControlError, Controller, Scheme, Workspace};
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_ik::IkSettings;
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use ivf_sim::runner::subjects;
+use ivf_sim::{run_trial, Experiment};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// One fixture and the states replayed under it, in order.
 #[derive(Clone, Debug)]
@@ -144,10 +144,7 @@ pub struct LatencyRow {
     pub machine: String,
 }
 
-/// A histogram for step times in ns: 1 ns to 10 s, 3 significant digits.
-pub fn new_histogram() -> Histogram<u64> {
-    Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid bounds")
-}
+pub use ivf_sim::stats::new_histogram;
 
 /// Replay `workload` through a controller per run with `backend` and `ik`, and time `cfg.steps`
 /// steps after `cfg.warmup`. `hist` receives every timed step (ns); `progress` is called every
@@ -282,13 +279,125 @@ pub fn percentile_distribution(hist: &Histogram<u64>) -> String {
     s
 }
 
+impl Workload {
+    /// The workload named on the command line: `closed-loop`, `random` (1000 random states of
+    /// every kind), or an exported problem folder or file (its states: `metadata` of
+    /// `ivf-qp/1`).
+    pub fn parse(spec: &str) -> crate::Result<Self> {
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
+        match spec {
+            "closed-loop" => Workload::closed_loop(&robot).map_err(crate::Error::input),
+            "random" => {
+                let states =
+                    crate::states::random_states(1, 1000, &robot, &GuidanceParams::default());
+                Ok(Workload::from_runs(
+                    "random",
+                    states.into_iter().map(|s| Run {
+                        start: s.start,
+                        target: s.target,
+                        states: vec![(s.q, s.force, s.torque)],
+                    }),
+                ))
+            }
+            path => problem_workload(Path::new(path)),
+        }
+    }
+}
+
+/// The states of exported problems: a folder of `ivf-qp/1` JSON files, or one file.
+fn problem_workload(path: &Path) -> crate::Result<Workload> {
+    let files: Vec<PathBuf> = if path.is_dir() {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(path)
+            .map_err(|e| crate::Error::input(format!("--workload {}: {e}", path.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        v.sort();
+        v
+    } else if path.is_file() {
+        vec![path.to_path_buf()]
+    } else {
+        return Err(crate::Error::input(format!(
+            "--workload {:?}: expected closed-loop, random, or an exported problem folder or file",
+            path.display().to_string()
+        )));
+    };
+    let mut runs = Vec::with_capacity(files.len());
+    for f in &files {
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| crate::Error::input(format!("--workload {}: {e}", f.display())))?;
+        let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            crate::Error::input(format!("--workload {}: not JSON: {e}", f.display()))
+        })?;
+        // A folder holds problems beside other JSON (the exporter's manifest): read problems only.
+        if doc.get("schema").and_then(|s| s.as_str()) != Some("ivf-qp/1") {
+            if path.is_dir() {
+                continue;
+            }
+            return Err(crate::Error::input(format!(
+                "--workload {}: not an exported problem (no \"schema\": \"ivf-qp/1\")",
+                f.display()
+            )));
+        }
+        let m = &doc["metadata"];
+        let vec = |field: &str, v: &serde_json::Value| -> crate::Result<Vec<f64>> {
+            v.as_array()
+                .and_then(|a| a.iter().map(|x| x.as_f64()).collect::<Option<Vec<f64>>>())
+                .ok_or_else(|| {
+                    crate::Error::input(format!(
+                        "--workload {}: metadata.{field} is missing or not a list of numbers",
+                        f.display()
+                    ))
+                })
+        };
+        let q = vec("q", &m["q"])?;
+        let v3 = |field: &str, v: &serde_json::Value| -> crate::Result<Vector3<f64>> {
+            let x = vec(field, v)?;
+            (x.len() == 3)
+                .then(|| Vector3::new(x[0], x[1], x[2]))
+                .ok_or_else(|| {
+                    crate::Error::input(format!(
+                        "--workload {}: metadata.{field} has {} numbers, expected 3",
+                        f.display(),
+                        x.len()
+                    ))
+                })
+        };
+        if q.len() != 7 {
+            return Err(crate::Error::input(format!(
+                "--workload {}: metadata.q has {} numbers, expected 7",
+                f.display(),
+                q.len()
+            )));
+        }
+        runs.push(Run {
+            start: v3("start", &m["start"])?,
+            target: Target::from_rotation_vector(
+                v3("target.position", &m["target"]["position"])?,
+                v3("target.rotation_vector", &m["target"]["rotation_vector"])?,
+            ),
+            states: vec![(
+                Q7::from_column_slice(&q),
+                v3("force", &m["force"])?,
+                v3("torque", &m["torque"])?,
+            )],
+        });
+    }
+    if runs.is_empty() {
+        return Err(crate::Error::input(format!(
+            "--workload {}: no problem files (.json of schema ivf-qp/1)",
+            path.display()
+        )));
+    }
+    Ok(Workload::from_runs(&path.display().to_string(), runs))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ivf_kinematics::kuka_lbr_med7_r800;
 
     fn tiny() -> (Robot7, Workload) {
-        let robot = kuka_lbr_med7_r800();
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
         let mut w = Workload::closed_loop(&robot).unwrap();
         w.runs[0].states.truncate(300);
         (robot, w)
@@ -296,7 +405,7 @@ mod tests {
 
     #[test]
     fn the_closed_loop_workload_is_a_recorded_trial() {
-        let robot = kuka_lbr_med7_r800();
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
         let w = Workload::closed_loop(&robot).unwrap();
         assert_eq!(w.runs.len(), 1);
         assert!(w.len() > 1000, "{}", w.len());

@@ -1,0 +1,472 @@
+//! The problem exporter: QP instances from the I-VF pipeline, as JSON (our schema, with metadata
+//! and every Rust solver's solution) and as qpsolvers `.npz` files, in one output folder.
+
+use crate::json::mat_json;
+use crate::output::{OutputDir, OutputOptions};
+use crate::states::{random_state, IvfState, StateKind};
+use crate::Error;
+use ivf_control::{BackendKind, Controller, Scheme};
+use ivf_guidance::{beta, GradientMethod, GuidanceParams};
+use ivf_ik::{Hessian, IkSettings, MuRule};
+use ivf_kinematics::{kuka_lbr_med7_r800, so3};
+use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolver};
+use rand::SeedableRng;
+use serde_json::{json, Value};
+use std::path::PathBuf;
+
+/// What to export.
+#[derive(Clone, Debug)]
+pub struct ExportConfig {
+    /// Number of problems.
+    pub count: usize,
+    /// Random seed.
+    pub seed: u64,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Replace an earlier export in `out` (only the files its manifest lists).
+    pub force: bool,
+    /// Also export this many states sampled along closed-loop runs (family `mixed` only).
+    pub closed_loop: usize,
+    /// Which problems.
+    pub family: Family,
+}
+
+/// Problem families.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    /// Random states cycling through the state kinds and back-end options (the reference set).
+    Mixed,
+    /// Consecutive control steps (1 ms apart) of closed-loop runs of every scheme of exp1 and
+    /// exp2, with the experiments' own back-end settings: what a warm start meets.
+    ClosedLoop,
+    /// The TCP within 5 % of the cone boundary.
+    NearBoundary,
+    /// The TCP within 0.1-5 mm and 0.06-3 deg of the target.
+    NearTarget,
+    /// q2, q4 or q6 within 0.05 rad of zero.
+    NearSingular,
+    /// One or two joints within 1e-6 to 2e-4 rad of a position limit, joint-limit bounds on
+    /// (the position-derived velocity bounds active in many of them).
+    JointLimits,
+    /// General states with the beta Hessian on.
+    HessianOn,
+    /// General states with the numeric beta gradient.
+    NumericGradient,
+}
+
+impl Family {
+    /// The state kind and back-end settings of problem `k` of a single-purpose family.
+    fn state_and_settings(self, k: usize) -> (StateKind, IkSettings) {
+        let base = IkSettings::default();
+        let kind = StateKind::ALL[k % 4];
+        match self {
+            Family::NearBoundary => (StateKind::NearBoundary, base),
+            Family::NearTarget => (StateKind::NearTarget, base),
+            Family::NearSingular => (StateKind::NearSingular, base),
+            Family::JointLimits => (
+                StateKind::NearJointLimit,
+                IkSettings {
+                    joint_limits: true,
+                    ..base
+                },
+            ),
+            Family::HessianOn => (
+                kind,
+                IkSettings {
+                    hessian: Hessian::On,
+                    ..base
+                },
+            ),
+            Family::NumericGradient => (
+                kind,
+                IkSettings {
+                    gradient: GradientMethod::Numeric,
+                    ..base
+                },
+            ),
+            Family::Mixed | Family::ClosedLoop => (kind, options(k / 4)),
+        }
+    }
+
+    /// Every family, in the order of the documentation.
+    pub const ALL: [Family; 8] = [
+        Family::Mixed,
+        Family::ClosedLoop,
+        Family::NearBoundary,
+        Family::NearTarget,
+        Family::NearSingular,
+        Family::JointLimits,
+        Family::HessianOn,
+        Family::NumericGradient,
+    ];
+
+    /// The family's name on the command line (`near-boundary`).
+    pub fn option_name(self) -> String {
+        self.name().replace('_', "-")
+    }
+
+    /// The family named `s` (`near-boundary` or `near_boundary`).
+    pub fn parse(s: &str) -> Result<Self, Error> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.name() == s.replace('-', "_"))
+            .ok_or_else(|| {
+                let names: Vec<String> = Self::ALL.iter().map(|f| f.option_name()).collect();
+                Error::input(format!(
+                    "--family {s:?}: expected one of {}",
+                    names.join(", ")
+                ))
+            })
+    }
+
+    /// The family's name in folder names and manifests (`near_boundary`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Mixed => "mixed",
+            Family::ClosedLoop => "closed_loop",
+            Family::NearBoundary => "near_boundary",
+            Family::NearTarget => "near_target",
+            Family::NearSingular => "near_singular",
+            Family::JointLimits => "joint_limits",
+            Family::HessianOn => "hessian_on",
+            Family::NumericGradient => "numeric_gradient",
+        }
+    }
+}
+
+/// Most problems of one kind per export (a few hundred are the committed set's size).
+pub const MAX_PROBLEMS: usize = 100_000;
+
+/// Back-end options of problem `k`: every combination appears in turn.
+fn options(k: usize) -> IkSettings {
+    IkSettings {
+        gradient: if k.is_multiple_of(2) {
+            GradientMethod::Analytic
+        } else {
+            GradientMethod::Numeric
+        },
+        hessian: if k % 4 >= 2 {
+            Hessian::On
+        } else {
+            Hessian::Off
+        },
+        joint_limits: k % 8 >= 4,
+        mu_rule: if k % 16 >= 8 {
+            MuRule::OneSided
+        } else {
+            MuRule::Symmetric
+        },
+        ..Default::default()
+    }
+}
+
+fn solution_json<const N: usize, const M: usize>(s: &ivf_qp::QpSolution<N, M>) -> Value {
+    let solved = s.status.is_solved();
+    json!({
+        "status": s.status.name(),
+        "x": solved.then(|| mat_json(&s.x)),
+        "y": solved.then(|| mat_json(&s.y)),
+        "z": solved.then(|| mat_json(&s.z)),
+        "iterations": s.iterations,
+        "solve_time_us": s.solve_time.as_secs_f64() * 1e6,
+        "primal_residual": s.residuals.primal,
+        "dual_residual": s.residuals.dual,
+    })
+}
+
+/// The JSON document of one problem.
+pub fn problem_document(
+    name: &str,
+    state: &IvfState,
+    source: &str,
+    settings: &IkSettings,
+    qp: &QpProblem<7, 6>,
+    beta_deg: Option<f64>,
+    beta_term: &str,
+) -> Value {
+    let mut doc = ivf_qp::io::to_json(qp);
+    // "dense" is our Goldfarb-Idnani solver (the key of schema ivf-qp/1). A `Vec` for OSQP's row
+    // in builds with it (without, clippy would have an array).
+    #[allow(unused_mut, clippy::useless_vec)]
+    let mut sols = vec![
+        ("dense", GoldfarbIdnani::<7, 6>::default().solve(qp)),
+        (
+            "clarabel",
+            ClarabelSolver::<7, 6>::new(ClarabelSettings::default()).solve(qp),
+        ),
+    ];
+    #[cfg(feature = "osqp")]
+    sols.push((
+        "osqp",
+        ivf_qp::OsqpSolver::<7, 6>::new(ivf_qp::OsqpSettings::validation()).solve(qp),
+    ));
+    let solutions: serde_json::Map<String, Value> = sols
+        .iter()
+        .map(|(n, s)| (n.to_string(), solution_json(s)))
+        .collect();
+    let obj = doc.as_object_mut().expect("to_json returns an object");
+    obj.insert("schema".into(), json!("ivf-qp/1"));
+    obj.insert("name".into(), json!(name));
+    obj.insert(
+        "metadata".into(),
+        json!({
+            "robot": "KUKA LBR Med 7 R800",
+            "source": source,
+            "kind": state.kind.name(),
+            "q": mat_json(&state.q),
+            "start": mat_json(&state.start),
+            "target": { "position": mat_json(&state.target.position), "rotation_vector": mat_json(&so3::log(&state.target.rotation)) },
+            "force": mat_json(&state.force),
+            "torque": mat_json(&state.torque),
+            "beta_deg": beta_deg,
+            "beta_term": beta_term,
+            "options": {
+                "gradient": settings.gradient.name(),
+                "hessian": settings.hessian.is_on(),
+                "joint_limits": settings.joint_limits,
+                "mu_rule": settings.mu_rule.name(),
+                "k": settings.k,
+                "period": settings.period,
+                "xdot_dmax": settings.xdot_dmax,
+            },
+        }),
+    );
+    obj.insert("solutions".into(), Value::Object(solutions));
+    doc
+}
+
+/// The QP of one control step at `state` with `settings` (the Goldfarb-Idnani back-end builds
+/// it), beta there, and the beta term's state.
+pub fn problem_of(
+    state: &IvfState,
+    settings: &IkSettings,
+) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), Error> {
+    let robot = kuka_lbr_med7_r800();
+    let c = Controller::for_fixture(
+        &robot,
+        GuidanceParams::default(),
+        &state.start,
+        state.target,
+        Scheme::Ivf,
+        BackendKind::QpGoldfarbIdnani,
+        settings.clone(),
+    )?;
+    let mut ws = c.workspace();
+    let o = c.step(&mut ws, &state.q, &state.force, &state.torque)?;
+    let beta_deg = beta::beta(&ws.kin.tcp, &state.target)
+        .ok()
+        .map(|b| b.beta.to_degrees());
+    let qp = ws
+        .last_problem()
+        .cloned()
+        .ok_or_else(|| Error::input("the QP back-end built no QP"))?;
+    Ok((qp, beta_deg, o.diagnostics.beta_term.name()))
+}
+
+fn write(
+    dir: &std::path::Path,
+    name: &str,
+    doc: &Value,
+    qp: &QpProblem<7, 6>,
+) -> Result<(), Error> {
+    let json_path = dir.join(format!("{name}.json"));
+    std::fs::write(
+        &json_path,
+        serde_json::to_string(doc).expect("serialisable"),
+    )
+    .map_err(|e| Error::io("write", &json_path, e))?;
+    let npz_path = dir.join("npz").join(format!("{name}.npz"));
+    let f = std::fs::File::create(&npz_path).map_err(|e| Error::io("write", &npz_path, e))?;
+    ivf_qp::npz::write_npz(qp, f).map_err(|e| Error::io("write", &npz_path, e))
+}
+
+/// Export: random states over the workspace (cycling through the state kinds and back-end
+/// options), or one family; returns what was written, for the user.
+pub fn run(args: &ExportConfig) -> Result<String, Error> {
+    for (opt, v, lo) in [
+        ("count", args.count, 1),
+        ("closed-loop", args.closed_loop, 0),
+    ] {
+        if !(lo..=MAX_PROBLEMS).contains(&v) {
+            return Err(Error::input(format!(
+                "--{opt} {v}: expected {lo} to {MAX_PROBLEMS}"
+            )));
+        }
+    }
+    let out = OutputDir::create(
+        &args.out,
+        &OutputOptions::new("export-problems", args.force),
+    )?;
+    let dir = out.path("");
+    out.create_dir("npz")?;
+    if args.family == Family::ClosedLoop {
+        let states = consecutive_closed_loop_states(args.count, args.seed)?;
+        for (k, (scheme, state, settings)) in states.iter().enumerate() {
+            let (qp, beta_deg, term) = problem_of(state, settings)?;
+            let name = format!("ivf_cl_{scheme}_{k:05}");
+            let doc = problem_document(&name, state, "closed_loop", settings, &qp, beta_deg, term);
+            write(&dir, &name, &doc, &qp)?;
+        }
+        out.finish_with(json!({
+            "seed": args.seed,
+            "family": args.family.name(),
+            "problems": states.len(),
+            "options": "each experiment's own IK settings; consecutive control steps per scheme",
+        }))?;
+        return Ok(format!(
+            "wrote {} closed-loop problems to {} (JSON) and {}/npz",
+            states.len(),
+            args.out.display(),
+            args.out.display()
+        ));
+    }
+    let robot = kuka_lbr_med7_r800();
+    let params = GuidanceParams::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    if args.family != Family::Mixed {
+        for k in 0..args.count {
+            let (kind, settings) = args.family.state_and_settings(k);
+            let state = random_state(&mut rng, &robot, &params, kind);
+            let (qp, beta_deg, term) = problem_of(&state, &settings)?;
+            let name = format!("ivf_{}_{k:05}", args.family.name());
+            let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
+            write(&dir, &name, &doc, &qp)?;
+        }
+        out.finish_with(json!({
+            "seed": args.seed,
+            "family": args.family.name(),
+            "problems": args.count,
+        }))?;
+        return Ok(format!(
+            "wrote {} {} problems to {} (JSON) and {}/npz",
+            args.count,
+            args.family.name(),
+            args.out.display(),
+            args.out.display()
+        ));
+    }
+    for k in 0..args.count {
+        let state = random_state(&mut rng, &robot, &params, StateKind::ALL[k % 4]);
+        let settings = options(k / 4);
+        let (qp, beta_deg, term) = problem_of(&state, &settings)?;
+        let name = format!("ivf_{:05}", k);
+        let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
+        write(&dir, &name, &doc, &qp)?;
+    }
+    let closed = closed_loop_states(args.closed_loop, args.seed)?;
+    for (k, state) in closed.iter().enumerate() {
+        let settings = options(k);
+        let (qp, beta_deg, term) = problem_of(state, &settings)?;
+        let name = format!("ivf_cl_{:05}", k);
+        let doc = problem_document(&name, state, "closed_loop", &settings, &qp, beta_deg, term);
+        write(&dir, &name, &doc, &qp)?;
+    }
+    out.finish_with(json!({
+        "seed": args.seed,
+        "family": "mixed",
+        "random_problems": args.count,
+        "closed_loop_problems": closed.len(),
+        "options": "problem k cycles: gradient analytic/numeric, hessian off/on, joint limits off/on, mu rule symmetric/one-sided (k / 4 for random, k for closed-loop)",
+    }))?;
+    Ok(format!(
+        "wrote {} random and {} closed-loop problems to {} (JSON) and {}/npz (qpsolvers .npz)",
+        args.count,
+        closed.len(),
+        args.out.display(),
+        args.out.display()
+    ))
+}
+
+/// One recorded closed-loop trial per scheme of the built-in experiments (first subject,
+/// qp-goldfarb-idnani): scheme, trajectory, fixture start, target and the experiment's IK settings.
+type Run = (
+    String,
+    Vec<ivf_sim::trial::TrajectoryRow>,
+    nalgebra::Vector3<f64>,
+    ivf_guidance::Target,
+    IkSettings,
+);
+
+fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
+    let robot = kuka_lbr_med7_r800();
+    let mut runs = Vec::new();
+    for name in ["exp1", "exp2"] {
+        let e = ivf_sim::Experiment::load(name, &robot)?;
+        let subject = ivf_sim::runner::subjects(&e)[0];
+        let target = e.target_pose(&robot);
+        let mut kin = ivf_kinematics::KinematicsData::new(&robot);
+        robot.forward_kinematics(&e.q0(), &mut kin);
+        for &scheme in &e.schemes {
+            let setup = e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, true);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
+            runs.push((
+                scheme.name(),
+                r.trajectory,
+                kin.tcp.translation,
+                target,
+                e.ik.clone(),
+            ));
+        }
+    }
+    Ok(runs)
+}
+
+/// The state of the I-VF pipeline at a recorded step.
+fn state_at(
+    row: &ivf_sim::trial::TrajectoryRow,
+    start: nalgebra::Vector3<f64>,
+    target: ivf_guidance::Target,
+) -> IvfState {
+    IvfState {
+        kind: StateKind::General,
+        q: ivf_kinematics::Q7::from(row.q),
+        start,
+        target,
+        force: nalgebra::Vector3::from(row.f),
+        torque: nalgebra::Vector3::from(row.tau),
+    }
+}
+
+/// About `n` consecutive control steps (1 ms apart) from a third into a trial of every scheme
+/// of the built-in experiments, each with its experiment's IK settings, in scheme and time order.
+fn consecutive_closed_loop_states(
+    n: usize,
+    seed: u64,
+) -> Result<Vec<(String, IvfState, IkSettings)>, Error> {
+    let runs = closed_loop_runs(seed)?;
+    let per = n.div_ceil(runs.len());
+    let mut out = Vec::with_capacity(n);
+    for (scheme, traj, start, target, ik) in &runs {
+        for row in traj.iter().skip(traj.len() / 3).take(per) {
+            if out.len() == n {
+                break;
+            }
+            out.push((scheme.clone(), state_at(row, *start, *target), ik.clone()));
+        }
+    }
+    Ok(out)
+}
+
+/// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,
+/// qp-dense), evenly spaced in time.
+fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, Error> {
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let runs: Vec<_> = closed_loop_runs(seed)?
+        .into_iter()
+        .map(|(_, traj, start, target, _)| (traj, start, target))
+        .collect();
+    let per = n.div_ceil(runs.len());
+    let mut out = Vec::with_capacity(n);
+    for (traj, start, target) in &runs {
+        for i in 0..per {
+            if out.len() == n || traj.is_empty() {
+                break;
+            }
+            out.push(state_at(&traj[i * (traj.len() - 1) / per], *start, *target));
+        }
+    }
+    Ok(out)
+}
