@@ -596,3 +596,36 @@ fn latency_reads_exported_folders_and_refuses_twice_the_same_row() {
     assert!(!d.join("lat2").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_problem_near_the_f64_limit_is_not_reported_found() {
+    let d = scratch("huge-q");
+    let set = d.join("set");
+    std::fs::create_dir_all(&set).unwrap();
+    let src = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../problems/ivf_reference/ivf_00000.json"
+    );
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src).unwrap()).unwrap();
+    doc["q"][0] = serde_json::json!(1e308);
+    std::fs::write(set.join("huge.json"), doc.to_string()).unwrap();
+    ivf()
+        .current_dir(&d)
+        .args([
+            "bench-problems",
+            "set",
+            "--repeat",
+            "1",
+            "--cold-only",
+            "--out",
+            "rows",
+        ])
+        .assert()
+        .success();
+    let rows = std::fs::read_to_string(d.join("rows/results.csv")).unwrap();
+    let row = rows.lines().nth(1).unwrap();
+    let found = row.split(',').nth(4).unwrap();
+    assert!(found == "false" || !row.contains("inf"), "{row}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -209,23 +209,28 @@ impl<const N: usize> Robot<N> {
         let mut pending = Frame::identity();
         let mut joints = Vec::with_capacity(N);
         for j in path {
-            for (k, v) in j.origin.xyz.0.iter().enumerate() {
-                if !(v.is_finite() && v.abs() <= crate::robot::MAX_ORIGIN_M) {
+            let offsets = (
+                "xyz",
+                &j.origin.xyz.0,
+                crate::robot::MAX_ORIGIN_M,
+                "an offset of at most 1000 m",
+            );
+            let angles = (
+                "rpy",
+                &j.origin.rpy.0,
+                crate::robot::MAX_ANGLE_RAD,
+                "an angle of at most 100 rad",
+            );
+            for (what, values, max, expected) in [offsets, angles] {
+                if let Some((k, v)) = values
+                    .iter()
+                    .enumerate()
+                    .find(|(_, v)| !(v.is_finite() && v.abs() <= max))
+                {
                     return Err(bad(
                         format!("joint {}", j.name),
                         format!(
-                            "origin xyz[{k}] = {}: expected an offset of at most 1000 m in magnitude",
-                            crate::num::Sig(*v)
-                        ),
-                    ));
-                }
-            }
-            for (k, v) in j.origin.rpy.0.iter().enumerate() {
-                if !(v.is_finite() && v.abs() <= crate::robot::MAX_ANGLE_RAD) {
-                    return Err(bad(
-                        format!("joint {}", j.name),
-                        format!(
-                            "origin rpy[{k}] = {}: expected an angle of at most 100 rad in magnitude",
+                            "origin {what}[{k}] = {}: expected {expected} in magnitude",
                             crate::num::Sig(*v)
                         ),
                     ));
