@@ -52,15 +52,12 @@ pub struct ExperimentArgs {
 
 /// A trajectory as CSV (the csv crate does not flatten arrays with headers).
 fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), Error> {
-    let err = |e: csv::Error| match e.into_kind() {
-        csv::ErrorKind::Io(e) => Error::io("write", path, e),
-        other => Error::input(format!("cannot write {}: {other:?}", path.display())),
-    };
-    let mut w = csv::Writer::from_path(path).map_err(err)?;
-    w.write_record(report::trajectory_header()).map_err(err)?;
+    let err = ivf_harness::output::csv_error(path);
+    let mut w = csv::Writer::from_path(path).map_err(&err)?;
+    w.write_record(report::trajectory_header()).map_err(&err)?;
     for s in &r.trajectory {
         w.write_record(report::trajectory_record(s).iter().map(|x| x.to_string()))
-            .map_err(err)?;
+            .map_err(&err)?;
     }
     w.flush().map_err(|e| Error::io("write", path, e))
 }
@@ -98,7 +95,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
             return Err(Error::input(format!(
                 "--trajectories with experiment {n}: up to {:.1} GiB of trajectories ({} trials of up to {} steps), expected at most {:.0} GiB; record fewer trials or a shorter timeout_s",
                 e.trajectory_bytes_bound() / (1u64 << 30) as f64,
-                e.schemes.len() * e.subjects * e.trials,
+                e.trial_count(),
                 ivf_kinematics::show(e.steps_per_trial()),
                 ivf_sim::experiment::MAX_TRAJECTORY_BYTES / (1u64 << 30) as f64,
             )));
@@ -127,10 +124,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
             &OutputOptions::new("report", args.force),
         )?)
     };
-    let total: usize = exps
-        .iter()
-        .map(|(e, _, _)| e.schemes.len() * e.subjects * e.trials)
-        .sum();
+    let total: usize = exps.iter().map(|(e, _, _)| e.trial_count()).sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} elapsed, eta {eta}")

@@ -35,14 +35,7 @@ pub fn parse_list<const N: usize>(
     Ok(out)
 }
 
-/// Check a count option: `--opt v` must lie in `lo..=hi`.
-pub fn check_count(opt: &str, v: u64, lo: u64, hi: u64) -> Result<(), Error> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(Error::input(format!("--{opt} {v}: expected {lo} to {hi}")))
-    }
-}
+pub use ivf_harness::error::check_count;
 
 /// Refuse a back-end this build lacks, naming the build that has it.
 pub fn require_available(b: ivf_control::BackendKind) -> Result<(), Error> {

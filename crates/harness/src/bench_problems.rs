@@ -406,12 +406,7 @@ pub const MAX_REPEAT: u64 = 100_000;
 
 /// Run the comparison; returns the summary text (and writes `out`, if given).
 pub fn run(args: &BenchConfig) -> Result<String, Error> {
-    if !(1..=MAX_REPEAT).contains(&args.repeat) {
-        return Err(Error::input(format!(
-            "--repeat {}: expected 1 to {MAX_REPEAT}",
-            args.repeat
-        )));
-    }
+    crate::error::check_count("repeat", args.repeat, 1, MAX_REPEAT)?;
     // The output folder is claimed before any solve: a refusal costs no compute.
     let out = match &args.out {
         Some(o) => {

@@ -61,6 +61,15 @@ impl Error {
     }
 }
 
+/// Check a count option: `--opt v` must lie in `lo..=hi`.
+pub fn check_count(opt: &str, v: u64, lo: u64, hi: u64) -> Result<()> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(Error::input(format!("--{opt} {v}: expected {lo} to {hi}")))
+    }
+}
+
 /// A result of a workbench command.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 

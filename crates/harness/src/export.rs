@@ -283,16 +283,9 @@ fn write(
 /// Export: random states over the workspace (cycling through the state kinds and back-end
 /// options), or one family; returns what was written, for the user.
 pub fn run(args: &ExportConfig) -> Result<String, Error> {
-    for (opt, v, lo) in [
-        ("count", args.count, 1),
-        ("closed-loop", args.closed_loop, 0),
-    ] {
-        if !(lo..=MAX_PROBLEMS).contains(&v) {
-            return Err(Error::input(format!(
-                "--{opt} {v}: expected {lo} to {MAX_PROBLEMS}"
-            )));
-        }
-    }
+    let max = MAX_PROBLEMS as u64;
+    crate::error::check_count("count", args.count as u64, 1, max)?;
+    crate::error::check_count("closed-loop", args.closed_loop as u64, 0, max)?;
     let out = OutputDir::create(
         &args.out,
         &OutputOptions::new("export-problems", args.force),

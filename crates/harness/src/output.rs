@@ -674,18 +674,23 @@ impl Drop for OutputDir {
     }
 }
 
+/// The error of a CSV write to `path`: the machine's (I/O) apart from the data's.
+pub fn csv_error(path: &Path) -> impl Fn(csv::Error) -> Error + '_ {
+    move |e| match e.into_kind() {
+        csv::ErrorKind::Io(e) => Error::io("write", path, e),
+        other => Error::input(format!("cannot write {}: {other:?}", path.display())),
+    }
+}
+
 /// Write rows as CSV with a header from their serde field names.
 pub fn write_csv<T: serde::Serialize>(
     path: &Path,
     rows: impl IntoIterator<Item = T>,
 ) -> Result<()> {
-    let err = |e: csv::Error| match e.into_kind() {
-        csv::ErrorKind::Io(e) => Error::io("write", path, e),
-        other => Error::input(format!("cannot write {}: {other:?}", path.display())),
-    };
-    let mut w = csv::Writer::from_path(path).map_err(err)?;
+    let err = csv_error(path);
+    let mut w = csv::Writer::from_path(path).map_err(&err)?;
     for r in rows {
-        w.serialize(r).map_err(err)?;
+        w.serialize(r).map_err(&err)?;
     }
     w.flush().map_err(io("write", path))
 }

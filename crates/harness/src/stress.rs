@@ -217,11 +217,7 @@ pub const MAX_STEPS: u64 = 100_000_000;
 
 /// Drive each of `backends` for `steps` steps from states and faults drawn by `seed`.
 pub fn run(backends: &[BackendKind], steps: u64, seed: u64) -> crate::Result<Vec<StressCounts>> {
-    if !(1..=MAX_STEPS).contains(&steps) {
-        return Err(crate::Error::input(format!(
-            "--steps {steps}: expected 1 to {MAX_STEPS}"
-        )));
-    }
+    crate::error::check_count("steps", steps, 1, MAX_STEPS)?;
     Ok(backends.iter().map(|&b| stress(b, steps, seed)).collect())
 }
 

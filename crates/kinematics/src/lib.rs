@@ -17,7 +17,7 @@
 
 mod fk;
 mod frame;
-pub mod num;
+mod num;
 pub mod placement;
 mod robot;
 pub mod so3;

@@ -1,5 +1,5 @@
-//! Numbers in messages: at most 6 significant digits, so `1e308` reads as `1e308`, not as 309
-//! digits.
+//! Numbers in messages ([`crate::show`]): at most 6 significant digits, so `1e308` reads as
+//! `1e308`, not as 309 digits.
 
 use std::fmt;
 

@@ -76,7 +76,7 @@ pub enum ModelError {
         det: f64,
     },
     /// A value is NaN or infinite.
-    #[error("{field} is {}, expected a finite number", crate::num::Sig(*.value))]
+    #[error("{field} is {}, expected a finite number", crate::show(*.value))]
     NotFinite {
         /// Which field (e.g. `joints[2].d`).
         field: String,
@@ -84,7 +84,7 @@ pub enum ModelError {
         value: f64,
     },
     /// Position limits are not ordered.
-    #[error("joint {joint}: lower limit {} deg is not below upper limit {} deg", crate::num::Sig(*.lower), crate::num::Sig(*.upper))]
+    #[error("joint {joint}: lower limit {} deg is not below upper limit {} deg", crate::show(*.lower), crate::show(*.upper))]
     LimitsNotOrdered {
         /// Joint name.
         joint: String,
@@ -111,7 +111,7 @@ pub enum ModelError {
     },
     /// A value beyond the range a robot arm can have (a typo, or a number meant to break the
     /// model).
-    #[error("{field} = {}: expected {expected}", crate::num::Sig(*.value))]
+    #[error("{field} = {}: expected {expected}", crate::show(*.value))]
     OutOfRange {
         /// Which field (e.g. `joints[2].d`).
         field: String,
@@ -121,7 +121,7 @@ pub enum ModelError {
         expected: &'static str,
     },
     /// A velocity limit is not positive.
-    #[error("joint {joint}: velocity limit {} deg/s, expected > 0", crate::num::Sig(*.value))]
+    #[error("joint {joint}: velocity limit {} deg/s, expected > 0", crate::show(*.value))]
     BadVelocity {
         /// Joint name.
         joint: String,
@@ -636,8 +636,8 @@ impl<const N: usize> Robot<N> {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
     "joint {joint} (q{n}) = {v} rad ({deg} deg) is outside its limits [{lo}, {hi}] deg",
-    n = index + 1, v = crate::num::Sig(*.value), deg = crate::num::Sig(value.to_degrees()),
-    lo = crate::num::Sig(lower.to_degrees()), hi = crate::num::Sig(upper.to_degrees())
+    n = index + 1, v = crate::show(*.value), deg = crate::show(value.to_degrees()),
+    lo = crate::show(lower.to_degrees()), hi = crate::show(upper.to_degrees())
 )]
 pub struct LimitViolation {
     /// Joint name.

@@ -231,7 +231,7 @@ impl<const N: usize> Robot<N> {
                         format!("joint {}", j.name),
                         format!(
                             "origin {what}[{k}] = {}: expected {expected} in magnitude",
-                            crate::num::Sig(*v)
+                            crate::show(*v)
                         ),
                     ));
                 }

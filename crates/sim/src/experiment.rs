@@ -207,6 +207,11 @@ impl Experiment {
         Self::from_toml_str(&text, name_or_path, robot)
     }
 
+    /// Trials of a run: schemes x subjects x trials.
+    pub fn trial_count(&self) -> usize {
+        self.schemes.len() * self.subjects * self.trials
+    }
+
     /// Control steps of a trial that runs to its time-out.
     pub fn steps_per_trial(&self) -> f64 {
         (self.timeout_s / self.ik.period).ceil()
@@ -214,7 +219,7 @@ impl Experiment {
 
     /// Upper bound of the bytes that recording every trial's trajectory takes.
     pub fn trajectory_bytes_bound(&self) -> f64 {
-        let trials = (self.schemes.len() * self.subjects * self.trials) as f64;
+        let trials = self.trial_count() as f64;
         trials * self.steps_per_trial() * std::mem::size_of::<crate::trial::TrajectoryRow>() as f64
     }
 
@@ -258,7 +263,7 @@ impl Experiment {
                 return Err(format!("{field} = {v}: expected 1 to {MAX_COUNT}"));
             }
         }
-        let jobs = self.schemes.len() * self.subjects * self.trials;
+        let jobs = self.trial_count();
         if jobs > MAX_TRIALS {
             return Err(format!(
                 "{} schemes x {} subjects x {} trials = {jobs} trials: expected at most {MAX_TRIALS}",
