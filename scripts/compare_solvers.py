@@ -129,7 +129,7 @@ def summarise(rows, tols):
 def versions(solvers):
     v = {}
     for s in solvers:
-        if s.startswith("rust_"):
+        if s.startswith("goldfarb-idnani") or "-rust" in s:  # timed by ivf bench-problems
             continue
         pkg = PYTHON_SOLVERS.get(s.split("_own")[0], s)
         try:

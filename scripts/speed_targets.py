@@ -85,7 +85,7 @@ def parse_summary_median(text, label):
     if label == "daqp":
         m = re.search(r"best of \d+: median ([0-9.]+) us", text)
     else:
-        m = re.search(r"^\S+\s+rust_goldfarb_idnani\s+\d+/\d+\s+([0-9.]+)\s", text, re.M)
+        m = re.search(r"^\S+\s+goldfarb-idnani\s+\d+/\d+\s+([0-9.]+)\s", text, re.M)
     if not m:
         raise ValueError(f"no median in the {label} output:\n{text}")
     return float(m.group(1))
@@ -216,7 +216,7 @@ def one_round(k, exes, a, tmp):
             "--out", os.path.join(tmp, f"daqp_{k}.csv")]
     first = parse_summary_median(run(daqp, a.cpu), "daqp")
     r["dense_us"] = parse_summary_median(run(
-        [exes["ivf"], "bench-problems", REFERENCE, "--solver", "dense", "--repeat", "30", "--cold-only",
+        [exes["ivf"], "bench-problems", REFERENCE, "--solver", "goldfarb-idnani", "--repeat", "30", "--cold-only",
          "--out", os.path.join(tmp, f"dense_{k}")], a.cpu), "dense")
     timing = ["--bench", "--warm-up-time", str(a.warm_up), "--measurement-time", str(a.measure)]
     for group, benches in CRITERION.items():

@@ -55,8 +55,8 @@ def edit_json(f):
 
 def test_validate_qp(tmp):
     def null_x(d):
-        d["solutions"]["dense"]["status"] = "solved"
-        d["solutions"]["dense"]["x"] = [None] * 7
+        d["solutions"]["goldfarb-idnani"]["status"] = "solved"
+        d["solutions"]["goldfarb-idnani"]["x"] = [None] * 7
     refused(tmp, "null-x", edit_json(null_x))
     refused(tmp, "nan-x", lambda p: open(p, "w").write(open(p).read().replace('"x": [', '"x": [NaN, ', 1)
                                                        .replace('"x":[', '"x":[NaN,', 1)))
@@ -83,7 +83,7 @@ def test_compare_solvers(tmp):
             shutil.copy(os.path.join(ROOT, "problems", fam, n), d)
         sets.append(d)
     rust = os.path.join(tmp, "rust", "results.csv")
-    r = run([IVF, "bench-problems", *sets, "--solver", "dense,clarabel", "--settings",
+    r = run([IVF, "bench-problems", *sets, "--solver", "goldfarb-idnani,clarabel", "--settings",
              "default,high_accuracy,low_accuracy", "--repeat", "3", "--out", os.path.dirname(rust)])
     assert r.returncode == 0, r.stderr
     out = os.path.join(tmp, "comparison.csv")
@@ -92,7 +92,7 @@ def test_compare_solvers(tmp):
     rows = list(csv.DictReader(open(out)))
     solvers = {x["solver"] for x in rows}
     assert len(solvers) >= 6, solvers
-    assert {"rust_goldfarb_idnani", "rust_goldfarb_idnani_warm", "rust_clarabel", "piqp", "proxqp"} <= solvers, solvers
+    assert {"goldfarb-idnani", "goldfarb-idnani-warm", "clarabel-rust", "piqp", "proxqp"} <= solvers, solvers
     for level in ("default", "high_accuracy", "low_accuracy"):
         mine = [x for x in rows if x["settings"] == level]
         assert mine and all(x["problems"] == "6" for x in mine), (level, mine)
@@ -115,10 +115,10 @@ def test_speed_targets(tmp):
     os.makedirs(d)
     for k in range(3):
         shutil.copy(os.path.join(ROOT, "problems", "ivf_reference", f"ivf_0000{k}.json"), d)
-    r = run([IVF, "bench-problems", d, "--solver", "dense", "--repeat", "2", "--cold-only",
+    r = run([IVF, "bench-problems", d, "--solver", "goldfarb-idnani", "--repeat", "2", "--cold-only",
              "--out", os.path.join(tmp, "three_dense")])
     assert r.returncode == 0, r.stderr
-    assert 0 < st.parse_summary_median(r.stdout + r.stderr, "dense") < 1e3
+    assert 0 < st.parse_summary_median(r.stdout + r.stderr, "goldfarb-idnani") < 1e3
     r = run([PY, "scripts/bench_daqp.py", d, "--repeat", "2", "--out", os.path.join(tmp, "three_daqp.csv")])
     assert r.returncode == 0, r.stderr
     assert 0 < st.parse_summary_median(r.stdout + r.stderr, "daqp") < 1e3

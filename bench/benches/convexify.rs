@@ -5,53 +5,53 @@
 #![allow(missing_docs)]
 use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{finish, record, BenchMeta};
-use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::beta;
+use ivf_control::ControlSettings;
+use ivf_control::{Backend, Controller, Scheme, SvfMode};
+use ivf_guidance::Guidance;
 use ivf_ik::eigen::SymmetricEigen7;
 use ivf_ik::formulation::convexify;
-use ivf_ik::{beta_term, BetaTermState, Hessian, IkSettings};
+use ivf_ik::{beta_term, BetaTermState, Hessian, StepInput};
 use ivf_kinematics::{KinematicsData, Q7};
 use nalgebra::SMatrix;
 use std::hint::black_box;
 
 /// The raw `Q~` of every step of the recorded trial where the beta term acts, and how many of
 /// them the controller's own diagnostics report clipped (a check that they are the step's).
-fn trial_matrices(ik: &IkSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize) {
+fn trial_matrices(settings: &ControlSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize) {
     let robot = ivf_kinematics::kuka_lbr_med7_r800();
     let recorded =
         ivf_harness::latency::Workload::closed_loop(&robot).expect("built-in experiment");
     let run = &recorded.runs[0];
-    let c = Controller::for_fixture(
+    let guidance =
+        Guidance::new(Default::default(), &run.start, run.target).expect("valid fixture");
+    let c = Controller::new(
         &robot,
-        Default::default(),
-        &run.start,
-        run.target,
+        guidance,
         Scheme::Ivf,
-        BackendKind::QpGoldfarbIdnani,
-        ik.clone(),
+        Backend::QP_GOLDFARB_IDNANI,
+        settings.clone(),
     )
-    .expect("valid fixture");
+    .expect("in this build");
+    let backend_settings = settings.backend_settings();
     let mut ws = c.workspace();
     let mut scratch = KinematicsData::new(&robot);
-    let q_weight = SMatrix::from_diagonal(&Q7::from(ik.q_weight));
+    let q_weight = SMatrix::from_diagonal(&Q7::from(settings.ik.q_weight));
     let (mut out, mut clipped) = (Vec::new(), 0);
     for (q, f, tau) in &run.states {
-        let Ok(step) = c.step(&mut ws, q, f, tau) else {
+        let Ok(step) = c.step(&mut ws, q, f, tau, SvfMode::Translate) else {
             continue;
         };
-        let term = beta_term::evaluate(
-            ik,
-            true,
-            &robot,
+        let input = StepInput {
             q,
-            &ws.kin,
-            &run.target,
-            &beta::orientation_log(&ws.kin.tcp, &run.target),
-            beta_term::in_contact(ik, f, tau),
-            &mut scratch,
-        );
+            kin: &ws.kin,
+            fixture: &c.guidance().fixture,
+            guidance: &step.guidance,
+            in_contact: settings.safety.in_contact(f, tau),
+            beta_enabled: true,
+        };
+        let term = beta_term::evaluate(&backend_settings, &robot, &input, &mut scratch);
         if term.state == BetaTermState::Active && step.diagnostics.beta_term == term.state {
-            out.push(q_weight - term.hess * ik.period);
+            out.push(q_weight - term.hess * settings.control_loop.period);
             clipped += step.diagnostics.convexification.clipped as usize;
         }
     }
@@ -92,17 +92,15 @@ fn census(
 }
 
 fn bench(c: &mut Criterion) {
-    let ik = IkSettings {
-        hessian: Hessian::On,
-        ..Default::default()
-    };
-    let floor = ik.eigenvalue_floor();
+    let mut ik = ControlSettings::default();
+    ik.ik.hessian = Hessian::Analytic;
+    let floor = ik.ik.eigenvalue_floor();
     let (all, by_controller) = trial_matrices(&ik);
     let clipped = census(&all, floor, by_controller);
     let mut g = c.benchmark_group("convexify");
     let meta = |w: &str| BenchMeta {
         backend: "qp-goldfarb-idnani".into(),
-        hessian: "on analytic".into(),
+        hessian: "analytic".into(),
         workload: w.into(),
         ..Default::default()
     };

@@ -7,10 +7,10 @@
 #![allow(missing_docs)]
 use gungraun::{library_benchmark, library_benchmark_group, main};
 use ivf_bench::{active_states, controller, pipeline_problems};
-use ivf_control::{BackendKind, Controller, Scheme, Workspace};
+use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode, Workspace};
 use ivf_guidance::{beta, Guidance, GuidanceParams, GuidanceState};
 use ivf_harness::states::IvfState;
-use ivf_ik::{Hessian, IkSettings};
+use ivf_ik::Hessian;
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7};
 use ivf_qp::{GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem, QpSolver};
 use std::hint::black_box;
@@ -123,20 +123,18 @@ struct Loops {
     states: Vec<IvfState>,
 }
 
-fn loops(backend: BackendKind) -> Loops {
-    loops_with(backend, IkSettings::default())
+fn loops(backend: Backend) -> Loops {
+    loops_with(backend, ControlSettings::default())
 }
 
 /// The QP step with the analytic Hessian of beta (eq. 14's `Q~`, convexified).
 fn hessian_on() -> Loops {
-    let ik = IkSettings {
-        hessian: Hessian::On,
-        ..Default::default()
-    };
-    loops_with(BackendKind::QpGoldfarbIdnani, ik)
+    let mut settings = ControlSettings::default();
+    settings.ik.hessian = Hessian::Analytic;
+    loops_with(Backend::QP_GOLDFARB_IDNANI, settings)
 }
 
-fn loops_with(backend: BackendKind, ik: IkSettings) -> Loops {
+fn loops_with(backend: Backend, ik: ControlSettings) -> Loops {
     let states = active_states(BATCH);
     let loops = states
         .iter()
@@ -150,14 +148,16 @@ fn loops_with(backend: BackendKind, ik: IkSettings) -> Loops {
 }
 
 #[library_benchmark]
-#[bench::qp_goldfarb_idnani(loops(BackendKind::QpGoldfarbIdnani))]
+#[bench::qp_goldfarb_idnani(loops(Backend::QP_GOLDFARB_IDNANI))]
 #[bench::qp_goldfarb_idnani_hessian_on(hessian_on())]
-#[bench::classical(loops(BackendKind::Classical))]
-#[bench::qp_clarabel(loops(BackendKind::QpClarabel))]
+#[bench::classical(loops(Backend::CLASSICAL))]
+#[bench::qp_clarabel(loops(Backend::QP_CLARABEL))]
 fn control_step(mut l: Loops) -> (f64, Loops) {
     let mut acc = 0.0;
     for ((c, ws), s) in l.loops.iter_mut().zip(&l.states) {
-        let o = c.step(ws, black_box(&s.q), &s.force, &s.torque).unwrap();
+        let o = c
+            .step(ws, black_box(&s.q), &s.force, &s.torque, SvfMode::Translate)
+            .unwrap();
         acc += o.qdot[0];
     }
     (black_box(acc), l)

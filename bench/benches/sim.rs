@@ -3,7 +3,7 @@
 #![allow(missing_docs)]
 use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{finish, median_ns, record, BenchMeta};
-use ivf_control::{BackendKind, Scheme};
+use ivf_control::{Backend, Scheme};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::run_trial;
 use ivf_sim::Experiment;
@@ -26,13 +26,13 @@ fn sim(c: &mut Criterion) {
         let e = Experiment::load(exp, &robot).expect("built-in experiment");
         let subject = ivf_sim::runner::subjects(&e)[0];
         let backends = [
-            BackendKind::Classical,
-            BackendKind::QpGoldfarbIdnani,
-            BackendKind::QpClarabel,
-            BackendKind::QpOsqp,
+            Backend::CLASSICAL,
+            Backend::QP_GOLDFARB_IDNANI,
+            Backend::QP_CLARABEL,
+            Backend::QP_OSQP,
         ];
         for backend in backends.into_iter().filter(|b| b.available()) {
-            let setup = e.trial_setup(&robot, scheme, backend, false);
+            let setup = e.trial_setup(&robot, scheme, backend, ivf_sim::Record::Metrics);
             let name = format!("{scheme} / {backend}");
             let trial = || {
                 run_trial(
@@ -49,7 +49,7 @@ fn sim(c: &mut Criterion) {
                 record(
                     &name,
                     BenchMeta {
-                        backend: backend.name(),
+                        backend: backend.name().into(),
                         workload: format!("{exp} trial, first subject, {scheme}"),
                         ..Default::default()
                     },

@@ -5,48 +5,42 @@
 //! each with its own controller. Target: qp-goldfarb-idnani, analytic, Hessian off <= 2 us
 //! median (a numpy + Pinocchio + qpsolvers step takes about 400 us here).
 #![allow(missing_docs)]
-use clap::ValueEnum;
 use criterion::{criterion_group, Criterion};
 use ivf_bench::{
     active_states, controller,
     report::{finish, record, BenchMeta},
 };
-use ivf_control::{BackendKind, Scheme};
-use ivf_guidance::{GradientMethod, HessianMethod};
-use ivf_ik::{Hessian, IkSettings};
+use ivf_control::{Backend, ControlSettings, Scheme, SvfMode};
+use ivf_guidance::{GradientMethod, Guidance};
+use ivf_ik::Hessian;
 use std::hint::black_box;
+use strum::VariantArray;
 
 /// Every available back-end; the QP ones with every gradient and Hessian option.
-fn variants() -> Vec<(String, BackendKind, IkSettings)> {
+fn variants() -> Vec<(String, Backend, ControlSettings)> {
     let mut v = Vec::new();
-    for &kind in BackendKind::value_variants()
-        .iter()
-        .filter(|k| k.available() && **k != BackendKind::QpClarabelFaer)
+    for kind in Backend::ALL
+        .into_iter()
+        .filter(|k| k.available() && *k != Backend::QP_CLARABEL_FAER)
     {
-        for &g in GradientMethod::value_variants() {
-            use HessianMethod::{Analytic, Numeric};
-            let hessians: &[(Hessian, HessianMethod)] = if kind.is_qp() {
-                &[
-                    (Hessian::Off, Analytic),
-                    (Hessian::On, Analytic),
-                    (Hessian::On, Numeric),
-                ]
+        for &g in GradientMethod::VARIANTS {
+            let hessians: &[Hessian] = if kind.is_qp() {
+                Hessian::VARIANTS
             } else {
-                &[(Hessian::Off, Analytic)] // the projector has no cost to put it in
+                &[Hessian::Off] // the projector has no cost to put it in
             };
-            for &(h, m) in hessians {
-                let name = match (kind.is_qp(), m) {
+            for &h in hessians {
+                // The ids the benchmark history has used.
+                let name = match (kind.is_qp(), h) {
                     (false, _) => format!("{kind} / {g}"),
-                    (true, Numeric) => format!("{kind} / {g} / hessian {h} {m}"),
-                    (true, Analytic) => format!("{kind} / {g} / hessian {h}"),
+                    (true, Hessian::Off) => format!("{kind} / {g} / hessian off"),
+                    (true, Hessian::Analytic) => format!("{kind} / {g} / hessian on"),
+                    (true, Hessian::Numeric) => format!("{kind} / {g} / hessian on numeric"),
                 };
-                let ik = IkSettings {
-                    gradient: g,
-                    hessian: h,
-                    hessian_method: m,
-                    ..Default::default()
-                };
-                v.push((name, kind, ik));
+                let mut settings = ControlSettings::default();
+                settings.beta.gradient = g;
+                settings.ik.hessian = h;
+                v.push((name, kind, settings));
             }
         }
     }
@@ -62,28 +56,20 @@ fn step(c: &mut Criterion) {
     let mut g = c.benchmark_group("step");
     for (name, kind, ik) in variants() {
         let meta = |workload: &str| BenchMeta {
-            backend: kind.name(),
-            gradient: ik.gradient.name(),
-            hessian: if kind.is_qp() && ik.hessian.is_on() {
-                format!("on {}", ik.hessian_method)
-            } else if kind.is_qp() {
-                ik.hessian.name()
+            backend: kind.name().into(),
+            gradient: ik.beta.gradient.name().into(),
+            hessian: if kind.is_qp() {
+                ik.ik.hessian.name().into()
             } else {
                 String::new()
             },
             workload: workload.into(),
         };
         // One controller along the recorded trial; a replay starts from a reset workspace.
-        let traj = ivf_control::Controller::for_fixture(
-            &robot,
-            Default::default(),
-            &run.start,
-            run.target,
-            Scheme::Ivf,
-            kind,
-            ik.clone(),
-        )
-        .expect("valid fixture");
+        let guidance =
+            Guidance::new(Default::default(), &run.start, run.target).expect("valid fixture");
+        let traj = ivf_control::Controller::new(&robot, guidance, Scheme::Ivf, kind, ik.clone())
+            .expect("in this build");
         let mut ws = traj.workspace();
         let mut k = 0;
         let id = format!("trajectory / {name}");
@@ -96,7 +82,7 @@ fn step(c: &mut Criterion) {
                     k = 0;
                     ws.reset();
                 }
-                black_box(traj.step(&mut ws, black_box(q), f, tau))
+                black_box(traj.step(&mut ws, black_box(q), f, tau, SvfMode::Translate))
             })
         });
         // One controller and workspace per unrelated state (each has its own fixture).
@@ -116,7 +102,7 @@ fn step(c: &mut Criterion) {
                 k = (k + 1) % states.len();
                 let s = &states[k];
                 let (c, ws) = &mut loops[k];
-                black_box(c.step(ws, black_box(&s.q), &s.force, &s.torque))
+                black_box(c.step(ws, black_box(&s.q), &s.force, &s.torque, SvfMode::Translate))
             })
         });
     }

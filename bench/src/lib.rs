@@ -4,10 +4,10 @@
 
 pub mod report;
 
-use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::GuidanceParams;
+use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
+use ivf_guidance::{Guidance, GuidanceParams};
 use ivf_harness::states::{random_state, IvfState, StateKind};
-use ivf_ik::{BetaTermState, IkSettings};
+use ivf_ik::BetaTermState;
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
 use ivf_qp::QpProblem;
 use rand::SeedableRng;
@@ -19,19 +19,20 @@ pub const SEED: u64 = 42;
 pub fn controller(
     state: &IvfState,
     scheme: Scheme,
-    backend: BackendKind,
-    ik: IkSettings,
+    backend: Backend,
+    settings: ControlSettings,
 ) -> Controller {
-    Controller::for_fixture(
-        &kuka_lbr_med7_r800(),
-        GuidanceParams::default(),
-        &state.start,
-        state.target,
-        scheme,
-        backend,
-        ik,
-    )
-    .expect("drawn fixtures are valid and the back-end is in this build")
+    let guidance = Guidance::new(GuidanceParams::default(), &state.start, state.target)
+        .expect("drawn fixtures are valid");
+    Controller::new(&kuka_lbr_med7_r800(), guidance, scheme, backend, settings)
+        .expect("the back-end is in this build")
+}
+
+/// The default settings with joint-limit bounds on or off.
+pub fn with_joint_limits(joint_limits: bool) -> ControlSettings {
+    let mut s = ControlSettings::default();
+    s.ik.joint_limits = joint_limits;
+    s
 }
 
 /// General states where the beta term acts (contact, beta and its gradient defined), drawn
@@ -45,10 +46,16 @@ pub fn active_stream() -> impl Iterator<Item = IvfState> {
             let c = controller(
                 s,
                 Scheme::Ivf,
-                BackendKind::Classical,
-                IkSettings::default(),
+                Backend::CLASSICAL,
+                ControlSettings::default(),
             );
-            let o = c.step(&mut c.workspace(), &s.q, &s.force, &s.torque);
+            let o = c.step(
+                &mut c.workspace(),
+                &s.q,
+                &s.force,
+                &s.torque,
+                SvfMode::Translate,
+            );
             o.is_ok_and(|o| o.diagnostics.beta_term == BetaTermState::Active)
         })
 }
@@ -66,15 +73,14 @@ pub fn sample_configurations(n: usize) -> Vec<Q7> {
 /// The QPs of the first `n` states of [`active_stream`] whose QP is solvable, with or without
 /// joint limits: the problems the control loop solves.
 pub fn pipeline_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
-    let ik = IkSettings {
-        joint_limits,
-        ..Default::default()
-    };
+    let ik = with_joint_limits(joint_limits);
     active_stream()
         .filter_map(|s| {
-            let c = controller(&s, Scheme::Ivf, BackendKind::QpGoldfarbIdnani, ik.clone());
+            let c = controller(&s, Scheme::Ivf, Backend::QP_GOLDFARB_IDNANI, ik.clone());
             let mut ws = c.workspace();
-            let o = c.step(&mut ws, &s.q, &s.force, &s.torque).ok()?;
+            let o = c
+                .step(&mut ws, &s.q, &s.force, &s.torque, SvfMode::Translate)
+                .ok()?;
             o.diagnostics
                 .status
                 .is_solved()
@@ -87,19 +93,16 @@ pub fn pipeline_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
 /// `n` consecutive QPs of a closed-loop run (`q += qdot T`, Goldfarb-Idnani back-end) under the
 /// constant wrench of the first active state: the sequence a warm start is meant for.
 pub fn trajectory_problems(n: usize, joint_limits: bool) -> Vec<QpProblem<7, 6>> {
-    let ik = IkSettings {
-        joint_limits,
-        ..Default::default()
-    };
-    let period = ik.period;
+    let ik = with_joint_limits(joint_limits);
+    let period = ik.control_loop.period;
     let s = active_states(1)[0];
-    let c = controller(&s, Scheme::Ivf, BackendKind::QpGoldfarbIdnani, ik);
+    let c = controller(&s, Scheme::Ivf, Backend::QP_GOLDFARB_IDNANI, ik);
     let mut ws = c.workspace();
     let mut q = s.q;
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
         let o = c
-            .step(&mut ws, &q, &s.force, &s.torque)
+            .step(&mut ws, &q, &s.force, &s.torque, SvfMode::Translate)
             .expect("finite state");
         out.push(ws.last_problem().expect("a QP back-end").clone());
         q += o.qdot * period;

@@ -4,11 +4,12 @@
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use ivf_control::BackendKind;
+use ivf_control::Backend;
 use ivf_figures::figure_data;
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
 use ivf_harness::Error;
 use ivf_sim::report::{self, TimingRow};
+use ivf_sim::Record;
 use ivf_sim::{run_experiment, Experiment, TrialMetrics, TrialResult};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -25,8 +26,8 @@ pub struct ExperimentArgs {
     #[arg(long)]
     pub trials: Option<usize>,
     /// IK back-end (see `ivf backends`).
-    #[arg(long, value_enum, default_value_t = BackendKind::QpGoldfarbIdnani)]
-    pub backend: BackendKind,
+    #[arg(long, value_parser = crate::input::backend(), default_value_t = Backend::QP_GOLDFARB_IDNANI)]
+    pub backend: Backend,
     /// Seed (default: the experiment's).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -133,7 +134,12 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
     let mut text = String::new();
     let mut done = Vec::new();
     for (e, robot, dir) in exps {
-        let results = run_experiment(&e, &robot, backend, args.trajectories, &|| bar.inc(1))?;
+        let record = if args.trajectories {
+            Record::Trajectory
+        } else {
+            Record::Metrics
+        };
+        let results = run_experiment(&e, &robot, backend, record, &|| bar.inc(1))?;
         let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
         dir.write_with("trials.csv", |p| write_csv(p, &rows))?;
         dir.write_with("timing.csv", |p| {

@@ -38,7 +38,7 @@ pub fn parse_list<const N: usize>(
 pub use ivf_harness::error::check_count;
 
 /// Refuse a back-end this build lacks, naming the build that has it.
-pub fn require_available(b: ivf_control::BackendKind) -> Result<(), Error> {
+pub fn require_available(b: ivf_control::Backend) -> Result<(), Error> {
     if b.available() {
         Ok(())
     } else {
@@ -141,5 +141,60 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("--warmup 11"));
+    }
+}
+
+/// The command-line parser of an option enum of the library crates (strum names): its names
+/// are the possible values `--help` lists.
+pub fn choice<T>() -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: ivf_guidance::options::OptionEnum + Clone + Send + Sync,
+{
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(T::VARIANTS.iter().map(|v| v.option_name())).try_map(
+        |s| {
+            s.parse::<T>()
+                .map_err(|_| format!("{s:?} is not one of the listed values"))
+        },
+    )
+}
+
+/// The command-line parser of `--backend`: the names of [`Backend::ALL`], and an old name with
+/// a note on standard error.
+///
+/// [`Backend::ALL`]: ivf_control::Backend::ALL
+pub fn backend() -> impl clap::builder::TypedValueParser<Value = ivf_control::Backend> {
+    use clap::builder::{PossibleValue, TypedValueParser};
+    use ivf_control::Backend;
+    let values = Backend::ALL.into_iter().map(|b| {
+        let old = Backend::RENAMED
+            .iter()
+            .filter(move |(_, new)| *new == b.name());
+        PossibleValue::new(b.name())
+            .help(b.description())
+            .aliases(old.map(|(o, _)| *o))
+    });
+    clap::builder::PossibleValuesParser::new(values).try_map(|s| {
+        if let Some((b, new)) = Backend::renamed(&s) {
+            eprintln!("note: back-end {s} is now named {new}");
+            return Ok(b);
+        }
+        s.parse::<Backend>().map_err(|e| e.to_string())
+    })
+}
+
+/// On or off, for a setting a command-line option overrides in either direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    /// On.
+    On,
+    /// Off.
+    Off,
+}
+
+impl Switch {
+    /// As a bool.
+    pub fn is_on(self) -> bool {
+        self == Switch::On
     }
 }

@@ -1,10 +1,9 @@
 //! `ivf inspect`: everything the guidance layer computes at one state.
 
 use crate::state::StateArgs;
-use ivf_control::{BackendKind, Controller, Scheme};
+use ivf_control::{Backend, Controller, Scheme};
 use ivf_guidance::{beta, GradientMethod, HessianMethod};
 use ivf_harness::Error;
-use ivf_ik::IkSettings;
 use serde_json::{json, Value};
 
 pub use ivf_harness::json::mat_json;
@@ -26,11 +25,17 @@ pub fn run(args: &StateArgs) -> Result<String, Error> {
         &s.robot,
         s.guidance.clone(),
         Scheme::Ivf,
-        BackendKind::Classical,
-        IkSettings::default(),
+        Backend::CLASSICAL,
+        ivf_control::ControlSettings::default(),
     )?;
     let out = c
-        .step(&mut c.workspace(), &s.q, &s.force, &s.torque)?
+        .step(
+            &mut c.workspace(),
+            &s.q,
+            &s.force,
+            &s.torque,
+            ivf_control::SvfMode::Translate,
+        )?
         .guidance;
     let mut scratch = s.kin.clone();
     let analytic = beta::gradient(

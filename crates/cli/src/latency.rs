@@ -4,15 +4,16 @@
 use crate::input::check_count;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use ivf_control::BackendKind;
-use ivf_guidance::{GradientMethod, GuidanceParams, HessianMethod};
+use ivf_control::Backend;
+use ivf_control::ControlSettings;
+use ivf_guidance::{GradientMethod, GuidanceParams};
 use ivf_harness::latency::{
     measure, new_histogram, percentile_distribution, LatencyConfig, Workload,
 };
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
 use ivf_harness::provenance::{machine, COMMIT};
 use ivf_harness::Error;
-use ivf_ik::{Hessian, IkSettings};
+use ivf_ik::Hessian;
 use ivf_kinematics::kuka_lbr_med7_r800;
 use serde_json::json;
 use std::path::PathBuf;
@@ -25,17 +26,14 @@ const MAX_STEPS: u64 = 100_000_000;
 #[derive(Args, Debug)]
 pub struct LatencyArgs {
     /// IK back-ends (repeat the option for several).
-    #[arg(long = "backend", value_enum, default_values_t = [BackendKind::QpGoldfarbIdnani])]
-    pub backends: Vec<BackendKind>,
+    #[arg(long = "backend", value_parser = crate::input::backend(), default_values_t = [Backend::QP_GOLDFARB_IDNANI])]
+    pub backends: Vec<Backend>,
     /// Gradients of beta (repeatable).
-    #[arg(long = "gradient", value_enum, default_values_t = [GradientMethod::Analytic])]
+    #[arg(long = "gradient", value_parser = crate::input::choice::<GradientMethod>(), default_values_t = [GradientMethod::Analytic])]
     pub gradients: Vec<GradientMethod>,
     /// Hessian off/on (repeatable; the classical back-end has none and runs once).
-    #[arg(long = "hessian", value_enum, default_values_t = [Hessian::Off])]
+    #[arg(long = "hessian", value_parser = crate::input::choice::<Hessian>(), default_values_t = [Hessian::Off])]
     pub hessians: Vec<Hessian>,
-    /// How the Hessian is computed in the rows with it on.
-    #[arg(long, value_enum, default_value_t = HessianMethod::Analytic)]
-    pub hessian_method: HessianMethod,
     /// `closed-loop` (a recorded exp2 I-VF trial), `random` (1000 random states, every kind),
     /// or an exported problem folder or file (its states: `metadata` of `ivf-qp/1`).
     #[arg(long, default_value = "closed-loop")]
@@ -141,14 +139,11 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
     let mut rows = Vec::new();
     let mut hist = new_histogram();
     for (k, &(b, g, h)) in variants.iter().enumerate() {
-        let ik = IkSettings {
-            gradient: g,
-            hessian: h,
-            hessian_method: args.hessian_method,
-            ..Default::default()
-        };
+        let mut settings = ControlSettings::default();
+        settings.beta.gradient = g;
+        settings.ik.hessian = h;
         let base = k as u64 * args.steps;
-        let mut row = measure(&robot, &params, &w, b, &ik, &cfg, &mut hist, &|n| {
+        let mut row = measure(&robot, &params, &w, b, &settings, &cfg, &mut hist, &|n| {
             bar.set_position(base + n)
         })?;
         row.pinned = pinned.clone();

@@ -1,12 +1,15 @@
 //! `ivf step` (one control step through a chosen back-end) and `ivf backends`.
 
+use crate::input::Switch;
 use crate::inspect::{mat_json, vec_text};
 use crate::state::StateArgs;
-use clap::{Args, ValueEnum};
-use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::{GradientMethod, HessianMethod};
+use clap::Args;
+use ivf_control::ControlSettings;
+use ivf_control::SvfMode;
+use ivf_control::{Backend, Controller, Scheme};
+use ivf_guidance::GradientMethod;
 use ivf_harness::Error;
-use ivf_ik::{BetaRule, Hessian, IkSettings, MuRule};
+use ivf_ik::{BetaRule, Hessian, MuRule};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -21,67 +24,65 @@ pub struct StepArgs {
     pub backend: BackendArgs,
 }
 
-/// Back-end selection and options. An option given here overrides `--ik-settings`; one not
+/// Back-end selection and options. An option given here overrides `--settings`; one not
 /// given leaves the file's value (or the default) alone.
 #[derive(Args, Debug, Clone)]
 pub struct BackendArgs {
     /// IK back-end (see `ivf backends`).
-    #[arg(long, value_enum, default_value_t = BackendKind::QpGoldfarbIdnani)]
-    pub backend: BackendKind,
+    #[arg(long, value_parser = crate::input::backend(), default_value_t = Backend::QP_GOLDFARB_IDNANI)]
+    pub backend: Backend,
     /// Gradient of beta [default: analytic].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::input::choice::<GradientMethod>())]
     pub gradient: Option<GradientMethod>,
-    /// Hessian of beta in the QP cost [default: off].
-    #[arg(long, value_enum)]
+    /// Hessian of beta in the QP cost, and how it is computed [default: off].
+    #[arg(long, value_parser = crate::input::choice::<Hessian>())]
     pub hessian: Option<Hessian>,
-    /// How the Hessian of beta is computed [default: analytic].
-    #[arg(long, value_enum)]
-    pub hessian_method: Option<HessianMethod>,
-    /// Joint position and velocity limits as bounds on qdot.
-    #[arg(long)]
-    pub joint_limits: bool,
+    /// Joint position and velocity limits as bounds on qdot [default: off; `--joint-limits`
+    /// alone: on].
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on")]
+    pub joint_limits: Option<Switch>,
     /// mu rule of eq. (13) [default: symmetric, the paper's].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::input::choice::<MuRule>())]
     pub mu_rule: Option<MuRule>,
     /// Beta sign rule [default: bang-bang, the paper's].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::input::choice::<BetaRule>())]
     pub beta_rule: Option<BetaRule>,
-    /// IK settings file (TOML, fields of IkSettings).
-    #[arg(long)]
-    pub ik_settings: Option<PathBuf>,
+    /// Control settings file (TOML: tables `[loop]`, `[safety]`, `[ik]`, `[beta]`,
+    /// `[solver.goldfarb-idnani]`, `[solver.clarabel]`, `[solver.osqp]`).
+    #[arg(long, alias = "ik-settings")]
+    pub settings: Option<PathBuf>,
 }
 
 impl BackendArgs {
-    /// The back-end kind and its settings: the file (or the defaults), then the options given.
-    pub fn parse(&self) -> Result<(BackendKind, IkSettings), Error> {
-        let mut s = match &self.ik_settings {
+    /// The back-end and its settings: the file (or the defaults), then the options given.
+    pub fn parse(&self) -> Result<(Backend, ControlSettings), Error> {
+        let mut s = match &self.settings {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
-                    .map_err(|e| Error::input(format!("--ik-settings {}: {e}", p.display())))?;
-                toml::from_str::<IkSettings>(&text)
-                    .map_err(|e| Error::input(format!("--ik-settings {}: {e}", p.display())))?
+                    .map_err(|e| Error::input(format!("--settings {}: {e}", p.display())))?;
+                ControlSettings::from_toml_str(&text)
+                    .map_err(|e| Error::input(format!("--settings {}: {e}", p.display())))?
             }
-            None => IkSettings::default(),
+            None => ControlSettings::default(),
         };
         if let Some(g) = self.gradient {
-            s.gradient = g;
+            s.beta.gradient = g;
         }
         if let Some(h) = self.hessian {
-            s.hessian = h;
+            s.ik.hessian = h;
         }
-        if let Some(m) = self.hessian_method {
-            s.hessian_method = m;
+        if let Some(j) = self.joint_limits {
+            s.ik.joint_limits = j.is_on();
         }
-        s.joint_limits |= self.joint_limits;
         if let Some(m) = self.mu_rule {
-            s.mu_rule = m;
+            s.beta.mu_rule = m;
         }
         if let Some(b) = self.beta_rule {
-            s.beta_rule = b;
+            s.beta.rule = b;
         }
-        s.validate().map_err(|e| match &self.ik_settings {
+        s.validate().map_err(|e| match &self.settings {
             Some(p) => Error::input(format!(
-                "--ik-settings {} (with the options given): {e}",
+                "--settings {} (with the options given): {e}",
                 p.display()
             )),
             None => Error::from(e),
@@ -99,7 +100,7 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
     settings.time_solve = true;
     let c = Controller::new(&s.robot, s.guidance.clone(), Scheme::Ivf, kind, settings)?;
     let mut ws = c.workspace();
-    let o = c.step(&mut ws, &s.q, &s.force, &s.torque)?;
+    let o = c.step(&mut ws, &s.q, &s.force, &s.torque, SvfMode::Translate)?;
     let d = &o.diagnostics;
     if args.state.json {
         let v = json!({
@@ -158,13 +159,10 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
 
 /// Run `ivf backends`: every back-end, whether this build has it and how to get it.
 pub fn backends() -> String {
-    BackendKind::value_variants()
+    Backend::ALL
         .iter()
         .map(|k| {
-            let help = k
-                .to_possible_value()
-                .and_then(|v| v.get_help().map(|h| h.to_string()))
-                .unwrap_or_default();
+            let help = k.description();
             let have = if k.available() {
                 String::new()
             } else {

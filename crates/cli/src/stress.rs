@@ -1,7 +1,7 @@
 //! `ivf stress`: the fault-injection harness ([`ivf_harness::stress`]) from the command line.
 
 use clap::Args;
-use ivf_control::BackendKind;
+use ivf_control::Backend;
 use ivf_harness::stress::{self, StressCounts};
 use ivf_harness::Error;
 use serde_json::json;
@@ -16,8 +16,8 @@ pub struct StressArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// IK back-ends (repeatable).
-    #[arg(long = "backend", value_enum, default_values_t = [BackendKind::QpGoldfarbIdnani, BackendKind::Classical])]
-    pub backends: Vec<BackendKind>,
+    #[arg(long = "backend", value_parser = crate::input::backend(), default_values_t = [Backend::QP_GOLDFARB_IDNANI, Backend::CLASSICAL])]
+    pub backends: Vec<Backend>,
     /// Print JSON instead of the table.
     #[arg(long)]
     pub json: bool,

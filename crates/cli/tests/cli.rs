@@ -82,14 +82,14 @@ fn ik_settings_file_and_command_line() {
     let dir = std::env::temp_dir().join(format!("ivf-cli-ik-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("ik.toml");
-    std::fs::write(&f, "hessian = \"on\"\n").unwrap();
+    std::fs::write(&f, "[ik]\nhessian = \"analytic\"\n").unwrap();
     let out = ivf()
         .args([
             "step",
             "--q",
             Q,
             "--json",
-            "--ik-settings",
+            "--settings",
             f.to_str().unwrap(),
         ])
         .args(STATE)
@@ -105,7 +105,7 @@ fn ik_settings_file_and_command_line() {
             "--json",
             "--hessian",
             "off",
-            "--ik-settings",
+            "--settings",
             f.to_str().unwrap(),
         ])
         .args(STATE)
@@ -118,7 +118,7 @@ fn ik_settings_file_and_command_line() {
     );
     std::fs::write(&f, "period = 5.0\n").unwrap();
     ivf()
-        .args(["step", "--q", Q, "--ik-settings", f.to_str().unwrap()])
+        .args(["step", "--q", Q, "--settings", f.to_str().unwrap()])
         .args(STATE)
         .assert()
         .code(2)

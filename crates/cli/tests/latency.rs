@@ -27,7 +27,7 @@ fn json_rows_and_files() {
         "--hessian",
         "off",
         "--hessian",
-        "on",
+        "analytic",
         "--steps",
         "3000",
         "--warmup",

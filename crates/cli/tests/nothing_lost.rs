@@ -422,7 +422,7 @@ fn accepted_input_never_hangs_or_aborts() {
         .stderr(contains("without <limit"));
     // An experiment whose steps would not fit in memory is refused up front.
     let exp = include_str!("../../../experiments/exp2.toml")
-        .replacen("[ik]\n", "[ik]\nperiod = 1e-5\n", 1)
+        .replacen("[ik]\n", "[loop]\nperiod = 1e-5\n\n[ik]\n", 1)
         .replacen("timeout_s = 60.0", "timeout_s = 3600", 1);
     std::fs::write(d.join("long.toml"), exp).unwrap();
     ivf()
@@ -523,7 +523,7 @@ fn input_is_read_strictly_and_shown_short() {
             "1,0,0",
             "--torque",
             "0,0,0",
-            "--ik-settings",
+            "--settings",
             "ik.toml",
         ],
         2,

@@ -1,46 +1,118 @@
-//! The IK back-ends by name: which exist, which this build has, and how to build one.
+//! The IK back-ends by name: a method (classical projector or the I-VF QP), for the QP a solver,
+//! for Clarabel a linear solver; which exist, which this build has, and how to build one.
 
-use ivf_ik::{Classical, IkBackend, IkSettings, QpBackend};
+use crate::solver_settings::SolverSettings;
+use ivf_ik::{BackendSettings, Classical, IkBackend, QpBackend};
 use ivf_kinematics::Robot7;
-use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings};
-use serde::{Deserialize, Serialize};
+use ivf_qp::{GoldfarbIdnani, LinearSolver};
 
-/// An IK back-end. The doc comment of each variant is its one-line description (`ivf backends`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BackendKind {
-    /// Null-space projector: qdot = J+ xdot + (I - pinv(J'm) J'm) k grad beta (eq. 7)
-    Classical,
-    /// I-VF QP (eq. 14-16), our dense Goldfarb-Idnani dual active-set solver, warm-started
-    #[value(alias = "qp-dense")]
-    #[serde(alias = "qp-dense")]
-    QpGoldfarbIdnani,
-    /// I-VF QP with Clarabel (interior point, qdldl), data updated in place
-    QpClarabel,
-    /// I-VF QP with Clarabel and its faer linear solver
-    QpClarabelFaer,
-    /// I-VF QP with OSQP (ADMM, eps 1e-9, polished), updated and warm-started
-    QpOsqp,
+/// The QP solver of a QP back-end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum QpSolverKind {
+    /// Our dense Goldfarb-Idnani dual active-set solver, warm-started.
+    GoldfarbIdnani,
+    /// Clarabel (interior point), data updated in place, with its linear solver.
+    Clarabel(LinearSolver),
+    /// OSQP (ADMM), updated and warm-started.
+    Osqp,
 }
 
-ivf_guidance::option_names!(BackendKind);
+/// An IK back-end: the method and, for the QP, its solver. Named on the command line and in
+/// result rows as `classical`, `qp-goldfarb-idnani`, `qp-clarabel`, `qp-clarabel-faer`,
+/// `qp-osqp` ([`Backend::ALL`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// Null-space projector: qdot = J+ xdot + (I - pinv(J'm) J'm) k grad beta (eq. 7).
+    Classical,
+    /// The I-VF QP (eq. 14-16) with a solver.
+    Qp(QpSolverKind),
+}
 
 /// A back-end that this build does not have.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("back-end {backend} is not in this build: rebuild with --features {feature}")]
 pub struct Unavailable {
     /// The back-end's name.
-    pub backend: String,
+    pub backend: &'static str,
     /// The cargo feature that brings it (of `ivf-control`, and of every crate above it).
     pub feature: &'static str,
 }
 
-impl BackendKind {
+/// A back-end name that is none of [`Backend::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("back-end {0:?}: expected one of classical, qp-goldfarb-idnani, qp-clarabel, qp-clarabel-faer, qp-osqp")]
+pub struct UnknownBackend(pub String);
+
+impl Backend {
+    /// The classical projector.
+    pub const CLASSICAL: Backend = Backend::Classical;
+    /// The QP with our Goldfarb-Idnani solver.
+    pub const QP_GOLDFARB_IDNANI: Backend = Backend::Qp(QpSolverKind::GoldfarbIdnani);
+    /// The QP with Clarabel and QDLDL.
+    pub const QP_CLARABEL: Backend = Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl));
+    /// The QP with Clarabel and faer's LDL' (feature `faer`).
+    pub const QP_CLARABEL_FAER: Backend = Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer));
+    /// The QP with OSQP (feature `osqp`).
+    pub const QP_OSQP: Backend = Backend::Qp(QpSolverKind::Osqp);
+
+    /// Every back-end, in the order `ivf backends` lists them.
+    pub const ALL: [Backend; 5] = [
+        Self::CLASSICAL,
+        Self::QP_GOLDFARB_IDNANI,
+        Self::QP_CLARABEL,
+        Self::QP_CLARABEL_FAER,
+        Self::QP_OSQP,
+    ];
+
+    /// Names accepted on input for an earlier name of a back-end: (old, new).
+    pub const RENAMED: [(&'static str, &'static str); 1] = [("qp-dense", "qp-goldfarb-idnani")];
+
+    /// Its one name (command line, files, result rows).
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Classical => "classical",
+            Backend::Qp(QpSolverKind::GoldfarbIdnani) => "qp-goldfarb-idnani",
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => "qp-clarabel",
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => "qp-clarabel-faer",
+            Backend::Qp(QpSolverKind::Osqp) => "qp-osqp",
+        }
+    }
+
+    /// Its one-line description (`ivf backends`).
+    pub fn description(self) -> &'static str {
+        match self {
+            Backend::Classical => {
+                "Null-space projector: qdot = J+ xdot + (I - pinv(J'm) J'm) k grad beta (eq. 7)"
+            }
+            Backend::Qp(QpSolverKind::GoldfarbIdnani) => {
+                "I-VF QP (eq. 14-16), our dense Goldfarb-Idnani dual active-set solver, warm-started"
+            }
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => {
+                "I-VF QP with Clarabel (interior point, qdldl), data updated in place"
+            }
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => {
+                "I-VF QP with Clarabel and its faer linear solver"
+            }
+            Backend::Qp(QpSolverKind::Osqp) => {
+                "I-VF QP with OSQP (ADMM, eps 1e-9, polished), updated and warm-started"
+            }
+        }
+    }
+
+    /// The back-end an old name stands for, with the new name: `Some` only for a renamed one.
+    pub fn renamed(name: &str) -> Option<(Backend, &'static str)> {
+        Self::RENAMED
+            .iter()
+            .find(|(old, _)| *old == name)
+            .and_then(|(_, new)| new.parse().ok().map(|b| (b, *new)))
+    }
+
     /// The cargo feature a back-end needs, if any.
     pub fn feature(self) -> Option<&'static str> {
         match self {
-            BackendKind::QpClarabelFaer => Some("faer"),
-            BackendKind::QpOsqp => Some("osqp"),
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => Some("clarabel"),
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => Some("faer"),
+            Backend::Qp(QpSolverKind::Osqp) => Some("osqp"),
             _ => None,
         }
     }
@@ -50,95 +122,162 @@ impl BackendKind {
     #[allow(clippy::match_like_matches_macro)]
     pub fn available(self) -> bool {
         match self {
-            BackendKind::QpClarabelFaer => cfg!(feature = "faer"),
-            BackendKind::QpOsqp => cfg!(feature = "osqp"),
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => cfg!(feature = "clarabel"),
+            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => cfg!(feature = "faer"),
+            Backend::Qp(QpSolverKind::Osqp) => cfg!(feature = "osqp"),
             _ => true,
         }
     }
 
     /// Whether it solves the I-VF QP (and so has a QP to show).
     pub fn is_qp(self) -> bool {
-        self != BackendKind::Classical
+        self != Backend::Classical
     }
 
-    /// Build it for `robot` with validated `settings`.
+    /// `Err` when this build lacks it.
+    pub fn require(self) -> Result<(), Unavailable> {
+        if self.available() {
+            Ok(())
+        } else {
+            Err(Unavailable {
+                backend: self.name(),
+                feature: self.feature().unwrap_or("?"),
+            })
+        }
+    }
+
+    /// Build it for `robot` with validated `settings`; the QP solver takes its settings from
+    /// `solver`, timing its solve when `settings.time_solve` is on.
     pub fn build(
         self,
         robot: &Robot7,
-        settings: IkSettings,
+        settings: BackendSettings,
+        solver: &SolverSettings,
     ) -> Result<Box<dyn IkBackend>, Unavailable> {
-        let unavailable = || Unavailable {
-            backend: self.name(),
-            feature: self.feature().unwrap_or("?"),
-        };
+        self.require()?;
         let time_solve = settings.time_solve;
         Ok(match self {
-            BackendKind::Classical => Box::new(Classical::new(robot, settings)),
-            BackendKind::QpGoldfarbIdnani => Box::new(QpBackend::new(
+            Backend::Classical => Box::new(Classical::new(robot, settings)),
+            Backend::Qp(QpSolverKind::GoldfarbIdnani) => Box::new(QpBackend::new(
                 robot,
                 settings,
-                GoldfarbIdnani::new(
-                    GoldfarbIdnaniSettings::control_loop().measure_time(time_solve),
-                ),
+                GoldfarbIdnani::new(solver.goldfarb_idnani.measure_time(time_solve)),
             )),
-            BackendKind::QpClarabel => Box::new(QpBackend::new(
-                robot,
-                settings,
-                ClarabelSolver::new(ClarabelSettings::default()),
-            )),
-            BackendKind::QpClarabelFaer => {
-                if !self.available() {
-                    return Err(unavailable());
-                }
-                Box::new(QpBackend::new(
-                    robot,
-                    settings,
-                    ClarabelSolver::new(ClarabelSettings {
-                        direct_solve_method: "faer",
-                        ..Default::default()
-                    }),
-                ))
+            Backend::Qp(QpSolverKind::Clarabel(linear_solver)) => {
+                clarabel_backend(robot, settings, solver, linear_solver)
             }
-            BackendKind::QpOsqp => osqp_backend(robot, settings).ok_or_else(unavailable)?,
+            Backend::Qp(QpSolverKind::Osqp) => osqp_backend(robot, settings, solver),
         })
     }
 }
 
-#[cfg(feature = "osqp")]
-fn osqp_backend(robot: &Robot7, settings: IkSettings) -> Option<Box<dyn IkBackend>> {
-    use ivf_qp::{OsqpSettings, OsqpSolver};
-    Some(Box::new(QpBackend::new(
+impl std::str::FromStr for Backend {
+    type Err = UnknownBackend;
+
+    /// A back-end by its name, or by an old name ([`Backend::RENAMED`]).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .or_else(|| Self::renamed(s).map(|(b, _)| b))
+            .ok_or_else(|| UnknownBackend(s.to_string()))
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for Backend {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Backend {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(feature = "clarabel")]
+fn clarabel_backend(
+    robot: &Robot7,
+    settings: BackendSettings,
+    solver: &SolverSettings,
+    linear_solver: LinearSolver,
+) -> Box<dyn IkBackend> {
+    Box::new(QpBackend::new(
         robot,
         settings,
-        OsqpSolver::new(OsqpSettings::validation()),
-    )))
+        ivf_qp::ClarabelSolver::new(ivf_qp::ClarabelSettings {
+            linear_solver,
+            ..solver.clarabel.clone()
+        }),
+    ))
+}
+
+#[cfg(not(feature = "clarabel"))]
+fn clarabel_backend(
+    _: &Robot7,
+    _: BackendSettings,
+    _: &SolverSettings,
+    _: LinearSolver,
+) -> Box<dyn IkBackend> {
+    unreachable!("Backend::require refuses qp-clarabel in a build without feature clarabel")
+}
+
+#[cfg(feature = "osqp")]
+fn osqp_backend(
+    robot: &Robot7,
+    settings: BackendSettings,
+    solver: &SolverSettings,
+) -> Box<dyn IkBackend> {
+    Box::new(QpBackend::new(
+        robot,
+        settings,
+        ivf_qp::OsqpSolver::new(solver.osqp),
+    ))
 }
 
 #[cfg(not(feature = "osqp"))]
-fn osqp_backend(_: &Robot7, _: IkSettings) -> Option<Box<dyn IkBackend>> {
-    None
+fn osqp_backend(_: &Robot7, _: BackendSettings, _: &SolverSettings) -> Box<dyn IkBackend> {
+    unreachable!("Backend::require refuses qp-osqp in a build without feature osqp")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::ValueEnum;
 
     #[test]
-    fn names_agree_and_the_old_dense_name_still_parses() {
-        ivf_guidance::options::serde_names_match::<BackendKind>().unwrap();
+    fn names_parse_back_and_the_old_dense_name_still_parses() {
+        for b in Backend::ALL {
+            assert_eq!(b.name().parse::<Backend>(), Ok(b));
+            let json = serde_json::to_string(&b).unwrap();
+            assert_eq!(serde_json::from_str::<Backend>(&json).unwrap(), b);
+        }
+        assert_eq!("qp-dense".parse(), Ok(Backend::QP_GOLDFARB_IDNANI));
         assert_eq!(
-            BackendKind::from_str("qp-dense", false),
-            Ok(BackendKind::QpGoldfarbIdnani)
+            Backend::renamed("qp-dense"),
+            Some((Backend::QP_GOLDFARB_IDNANI, "qp-goldfarb-idnani"))
         );
-        assert_eq!(BackendKind::QpGoldfarbIdnani.name(), "qp-goldfarb-idnani");
+        assert_eq!(Backend::renamed("qp-goldfarb-idnani"), None);
+        let e = "qp-daqp".parse::<Backend>().unwrap_err();
+        assert!(e.to_string().contains("\"qp-daqp\""), "{e}");
     }
 
     #[test]
     fn every_available_backend_builds_and_the_others_name_their_feature() {
         let robot = ivf_kinematics::kuka_lbr_med7_r800();
-        for &k in BackendKind::value_variants() {
-            match k.build(&robot, IkSettings::default()) {
+        for k in Backend::ALL {
+            match k.build(
+                &robot,
+                BackendSettings::default(),
+                &SolverSettings::default(),
+            ) {
                 Ok(b) => {
                     assert!(k.available(), "{k} built without its feature");
                     assert_eq!(b.name() == "classical", !k.is_qp(), "{k}: {}", b.name());

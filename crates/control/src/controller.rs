@@ -1,14 +1,15 @@
 //! One control period as an immutable [`Controller`] (robot, guidance with its fixture, scheme,
-//! IK settings, back-end kind) and a preallocated [`Workspace`] (kinematics data, guidance
-//! state, the back-end with its warm state, the S-VF switch), Pinocchio's Model/Data split:
+//! back-end, [`ControlSettings`]) and a preallocated [`Workspace`] (kinematics data, guidance
+//! state, the back-end with its warm state), Pinocchio's Model/Data split:
 //! set up once, then [`Controller::step`] every period without allocating (with the
 //! Goldfarb-Idnani back-end; Clarabel and OSQP allocate inside their libraries).
 
-use crate::backend::{BackendKind, Unavailable};
+use crate::backend::{Backend, Unavailable};
 use crate::clock::StepClock;
 use crate::scheme::{Scheme, SvfMode};
+use crate::settings::ControlSettings;
 use ivf_guidance::{Guidance, GuidanceOutput, GuidanceParams, GuidanceState, Target};
-use ivf_ik::{IkBackend, IkSettings, SettingsError, StepDiagnostics, StepInput};
+use ivf_ik::{IkBackend, SettingsError, StepDiagnostics, StepInput};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_qp::QpProblem;
 use nalgebra::Vector3;
@@ -16,7 +17,7 @@ use nalgebra::Vector3;
 /// The controller could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControlError {
-    /// An IK setting is out of range.
+    /// A setting is out of range.
     #[error(transparent)]
     Settings(#[from] SettingsError),
     /// This build lacks the back-end.
@@ -76,11 +77,12 @@ pub struct SafetyReport {
     /// The back-end's `qdot` was not finite or over the joint velocity limits, so the robot is
     /// held (zero `qdot`). A correct back-end never triggers it.
     pub held: bool,
-    /// The wrench was below the contact gate and `hold_without_contact` is on: zero `qdot`.
+    /// The wrench was below the contact gate and `safety.hold_without_contact` is on: zero
+    /// `qdot`.
     pub no_contact: bool,
     /// Compute time of the step (us), clock reads included ([`StepClock`]).
     pub compute_us: f64,
-    /// The step took longer than `step_deadline_us`.
+    /// The step took longer than `safety.step_deadline_us`.
     pub over_deadline: bool,
 }
 
@@ -90,8 +92,8 @@ pub struct Controller {
     robot: Robot7,
     guidance: Guidance,
     scheme: Scheme,
-    ik: IkSettings,
-    backend: BackendKind,
+    settings: ControlSettings,
+    backend: Backend,
     /// Times each step (`SafetyReport::compute_us`).
     clock: StepClock,
 }
@@ -104,13 +106,7 @@ pub struct Workspace {
     kin_q: Q7,
     /// The guidance frame of the last step.
     pub guidance: GuidanceState,
-    /// S-VF's mode, switched by the operator (ignored by the other schemes).
-    pub svf_mode: SvfMode,
     backend: Box<dyn IkBackend>,
-    /// Fault injection: corrupt every n-th back-end output (0: never).
-    fault_every: u32,
-    steps: u64,
-    injected: u64,
 }
 
 impl Workspace {
@@ -124,23 +120,18 @@ impl Workspace {
         self.backend.name()
     }
 
-    /// Test hook for fault injection (`ivf stress`): from now on every `every`-th step the back-end
-    /// returns a non-finite `qdot` while claiming success, as a broken solver would; the
-    /// controller must hold the arm. `every = 0` removes the hook.
-    pub fn inject_solver_faults(&mut self, every: u32) {
-        self.fault_every = every;
+    /// Replace the back-end by one wrapping it (fault injection, `ivf stress`).
+    #[cfg(feature = "fault-injection")]
+    pub fn wrap_backend(&mut self, wrap: impl FnOnce(Box<dyn IkBackend>) -> Box<dyn IkBackend>) {
+        let placeholder: Box<dyn IkBackend> = Box::new(crate::fault::Held);
+        let inner = std::mem::replace(&mut self.backend, placeholder);
+        self.backend = wrap(inner);
     }
 
-    /// Faults injected so far by [`Workspace::inject_solver_faults`].
-    pub fn injected_faults(&self) -> u64 {
-        self.injected
-    }
-
-    /// Start a new run: guidance frame, S-VF mode and every warm-start state forgotten.
+    /// Start a new run: guidance frame and every warm-start state forgotten.
     pub fn reset(&mut self) {
         self.kin_q = Q7::from_element(f64::NAN);
         self.guidance = GuidanceState::default();
-        self.svf_mode = SvfMode::default();
         self.backend.reset();
     }
 }
@@ -170,74 +161,79 @@ fn check_finite(input: &'static str, v: &[f64]) -> Result<(), StepError> {
     }
 }
 
+/// The fixture's start `p_i` for a trial that starts at `q0`: the TCP position FK(q0).
+pub fn fixture_start(robot: &Robot7, q0: &Q7) -> Vector3<f64> {
+    let mut kin = KinematicsData::new(robot);
+    robot.forward_kinematics(q0, &mut kin);
+    kin.tcp.translation
+}
+
 impl Controller {
-    /// Set up a controller; `ik` is validated and the back-end must be in this build.
+    /// Set up a controller; `settings` are validated and the back-end must be in this build.
     pub fn new(
         robot: &Robot7,
         guidance: Guidance,
         scheme: Scheme,
-        backend: BackendKind,
-        ik: IkSettings,
+        backend: Backend,
+        settings: ControlSettings,
     ) -> Result<Self, ControlError> {
-        ik.validate()?;
-        if !backend.available() {
-            return Err(ControlError::Unavailable(Unavailable {
-                backend: backend.name(),
-                feature: backend.feature().unwrap_or("?"),
-            }));
-        }
+        settings.validate()?;
+        backend.require()?;
         Ok(Self {
             robot: robot.clone(),
             guidance,
             scheme,
-            ik,
+            settings,
             backend,
             clock: StepClock::new(),
         })
     }
 
-    /// A controller whose fixture is created with the TCP at `start` (`p_i`) toward `target`.
-    #[allow(clippy::too_many_arguments)]
+    /// A controller whose fixture is created with the TCP at the start configuration `q0`
+    /// (`p_i` = FK(q0), the one definition of the fixture's start) toward `target`.
     pub fn for_fixture(
         robot: &Robot7,
         params: GuidanceParams,
-        start: &Vector3<f64>,
+        q0: &Q7,
         target: Target,
         scheme: Scheme,
-        backend: BackendKind,
-        ik: IkSettings,
+        backend: Backend,
+        settings: ControlSettings,
     ) -> Result<Self, ControlError> {
-        let guidance = Guidance::new(params, start, target)?;
-        Self::new(robot, guidance, scheme, backend, ik)
+        let guidance = Guidance::new(params, &fixture_start(robot, q0), target)?;
+        Self::new(robot, guidance, scheme, backend, settings)
     }
 
     /// A fresh workspace for this controller (allocates; call once per run).
     pub fn workspace(&self) -> Workspace {
         let backend = self
             .backend
-            .build(&self.robot, self.ik.clone())
+            .build(
+                &self.robot,
+                self.settings.backend_settings(),
+                &self.settings.solver,
+            )
             .unwrap_or_else(|e| panic!("checked by Controller::new: {e}"));
         Workspace {
             kin: KinematicsData::new(&self.robot),
             kin_q: Q7::from_element(f64::NAN),
             guidance: GuidanceState::default(),
-            svf_mode: SvfMode::default(),
             backend,
-            fault_every: 0,
-            steps: 0,
-            injected: 0,
         }
     }
 
     /// One control period at joint positions `q` under the operator's `force` (N) and `torque`
-    /// (N m), both in the base frame: FK and Jacobian, guidance (eq. 1-5), the scheme, the
-    /// back-end. On error nothing was computed and the caller should command zero velocity.
+    /// (N m), both in the base frame, with S-VF's mode as the operator has switched it (the
+    /// other schemes ignore it): FK and Jacobian, guidance (eq. 1-5), the scheme, the back-end,
+    /// the safety layer. On error nothing was computed and the caller should command zero
+    /// velocity.
     pub fn step(
         &self,
         ws: &mut Workspace,
         q: &Q7,
         force: &Vector3<f64>,
         torque: &Vector3<f64>,
+        svf_mode: SvfMode,
     ) -> Result<ControlOutput, StepError> {
         let t0 = self.clock.now();
         check_finite("q", q.as_slice())?;
@@ -250,23 +246,18 @@ impl Controller {
             .guidance
             .evaluate(&mut ws.guidance, &ws.kin.tcp, force, torque);
         self.scheme
-            .apply(&mut out, &self.guidance.params, ws.svf_mode, force, torque);
-        let mut s = ws.backend.step(&StepInput {
+            .apply(&mut out, &self.guidance.params, svf_mode, force, torque);
+        // The contact gate, once: the beta term acts only in contact, and the hold reads it.
+        let in_contact = self.settings.safety.in_contact(force, torque);
+        let s = ws.backend.step(&StepInput {
             q,
             kin: &ws.kin,
             fixture: &self.guidance.fixture,
             guidance: &out,
-            force,
-            torque,
+            in_contact,
             beta_enabled: self.scheme.beta_enabled(),
         });
-        ws.steps += 1;
-        if ws.fault_every > 0 && ws.steps.is_multiple_of(u64::from(ws.fault_every)) {
-            s.qdot[0] = f64::NAN;
-            ws.injected += 1;
-        }
-        let no_contact =
-            self.ik.hold_without_contact && !ivf_ik::beta_term::in_contact(&self.ik, force, torque);
+        let no_contact = self.settings.safety.hold_without_contact && !in_contact;
         let (qdot, tcp_speed_scale, held) = if no_contact {
             (Q7::zeros(), 1.0, false)
         } else {
@@ -282,7 +273,7 @@ impl Controller {
                 held,
                 no_contact,
                 compute_us,
-                over_deadline: compute_us > self.ik.step_deadline_us,
+                over_deadline: compute_us > self.settings.safety.step_deadline_us,
             },
         })
     }
@@ -290,20 +281,19 @@ impl Controller {
     /// The last line of defence after the back-end: hold on a non-finite or over-limit `qdot`,
     /// then scale uniformly (direction kept) into the TCP speed limits.
     fn limit(&self, kin: &KinematicsData<7>, qdot: Q7) -> (Q7, f64, bool) {
-        let vmax = self.robot.velocity_limits();
-        let ok = (0..7).all(|i| qdot[i].is_finite() && qdot[i].abs() <= vmax[i] * (1.0 + 1e-9));
-        if !ok {
+        if !ivf_ik::safety::within_velocity_limits(&self.robot, &qdot) {
             return (Q7::zeros(), 1.0, true);
         }
         let twist = kin.jacobian * qdot;
         let v = twist.fixed_rows::<3>(0).norm();
         let w = twist.fixed_rows::<3>(3).norm();
+        let safety = &self.settings.safety;
         let mut scale = 1.0f64;
-        if v > self.ik.tcp_speed_limit {
-            scale = scale.min(self.ik.tcp_speed_limit / v);
+        if v > safety.tcp_speed_limit {
+            scale = scale.min(safety.tcp_speed_limit / v);
         }
-        if w > self.ik.tcp_angular_speed_limit {
-            scale = scale.min(self.ik.tcp_angular_speed_limit / w);
+        if w > safety.tcp_angular_speed_limit {
+            scale = scale.min(safety.tcp_angular_speed_limit / w);
         }
         (qdot * scale, scale, false)
     }
@@ -335,12 +325,12 @@ impl Controller {
     pub fn scheme(&self) -> Scheme {
         self.scheme
     }
-    /// The IK settings.
-    pub fn ik_settings(&self) -> &IkSettings {
-        &self.ik
+    /// The settings.
+    pub fn settings(&self) -> &ControlSettings {
+        &self.settings
     }
-    /// The back-end kind.
-    pub fn backend(&self) -> BackendKind {
+    /// The back-end.
+    pub fn backend(&self) -> Backend {
         self.backend
     }
     /// The clock that times each step, for callers that time their own part of a period on the
@@ -355,7 +345,7 @@ mod tests {
     use super::*;
     use ivf_kinematics::kuka_lbr_med7_r800;
 
-    fn controller(backend: BackendKind) -> Controller {
+    fn controller(backend: Backend) -> Controller {
         let robot = kuka_lbr_med7_r800();
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let mut kin = KinematicsData::new(&robot);
@@ -366,22 +356,39 @@ mod tests {
             rotation: ivf_kinematics::so3::exp(&Vector3::new(0.3, -0.4, 0.2)) * kin.tcp.rotation,
         };
         let g = Guidance::new(GuidanceParams::default(), &p, target).unwrap();
-        Controller::new(&robot, g, Scheme::Ivf, backend, IkSettings::default()).unwrap()
+        Controller::new(&robot, g, Scheme::Ivf, backend, ControlSettings::default()).unwrap()
     }
 
     /// The same controller with other IK settings.
-    fn with_settings(c: &Controller, ik: IkSettings) -> Controller {
-        Controller::new(c.robot(), c.guidance().clone(), c.scheme(), c.backend(), ik).unwrap()
+    fn with_settings(c: &Controller, safety: crate::SafetySettings) -> Controller {
+        let settings = ControlSettings {
+            safety,
+            ..Default::default()
+        };
+        Controller::new(
+            c.robot(),
+            c.guidance().clone(),
+            c.scheme(),
+            c.backend(),
+            settings,
+        )
+        .unwrap()
     }
 
     #[test]
     fn non_finite_inputs_are_refused_by_name() {
-        let c = controller(BackendKind::QpGoldfarbIdnani);
+        let c = controller(Backend::QP_GOLDFARB_IDNANI);
         let mut ws = c.workspace();
         let mut q = Q7::zeros();
         q[4] = f64::NAN;
         let e = c
-            .step(&mut ws, &q, &Vector3::zeros(), &Vector3::zeros())
+            .step(
+                &mut ws,
+                &q,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                SvfMode::Translate,
+            )
             .unwrap_err();
         assert!(
             matches!(
@@ -396,7 +403,13 @@ mod tests {
         );
         let f = Vector3::new(0.0, f64::INFINITY, 0.0);
         let e = c
-            .step(&mut ws, &Q7::zeros(), &Vector3::zeros(), &f)
+            .step(
+                &mut ws,
+                &Q7::zeros(),
+                &Vector3::zeros(),
+                &f,
+                SvfMode::Translate,
+            )
             .unwrap_err();
         assert!(
             matches!(
@@ -416,6 +429,7 @@ mod tests {
                 &Q7::zeros(),
                 &Vector3::new(1e12, 0.0, 0.0),
                 &Vector3::zeros(),
+                SvfMode::Translate,
             )
             .unwrap_err();
         assert!(
@@ -426,18 +440,22 @@ mod tests {
 
     #[test]
     fn the_tcp_speed_limits_scale_qdot_keeping_its_direction() {
-        let slow = IkSettings {
+        let slow = crate::SafetySettings {
             tcp_speed_limit: 0.01,
             tcp_angular_speed_limit: 0.02,
             ..Default::default()
         };
-        let base = controller(BackendKind::QpGoldfarbIdnani);
+        let base = controller(Backend::QP_GOLDFARB_IDNANI);
         let limited = with_settings(&base, slow);
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let (f, tau) = (Vector3::new(15.0, 5.0, -4.0), Vector3::new(0.5, 0.0, 0.8));
-        let free = base.step(&mut base.workspace(), &q, &f, &tau).unwrap();
+        let free = base
+            .step(&mut base.workspace(), &q, &f, &tau, SvfMode::Translate)
+            .unwrap();
         let mut ws = limited.workspace();
-        let lim = limited.step(&mut ws, &q, &f, &tau).unwrap();
+        let lim = limited
+            .step(&mut ws, &q, &f, &tau, SvfMode::Translate)
+            .unwrap();
         let s = lim.safety.tcp_speed_scale;
         assert!(s < 1.0 && (lim.qdot - free.qdot * s).amax() < 1e-12, "{s}");
         let twist = ws.kin.jacobian * lim.qdot;
@@ -462,10 +480,10 @@ mod tests {
 
     #[test]
     fn a_step_over_its_deadline_is_reported() {
-        let c = controller(BackendKind::QpGoldfarbIdnani);
+        let c = controller(Backend::QP_GOLDFARB_IDNANI);
         let tight = with_settings(
             &c,
-            IkSettings {
+            crate::SafetySettings {
                 step_deadline_us: 1e-6, // no step takes a picosecond
                 ..Default::default()
             },
@@ -474,45 +492,57 @@ mod tests {
         let (f, tau) = (Vector3::new(5.0, 0.0, 0.0), Vector3::zeros());
         assert!(
             tight
-                .step(&mut tight.workspace(), &q, &f, &tau)
+                .step(&mut tight.workspace(), &q, &f, &tau, SvfMode::Translate)
                 .unwrap()
                 .safety
                 .over_deadline
         );
-        let o = c.step(&mut c.workspace(), &q, &f, &tau).unwrap();
+        let o = c
+            .step(&mut c.workspace(), &q, &f, &tau, SvfMode::Translate)
+            .unwrap();
         assert!(o.safety.compute_us > 0.0 && o.safety.compute_us < 1e6);
     }
 
     #[test]
     fn below_the_contact_gate_the_arm_is_held() {
-        let c = controller(BackendKind::QpGoldfarbIdnani);
+        let c = controller(Backend::QP_GOLDFARB_IDNANI);
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         // 0.2 N and 0.02 N m: below the gate (0.3 N, 0.03 N m), but the fixture alone would move.
         let (f, tau) = (Vector3::new(0.2, 0.0, 0.0), Vector3::new(0.0, 0.02, 0.0));
-        let o = c.step(&mut c.workspace(), &q, &f, &tau).unwrap();
+        let o = c
+            .step(&mut c.workspace(), &q, &f, &tau, SvfMode::Translate)
+            .unwrap();
         assert!(o.safety.no_contact && o.qdot == Q7::zeros());
         let free = with_settings(
             &c,
-            IkSettings {
+            crate::SafetySettings {
                 hold_without_contact: false,
                 ..Default::default()
             },
         );
-        let o = free.step(&mut free.workspace(), &q, &f, &tau).unwrap();
+        let o = free
+            .step(&mut free.workspace(), &q, &f, &tau, SvfMode::Translate)
+            .unwrap();
         assert!(!o.safety.no_contact && o.qdot.amax() > 1e-6, "{:?}", o.qdot);
     }
 
     #[test]
     fn kinematics_are_evaluated_at_the_step_q() {
-        let c = controller(BackendKind::Classical);
+        let c = controller(Backend::CLASSICAL);
         let robot = kuka_lbr_med7_r800();
         let mut ws = c.workspace();
         let q1 = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let q2 = q1 + Q7::from_element(0.01);
         let tcp1 = c.kinematics(&mut ws, &q1).tcp;
         // A step at another q must not reuse the pose of q1.
-        c.step(&mut ws, &q2, &Vector3::zeros(), &Vector3::zeros())
-            .unwrap();
+        c.step(
+            &mut ws,
+            &q2,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            SvfMode::Translate,
+        )
+        .unwrap();
         let mut reference = KinematicsData::new(&robot);
         robot.fk_jacobian(&q2, &mut reference);
         assert_eq!(ws.kin.tcp, reference.tcp);
@@ -522,23 +552,27 @@ mod tests {
 
     #[test]
     fn reset_makes_the_next_step_equal_to_a_fresh_workspace() {
-        for backend in [BackendKind::QpGoldfarbIdnani, BackendKind::QpClarabel] {
+        for backend in [Backend::QP_GOLDFARB_IDNANI, Backend::QP_CLARABEL] {
             let c = controller(backend);
             let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
             let (f, tau) = (Vector3::new(5.0, 2.0, -1.0), Vector3::new(0.1, 0.0, 0.2));
             let mut fresh = c.workspace();
-            let first = c.step(&mut fresh, &q, &f, &tau).unwrap();
+            let first = c
+                .step(&mut fresh, &q, &f, &tau, SvfMode::Translate)
+                .unwrap();
             let mut used = c.workspace();
             let mut qq = q;
             for _ in 0..50 {
-                qq += c.step(&mut used, &qq, &f, &tau).unwrap().qdot * 1e-3;
+                qq += c
+                    .step(&mut used, &qq, &f, &tau, SvfMode::Translate)
+                    .unwrap()
+                    .qdot
+                    * 1e-3;
             }
-            used.svf_mode = SvfMode::Rotate;
             used.reset();
-            let again = c.step(&mut used, &q, &f, &tau).unwrap();
+            let again = c.step(&mut used, &q, &f, &tau, SvfMode::Translate).unwrap();
             assert_eq!(again.qdot, first.qdot, "{backend}");
             assert_eq!(again.diagnostics.iterations, first.diagnostics.iterations);
-            assert_eq!(used.svf_mode, SvfMode::Translate);
         }
     }
 }

@@ -17,9 +17,12 @@ use serde::{Deserialize, Serialize};
     Ord,
     Serialize,
     Deserialize,
-    clap::ValueEnum,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
 )]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum Scheme {
     /// I-VF: translational and rotational VF at once, with beta maintained.
     Ivf,
@@ -85,12 +88,11 @@ impl Scheme {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::ValueEnum;
-
+    use strum::VariantArray;
     #[test]
     fn names_agree_on_the_command_line_and_in_files() {
         ivf_guidance::options::serde_names_match::<Scheme>().unwrap();
-        let names: Vec<String> = Scheme::value_variants().iter().map(Scheme::name).collect();
+        let names: Vec<&str> = Scheme::VARIANTS.iter().map(Scheme::name).collect();
         assert_eq!(names, ["ivf", "svf", "vf", "adm"]);
     }
 

@@ -2,10 +2,10 @@
 //! gradient and Hessian options; with and without joint limits) every QP back-end returns the
 //! same `qdot`, and our dense solver's KKT residuals are below 1e-9.
 
-use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::GuidanceParams;
+use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
+use ivf_guidance::{Guidance, GuidanceParams};
 use ivf_harness::states::{random_state, StateKind};
-use ivf_ik::{Hessian, IkSettings};
+use ivf_ik::Hessian;
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_qp::{GoldfarbIdnani, QpSolver, QpStatus};
 use rand::SeedableRng;
@@ -20,39 +20,31 @@ fn qp_backends_agree_on_random_ivf_problems() {
     for k in 0..1200 {
         let kind = StateKind::ALL[k % 4];
         let s = random_state(&mut rng, &robot, &params, kind);
-        let settings = IkSettings {
-            gradient: if k % 3 == 0 {
-                ivf_guidance::GradientMethod::Numeric
-            } else {
-                ivf_guidance::GradientMethod::Analytic
-            },
-            hessian: if k % 5 == 0 {
-                Hessian::On
-            } else {
-                Hessian::Off
-            },
-            joint_limits: k % 2 == 1,
-            k: 0.2 * (1 + k % 7) as f64,
-            ..Default::default()
+        let mut settings = ControlSettings::default();
+        settings.beta.gradient = if k % 3 == 0 {
+            ivf_guidance::GradientMethod::Numeric
+        } else {
+            ivf_guidance::GradientMethod::Analytic
         };
+        settings.ik.hessian = if k % 5 == 0 {
+            Hessian::Analytic
+        } else {
+            Hessian::Off
+        };
+        settings.ik.joint_limits = k % 2 == 1;
+        settings.beta.k = 0.2 * (1 + k % 7) as f64;
         let mut results = Vec::new();
         for kind_b in [
-            BackendKind::QpGoldfarbIdnani,
-            BackendKind::QpClarabel,
-            BackendKind::QpOsqp,
+            Backend::QP_GOLDFARB_IDNANI,
+            Backend::QP_CLARABEL,
+            Backend::QP_OSQP,
         ] {
-            let c = Controller::for_fixture(
-                &robot,
-                params.clone(),
-                &s.start,
-                s.target,
-                Scheme::Ivf,
-                kind_b,
-                settings.clone(),
-            )
-            .unwrap();
+            let g = Guidance::new(params.clone(), &s.start, s.target).unwrap();
+            let c = Controller::new(&robot, g, Scheme::Ivf, kind_b, settings.clone()).unwrap();
             let mut ws = c.workspace();
-            let o = c.step(&mut ws, &s.q, &s.force, &s.torque).unwrap();
+            let o = c
+                .step(&mut ws, &s.q, &s.force, &s.torque, SvfMode::Translate)
+                .unwrap();
             results.push((kind_b.name(), o, ws.last_problem().cloned().unwrap()));
         }
         let (_, dense, prob) = &results[0];

@@ -1,11 +1,10 @@
 //! Properties of one control step through the controller: no contact no motion, what the
 //! back-ends report on hard states (singular, 400 N pushes, Hessian on), no allocation.
 
-use clap::ValueEnum;
-use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::GuidanceParams;
+use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
+use ivf_guidance::{Guidance, GuidanceParams};
 use ivf_harness::states::{random_states, IvfState};
-use ivf_ik::{BetaTermState, Hessian, IkSettings};
+use ivf_ik::{BetaTermState, Hessian};
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
 use ivf_qp::QpStatus;
 use ivf_testkit::alloc::{count_allocations, CountingAllocator};
@@ -14,25 +13,13 @@ use nalgebra::Vector3;
 #[global_allocator]
 static ALLOC: CountingAllocator = CountingAllocator;
 
-fn available() -> Vec<BackendKind> {
-    BackendKind::value_variants()
-        .iter()
-        .copied()
-        .filter(|b| b.available())
-        .collect()
+fn available() -> Vec<Backend> {
+    Backend::ALL.into_iter().filter(|b| b.available()).collect()
 }
 
-fn controller(s: &IvfState, backend: BackendKind, ik: IkSettings) -> Controller {
-    Controller::for_fixture(
-        &kuka_lbr_med7_r800(),
-        GuidanceParams::default(),
-        &s.start,
-        s.target,
-        Scheme::Ivf,
-        backend,
-        ik,
-    )
-    .unwrap()
+fn controller(s: &IvfState, backend: Backend, settings: ControlSettings) -> Controller {
+    let g = Guidance::new(GuidanceParams::default(), &s.start, s.target).unwrap();
+    Controller::new(&kuka_lbr_med7_r800(), g, Scheme::Ivf, backend, settings).unwrap()
 }
 
 #[test]
@@ -41,8 +28,10 @@ fn no_contact_no_motion() {
     let zero = Vector3::zeros();
     for s in random_states(9, 100, &robot, &GuidanceParams::default()) {
         for kind in available() {
-            let c = controller(&s, kind, IkSettings::default());
-            let o = c.step(&mut c.workspace(), &s.q, &zero, &zero).unwrap();
+            let c = controller(&s, kind, ControlSettings::default());
+            let o = c
+                .step(&mut c.workspace(), &s.q, &zero, &zero, SvfMode::Translate)
+                .unwrap();
             assert_eq!(o.diagnostics.beta_term, BetaTermState::NoContact);
             assert!(o.qdot.amax() < 1e-12, "{kind}: {:?}", o.qdot);
         }
@@ -67,20 +56,24 @@ fn hard_states_are_solved_or_reported() {
     let mut failed_off_singular = vec![0usize; kinds.len()];
     let mut scaled = vec![0usize; kinds.len()];
     for (k, s) in states.iter().enumerate() {
-        let ik = IkSettings {
-            hessian: if k % 2 == 0 {
-                Hessian::On
-            } else {
-                Hessian::Off
-            },
-            k: 5.0,
-            ..Default::default()
+        let mut ik = ControlSettings::default();
+        ik.ik.hessian = if k % 2 == 0 {
+            Hessian::Analytic
+        } else {
+            Hessian::Off
         };
+        ik.beta.k = 5.0;
         let mut qp_solved = Vec::new();
         for (i, &kind) in kinds.iter().enumerate() {
             let c = controller(s, kind, ik.clone());
             let o = c
-                .step(&mut c.workspace(), &s.q, &s.force, &s.torque)
+                .step(
+                    &mut c.workspace(),
+                    &s.q,
+                    &s.force,
+                    &s.torque,
+                    SvfMode::Translate,
+                )
                 .unwrap();
             let d = &o.diagnostics;
             if d.status.is_solved() {
@@ -109,7 +102,7 @@ fn hard_states_are_solved_or_reported() {
         for &(kind, ok) in &qp_solved[1..] {
             // OSQP at eps 1e-9 may stop short of a solution the others find; it never solves
             // one that they report infeasible.
-            if kind == BackendKind::QpOsqp {
+            if kind == Backend::QP_OSQP {
                 assert!(
                     !ok || ref_ok,
                     "{kind} solved problem {k}, {ref_kind} did not"
@@ -139,16 +132,12 @@ fn hard_states_are_solved_or_reported() {
 fn goldfarb_idnani_and_classical_steps_do_not_allocate() {
     let robot = kuka_lbr_med7_r800();
     let states = random_states(11, 50, &robot, &GuidanceParams::default());
-    for ik in [
-        IkSettings::default(),
-        IkSettings {
-            hessian: Hessian::On,
-            joint_limits: true,
-            gradient: ivf_guidance::GradientMethod::Numeric,
-            ..Default::default()
-        },
-    ] {
-        for kind in [BackendKind::QpGoldfarbIdnani, BackendKind::Classical] {
+    let mut hard = ControlSettings::default();
+    hard.ik.hessian = Hessian::Analytic;
+    hard.ik.joint_limits = true;
+    hard.beta.gradient = ivf_guidance::GradientMethod::Numeric;
+    for ik in [ControlSettings::default(), hard] {
+        for kind in [Backend::QP_GOLDFARB_IDNANI, Backend::CLASSICAL] {
             let set_up: Vec<_> = states
                 .iter()
                 .map(|s| {
@@ -162,7 +151,9 @@ fn goldfarb_idnani_and_classical_steps_do_not_allocate() {
                 let mut steps = 0;
                 for _ in 0..3 {
                     for ((c, ws), s) in set_up.iter_mut().zip(&states) {
-                        let o = c.step(ws, &s.q, &s.force, &s.torque).unwrap();
+                        let o = c
+                            .step(ws, &s.q, &s.force, &s.torque, SvfMode::Translate)
+                            .unwrap();
                         std::hint::black_box(o);
                         steps += 1;
                     }

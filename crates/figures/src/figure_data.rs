@@ -72,7 +72,7 @@ pub fn profile_rows(results: &[TrialResult]) -> Vec<ProfileRow> {
                 .iter()
                 .enumerate()
                 .map(move |(k, &b)| ProfileRow {
-                    scheme: m.scheme.name(),
+                    scheme: m.scheme.name().to_string(),
                     subject: m.subject,
                     trial: m.trial,
                     progress_lo: k as f64 * w,
@@ -92,7 +92,7 @@ pub fn path_rows(results: &[TrialResult], per_scheme: usize) -> Vec<PathRow> {
             let m = &r.metrics;
             let n = r.tcp_path.len();
             r.tcp_path.iter().enumerate().map(move |(k, p)| PathRow {
-                scheme: m.scheme.name(),
+                scheme: m.scheme.name().to_string(),
                 subject: m.subject,
                 trial: m.trial,
                 // The last sample is the final pose, not on the sampling grid.

@@ -444,7 +444,7 @@ mod tests {
     fn solvers_and_latency_figures_have_a_curve_per_series() {
         let rows: Vec<solvers::ResultRow> = (0..6)
             .flat_map(|p| {
-                ["dense", "clarabel"]
+                ["goldfarb-idnani", "clarabel"]
                     .into_iter()
                     .enumerate()
                     .map(move |(i, s)| solvers::ResultRow {
@@ -462,7 +462,7 @@ mod tests {
             &f,
             &[
                 "share of problems solved within tau",
-                "dense",
+                "goldfarb-idnani",
                 "clarabel",
                 "fam0",
                 "fam1",

@@ -168,9 +168,12 @@ fn beta_parts(
     Default,
     serde::Serialize,
     serde::Deserialize,
-    clap::ValueEnum,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
 )]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum GradientMethod {
     /// Closed form through the Jacobian (this module's doc).
     #[default]
@@ -325,9 +328,12 @@ pub fn gradient_with_log(
     Default,
     serde::Serialize,
     serde::Deserialize,
-    clap::ValueEnum,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
 )]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum HessianMethod {
     /// Closed form through the Jacobian and its derivatives (`docs/beta-hessian.md`).
     #[default]

@@ -4,8 +4,21 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// How the preferred-direction coefficient `c_p` of eq. (2) is computed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    Default,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum CpRule {
     /// The paper's literal rule: like `c_a` with the force condition dropped, so motion toward the
     /// target slows in the boundary layer and stops outside the cone.
@@ -17,8 +30,21 @@ pub enum CpRule {
 }
 
 /// What S-VF's rotation mode does with the translation (Sec. IV).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    Default,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum SvfRotate {
     /// The translational fixture keeps acting: forces that come with twisting move the TCP, the
     /// drift the paper gives as the cause of S-VF's position error. (ours: the paper does not say

@@ -20,8 +20,9 @@ use std::time::Instant;
 /// Rust solvers of the comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SolverName {
-    /// Our dense Goldfarb-Idnani active-set solver (`goldfarb-idnani`; `dense` is accepted).
-    Dense,
+    /// Our dense Goldfarb-Idnani active-set solver (`goldfarb-idnani`; the old name `dense` is
+    /// accepted).
+    GoldfarbIdnani,
     /// Clarabel (interior point), Rust.
     Clarabel,
     /// OSQP (ADMM), C through osqp-sys (feature `osqp`).
@@ -43,7 +44,7 @@ impl SolverName {
     /// The solver named `s` on the command line.
     pub fn parse(s: &str) -> Result<Self, Error> {
         match s {
-            "goldfarb-idnani" | "dense" => Ok(SolverName::Dense),
+            "goldfarb-idnani" | "dense" => Ok(SolverName::GoldfarbIdnani),
             "clarabel" => Ok(SolverName::Clarabel),
             "osqp" => Ok(SolverName::Osqp),
             other => Err(Error::input(format!(
@@ -100,7 +101,8 @@ pub struct BenchConfig {
 pub struct ResultRow {
     /// `family/name`: the folder's name and the file stem.
     pub problem: String,
-    /// Solver (`rust_...`; `_warm` for warm-started rows).
+    /// Solver as timed here: `goldfarb-idnani` (ours), `clarabel-rust`, `osqp-rust` (the Rust
+    /// crates, apart from qpbenchmark's Python rows); `-warm` for warm-started rows.
     pub solver: String,
     /// Accuracy level.
     pub settings: String,
@@ -171,17 +173,20 @@ pub fn load(dir: &Path) -> Result<Vec<Loaded>, Error> {
                 .map_err(|e| Error::input(format!("{}: not JSON: {e}", f.display())))?;
             let problem = ivf_qp::io::from_json::<7, 6>(&doc)
                 .map_err(|e| Error::input(format!("{}: {e}", f.display())))?;
-            let reference_cost = ["clarabel", "dense"].iter().find_map(|s| {
-                let sol = doc.get("solutions")?.get(s)?;
-                (sol.get("status")?.as_str()? == "solved").then_some(())?;
-                let x: Vec<f64> = sol
-                    .get("x")?
-                    .as_array()?
-                    .iter()
-                    .map(|v| v.as_f64())
-                    .collect::<Option<_>>()?;
-                (x.len() == 7).then(|| problem.objective(&nalgebra::SVector::from_column_slice(&x)))
-            });
+            let reference_cost = ["clarabel", "goldfarb-idnani", "dense"]
+                .iter()
+                .find_map(|s| {
+                    let sol = doc.get("solutions")?.get(s)?;
+                    (sol.get("status")?.as_str()? == "solved").then_some(())?;
+                    let x: Vec<f64> = sol
+                        .get("x")?
+                        .as_array()?
+                        .iter()
+                        .map(|v| v.as_f64())
+                        .collect::<Option<_>>()?;
+                    (x.len() == 7)
+                        .then(|| problem.objective(&nalgebra::SVector::from_column_slice(&x)))
+                });
             let stem = f.file_stem().unwrap_or_default().to_string_lossy();
             Ok(Loaded {
                 name: format!("{family}/{stem}"),
@@ -203,7 +208,7 @@ fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 
     Ok(match solver {
         // As in the control loop (residuals are computed after the timing, for every solver);
         // at high accuracy with the closed-form refinement, which makes the multipliers exact.
-        SolverName::Dense => Box::new(GoldfarbIdnani::<7, 6>::new(
+        SolverName::GoldfarbIdnani => Box::new(GoldfarbIdnani::<7, 6>::new(
             GoldfarbIdnaniSettings::control_loop().refine(level == SettingsLevel::HighAccuracy),
         )),
         SolverName::Clarabel => {
@@ -233,15 +238,15 @@ fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 
 
 fn row_name(solver: SolverName) -> &'static str {
     match solver {
-        SolverName::Dense => "rust_goldfarb_idnani",
-        SolverName::Clarabel => "rust_clarabel",
-        SolverName::Osqp => "rust_osqp",
+        SolverName::GoldfarbIdnani => "goldfarb-idnani",
+        SolverName::Clarabel => "clarabel-rust",
+        SolverName::Osqp => "osqp-rust",
     }
 }
 
 /// Whether a solver keeps state that warm-starts the next solve.
 fn warm_starts(solver: SolverName) -> bool {
-    matches!(solver, SolverName::Dense | SolverName::Osqp)
+    matches!(solver, SolverName::GoldfarbIdnani | SolverName::Osqp)
 }
 
 /// Time `repeat` solves of `p` after `before` (reset first; `before` solved untimed).
@@ -349,7 +354,7 @@ pub fn bench(
                     // The previous problem of the folder; the first problem follows the last.
                     let prev = &problems[(k + problems.len() - 1) % problems.len()].problem;
                     let (times, sol) = time_solves(s.as_mut(), &l.problem, Some(prev), repeat);
-                    let name = format!("{}_warm", row_name(solver));
+                    let name = format!("{}-warm", row_name(solver));
                     rows.push(row(l, &family, name, level, "warm", &times, &sol));
                 }
             }
@@ -480,7 +485,7 @@ mod tests {
         let p = committed();
         let rows = bench(
             &p,
-            &[SolverName::Dense, SolverName::Clarabel],
+            &[SolverName::GoldfarbIdnani, SolverName::Clarabel],
             &[SettingsLevel::Default],
             3,
             true,
@@ -496,7 +501,7 @@ mod tests {
         }
         let dense_found = rows
             .iter()
-            .filter(|r| r.solver == "rust_goldfarb_idnani" && r.found)
+            .filter(|r| r.solver == "goldfarb-idnani" && r.found)
             .count();
         assert!(dense_found >= 10, "{dense_found}");
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -505,7 +510,7 @@ mod tests {
         assert!(text.starts_with("problem,solver,settings,runtime,found,primal_residual,dual_residual,duality_gap,cost_error,iterations"), "{text}");
         let s = summary(&rows);
         assert!(
-            s.contains("rust_goldfarb_idnani_warm") && s.contains("rust_clarabel"),
+            s.contains("goldfarb-idnani-warm") && s.contains("clarabel-rust"),
             "{s}"
         );
     }

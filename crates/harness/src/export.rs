@@ -5,9 +5,9 @@ use crate::json::mat_json;
 use crate::output::{OutputDir, OutputOptions};
 use crate::states::{random_state, IvfState, StateKind};
 use crate::Error;
-use ivf_control::{BackendKind, Controller, Scheme};
-use ivf_guidance::{beta, GradientMethod, GuidanceParams};
-use ivf_ik::{Hessian, IkSettings, MuRule};
+use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
+use ivf_guidance::{beta, GradientMethod, Guidance, GuidanceParams};
+use ivf_ik::{Hessian, MuRule};
 use ivf_kinematics::{kuka_lbr_med7_r800, so3};
 use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolver};
 use rand::SeedableRng;
@@ -56,8 +56,8 @@ pub enum Family {
 
 impl Family {
     /// The state kind and back-end settings of problem `k` of a single-purpose family.
-    fn state_and_settings(self, k: usize) -> (StateKind, IkSettings) {
-        let base = IkSettings::default();
+    fn state_and_settings(self, k: usize) -> (StateKind, ControlSettings) {
+        let base = ControlSettings::default();
         let kind = StateKind::ALL[k % 4];
         match self {
             Family::NearBoundary => (StateKind::NearBoundary, base),
@@ -65,24 +65,12 @@ impl Family {
             Family::NearSingular => (StateKind::NearSingular, base),
             Family::JointLimits => (
                 StateKind::NearJointLimit,
-                IkSettings {
-                    joint_limits: true,
-                    ..base
-                },
+                with(&base, |s| s.ik.joint_limits = true),
             ),
-            Family::HessianOn => (
-                kind,
-                IkSettings {
-                    hessian: Hessian::On,
-                    ..base
-                },
-            ),
+            Family::HessianOn => (kind, with(&base, |s| s.ik.hessian = Hessian::Analytic)),
             Family::NumericGradient => (
                 kind,
-                IkSettings {
-                    gradient: GradientMethod::Numeric,
-                    ..base
-                },
+                with(&base, |s| s.beta.gradient = GradientMethod::Numeric),
             ),
             Family::Mixed | Family::ClosedLoop => (kind, options(k / 4)),
         }
@@ -137,27 +125,33 @@ impl Family {
 /// Most problems of one kind per export (a few hundred are the committed set's size).
 pub const MAX_PROBLEMS: usize = 100_000;
 
+/// `base` changed by `change`.
+fn with(base: &ControlSettings, change: impl FnOnce(&mut ControlSettings)) -> ControlSettings {
+    let mut s = base.clone();
+    change(&mut s);
+    s
+}
+
 /// Back-end options of problem `k`: every combination appears in turn.
-fn options(k: usize) -> IkSettings {
-    IkSettings {
-        gradient: if k.is_multiple_of(2) {
+fn options(k: usize) -> ControlSettings {
+    with(&ControlSettings::default(), |s| {
+        s.beta.gradient = if k.is_multiple_of(2) {
             GradientMethod::Analytic
         } else {
             GradientMethod::Numeric
-        },
-        hessian: if k % 4 >= 2 {
-            Hessian::On
+        };
+        s.ik.hessian = if k % 4 >= 2 {
+            Hessian::Analytic
         } else {
             Hessian::Off
-        },
-        joint_limits: k % 8 >= 4,
-        mu_rule: if k % 16 >= 8 {
+        };
+        s.ik.joint_limits = k % 8 >= 4;
+        s.beta.mu_rule = if k % 16 >= 8 {
             MuRule::OneSided
         } else {
             MuRule::Symmetric
-        },
-        ..Default::default()
-    }
+        };
+    })
 }
 
 fn solution_json<const N: usize, const M: usize>(s: &ivf_qp::QpSolution<N, M>) -> Value {
@@ -179,17 +173,20 @@ pub fn problem_document(
     name: &str,
     state: &IvfState,
     source: &str,
-    settings: &IkSettings,
+    settings: &ControlSettings,
     qp: &QpProblem<7, 6>,
     beta_deg: Option<f64>,
     beta_term: &str,
 ) -> Value {
     let mut doc = ivf_qp::io::to_json(qp);
-    // "dense" is our Goldfarb-Idnani solver (the key of schema ivf-qp/1). A `Vec` for OSQP's row
-    // in builds with it (without, clippy would have an array).
+    // Keyed by solver name (readers also take "dense", the earlier key of our solver). A `Vec`
+    // for OSQP's row in builds with it (without, clippy would have an array).
     #[allow(unused_mut, clippy::useless_vec)]
     let mut sols = vec![
-        ("dense", GoldfarbIdnani::<7, 6>::default().solve(qp)),
+        (
+            "goldfarb-idnani",
+            GoldfarbIdnani::<7, 6>::default().solve(qp),
+        ),
         (
             "clarabel",
             ClarabelSolver::<7, 6>::new(ClarabelSettings::default()).solve(qp),
@@ -221,13 +218,13 @@ pub fn problem_document(
             "beta_deg": beta_deg,
             "beta_term": beta_term,
             "options": {
-                "gradient": settings.gradient.name(),
-                "hessian": settings.hessian.is_on(),
-                "joint_limits": settings.joint_limits,
-                "mu_rule": settings.mu_rule.name(),
-                "k": settings.k,
-                "period": settings.period,
-                "xdot_dmax": settings.xdot_dmax,
+                "gradient": settings.beta.gradient.name(),
+                "hessian": settings.ik.hessian.is_on(),
+                "joint_limits": settings.ik.joint_limits,
+                "mu_rule": settings.beta.mu_rule.name(),
+                "k": settings.beta.k,
+                "period": settings.control_loop.period,
+                "xdot_dmax": settings.beta.xdot_dmax,
             },
         }),
     );
@@ -239,20 +236,26 @@ pub fn problem_document(
 /// it), beta there, and the beta term's state.
 pub fn problem_of(
     state: &IvfState,
-    settings: &IkSettings,
+    settings: &ControlSettings,
 ) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), Error> {
     let robot = kuka_lbr_med7_r800();
-    let c = Controller::for_fixture(
+    // The state's own fixture start (a random state's is not FK of a start configuration).
+    let guidance = Guidance::new(GuidanceParams::default(), &state.start, state.target)?;
+    let c = Controller::new(
         &robot,
-        GuidanceParams::default(),
-        &state.start,
-        state.target,
+        guidance,
         Scheme::Ivf,
-        BackendKind::QpGoldfarbIdnani,
+        Backend::QP_GOLDFARB_IDNANI,
         settings.clone(),
     )?;
     let mut ws = c.workspace();
-    let o = c.step(&mut ws, &state.q, &state.force, &state.torque)?;
+    let o = c.step(
+        &mut ws,
+        &state.q,
+        &state.force,
+        &state.torque,
+        SvfMode::Translate,
+    )?;
     let beta_deg = beta::beta(&ws.kin.tcp, &state.target)
         .ok()
         .map(|b| b.beta.to_degrees());
@@ -377,7 +380,7 @@ type Run = (
     Vec<ivf_sim::trial::TrajectoryRow>,
     nalgebra::Vector3<f64>,
     ivf_guidance::Target,
-    IkSettings,
+    ControlSettings,
 );
 
 fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
@@ -390,15 +393,20 @@ fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
         let mut kin = ivf_kinematics::KinematicsData::new(&robot);
         robot.forward_kinematics(&e.q0(), &mut kin);
         for &scheme in &e.schemes {
-            let setup = e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, true);
+            let setup = e.trial_setup(
+                &robot,
+                scheme,
+                Backend::QP_GOLDFARB_IDNANI,
+                ivf_sim::Record::Trajectory,
+            );
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let r = ivf_sim::run_trial(&robot, &setup, subject, (0, 0), &mut rng)?;
             runs.push((
-                scheme.name(),
+                scheme.name().to_string(),
                 r.trajectory,
                 kin.tcp.translation,
                 target,
-                e.ik.clone(),
+                e.control(),
             ));
         }
     }
@@ -426,7 +434,7 @@ fn state_at(
 fn consecutive_closed_loop_states(
     n: usize,
     seed: u64,
-) -> Result<Vec<(String, IvfState, IkSettings)>, Error> {
+) -> Result<Vec<(String, IvfState, ControlSettings)>, Error> {
     let runs = closed_loop_runs(seed)?;
     let per = n.div_ceil(runs.len());
     let mut out = Vec::with_capacity(n);
@@ -442,7 +450,7 @@ fn consecutive_closed_loop_states(
 }
 
 /// `n` states along closed-loop trials of the built-in experiments (every scheme, first subject,
-/// qp-dense), evenly spaced in time.
+/// qp-goldfarb-idnani), evenly spaced in time.
 fn closed_loop_states(n: usize, seed: u64) -> Result<Vec<IvfState>, Error> {
     if n == 0 {
         return Ok(Vec::new());

@@ -6,9 +6,8 @@
 //! `clock_overhead_ns`) is inside every sample and is not subtracted.
 
 use hdrhistogram::Histogram;
-use ivf_control::{BackendKind, ControlError, Controller, Scheme, Workspace};
-use ivf_guidance::{GuidanceParams, Target};
-use ivf_ik::IkSettings;
+use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme, SvfMode, Workspace};
+use ivf_guidance::{Guidance, GuidanceParams, Target};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_sim::runner::subjects;
 use ivf_sim::{run_trial, Experiment};
@@ -42,7 +41,12 @@ impl Workload {
     /// experiment's seed, the Goldfarb-Idnani back-end (what a user guiding the arm produces).
     pub fn closed_loop(robot: &Robot7) -> Result<Self, String> {
         let e = Experiment::load("exp2", robot).map_err(|e| e.to_string())?;
-        let setup = e.trial_setup(robot, Scheme::Ivf, BackendKind::QpGoldfarbIdnani, true);
+        let setup = e.trial_setup(
+            robot,
+            Scheme::Ivf,
+            Backend::QP_GOLDFARB_IDNANI,
+            ivf_sim::Record::Trajectory,
+        );
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(e.seed);
         let r = run_trial(robot, &setup, subjects(&e)[0], (0, 0), &mut rng)
             .map_err(|e| e.to_string())?;
@@ -146,7 +150,7 @@ pub struct LatencyRow {
 
 pub use ivf_sim::stats::new_histogram;
 
-/// Replay `workload` through a controller per run with `backend` and `ik`, and time `cfg.steps`
+/// Replay `workload` through a controller per run with `backend` and `settings`, and time `cfg.steps`
 /// steps after `cfg.warmup`. `hist` receives every timed step (ns); `progress` is called every
 /// 10000 steps with the count so far. A run that is replayed again starts from a reset workspace
 /// (outside the timing).
@@ -155,23 +159,16 @@ pub fn measure(
     robot: &Robot7,
     params: &GuidanceParams,
     workload: &Workload,
-    backend: BackendKind,
-    ik: &IkSettings,
+    backend: Backend,
+    settings: &ControlSettings,
     cfg: &LatencyConfig,
     hist: &mut Histogram<u64>,
     progress: &dyn Fn(u64),
 ) -> Result<LatencyRow, ControlError> {
     let mut loops: Vec<(Controller, Workspace, &Run)> = Vec::with_capacity(workload.runs.len());
     for run in &workload.runs {
-        let c = Controller::for_fixture(
-            robot,
-            params.clone(),
-            &run.start,
-            run.target,
-            Scheme::Ivf,
-            backend,
-            ik.clone(),
-        )?;
+        let guidance = Guidance::new(params.clone(), &run.start, run.target)?;
+        let c = Controller::new(robot, guidance, Scheme::Ivf, backend, settings.clone())?;
         let ws = c.workspace();
         loops.push((c, ws, run));
     }
@@ -182,7 +179,7 @@ pub fn measure(
         let (c, ws, run) = &mut loops[run_k];
         let (q, f, tau) = &run.states[state_k];
         let t0 = c.clock().now();
-        let out = c.step(ws, q, f, tau);
+        let out = c.step(ws, q, f, tau, SvfMode::Translate);
         let ns = c.clock().nanos_since(t0);
         if n >= cfg.warmup {
             match out {
@@ -208,14 +205,9 @@ pub fn measure(
     let us = |ns: u64| ns as f64 * 1e-3;
     let q = |p: f64| us(hist.value_at_quantile(p));
     Ok(LatencyRow {
-        backend: backend.name(),
-        gradient: ik.gradient.name(),
-        // "on analytic" / "on numeric": the method matters only when the Hessian is on.
-        hessian: if ik.hessian.is_on() {
-            format!("on {}", ik.hessian_method)
-        } else {
-            ik.hessian.name()
-        },
+        backend: backend.name().to_string(),
+        gradient: settings.beta.gradient.name().to_string(),
+        hessian: settings.ik.hessian.name().to_string(),
         workload: workload.name.clone(),
         steps: hist.len(),
         mean_us: hist.mean() * 1e-3,
@@ -430,8 +422,8 @@ mod tests {
             &robot,
             &GuidanceParams::default(),
             &w,
-            BackendKind::QpGoldfarbIdnani,
-            &IkSettings::default(),
+            Backend::QP_GOLDFARB_IDNANI,
+            &ControlSettings::default(),
             &cfg,
             &mut h,
             &|_| calls.set(calls.get() + 1),

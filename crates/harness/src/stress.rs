@@ -8,13 +8,15 @@
 //! with the start at the target is refused at set-up, and counted.
 
 use crate::states::IvfState;
-use ivf_control::{BackendKind, Controller, Scheme, Workspace};
-use ivf_guidance::{GuidanceParams, GuidanceState};
-use ivf_ik::IkSettings;
+use ivf_control::fault::FaultInjector;
+use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme, SvfMode, Workspace};
+use ivf_guidance::{Guidance, GuidanceParams, GuidanceState};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
+use std::cell::Cell;
+use std::rc::Rc;
 
 /// The counts of one back-end.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -66,12 +68,14 @@ impl StressCounts {
 struct Entry {
     c: Controller,
     ws: Workspace,
+    /// Faults the workspace's injector has made.
+    injected: Rc<Cell<u64>>,
     state: IvfState,
     last: (Vector3<f64>, Vector3<f64>),
 }
 
 /// The pool: random states of every kind plus degenerate cones.
-fn pool(robot: &Robot7, backend: BackendKind, seed: u64, counts: &mut StressCounts) -> Vec<Entry> {
+fn pool(robot: &Robot7, backend: Backend, seed: u64, counts: &mut StressCounts) -> Vec<Entry> {
     let params = GuidanceParams::default();
     let mut states = crate::states::random_states(seed, 64, robot, &params);
     let mut kin = KinematicsData::new(robot);
@@ -89,21 +93,21 @@ fn pool(robot: &Robot7, backend: BackendKind, seed: u64, counts: &mut StressCoun
     }
     let mut out = Vec::new();
     for s in states {
-        match Controller::for_fixture(
-            robot,
-            params.clone(),
-            &s.start,
-            s.target,
-            Scheme::Ivf,
-            backend,
-            IkSettings::default(),
-        ) {
+        let controller = Guidance::new(params.clone(), &s.start, s.target)
+            .map_err(ControlError::from)
+            .and_then(|g| {
+                Controller::new(robot, g, Scheme::Ivf, backend, ControlSettings::default())
+            });
+        match controller {
             Ok(c) => {
                 let mut ws = c.workspace();
-                ws.inject_solver_faults(97);
+                let injected = Rc::new(Cell::new(0));
+                let counter = injected.clone();
+                ws.wrap_backend(|b| Box::new(FaultInjector::new(b, 97, counter)));
                 out.push(Entry {
                     c,
                     ws,
+                    injected,
                     state: s,
                     last: (s.force, s.torque),
                 });
@@ -115,16 +119,17 @@ fn pool(robot: &Robot7, backend: BackendKind, seed: u64, counts: &mut StressCoun
 }
 
 /// Drive one back-end.
-pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
+pub fn stress(backend: Backend, steps: u64, seed: u64) -> StressCounts {
     let robot = kuka_lbr_med7_r800();
     let mut counts = StressCounts {
-        backend: backend.name(),
+        backend: backend.name().to_string(),
         ..Default::default()
     };
     let mut entries = pool(&robot, backend, seed, &mut counts);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5EED);
     let mut kin = KinematicsData::new(&robot);
-    let ik = IkSettings::default();
+    let settings = ControlSettings::default();
+    let safety = &settings.safety;
     let vmax = robot.velocity_limits();
     let n_entries = entries.len() as u64;
     for n in 0..steps {
@@ -160,8 +165,8 @@ pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
         }
         e.last = (f, tau);
         counts.steps += 1;
-        let below_gate = f.iter().chain(tau.iter()).all(|x| x.is_finite())
-            && !ivf_ik::beta_term::in_contact(&ik, &f, &tau);
+        let below_gate =
+            f.iter().chain(tau.iter()).all(|x| x.is_finite()) && !safety.in_contact(&f, &tau);
         let inside = {
             robot.forward_kinematics(&q, &mut kin);
             let fr =
@@ -169,8 +174,8 @@ pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
                     .frame(&mut GuidanceState::default(), &kin.tcp.translation);
             fr.dist_axis <= fr.radius
         };
-        let faults_before = e.ws.injected_faults();
-        let qdot = match e.c.step(&mut e.ws, &q, &f, &tau) {
+        let faults_before = e.injected.get();
+        let qdot = match e.c.step(&mut e.ws, &q, &f, &tau, SvfMode::Translate) {
             Err(_) => {
                 counts.refused += 1;
                 counts.solver_failures += 1;
@@ -186,7 +191,7 @@ pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
                 o.qdot
             }
         };
-        counts.injected_solver_faults += e.ws.injected_faults() - faults_before;
+        counts.injected_solver_faults += e.injected.get() - faults_before;
         if !qdot.iter().all(|v| v.is_finite()) {
             counts.nan_outputs += 1;
             continue;
@@ -195,12 +200,12 @@ pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
         robot.fk_jacobian(&q, &mut kin);
         let twist = kin.jacobian * qdot;
         counts.over_tcp_speed_limit += (twist.fixed_rows::<3>(0).norm()
-            > ik.tcp_speed_limit * (1.0 + 1e-9)
-            || twist.fixed_rows::<3>(3).norm() > ik.tcp_angular_speed_limit * (1.0 + 1e-9))
+            > safety.tcp_speed_limit * (1.0 + 1e-9)
+            || twist.fixed_rows::<3>(3).norm() > safety.tcp_angular_speed_limit * (1.0 + 1e-9))
             as u64;
         counts.moved_without_contact += (below_gate && qdot != Q7::zeros()) as u64;
         if inside {
-            robot.forward_kinematics(&(q + qdot * ik.period), &mut kin);
+            robot.forward_kinematics(&(q + qdot * settings.control_loop.period), &mut kin);
             let fr =
                 e.c.guidance()
                     .frame(&mut GuidanceState::default(), &kin.tcp.translation);
@@ -216,7 +221,7 @@ pub fn stress(backend: BackendKind, steps: u64, seed: u64) -> StressCounts {
 pub const MAX_STEPS: u64 = 100_000_000;
 
 /// Drive each of `backends` for `steps` steps from states and faults drawn by `seed`.
-pub fn run(backends: &[BackendKind], steps: u64, seed: u64) -> crate::Result<Vec<StressCounts>> {
+pub fn run(backends: &[Backend], steps: u64, seed: u64) -> crate::Result<Vec<StressCounts>> {
     crate::error::check_count("steps", steps, 1, MAX_STEPS)?;
     Ok(backends.iter().map(|&b| stress(b, steps, seed)).collect())
 }
@@ -234,7 +239,7 @@ mod tests {
     #[test]
     fn the_controller_survives_every_fault_kind() {
         let rows = run(
-            &[BackendKind::QpGoldfarbIdnani, BackendKind::Classical],
+            &[Backend::QP_GOLDFARB_IDNANI, Backend::CLASSICAL],
             13_000,
             3,
         )
@@ -245,7 +250,7 @@ mod tests {
             assert_eq!(r.refused_fixtures, 1, "the start-at-target fixture");
         }
         assert!(passed(&rows), "{rows:?}");
-        assert!(run(&[BackendKind::Classical], 0, 1).is_err());
+        assert!(run(&[Backend::CLASSICAL], 0, 1).is_err());
     }
 
     #[test]

@@ -1,10 +1,10 @@
 //! The beta term of eq. (9)-(14): whether it acts, its sign, gradient and Hessian.
 
-use crate::settings::{BetaRule, IkSettings};
-use ivf_guidance::{beta, BetaUndefined, Target};
-use ivf_kinematics::so3::LogResult;
+use crate::settings::{BackendSettings, BetaRule, BetaTermSettings};
+use crate::StepInput;
+use ivf_guidance::{beta, BetaUndefined};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
-use nalgebra::{SMatrix, Vector3};
+use nalgebra::SMatrix;
 
 /// Why the beta term is or is not acting at a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,10 +61,10 @@ impl BetaTerm {
 }
 
 /// The beta term's weight at distance `dist` (m) from the target: it fades linearly to zero inside
-/// `beta_fade_radius`, where the direction to the target, and so beta, loses its meaning and the
+/// `fade_radius`, where the direction to the target, and so beta, loses its meaning and the
 /// term's `1/dist` gradient would move the TCP around the target. (ours)
-pub fn fade_factor(settings: &IkSettings, dist: f64) -> f64 {
-    let r = settings.beta_fade_radius;
+pub fn fade_factor(settings: &BetaTermSettings, dist: f64) -> f64 {
+    let r = settings.fade_radius;
     if r > 0.0 {
         (dist / r).min(1.0)
     } else {
@@ -72,26 +72,18 @@ pub fn fade_factor(settings: &IkSettings, dist: f64) -> f64 {
     }
 }
 
-/// Whether the operator touches the handle (contact gate, ours from Sec. III-C).
-pub fn in_contact(settings: &IkSettings, force: &Vector3<f64>, torque: &Vector3<f64>) -> bool {
-    force.norm() >= settings.contact_force || torque.norm() >= settings.contact_torque
-}
-
-/// Evaluate the beta term. `kin` holds FK and Jacobian at `q`, `log` the [`beta::orientation_log`]
-/// at its TCP (the guidance output's); `scratch` is overwritten.
-#[allow(clippy::too_many_arguments)]
+/// Evaluate the beta term at the input's pose: its `kin` holds FK and Jacobian at `q`, its
+/// guidance output the [`beta::orientation_log`] at that TCP; `scratch` is overwritten.
 #[inline(always)]
 pub fn evaluate(
-    settings: &IkSettings,
-    enabled: bool,
+    settings: &BackendSettings,
     robot: &Robot7,
-    q: &Q7,
-    kin: &KinematicsData<7>,
-    target: &Target,
-    log: &LogResult,
-    contact: bool,
+    input: &StepInput<'_>,
     scratch: &mut KinematicsData<7>,
 ) -> BetaTerm {
+    let (q, kin, target) = (input.q, input.kin, &input.fixture.target);
+    let log = &input.guidance.orientation_log;
+    let (bs, hessian) = (&settings.beta, settings.ik.hessian);
     // beta for the diagnostics; when the term acts, the gradient brings it. Both read the
     // guidance's log of SO(3) at this pose.
     let beta_now = || {
@@ -99,16 +91,16 @@ pub fn evaluate(
             .ok()
             .map(|b| b.beta)
     };
-    if !enabled || settings.k == 0.0 {
+    if !input.beta_enabled || bs.k == 0.0 {
         return BetaTerm::inactive(BetaTermState::Disabled, beta_now());
     }
-    if !contact {
+    if !input.in_contact {
         return BetaTerm::inactive(BetaTermState::NoContact, beta_now());
     }
-    let (g, hb) = if settings.hessian.is_on() {
+    let (g, hb) = if let Some(method) = hessian.method() {
         match beta::gradient_and_hessian_with_log(
-            settings.gradient,
-            settings.hessian_method,
+            bs.gradient,
+            method,
             robot,
             q,
             kin,
@@ -120,14 +112,14 @@ pub fn evaluate(
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     } else {
-        match beta::gradient_with_log(settings.gradient, robot, q, kin, target, log, scratch) {
+        match beta::gradient_with_log(bs.gradient, robot, q, kin, target, log, scratch) {
             Ok(g) => (g, None),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     };
     let b = g.beta;
-    let k = settings.k;
-    let (grad, hess) = match settings.beta_rule {
+    let k = bs.k;
+    let (grad, hess) = match bs.rule {
         BetaRule::BangBang => {
             let s = if b < std::f64::consts::FRAC_PI_2 {
                 k
@@ -145,14 +137,10 @@ pub fn evaluate(
             (g.grad * (k * s2), h)
         }
     };
-    let fade = fade_factor(settings, (target.position - kin.tcp.translation).norm());
+    let fade = fade_factor(bs, (target.position - kin.tcp.translation).norm());
     // With the Hessian off `hess` is zero: no 49 products (the same bits, `fade` is in [0, 1]).
     let grad = grad * fade;
-    let hess = if settings.hessian.is_on() {
-        hess * fade
-    } else {
-        hess
-    };
+    let hess = if hessian.is_on() { hess * fade } else { hess };
     BetaTerm {
         weight: fade,
         state: BetaTermState::Active,
@@ -165,7 +153,9 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ivf_guidance::{Guidance, GuidanceParams, GuidanceState, Target};
     use ivf_kinematics::kuka_lbr_med7_r800;
+    use nalgebra::Vector3;
 
     #[test]
     fn the_term_fades_inside_its_radius() {
@@ -175,26 +165,29 @@ mod tests {
         robot.fk_jacobian(&q, &mut kin);
         let mut scratch = kin.clone();
         let mut at = |dist: f64, radius: f64| {
-            let s = IkSettings {
-                beta_fade_radius: radius,
+            let s = BackendSettings {
+                beta: BetaTermSettings {
+                    fade_radius: radius,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let target = Target {
                 position: kin.tcp.translation + Vector3::new(1.0, 1.0, 0.0).normalize() * dist,
                 rotation: ivf_kinematics::so3::exp(&Vector3::new(0.2, 0.1, 0.4)) * kin.tcp.rotation,
             };
-            let log = beta::orientation_log(&kin.tcp, &target);
-            evaluate(
-                &s,
-                true,
-                &robot,
-                &q,
-                &kin,
-                &target,
-                &log,
-                true,
-                &mut scratch,
-            )
+            let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, target).unwrap();
+            let (f, tau) = (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros());
+            let out = g.evaluate(&mut GuidanceState::default(), &kin.tcp, &f, &tau);
+            let input = StepInput {
+                q: &q,
+                kin: &kin,
+                fixture: &g.fixture,
+                guidance: &out,
+                in_contact: true,
+                beta_enabled: true,
+            };
+            evaluate(&s, &robot, &input, &mut scratch)
         };
         let r = 0.01;
         let (inside, unfaded) = (at(r / 4.0, r), at(r / 4.0, 0.0));
@@ -203,6 +196,6 @@ mod tests {
         assert!((inside.grad - unfaded.grad * 0.25).amax() < 1e-12 * unfaded.grad.amax());
         let (outside, unfaded) = (at(2.0 * r, r), at(2.0 * r, 0.0));
         assert_eq!(outside.grad, unfaded.grad);
-        assert_eq!(fade_factor(&IkSettings::default(), 0.0), 0.0);
+        assert_eq!(fade_factor(&BetaTermSettings::default(), 0.0), 0.0);
     }
 }

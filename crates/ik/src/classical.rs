@@ -1,7 +1,7 @@
 //! The classical null-space projector, eq. (7), (9), (10):
 //! `qdot = J^+ xdot_vf + N zeta`, `N = I - pinv(J'_m) J'_m`, `zeta = k grad beta`.
 
-use crate::settings::IkSettings;
+use crate::settings::{BackendSettings, IkSettings};
 use crate::{
     finish, prepare, safety, BetaTerm, BetaTermState, IkBackend, StepDiagnostics, StepInput,
     StepOutput, TaskRows,
@@ -73,7 +73,7 @@ pub fn classical_qdot(
 /// limits (when on) by scaling `qdot` into the one-period bounds.
 pub struct Classical {
     robot: Robot7,
-    settings: IkSettings,
+    settings: BackendSettings,
     scratch: KinematicsData<7>,
     /// The beta term and task rows of the last step (written in place).
     term: BetaTerm,
@@ -82,7 +82,7 @@ pub struct Classical {
 
 impl Classical {
     /// Set up for `robot` with validated `settings`.
-    pub fn new(robot: &Robot7, settings: IkSettings) -> Self {
+    pub fn new(robot: &Robot7, settings: BackendSettings) -> Self {
         Self {
             robot: robot.clone(),
             scratch: KinematicsData::new(robot),
@@ -105,7 +105,7 @@ impl IkBackend for Classical {
         let mut diag = StepDiagnostics::new(term, rows);
         let t0 = s.time_solve.then(Instant::now);
         let raw = classical_qdot(
-            s,
+            &s.ik,
             &input.kin.jacobian,
             &rows.jm,
             &input.guidance.xdot_vf(),
@@ -115,8 +115,8 @@ impl IkBackend for Classical {
         let raw = match raw {
             Ok((qd, lambda_sq)) => {
                 diag.pinv_lambda_sq = lambda_sq;
-                Some(if s.joint_limits {
-                    safety::fit_joint_bounds(&self.robot, input.q, s.period, &qd)
+                Some(if s.ik.joint_limits {
+                    safety::fit_joint_bounds(&self.robot, input.q, s.control_loop.period, &qd)
                 } else {
                     qd
                 })

@@ -3,7 +3,7 @@
 
 use crate::beta_term::BetaTerm;
 use crate::eigen::SymmetricEigen7;
-use crate::settings::{IkSettings, MuRule};
+use crate::settings::{BackendSettings, BetaTermSettings, MuRule};
 use ivf_guidance::force::boundary_gain;
 use ivf_guidance::GuidanceOutput;
 use ivf_kinematics::{express_in_to, KinematicsData, Robot7, Q7};
@@ -50,7 +50,7 @@ impl TaskRows {
     /// fixture's velocity even without a gradient).
     #[inline(always)]
     pub fn new(
-        settings: &IkSettings,
+        settings: &BetaTermSettings,
         out: &GuidanceOutput,
         kin: &KinematicsData<7>,
         beta_weight: f64,
@@ -65,7 +65,7 @@ impl TaskRows {
     #[inline(always)]
     pub fn update(
         &mut self,
-        settings: &IkSettings,
+        settings: &BetaTermSettings,
         out: &GuidanceOutput,
         kin: &KinematicsData<7>,
         beta_weight: f64,
@@ -227,7 +227,7 @@ fn raise_to_floor(
 
 /// Build the QP of eq. (14)-(16) into `qp`. Returns what convexification did.
 pub fn build_qp(
-    settings: &IkSettings,
+    settings: &BackendSettings,
     robot: &Robot7,
     q: &Q7,
     rows: &TaskRows,
@@ -236,10 +236,11 @@ pub fn build_qp(
 ) -> Convexification {
     // Q~ = Q - (k/T) T^2 H phi = Q - T (k H phi);  F = -(k/T) T grad phi = -(k grad phi).
     // With the Hessian off `k H phi` is zero: `Q~ = Q` (the same bits, without 49 products).
-    qp.p = SMatrix::from_diagonal(&Q7::from(settings.q_weight));
-    let conv = if settings.hessian.is_on() {
-        qp.p -= term.hess * settings.period;
-        convexify(&mut qp.p, settings.eigenvalue_floor())
+    let (ik, period) = (&settings.ik, settings.control_loop.period);
+    qp.p = SMatrix::from_diagonal(&Q7::from(ik.q_weight));
+    let conv = if ik.hessian.is_on() {
+        qp.p -= term.hess * period;
+        convexify(&mut qp.p, ik.eigenvalue_floor())
     } else {
         Convexification::default()
     };
@@ -247,8 +248,8 @@ pub fn build_qp(
     qp.a = rows.jm;
     qp.l = rows.lower;
     qp.u = rows.upper;
-    if settings.joint_limits {
-        (qp.lb, qp.ub) = joint_velocity_bounds(robot, q, settings.period);
+    if ik.joint_limits {
+        (qp.lb, qp.ub) = joint_velocity_bounds(robot, q, period);
     } else {
         qp.lb = Q7::from_element(f64::NEG_INFINITY);
         qp.ub = Q7::from_element(f64::INFINITY);

@@ -2,12 +2,13 @@
 //!
 //! A back-end is a type that implements [`IkBackend`]: the classical null-space projector
 //! ([`Classical`], eq. 7 and 10) and the I-VF QP over any QP solver ([`QpBackend`], eq. 12-16).
-//! Each is set up once from the robot and [`IkSettings`]; `step` then writes into preallocated
+//! Each is set up once from the robot and [`BackendSettings`] (loop period, [`IkSettings`],
+//! [`BetaTermSettings`]); `step` then writes into preallocated
 //! state (nothing allocates with our Goldfarb-Idnani solver; Clarabel and OSQP allocate inside
 //! their own libraries). The controller (`ivf-control`) is the one place that builds their
 //! [`StepInput`].
 //!
-//! Modules: [`settings`], [`beta_term`] (eq. 9, contact gate, sign rule), [`classical`] (eq. 7,
+//! Modules: [`settings`], [`beta_term`] (eq. 9, sign rule, fade), [`classical`] (eq. 7,
 //! 10), [`formulation`] (eq. 12-16), [`qp_backend`], [`safety`] (velocity limit on every output).
 
 pub mod beta_term;
@@ -22,12 +23,14 @@ pub use beta_term::{BetaTerm, BetaTermState};
 pub use classical::Classical;
 pub use formulation::{Convexification, TaskRows};
 pub use qp_backend::QpBackend;
-pub use settings::{BetaRule, Hessian, IkSettings, MuRule, SettingsError};
+pub use settings::{
+    BackendSettings, BetaRule, BetaTermSettings, Hessian, IkSettings, LoopSettings, MuRule,
+    SettingsError,
+};
 
 use ivf_guidance::{Fixture, GuidanceOutput};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_qp::{QpProblem, QpStatus};
-use nalgebra::Vector3;
 use std::time::Duration;
 
 /// What a back-end needs at one step. Built by the controller only.
@@ -43,10 +46,9 @@ pub struct StepInput<'a> {
     /// `orientation_log` is read as the log at `kin`'s TCP (beta's, eq. 8): it is when it comes
     /// from `Guidance::evaluate` at that pose.
     pub guidance: &'a GuidanceOutput,
-    /// Operator force (N, base frame).
-    pub force: &'a Vector3<f64>,
-    /// Operator torque (N m, base frame).
-    pub torque: &'a Vector3<f64>,
+    /// Whether the operator touches the handle (the controller's contact gate): the beta term
+    /// acts only then.
+    pub in_contact: bool,
     /// Whether the scheme uses the beta term (`ivf`: yes; `vf`, `svf`, `adm`: no).
     pub beta_enabled: bool,
 }
@@ -155,26 +157,15 @@ fn finish(
 /// the back-end's own `term` and `rows` (returning them moved about 0.9 kB through two `memcpy`
 /// calls per step).
 fn prepare(
-    settings: &IkSettings,
+    settings: &BackendSettings,
     robot: &Robot7,
     input: &StepInput<'_>,
     scratch: &mut KinematicsData<7>,
     term: &mut BetaTerm,
     rows: &mut TaskRows,
 ) {
-    let contact = beta_term::in_contact(settings, input.force, input.torque);
-    *term = beta_term::evaluate(
-        settings,
-        input.beta_enabled,
-        robot,
-        input.q,
-        input.kin,
-        &input.fixture.target,
-        &input.guidance.orientation_log,
-        contact,
-        scratch,
-    );
-    rows.update(settings, input.guidance, input.kin, term.weight);
+    *term = beta_term::evaluate(settings, robot, input, scratch);
+    rows.update(&settings.beta, input.guidance, input.kin, term.weight);
 }
 
 #[cfg(test)]

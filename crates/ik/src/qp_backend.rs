@@ -1,7 +1,7 @@
 //! The I-VF QP (eq. 12-16) as a back-end over any [`QpSolver`].
 
 use crate::formulation::build_qp;
-use crate::settings::IkSettings;
+use crate::settings::BackendSettings;
 use crate::{
     finish, prepare, BetaTerm, BetaTermState, IkBackend, StepDiagnostics, StepInput, StepOutput,
     TaskRows,
@@ -13,7 +13,7 @@ use nalgebra::{SMatrix, Vector6};
 /// The I-VF QP solved by `S` each step. The QP lives in the back-end and is rewritten in place.
 pub struct QpBackend<S> {
     robot: Robot7,
-    settings: IkSettings,
+    settings: BackendSettings,
     solver: S,
     scratch: KinematicsData<7>,
     /// The beta term and task rows of the last step (written in place).
@@ -25,7 +25,7 @@ pub struct QpBackend<S> {
 
 impl<S: QpSolver<7, 6>> QpBackend<S> {
     /// Set up for `robot` with validated `settings` and `solver`.
-    pub fn new(robot: &Robot7, settings: IkSettings, solver: S) -> Self {
+    pub fn new(robot: &Robot7, settings: BackendSettings, solver: S) -> Self {
         Self {
             robot: robot.clone(),
             settings,

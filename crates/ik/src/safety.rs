@@ -19,6 +19,19 @@ pub fn limit_velocity(robot: &Robot7, qdot: Q7) -> (Q7, f64) {
     (qdot * scale, scale)
 }
 
+/// Tolerance of [`within_velocity_limits`]: [`limit_velocity`]'s scaling may land a rounding
+/// error above a limit.
+pub const VELOCITY_LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// Whether `qdot` is finite and within the joint velocity limits (up to
+/// [`VELOCITY_LIMIT_TOLERANCE`], relative): what [`limit_velocity`] guarantees and what the
+/// controller checks again after the back-end.
+pub fn within_velocity_limits(robot: &Robot7, qdot: &Q7) -> bool {
+    let vmax = robot.velocity_limits();
+    (0..7)
+        .all(|i| qdot[i].is_finite() && qdot[i].abs() <= vmax[i] * (1.0 + VELOCITY_LIMIT_TOLERANCE))
+}
+
 /// For back-ends without inequality constraints: scale `qdot` uniformly so that one period
 /// stays within the joint position and velocity bounds.
 pub fn fit_joint_bounds(robot: &Robot7, q: &Q7, period: f64, qdot: &Q7) -> Q7 {

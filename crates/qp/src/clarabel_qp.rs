@@ -13,38 +13,7 @@ use clarabel::solver::{
 use nalgebra::SVector;
 use std::time::{Duration, Instant};
 
-/// Whether data is updated in place when the layout allows it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum UpdateMode {
-    /// Update `P`, `q`, `A`, `b` in place when the row layout is unchanged.
-    Update,
-    /// Build a new solver for every problem.
-    Rebuild,
-}
-
-/// Settings of the Clarabel wrapper, with defaults.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ClarabelSettings {
-    /// In-place updates or rebuilds.
-    pub mode: UpdateMode,
-    /// Clarabel's direct linear solver: `qdldl` or `faer` (needs the `faer` feature).
-    pub direct_solve_method: &'static str,
-    /// Absolute and relative gap and feasibility tolerances.
-    pub tol: f64,
-    /// Iteration limit.
-    pub max_iter: u32,
-}
-
-impl Default for ClarabelSettings {
-    fn default() -> Self {
-        Self {
-            mode: UpdateMode::Update,
-            direct_solve_method: "qdldl",
-            tol: 1e-10,
-            max_iter: 100,
-        }
-    }
-}
+pub use crate::settings::{ClarabelSettings, LinearSolver, UpdateMode};
 
 /// One row of Clarabel's `A x + s = b`: which candidate (rows, then bounds) and which side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -188,7 +157,7 @@ impl<const N: usize, const M: usize> ClarabelSolver<N, M> {
             .verbose(false)
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
-            .direct_solve_method(s.direct_solve_method.to_string())
+            .direct_solve_method(s.linear_solver.name().to_string())
             .tol_gap_abs(s.tol)
             .tol_gap_rel(s.tol)
             .tol_feas(s.tol)
@@ -201,7 +170,7 @@ impl<const N: usize, const M: usize> ClarabelSolver<N, M> {
 
 impl<const N: usize, const M: usize> QpSolver<N, M> for ClarabelSolver<N, M> {
     fn name(&self) -> &'static str {
-        if self.settings.direct_solve_method == "faer" {
+        if self.settings.linear_solver == LinearSolver::Faer {
             "clarabel-faer"
         } else {
             "clarabel"

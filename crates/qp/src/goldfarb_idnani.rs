@@ -17,6 +17,8 @@ use std::time::{Duration, Instant};
 
 /// Settings of the dense solver, with defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct GoldfarbIdnaniSettings {
     /// Most active-set changes per solve (adds and drops).
     pub max_iter: u32,

@@ -11,62 +11,18 @@ use std::time::Instant;
 /// OSQP's infinity.
 const OSQP_INFTY: f64 = 1e30;
 
-/// Settings of the OSQP wrapper, with defaults; [`OsqpSettings::validation`] for agreement runs.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OsqpSettings {
-    /// Absolute tolerance.
-    pub eps_abs: f64,
-    /// Relative tolerance.
-    pub eps_rel: f64,
-    /// ADMM iteration limit.
-    pub max_iter: u32,
-    /// Polish the ADMM solution on its active set.
-    pub polish: bool,
-    /// Warm-start from the previous solution.
-    pub warm_start: bool,
-    /// Iterations between rho updates; `None` is OSQP's automatic choice, which depends on the
-    /// measured setup time, so the iteration path (and a `MaxIterations` near the limit) varies
-    /// with the machine's load.
-    pub adaptive_rho_interval: Option<u32>,
-}
+pub use crate::settings::OsqpSettings;
 
-impl Default for OsqpSettings {
-    fn default() -> Self {
-        Self {
-            eps_abs: 1e-6,
-            eps_rel: 1e-6,
-            max_iter: 4000,
-            polish: true,
-            warm_start: true,
-            adaptive_rho_interval: None,
-        }
-    }
-}
-
-impl OsqpSettings {
-    /// Tight tolerances (1e-9) for validation runs, and a fixed rho-update interval (25, OSQP's
-    /// termination-check interval) so that a run repeats exactly whatever the load.
-    pub fn validation() -> Self {
-        Self {
-            eps_abs: 1e-9,
-            eps_rel: 1e-9,
-            max_iter: 100_000,
-            adaptive_rho_interval: Some(25),
-            ..Self::default()
-        }
-    }
-
-    fn to_osqp(self) -> Settings {
-        Settings::default()
-            .verbose(false)
-            .eps_abs(self.eps_abs)
-            .eps_rel(self.eps_rel)
-            .max_iter(self.max_iter)
-            .polish(self.polish)
-            .polish_refine_iter(10)
-            .warm_start(self.warm_start)
-            .adaptive_rho_interval(self.adaptive_rho_interval)
-    }
+fn to_osqp(s: OsqpSettings) -> Settings {
+    Settings::default()
+        .verbose(false)
+        .eps_abs(s.eps_abs)
+        .eps_rel(s.eps_rel)
+        .max_iter(s.max_iter)
+        .polish(s.polish)
+        .polish_refine_iter(10)
+        .warm_start(s.warm_start)
+        .adaptive_rho_interval(s.adaptive_rho_interval)
 }
 
 /// OSQP with its persistent workspace and buffers.
@@ -194,7 +150,7 @@ impl<const N: usize, const M: usize> QpSolver<N, M> for OsqpSolver<N, M> {
             self.problem = Some(prob);
         } else {
             let (pm, am) = self.matrices();
-            match Problem::new(pm, &self.q, am, &self.l, &self.u, &self.settings.to_osqp()) {
+            match Problem::new(pm, &self.q, am, &self.l, &self.u, &to_osqp(self.settings)) {
                 Ok(p) => self.problem = Some(p),
                 Err(osqp::SetupError::NonConvex) => {
                     return QpSolution::failed(QpStatus::NonConvex, 0, t0.elapsed())

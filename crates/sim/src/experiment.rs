@@ -1,11 +1,13 @@
 //! Experiments as data: a TOML file names the schemes, the subjects, the start configuration,
 //! the target (by path length, rotation and initial beta), the success thresholds and any
-//! overrides of the operator population, guidance parameters and IK settings.
+//! overrides of the operator population, guidance parameters and control settings (`[loop]`,
+//! `[safety]`, `[ik]`, `[beta]`, `[solver.*]`, as [`ControlSettings`]).
 
 use crate::operator::Population;
 use ivf_control::Scheme;
+use ivf_control::{ControlSettings, SafetySettings, SolverSettings};
 use ivf_guidance::{GuidanceParams, Target};
-use ivf_ik::IkSettings;
+use ivf_ik::{BetaTermSettings, IkSettings, LoopSettings};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -94,9 +96,21 @@ pub struct Experiment {
     /// Guidance parameter overrides.
     #[serde(default)]
     pub guidance: GuidanceParams,
-    /// IK settings overrides.
+    /// Control loop timing overrides.
+    #[serde(default, rename = "loop")]
+    pub control_loop: LoopSettings,
+    /// Safety layer overrides.
+    #[serde(default)]
+    pub safety: SafetySettings,
+    /// Back-end formulation overrides.
     #[serde(default)]
     pub ik: IkSettings,
+    /// Beta term overrides.
+    #[serde(default)]
+    pub beta: BetaTermSettings,
+    /// QP solver settings overrides.
+    #[serde(default)]
+    pub solver: SolverSettings,
     /// The arm (default: the KUKA LBR Med 7 R800 preset).
     #[serde(default)]
     pub robot: Option<RobotSpec>,
@@ -114,6 +128,11 @@ pub struct ExperimentError {
     /// What is wrong, naming the field.
     pub message: String,
 }
+
+/// A field of an experiment out of range or malformed; the message names the field.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct Invalid(pub String);
 
 /// Most subjects, and most trials per subject.
 pub const MAX_COUNT: usize = 10_000;
@@ -146,8 +165,8 @@ impl Experiment {
             source_name: source_name.into(),
             message,
         };
-        let e: Experiment = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-        e.validate(robot).map_err(err)?;
+        let e = Self::parse(text).map_err(|e| err(e.0))?;
+        e.validate(robot).map_err(|e| err(e.0))?;
         Ok(e)
     }
 
@@ -169,15 +188,15 @@ impl Experiment {
                 (text, path.parent().map(Path::to_path_buf))
             }
         };
-        let mut e: Experiment = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let mut e = Self::parse(&text).map_err(|e| err(e.0))?;
         e.source_dir = dir;
-        let robot = e.load_robot().map_err(err)?;
-        e.validate(&robot).map_err(err)?;
+        let robot = e.load_robot().map_err(|e| err(e.0))?;
+        e.validate(&robot).map_err(|e| err(e.0))?;
         Ok((e, robot))
     }
 
     /// The arm this experiment names: its robot file, or the KUKA preset.
-    pub fn load_robot(&self) -> Result<Robot7, String> {
+    pub fn load_robot(&self) -> Result<Robot7, Invalid> {
         let Some(spec) = &self.robot else {
             return Ok(ivf_kinematics::kuka_lbr_med7_r800());
         };
@@ -189,7 +208,7 @@ impl Experiment {
             base: spec.base.clone(),
             tip: spec.tip.clone(),
         };
-        Robot7::from_path(&path, &chain).map_err(|e| format!("robot.file: {e}"))
+        Robot7::from_path(&path, &chain).map_err(|e| Invalid(format!("robot.file: {e}")))
     }
 
     /// A built-in experiment by name, or a file, checked against `robot`.
@@ -207,6 +226,28 @@ impl Experiment {
         Self::from_toml_str(&text, name_or_path, robot)
     }
 
+    /// The file's text as an experiment, keys of the earlier flat `[ik]` table refused with
+    /// their new place.
+    fn parse(text: &str) -> Result<Self, Invalid> {
+        let table: toml::Table = toml::from_str(text).map_err(|e| Invalid(e.to_string()))?;
+        if let Some(moved) = ivf_control::settings::moved_key(&table) {
+            return Err(Invalid(moved));
+        }
+        Self::deserialize(toml::Value::Table(table)).map_err(|e| Invalid(e.to_string()))
+    }
+
+    /// The control settings of every trial.
+    pub fn control(&self) -> ControlSettings {
+        ControlSettings {
+            control_loop: self.control_loop.clone(),
+            safety: self.safety.clone(),
+            ik: self.ik.clone(),
+            beta: self.beta.clone(),
+            solver: self.solver.clone(),
+            time_solve: false,
+        }
+    }
+
     /// Trials of a run: schemes x subjects x trials.
     pub fn trial_count(&self) -> usize {
         self.schemes.len() * self.subjects * self.trials
@@ -214,7 +255,7 @@ impl Experiment {
 
     /// Control steps of a trial that runs to its time-out.
     pub fn steps_per_trial(&self) -> f64 {
-        (self.timeout_s / self.ik.period).ceil()
+        (self.timeout_s / self.control_loop.period).ceil()
     }
 
     /// Upper bound of the bytes that recording every trial's trajectory takes.
@@ -224,7 +265,11 @@ impl Experiment {
     }
 
     /// Check every field (also after command-line overrides); the error names the field.
-    pub fn validate(&self, robot: &Robot7) -> Result<(), String> {
+    pub fn validate(&self, robot: &Robot7) -> Result<(), Invalid> {
+        self.check(robot).map_err(Invalid)
+    }
+
+    fn check(&self, robot: &Robot7) -> Result<(), String> {
         let pos = |field: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -279,13 +324,13 @@ impl Experiment {
                 ivf_kinematics::show(self.timeout_s)
             ));
         }
-        self.ik.validate().map_err(|e| format!("ik: {e}"))?;
+        self.control().validate().map_err(|e| e.to_string())?;
         let steps = self.steps_per_trial();
         if steps > MAX_STEPS_PER_TRIAL {
             return Err(format!(
-                "timeout_s / ik.period = {} / {} = {} control steps per trial: expected at most {}",
+                "timeout_s / loop.period = {} / {} = {} control steps per trial: expected at most {}",
                 ivf_kinematics::show(self.timeout_s),
-                ivf_kinematics::show(self.ik.period),
+                ivf_kinematics::show(self.control_loop.period),
                 ivf_kinematics::show(steps),
                 ivf_kinematics::show(MAX_STEPS_PER_TRIAL)
             ));
@@ -327,11 +372,10 @@ impl Experiment {
         }
         pos("success.position_mm", self.success.position_mm)?;
         pos("success.orientation_deg", self.success.orientation_deg)?;
-        self.operator.validate()?;
+        self.operator.check()?;
         self.guidance
             .validate()
             .map_err(|e| format!("guidance: {e}"))?;
-        self.ik.validate().map_err(|e| format!("ik: {e}"))?;
         Ok(())
     }
 
@@ -345,13 +389,13 @@ impl Experiment {
         &self,
         robot: &Robot7,
         scheme: Scheme,
-        backend: ivf_control::BackendKind,
-        record: bool,
+        backend: ivf_control::Backend,
+        record: crate::trial::Record,
     ) -> crate::trial::TrialSetup {
         crate::trial::TrialSetup {
             scheme,
             backend,
-            ik: self.ik.clone(),
+            control: self.control(),
             guidance: self.guidance.clone(),
             q0: self.q0(),
             target: self.target_pose(robot),
@@ -368,6 +412,10 @@ impl Experiment {
     pub fn target_pose(&self, robot: &Robot7) -> Target {
         let mut kin = KinematicsData::new(robot);
         robot.forward_kinematics(&self.q0(), &mut kin);
+        debug_assert_eq!(
+            kin.tcp.translation,
+            ivf_control::fixture_start(robot, &self.q0())
+        );
         let t = &self.target;
         let eta = Vector3::from(t.direction).normalize();
         let hint = Vector3::from(t.axis_hint);

@@ -15,7 +15,7 @@ pub mod runner;
 pub mod stats;
 pub mod trial;
 
-pub use experiment::{Experiment, ExperimentError};
+pub use experiment::{Experiment, ExperimentError, Invalid};
 pub use operator::{Population, Subject};
 pub use runner::run_experiment;
-pub use trial::{run_trial, StepTiming, TrialMetrics, TrialResult, TrialSetup};
+pub use trial::{run_trial, Record, StepTiming, TrialMetrics, TrialResult, TrialSetup};

@@ -33,21 +33,47 @@ impl Spread {
 }
 
 /// How the hand's push turns into torque at the sensor.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum GripModel {
     /// The hand holds the handle at a fixed offset `r_grip` (TCP frame): the sensor feels the
     /// wrist torque plus `r_grip x f`, of which the subject cancels `grip_compensation`.
     #[default]
     FixedOffset,
-    /// Legacy (session 2), the paper's reading of Sec. III-A: a push `f` brings any torque
+    /// The paper's reading of Sec. III-A: a push `f` brings any torque
     /// perpendicular to it, up to `|f| lever_arm`, for free; only the rest goes through the wrist.
     FreeLever,
 }
 
 /// How the subject sets the size of the push.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum PushStrategy {
     /// Force in proportion to the perceived distance: `push_gain * distance`, clamped.
     #[default]
@@ -178,7 +204,11 @@ impl Population {
     }
 
     /// Check every spread: finite, non-negative sd.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), crate::experiment::Invalid> {
+        self.check().map_err(crate::experiment::Invalid)
+    }
+
+    pub(crate) fn check(&self) -> Result<(), String> {
         let all = [
             ("reaction_delay", self.reaction_delay),
             ("muscle_lag", self.muscle_lag),
@@ -828,7 +858,7 @@ pub fn wrist_torque(
     want * wrist_efficiency - r_grip.cross(f) * grip_compensation
 }
 
-/// [`GripModel::FreeLever`] (legacy): the part of the wanted torque perpendicular to the push
+/// [`GripModel::FreeLever`]: the part of the wanted torque perpendicular to the push
 /// comes from the grip's lever arm (up to `|f| lever_arm`); the rest (about the push direction,
 /// or beyond the lever's reach) only through the wrist, at `wrist_efficiency`.
 pub fn torque_through_grip(

@@ -3,7 +3,7 @@
 
 use crate::experiment::Experiment;
 use crate::trial::{TrajectoryRow, TrialMetrics};
-use ivf_control::{BackendKind, Scheme};
+use ivf_control::{Backend, Scheme};
 use serde::Serialize;
 
 pub use crate::stats::{mean_sd, median_iqr};
@@ -12,7 +12,7 @@ pub use crate::stats::{mean_sd, median_iqr};
 pub type Metric = fn(&TrialMetrics) -> f64;
 
 /// The metrics of the summary table, with their labels.
-pub const SUMMARY_METRICS: [(&str, Metric); 13] = [
+pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
     ("time (s)", |m| m.time_s),
     ("position error (mm)", |m| m.position_error_mm),
     ("orientation error (deg)", |m| m.orientation_error_deg),
@@ -26,7 +26,6 @@ pub const SUMMARY_METRICS: [(&str, Metric); 13] = [
     ("beta approach |90-b| (deg)", |m| {
         m.beta_approach_abs_dev_deg
     }),
-    ("beta last 10% mean (legacy)", |m| m.beta_last10_mean_deg),
     ("max cone violation (mm)", |m| m.max_cone_violation_mm),
     ("contact phase (s)", |m| m.settle_s),
     ("step compute p50 (us)", |m| m.timing.step_time_p50_us),
@@ -226,8 +225,8 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         "cone phi = {} deg, beta0 = {} deg, beta rule {}, mu rule {}: inside the cone beta stays in [{lo:.0}, {hi:.0}] deg{}\n",
         e.guidance.cone_half_angle_deg,
         e.target.beta0_deg,
-        e.ik.beta_rule,
-        e.ik.mu_rule,
+        e.beta.rule,
+        e.beta.mu_rule,
         if (lo..=hi).contains(&90.0) { "" } else { " (90 deg is not reachable)" }
     );
     let op = &e.operator;
@@ -315,7 +314,7 @@ pub struct TimingRow {
     /// Scheme.
     pub scheme: Scheme,
     /// Back-end.
-    pub backend: BackendKind,
+    pub backend: Backend,
     /// Subject index.
     pub subject: usize,
     /// Trial index.
@@ -384,7 +383,7 @@ mod tests {
     fn metrics(scheme: Scheme, time_s: f64) -> TrialMetrics {
         TrialMetrics {
             scheme,
-            backend: BackendKind::QpGoldfarbIdnani,
+            backend: Backend::QP_GOLDFARB_IDNANI,
             subject: 0,
             trial: 0,
             seed: 0,

@@ -4,8 +4,9 @@
 
 use crate::experiment::Experiment;
 use crate::operator::Subject;
+use crate::trial::Record;
 use crate::trial::{run_trial, TrialResult};
-use ivf_control::{BackendKind, ControlError};
+use ivf_control::{Backend, ControlError};
 use ivf_kinematics::Robot7;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -44,8 +45,8 @@ pub fn subjects(e: &Experiment) -> Vec<Subject> {
 pub fn run_experiment(
     e: &Experiment,
     robot: &Robot7,
-    backend: BackendKind,
-    record: bool,
+    backend: Backend,
+    record: Record,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialResult>, ControlError> {
     let people = subjects(e);

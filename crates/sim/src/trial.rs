@@ -3,9 +3,8 @@
 //! Everything is allocated at set-up; the step loop does not allocate.
 
 use crate::operator::{Operator, Phase, Subject};
-use ivf_control::{BackendKind, ControlError, Controller, Scheme};
+use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme};
 use ivf_guidance::{beta, GuidanceParams, Target};
-use ivf_ik::IkSettings;
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use nalgebra::{Vector3, Vector6};
 use rand::Rng;
@@ -17,9 +16,9 @@ pub struct TrialSetup {
     /// Scheme.
     pub scheme: Scheme,
     /// IK back-end.
-    pub backend: BackendKind,
-    /// IK settings.
-    pub ik: IkSettings,
+    pub backend: Backend,
+    /// Control settings.
+    pub control: ControlSettings,
     /// Guidance parameters.
     pub guidance: GuidanceParams,
     /// Start configuration.
@@ -30,8 +29,17 @@ pub struct TrialSetup {
     pub timeout_s: f64,
     /// Success thresholds: position (m), orientation (rad).
     pub success: (f64, f64),
-    /// Record the per-step state.
-    pub record: bool,
+    /// What is recorded.
+    pub record: Record,
+}
+
+/// What a trial records beside its metrics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Record {
+    /// The metrics only.
+    Metrics,
+    /// The metrics and the per-step trajectory.
+    Trajectory,
 }
 
 /// Per-trial metrics (one CSV row; columns documented in `docs/experiments.md`).
@@ -40,7 +48,7 @@ pub struct TrialMetrics {
     /// Scheme.
     pub scheme: Scheme,
     /// Back-end.
-    pub backend: BackendKind,
+    pub backend: Backend,
     /// Subject index.
     pub subject: usize,
     /// Trial index.
@@ -77,9 +85,12 @@ pub struct TrialMetrics {
     pub settle_timed_out: bool,
     /// S-VF: mode switches made.
     pub mode_switches: u32,
-    /// Mean beta over the last 10 % of the path (deg).
+    /// Mean beta over the steps of the last 10 % of the path (deg), equal weight per step: the
+    /// paper's wording read literally. The steps crowd where the TCP is slow, near the target,
+    /// where beta means nothing, so the summary shows the approach means instead; the column
+    /// stays for comparison with that reading.
     pub beta_last10_mean_deg: f64,
-    /// Standard deviation of beta over the last 10 % of the path (deg).
+    /// Standard deviation of beta over the steps of the last 10 % of the path (deg).
     pub beta_last10_sd_deg: f64,
     /// beta over the approach (deg): samples with normalised progress `1 - dist/dist0` in
     /// [0.9, 1), farther than [`APPROACH_EXCLUDE_M`] from the target, each weighted by the
@@ -202,17 +213,17 @@ pub fn run_trial<R: Rng>(
     ids: (usize, usize),
     rng: &mut R,
 ) -> Result<TrialResult, ControlError> {
-    let dt = setup.ik.period;
+    let dt = setup.control.control_loop.period;
     let mut kin = KinematicsData::new(robot);
     robot.forward_kinematics(&setup.q0, &mut kin);
     let controller = Controller::for_fixture(
         robot,
         setup.guidance.clone(),
-        &kin.tcp.translation,
+        &setup.q0,
         setup.target,
         setup.scheme,
         setup.backend,
-        setup.ik.clone(),
+        setup.control.clone(),
     )?;
     let mut ws = controller.workspace();
     let mut op = Operator::new(subject, setup.scheme, dt, rng);
@@ -221,7 +232,11 @@ pub fn run_trial<R: Rng>(
     // the trajectory.
     let mut betas: Vec<(f64, f64, f64)> = Vec::with_capacity(max_steps + 1);
     let dist0 = (setup.target.position - kin.tcp.translation).norm();
-    let mut trajectory = Vec::with_capacity(if setup.record { max_steps + 1 } else { 0 });
+    let mut trajectory = Vec::with_capacity(if setup.record == Record::Trajectory {
+        max_steps + 1
+    } else {
+        0
+    });
     let path_every = ((PATH_SAMPLE_S / dt).round() as usize).max(1);
     let mut tcp_path = Vec::with_capacity(max_steps / path_every + 2);
     let mut q = setup.q0;
@@ -257,8 +272,7 @@ pub fn run_trial<R: Rng>(
             timed_out = false;
             break;
         }
-        ws.svf_mode = op.svf_mode();
-        let step = controller.step(&mut ws, &q, &f, &tau);
+        let step = controller.step(&mut ws, &q, &f, &tau, op.svf_mode());
         let Ok(step) = step else {
             // The operator model gives finite wrenches: a refusal is a failure, no motion, and
             // no time recorded (nothing was computed).
@@ -313,7 +327,7 @@ pub fn run_trial<R: Rng>(
         if steps.is_multiple_of(path_every) {
             tcp_path.push(ws.kin.tcp.translation.into());
         }
-        if setup.record {
+        if setup.record == Record::Trajectory {
             trajectory.push(TrajectoryRow {
                 t,
                 q: q.into(),

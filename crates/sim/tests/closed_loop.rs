@@ -2,10 +2,9 @@
 //! seed gives the same rows whatever the thread count, and every scheme reaches the target when
 //! the operator is noise-free.
 
-use ivf_control::{BackendKind, Controller, Scheme};
+use ivf_control::{Backend, ControlSettings, Controller, SafetySettings, Scheme, SvfMode};
 use ivf_guidance::GuidanceParams;
-use ivf_ik::IkSettings;
-use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
+use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::operator::Subject;
 use ivf_sim::trial::{run_trial, TrialSetup};
 use ivf_sim::{run_experiment, Experiment};
@@ -16,8 +15,13 @@ use rand::SeedableRng;
 /// What remains is the discretisation of one control step at the boundary.
 const CONE_TOLERANCE_MM: f64 = 0.5;
 
-fn setup(e: &Experiment, scheme: Scheme, backend: BackendKind) -> TrialSetup {
-    e.trial_setup(&kuka_lbr_med7_r800(), scheme, backend, false)
+fn setup(e: &Experiment, scheme: Scheme, backend: Backend) -> TrialSetup {
+    e.trial_setup(
+        &kuka_lbr_med7_r800(),
+        scheme,
+        backend,
+        ivf_sim::Record::Metrics,
+    )
 }
 
 #[test]
@@ -27,9 +31,9 @@ fn the_cone_holds_under_every_qp_backend() {
     e.subjects = 2;
     e.trials = 1;
     let backends = [
-        BackendKind::QpGoldfarbIdnani,
-        BackendKind::QpClarabel,
-        BackendKind::QpOsqp,
+        Backend::QP_GOLDFARB_IDNANI,
+        Backend::QP_CLARABEL,
+        Backend::QP_OSQP,
     ];
     for backend in backends.into_iter().filter(|b| b.available()) {
         for scheme in [Scheme::Ivf, Scheme::Vf] {
@@ -53,7 +57,7 @@ fn the_cone_holds_under_every_qp_backend() {
                 );
                 // ADMM at eps 1e-9 occasionally stops short (max iterations or inaccurate); the
                 // step then commands zero velocity. Our dense solver and Clarabel never fail here.
-                let allowed = if backend == BackendKind::QpOsqp {
+                let allowed = if backend == Backend::QP_OSQP {
                     m.timing.steps as u64 / 1000
                 } else {
                     0
@@ -76,21 +80,22 @@ fn no_contact_no_motion_in_closed_loop() {
     let robot = kuka_lbr_med7_r800();
     let e = Experiment::load("exp2", &robot).unwrap();
     let target = e.target_pose(&robot);
-    let mut kin = KinematicsData::new(&robot);
     for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm] {
-        for backend in [BackendKind::Classical, BackendKind::QpGoldfarbIdnani] {
+        for backend in [Backend::CLASSICAL, Backend::QP_GOLDFARB_IDNANI] {
             let mut q = e.q0();
-            robot.forward_kinematics(&q, &mut kin);
             let c = Controller::for_fixture(
                 &robot,
                 GuidanceParams::default(),
-                &kin.tcp.translation,
+                &q,
                 target,
                 scheme,
                 backend,
                 // Without the controller's hold, so that the back-ends themselves are checked.
-                IkSettings {
-                    hold_without_contact: false,
+                ControlSettings {
+                    safety: SafetySettings {
+                        hold_without_contact: false,
+                        ..Default::default()
+                    },
                     ..Default::default()
                 },
             )
@@ -98,7 +103,11 @@ fn no_contact_no_motion_in_closed_loop() {
             let mut ws = c.workspace();
             let zero = Vector3::zeros();
             for _ in 0..2000 {
-                q += c.step(&mut ws, &q, &zero, &zero).unwrap().qdot * 1e-3;
+                q += c
+                    .step(&mut ws, &q, &zero, &zero, SvfMode::Translate)
+                    .unwrap()
+                    .qdot
+                    * 1e-3;
             }
             assert!(
                 (q - e.q0()).amax() < 1e-12,
@@ -121,7 +130,14 @@ fn same_seed_same_rows_whatever_the_thread_count() {
             .build()
             .unwrap();
         pool.install(|| {
-            run_experiment(&e, &robot, BackendKind::QpGoldfarbIdnani, false, &|| {}).unwrap()
+            run_experiment(
+                &e,
+                &robot,
+                Backend::QP_GOLDFARB_IDNANI,
+                ivf_sim::Record::Metrics,
+                &|| {},
+            )
+            .unwrap()
         })
         .into_iter()
         .map(|r| r.metrics)
@@ -159,7 +175,7 @@ fn every_scheme_reaches_the_target_without_noise() {
     for scheme in [Scheme::Ivf, Scheme::Svf, Scheme::Vf, Scheme::Adm] {
         let r = run_trial(
             &robot,
-            &setup(&e, scheme, BackendKind::QpGoldfarbIdnani),
+            &setup(&e, scheme, Backend::QP_GOLDFARB_IDNANI),
             subject,
             (0, 0),
             &mut rng,
@@ -179,14 +195,20 @@ fn reordering_the_schemes_leaves_every_schemes_rows_unchanged() {
     let rows = |schemes: Vec<Scheme>| {
         let mut e = e.clone();
         e.schemes = schemes;
-        run_experiment(&e, &robot, BackendKind::QpGoldfarbIdnani, false, &|| {})
-            .unwrap()
-            .into_iter()
-            .map(|r| ivf_sim::TrialMetrics {
-                timing: Default::default(),
-                ..r.metrics
-            })
-            .collect::<Vec<_>>()
+        run_experiment(
+            &e,
+            &robot,
+            Backend::QP_GOLDFARB_IDNANI,
+            ivf_sim::Record::Metrics,
+            &|| {},
+        )
+        .unwrap()
+        .into_iter()
+        .map(|r| ivf_sim::TrialMetrics {
+            timing: Default::default(),
+            ..r.metrics
+        })
+        .collect::<Vec<_>>()
     };
     let a = rows(vec![Scheme::Ivf, Scheme::Vf, Scheme::Adm]);
     let b = rows(vec![Scheme::Vf, Scheme::Adm, Scheme::Ivf]);
@@ -220,7 +242,7 @@ fn svf_arrives_with_the_whole_rotation_still_to_do() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         run_trial(
             &robot,
-            &setup(&e, scheme, BackendKind::QpGoldfarbIdnani),
+            &setup(&e, scheme, Backend::QP_GOLDFARB_IDNANI),
             subject,
             (0, 0),
             &mut rng,

@@ -1,6 +1,6 @@
 //! The closed loop allocates at set-up only: a trial three times as long makes the same number
 //! of allocations.
-use ivf_control::{BackendKind, Scheme};
+use ivf_control::{Backend, Scheme};
 use ivf_kinematics::kuka_lbr_med7_r800;
 use ivf_sim::trial::{run_trial, TrialSetup};
 use ivf_sim::Experiment;
@@ -20,7 +20,12 @@ fn trial_steps_do_not_allocate() {
             let setup = TrialSetup {
                 timeout_s,
                 success: (0.005, 0.1),
-                ..e.trial_setup(&robot, scheme, BackendKind::QpGoldfarbIdnani, false)
+                ..e.trial_setup(
+                    &robot,
+                    scheme,
+                    Backend::QP_GOLDFARB_IDNANI,
+                    ivf_sim::Record::Metrics,
+                )
             };
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
             let (r, n) =
