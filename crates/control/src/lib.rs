@@ -38,5 +38,5 @@ pub use controller::{
 };
 pub use safety::SafetySettings;
 pub use scheme::{Scheme, SvfMode};
-pub use settings::ControlSettings;
+pub use settings::{ControlSettings, SettingsFileError};
 pub use solver_settings::SolverSettings;

@@ -49,13 +49,24 @@ impl ControlSettings {
 
     /// Settings from TOML text (the tables above at its top level); keys of the earlier flat
     /// `[ik]` table are refused with their new place ([`moved_key`]).
-    pub fn from_toml_str(text: &str) -> Result<Self, String> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml_str(text: &str) -> Result<Self, SettingsFileError> {
+        let table: toml::Table = toml::from_str(text).map_err(SettingsFileError::Toml)?;
         if let Some(moved) = moved_key(&table) {
-            return Err(moved);
+            return Err(SettingsFileError::Moved(moved));
         }
-        Self::deserialize(toml::Value::Table(table)).map_err(|e| e.to_string())
+        Self::deserialize(toml::Value::Table(table)).map_err(SettingsFileError::Toml)
     }
+}
+
+/// A settings file that could not be read as [`ControlSettings`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsFileError {
+    /// Not TOML, an unknown key or a value of the wrong type.
+    #[error("{0}")]
+    Toml(#[from] toml::de::Error),
+    /// A key of the earlier flat `[ik]` table, with where it went.
+    #[error("{0}")]
+    Moved(String),
 }
 
 /// Where each key of the earlier flat `[ik]` table now lives.
@@ -136,11 +147,13 @@ mod tests {
             ("[ik]\nhessian = \"on\"", "\"analytic\""),
             ("[ik]\ncontact_torque = 0.1", "safety.contact_torque"),
         ] {
-            let e = ControlSettings::from_toml_str(text).unwrap_err();
+            let e = ControlSettings::from_toml_str(text)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(says), "{text}: {e}");
         }
         let e = ControlSettings::from_toml_str("[ik]\njoint_limit = true").unwrap_err();
-        assert!(e.contains("joint_limit"), "{e}");
+        assert!(e.to_string().contains("joint_limit"), "{e}");
     }
 
     #[test]

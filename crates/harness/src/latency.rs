@@ -39,8 +39,8 @@ pub struct Workload {
 impl Workload {
     /// The states of a recorded closed-loop trial: `exp2`, I-VF, its first subject, the
     /// experiment's seed, the Goldfarb-Idnani back-end (what a user guiding the arm produces).
-    pub fn closed_loop(robot: &Robot7) -> Result<Self, String> {
-        let e = Experiment::load("exp2", robot).map_err(|e| e.to_string())?;
+    pub fn closed_loop(robot: &Robot7) -> Result<Self, crate::Error> {
+        let e = Experiment::load("exp2", robot)?;
         let setup = e.trial_setup(
             robot,
             Scheme::Ivf,
@@ -48,8 +48,7 @@ impl Workload {
             ivf_sim::Record::Trajectory,
         );
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(e.seed);
-        let r = run_trial(robot, &setup, subjects(&e)[0], (0, 0), &mut rng)
-            .map_err(|e| e.to_string())?;
+        let r = run_trial(robot, &setup, subjects(&e)[0], (0, 0), &mut rng)?;
         let mut kin = KinematicsData::new(robot);
         robot.forward_kinematics(&e.q0(), &mut kin);
         let states = r
@@ -278,7 +277,7 @@ impl Workload {
     pub fn parse(spec: &str) -> crate::Result<Self> {
         let robot = ivf_kinematics::kuka_lbr_med7_r800();
         match spec {
-            "closed-loop" => Workload::closed_loop(&robot).map_err(crate::Error::input),
+            "closed-loop" => Workload::closed_loop(&robot),
             "random" => {
                 let states =
                     crate::states::random_states(1, 1000, &robot, &GuidanceParams::default());

@@ -3,6 +3,7 @@
 //! overrides of the operator population, guidance parameters and control settings (`[loop]`,
 //! `[safety]`, `[ik]`, `[beta]`, `[solver.*]`, as [`ControlSettings`]).
 
+pub use crate::invalid::Invalid;
 use crate::operator::Population;
 use ivf_control::Scheme;
 use ivf_control::{ControlSettings, SafetySettings, SolverSettings};
@@ -128,11 +129,6 @@ pub struct ExperimentError {
     /// What is wrong, naming the field.
     pub message: String,
 }
-
-/// A field of an experiment out of range or malformed; the message names the field.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct Invalid(pub String);
 
 /// Most subjects, and most trials per subject.
 pub const MAX_COUNT: usize = 10_000;

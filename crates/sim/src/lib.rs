@@ -8,6 +8,7 @@
 //! are those of the model, not of people.
 
 pub mod experiment;
+pub mod invalid;
 pub mod operator;
 pub mod provenance;
 pub mod report;

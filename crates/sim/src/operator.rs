@@ -204,8 +204,8 @@ impl Population {
     }
 
     /// Check every spread: finite, non-negative sd.
-    pub fn validate(&self) -> Result<(), crate::experiment::Invalid> {
-        self.check().map_err(crate::experiment::Invalid)
+    pub fn validate(&self) -> Result<(), crate::invalid::Invalid> {
+        self.check().map_err(crate::invalid::Invalid)
     }
 
     pub(crate) fn check(&self) -> Result<(), String> {
