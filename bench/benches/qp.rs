@@ -78,7 +78,7 @@ fn qp(c: &mut Criterion) {
                 &id("clarabel-faer update"),
                 &probs,
                 &mut ClarabelSolver::new(ClarabelSettings {
-                    direct_solve_method: "faer",
+                    linear_solver: ivf_qp::LinearSolver::Faer,
                     ..Default::default()
                 }),
             );
