@@ -382,13 +382,13 @@ fn remove_listed(dir: &Path) -> Vec<String> {
             Err(_) => {}
         }
     }
-    let _ = std::fs::remove_file(dir.join(MANIFEST));
     let _ = std::fs::remove_file(dir.join(STAGING_MARKER));
     if let Ok(entries) = walk(dir) {
+        // Files first, then folders deepest first (walk's order).
         for (rel, p, t) in entries {
             if t.is_dir() {
                 let _ = std::fs::remove_dir(&p);
-            } else {
+            } else if rel != MANIFEST {
                 left.push(format!(
                     "{}: not listed in its manifest",
                     dir.join(rel).display()
@@ -396,6 +396,9 @@ fn remove_listed(dir: &Path) -> Vec<String> {
             }
         }
     }
+    // The manifest last: a run killed before this point leaves a folder that the next run
+    // still recognises as ours (after it, the folder is empty and goes as such).
+    let _ = std::fs::remove_file(dir.join(MANIFEST));
     if std::fs::remove_dir(dir).is_err() && left.is_empty() {
         left.push(format!("{}: not empty", dir.display()));
     }
