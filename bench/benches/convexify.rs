@@ -7,7 +7,6 @@ use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{finish, record, BenchMeta};
 use ivf_control::ControlSettings;
 use ivf_control::{Backend, Controller, Scheme, SvfMode};
-use ivf_guidance::Guidance;
 use ivf_ik::eigen::SymmetricEigen7;
 use ivf_ik::formulation::convexify;
 use ivf_ik::{beta_term, BetaTermState, Hessian, StepInput};
@@ -22,16 +21,16 @@ fn trial_matrices(settings: &ControlSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize
     let recorded =
         ivf_harness::latency::Workload::closed_loop(&robot).expect("built-in experiment");
     let run = &recorded.runs[0];
-    let guidance =
-        Guidance::new(Default::default(), &run.start, run.target).expect("valid fixture");
-    let c = Controller::new(
+    let c = Controller::for_fixture(
         &robot,
-        guidance,
+        Default::default(),
+        &run.start,
+        run.target,
         Scheme::Ivf,
         Backend::QP_GOLDFARB_IDNANI,
         settings.clone(),
     )
-    .expect("in this build");
+    .expect("valid fixture");
     let backend_settings = settings.backend_settings();
     let mut ws = c.workspace();
     let mut scratch = KinematicsData::new(&robot);

@@ -11,7 +11,7 @@ use ivf_bench::{
     report::{finish, record, BenchMeta},
 };
 use ivf_control::{Backend, ControlSettings, Scheme, SvfMode};
-use ivf_guidance::{GradientMethod, Guidance};
+use ivf_guidance::GradientMethod;
 use ivf_ik::Hessian;
 use std::hint::black_box;
 use strum::VariantArray;
@@ -66,10 +66,16 @@ fn step(c: &mut Criterion) {
             workload: workload.into(),
         };
         // One controller along the recorded trial; a replay starts from a reset workspace.
-        let guidance =
-            Guidance::new(Default::default(), &run.start, run.target).expect("valid fixture");
-        let traj = ivf_control::Controller::new(&robot, guidance, Scheme::Ivf, kind, ik.clone())
-            .expect("in this build");
+        let traj = ivf_control::Controller::for_fixture(
+            &robot,
+            Default::default(),
+            &run.start,
+            run.target,
+            Scheme::Ivf,
+            kind,
+            ik.clone(),
+        )
+        .expect("valid fixture");
         let mut ws = traj.workspace();
         let mut k = 0;
         let id = format!("trajectory / {name}");

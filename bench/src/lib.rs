@@ -5,7 +5,7 @@
 pub mod report;
 
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
-use ivf_guidance::{Guidance, GuidanceParams};
+use ivf_guidance::GuidanceParams;
 use ivf_harness::states::{random_state, IvfState, StateKind};
 use ivf_ik::BetaTermState;
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
@@ -22,10 +22,16 @@ pub fn controller(
     backend: Backend,
     settings: ControlSettings,
 ) -> Controller {
-    let guidance = Guidance::new(GuidanceParams::default(), &state.start, state.target)
-        .expect("drawn fixtures are valid");
-    Controller::new(&kuka_lbr_med7_r800(), guidance, scheme, backend, settings)
-        .expect("the back-end is in this build")
+    Controller::for_fixture(
+        &kuka_lbr_med7_r800(),
+        GuidanceParams::default(),
+        &state.start,
+        state.target,
+        scheme,
+        backend,
+        settings,
+    )
+    .expect("drawn fixtures are valid and the back-end is in this build")
 }
 
 /// The default settings with joint-limit bounds on or off.

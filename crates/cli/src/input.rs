@@ -39,14 +39,12 @@ pub use ivf_harness::error::check_count;
 
 /// Refuse a back-end this build lacks, naming the build that has it.
 pub fn require_available(b: ivf_control::Backend) -> Result<(), Error> {
-    if b.available() {
-        Ok(())
-    } else {
-        Err(Error::input(format!(
+    b.require().map_err(|e| {
+        Error::input(format!(
             "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
-            b.feature().unwrap_or("?")
-        )))
-    }
+            e.feature
+        ))
+    })
 }
 
 /// The robot options shared by every command that takes a robot.
@@ -167,16 +165,14 @@ pub fn backend() -> impl clap::builder::TypedValueParser<Value = ivf_control::Ba
     use clap::builder::{PossibleValue, TypedValueParser};
     use ivf_control::Backend;
     let values = Backend::ALL.into_iter().map(|b| {
-        let old = Backend::RENAMED
-            .iter()
-            .filter(move |(_, new)| *new == b.name());
+        let old = Backend::RENAMED.iter().filter(move |(_, new)| *new == b);
         PossibleValue::new(b.name())
             .help(b.description())
             .aliases(old.map(|(o, _)| *o))
     });
     clap::builder::PossibleValuesParser::new(values).try_map(|s| {
-        if let Some((b, new)) = Backend::renamed(&s) {
-            eprintln!("note: back-end {s} is now named {new}");
+        if let Some(b) = Backend::renamed(&s) {
+            eprintln!("note: back-end {s} is now named {b}");
             return Ok(b);
         }
         s.parse::<Backend>().map_err(|e| e.to_string())

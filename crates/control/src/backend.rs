@@ -40,7 +40,7 @@ pub struct Unavailable {
 
 /// A back-end name that is none of [`Backend::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("back-end {0:?}: expected one of classical, qp-goldfarb-idnani, qp-clarabel, qp-clarabel-faer, qp-osqp")]
+#[error("back-end {0:?}: expected one of {names}", names = Backend::ALL.map(Backend::name).join(", "))]
 pub struct UnknownBackend(pub String);
 
 impl Backend {
@@ -64,8 +64,8 @@ impl Backend {
         Self::QP_OSQP,
     ];
 
-    /// Names accepted on input for an earlier name of a back-end: (old, new).
-    pub const RENAMED: [(&'static str, &'static str); 1] = [("qp-dense", "qp-goldfarb-idnani")];
+    /// Earlier names accepted on input, with the back-end each now names.
+    pub const RENAMED: [(&'static str, Backend); 1] = [("qp-dense", Self::QP_GOLDFARB_IDNANI)];
 
     /// Its one name (command line, files, result rows).
     pub fn name(self) -> &'static str {
@@ -99,12 +99,12 @@ impl Backend {
         }
     }
 
-    /// The back-end an old name stands for, with the new name: `Some` only for a renamed one.
-    pub fn renamed(name: &str) -> Option<(Backend, &'static str)> {
+    /// The back-end an earlier name stands for: `Some` only for a renamed one.
+    pub fn renamed(name: &str) -> Option<Backend> {
         Self::RENAMED
             .iter()
             .find(|(old, _)| *old == name)
-            .and_then(|(_, new)| new.parse().ok().map(|b| (b, *new)))
+            .map(|&(_, b)| b)
     }
 
     /// The cargo feature a back-end needs, if any.
@@ -179,7 +179,7 @@ impl std::str::FromStr for Backend {
         Self::ALL
             .into_iter()
             .find(|b| b.name() == s)
-            .or_else(|| Self::renamed(s).map(|(b, _)| b))
+            .or_else(|| Self::renamed(s))
             .ok_or_else(|| UnknownBackend(s.to_string()))
     }
 }
@@ -262,11 +262,12 @@ mod tests {
         assert_eq!("qp-dense".parse(), Ok(Backend::QP_GOLDFARB_IDNANI));
         assert_eq!(
             Backend::renamed("qp-dense"),
-            Some((Backend::QP_GOLDFARB_IDNANI, "qp-goldfarb-idnani"))
+            Some(Backend::QP_GOLDFARB_IDNANI)
         );
         assert_eq!(Backend::renamed("qp-goldfarb-idnani"), None);
         let e = "qp-daqp".parse::<Backend>().unwrap_err();
         assert!(e.to_string().contains("\"qp-daqp\""), "{e}");
+        assert!(e.to_string().ends_with("qp-clarabel-faer, qp-osqp"), "{e}");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use crate::scheme::{Scheme, SvfMode};
 use crate::settings::ControlSettings;
 use ivf_guidance::{Guidance, GuidanceOutput, GuidanceParams, GuidanceState, Target};
 use ivf_ik::{IkBackend, SettingsError, StepDiagnostics, StepInput};
-use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use ivf_kinematics::{Frame, KinematicsData, Robot7, Q7};
 use ivf_qp::QpProblem;
 use nalgebra::Vector3;
 
@@ -120,14 +120,6 @@ impl Workspace {
         self.backend.name()
     }
 
-    /// Replace the back-end by one wrapping it (fault injection, `ivf stress`).
-    #[cfg(feature = "fault-injection")]
-    pub fn wrap_backend(&mut self, wrap: impl FnOnce(Box<dyn IkBackend>) -> Box<dyn IkBackend>) {
-        let placeholder: Box<dyn IkBackend> = Box::new(crate::fault::Held);
-        let inner = std::mem::replace(&mut self.backend, placeholder);
-        self.backend = wrap(inner);
-    }
-
     /// Start a new run: guidance frame and every warm-start state forgotten.
     pub fn reset(&mut self) {
         self.kin_q = Q7::from_element(f64::NAN);
@@ -161,11 +153,12 @@ fn check_finite(input: &'static str, v: &[f64]) -> Result<(), StepError> {
     }
 }
 
-/// The fixture's start `p_i` for a trial that starts at `q0`: the TCP position FK(q0).
-pub fn fixture_start(robot: &Robot7, q0: &Q7) -> Vector3<f64> {
+/// The TCP pose FK(q0) of a run that starts at `q0`: its translation is the fixture's start
+/// `p_i`, and experiments place their targets relative to it.
+pub fn start_pose(robot: &Robot7, q0: &Q7) -> Frame {
     let mut kin = KinematicsData::new(robot);
     robot.forward_kinematics(q0, &mut kin);
-    kin.tcp.translation
+    kin.tcp
 }
 
 impl Controller {
@@ -189,31 +182,46 @@ impl Controller {
         })
     }
 
-    /// A controller whose fixture is created with the TCP at the start configuration `q0`
-    /// (`p_i` = FK(q0), the one definition of the fixture's start) toward `target`.
+    /// A controller whose fixture is created with the TCP at `start` (`p_i`; for a run from a
+    /// start configuration, [`start_pose`]) toward `target`.
     pub fn for_fixture(
         robot: &Robot7,
         params: GuidanceParams,
-        q0: &Q7,
+        start: &Vector3<f64>,
         target: Target,
         scheme: Scheme,
         backend: Backend,
         settings: ControlSettings,
     ) -> Result<Self, ControlError> {
-        let guidance = Guidance::new(params, &fixture_start(robot, q0), target)?;
+        let guidance = Guidance::new(params, start, target)?;
         Self::new(robot, guidance, scheme, backend, settings)
     }
 
     /// A fresh workspace for this controller (allocates; call once per run).
     pub fn workspace(&self) -> Workspace {
-        let backend = self
-            .backend
+        self.workspace_around(self.build_backend())
+    }
+
+    /// A fresh workspace whose back-end is wrapped by `wrap` (fault injection, `ivf stress`).
+    #[cfg(feature = "fault-injection")]
+    pub fn workspace_wrapping(
+        &self,
+        wrap: impl FnOnce(Box<dyn IkBackend>) -> Box<dyn IkBackend>,
+    ) -> Workspace {
+        self.workspace_around(wrap(self.build_backend()))
+    }
+
+    fn build_backend(&self) -> Box<dyn IkBackend> {
+        self.backend
             .build(
                 &self.robot,
                 self.settings.backend_settings(),
                 &self.settings.solver,
             )
-            .unwrap_or_else(|e| panic!("checked by Controller::new: {e}"));
+            .unwrap_or_else(|e| panic!("checked by Controller::new: {e}"))
+    }
+
+    fn workspace_around(&self, backend: Box<dyn IkBackend>) -> Workspace {
         Workspace {
             kin: KinematicsData::new(&self.robot),
             kin_q: Q7::from_element(f64::NAN),

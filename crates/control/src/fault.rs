@@ -53,23 +53,3 @@ impl IkBackend for FaultInjector {
         self.inner.reset();
     }
 }
-
-/// A back-end that holds (zero `qdot`, never solved): the placeholder while a workspace's
-/// back-end is being wrapped.
-pub(crate) struct Held;
-
-impl IkBackend for Held {
-    fn name(&self) -> &'static str {
-        "held"
-    }
-
-    fn step(&mut self, _: &StepInput<'_>) -> StepOutput {
-        unreachable!("replaced before any step")
-    }
-
-    fn last_problem(&self) -> Option<&QpProblem<7, 6>> {
-        None
-    }
-
-    fn reset(&mut self) {}
-}

@@ -33,7 +33,7 @@ pub mod solver_settings;
 pub use backend::{Backend, QpSolverKind, Unavailable, UnknownBackend};
 pub use clock::{Reading, StepClock};
 pub use controller::{
-    fixture_start, ControlError, ControlOutput, Controller, SafetyReport, StepError, Workspace,
+    start_pose, ControlError, ControlOutput, Controller, SafetyReport, StepError, Workspace,
     MAX_FORCE, MAX_TORQUE,
 };
 pub use safety::SafetySettings;

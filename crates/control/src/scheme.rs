@@ -3,38 +3,21 @@
 
 use ivf_guidance::{GuidanceOutput, GuidanceParams};
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
-/// A guidance scheme.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Hash,
-    PartialOrd,
-    Ord,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum Scheme {
-    /// I-VF: translational and rotational VF at once, with beta maintained.
-    Ivf,
-    /// S-VF: the same VF, translation and rotation one at a time (mode switch).
-    Svf,
-    /// VF: translational and rotational VF at once, no beta term.
-    Vf,
-    /// Adm: isotropic admittance, constant damping `d_min`, no cone.
-    Adm,
+ivf_guidance::option_enum! {
+    /// A guidance scheme.
+    #[derive(Hash, PartialOrd, Ord)]
+    pub enum Scheme {
+        /// I-VF: translational and rotational VF at once, with beta maintained.
+        Ivf,
+        /// S-VF: the same VF, translation and rotation one at a time (mode switch).
+        Svf,
+        /// VF: translational and rotational VF at once, no beta term.
+        Vf,
+        /// Adm: isotropic admittance, constant damping `d_min`, no cone.
+        Adm,
+    }
 }
-
-ivf_guidance::option_names!(Scheme);
 
 /// S-VF's active mode (the operator's switch; ignored by the other schemes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

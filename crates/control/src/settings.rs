@@ -50,12 +50,21 @@ impl ControlSettings {
     /// Settings from TOML text (the tables above at its top level); keys of the earlier flat
     /// `[ik]` table are refused with their new place ([`moved_key`]).
     pub fn from_toml_str(text: &str) -> Result<Self, SettingsFileError> {
-        let table: toml::Table = toml::from_str(text).map_err(SettingsFileError::Toml)?;
-        if let Some(moved) = moved_key(&table) {
-            return Err(SettingsFileError::Moved(moved));
-        }
-        Self::deserialize(toml::Value::Table(table)).map_err(SettingsFileError::Toml)
+        from_toml_checked(text)
     }
+}
+
+/// TOML text that holds the control tables (a settings file, an experiment file) as `T`; keys of
+/// the earlier flat `[ik]` table are refused with their new place ([`moved_key`]). The typed
+/// parse reads the text itself, so its errors keep their line and column.
+pub fn from_toml_checked<T: serde::de::DeserializeOwned>(
+    text: &str,
+) -> Result<T, SettingsFileError> {
+    let table: toml::Table = toml::from_str(text)?;
+    if let Some(moved) = moved_key(&table) {
+        return Err(SettingsFileError::Moved(moved));
+    }
+    Ok(toml::from_str(text)?)
 }
 
 /// A settings file that could not be read as [`ControlSettings`].

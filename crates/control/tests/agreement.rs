@@ -3,7 +3,7 @@
 //! same `qdot`, and our dense solver's KKT residuals are below 1e-9.
 
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
-use ivf_guidance::{Guidance, GuidanceParams};
+use ivf_guidance::GuidanceParams;
 use ivf_harness::states::{random_state, StateKind};
 use ivf_ik::Hessian;
 use ivf_kinematics::kuka_lbr_med7_r800;
@@ -39,8 +39,16 @@ fn qp_backends_agree_on_random_ivf_problems() {
             Backend::QP_CLARABEL,
             Backend::QP_OSQP,
         ] {
-            let g = Guidance::new(params.clone(), &s.start, s.target).unwrap();
-            let c = Controller::new(&robot, g, Scheme::Ivf, kind_b, settings.clone()).unwrap();
+            let c = Controller::for_fixture(
+                &robot,
+                params.clone(),
+                &s.start,
+                s.target,
+                Scheme::Ivf,
+                kind_b,
+                settings.clone(),
+            )
+            .unwrap();
             let mut ws = c.workspace();
             let o = c
                 .step(&mut ws, &s.q, &s.force, &s.torque, SvfMode::Translate)

@@ -2,7 +2,7 @@
 //! back-ends report on hard states (singular, 400 N pushes, Hessian on), no allocation.
 
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
-use ivf_guidance::{Guidance, GuidanceParams};
+use ivf_guidance::GuidanceParams;
 use ivf_harness::states::{random_states, IvfState};
 use ivf_ik::{BetaTermState, Hessian};
 use ivf_kinematics::{kuka_lbr_med7_r800, Q7};
@@ -18,8 +18,16 @@ fn available() -> Vec<Backend> {
 }
 
 fn controller(s: &IvfState, backend: Backend, settings: ControlSettings) -> Controller {
-    let g = Guidance::new(GuidanceParams::default(), &s.start, s.target).unwrap();
-    Controller::new(&kuka_lbr_med7_r800(), g, Scheme::Ivf, backend, settings).unwrap()
+    Controller::for_fixture(
+        &kuka_lbr_med7_r800(),
+        GuidanceParams::default(),
+        &s.start,
+        s.target,
+        Scheme::Ivf,
+        backend,
+        settings,
+    )
+    .unwrap()
 }
 
 #[test]

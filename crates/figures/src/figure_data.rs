@@ -3,7 +3,7 @@
 //! fixture geometry (in `NAME_manifest.json`).
 
 use ivf_harness::Error;
-use ivf_kinematics::{so3, KinematicsData, Robot7};
+use ivf_kinematics::{so3, Robot7};
 use ivf_sim::trial::{TrialResult, PATH_SAMPLE_S, PROFILE_BINS};
 use ivf_sim::Experiment;
 use serde::{Deserialize, Serialize};
@@ -111,11 +111,9 @@ pub fn path_rows(results: &[TrialResult], per_scheme: usize) -> Vec<PathRow> {
 
 /// The fixture geometry of `e` on `robot`, as JSON for the manifest.
 pub fn geometry(e: &Experiment, robot: &Robot7) -> serde_json::Value {
-    let mut kin = KinematicsData::new(robot);
-    robot.forward_kinematics(&e.q0(), &mut kin);
     let t = e.target_pose(robot);
     let g = Geometry {
-        start: kin.tcp.translation.into(),
+        start: ivf_control::start_pose(robot, &e.q0()).translation.into(),
         target: t.position.into(),
         target_rotation_vector: so3::log(&t.rotation).into(),
         cone_half_angle_deg: e.guidance.cone_half_angle_deg,

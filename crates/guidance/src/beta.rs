@@ -158,31 +158,17 @@ fn beta_parts(
     ))
 }
 
-/// How `grad beta(q)` is computed.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum GradientMethod {
-    /// Closed form through the Jacobian (this module's doc).
-    #[default]
-    Analytic,
-    /// Central differences of `beta(q)`, 14 FK evaluations (the paper's eq. 9).
-    Numeric,
+crate::option_enum! {
+    /// How `grad beta(q)` is computed.
+    #[derive(Default)]
+    pub enum GradientMethod {
+        /// Closed form through the Jacobian (this module's doc).
+        #[default]
+        Analytic,
+        /// Central differences of `beta(q)`, 14 FK evaluations (the paper's eq. 9).
+        Numeric,
+    }
 }
-
-crate::option_names!(GradientMethod);
 
 /// beta with its joint-space gradient.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -318,31 +304,17 @@ pub fn gradient_with_log(
     }
 }
 
-/// How `H_beta` of eq. (14) is computed.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum HessianMethod {
-    /// Closed form through the Jacobian and its derivatives (`docs/beta-hessian.md`).
-    #[default]
-    Analytic,
-    /// Central differences of the analytic gradient, 14 FK + Jacobian evaluations.
-    Numeric,
+crate::option_enum! {
+    /// How `H_beta` of eq. (14) is computed.
+    #[derive(Default)]
+    pub enum HessianMethod {
+        /// Closed form through the Jacobian and its derivatives (`docs/beta-hessian.md`).
+        #[default]
+        Analytic,
+        /// Central differences of the analytic gradient, 14 FK + Jacobian evaluations.
+        Numeric,
+    }
 }
-
-crate::option_names!(HessianMethod);
 
 /// The Hessian by the chosen method. `kin` holds FK and Jacobian at `q` (read by the analytic
 /// method); `scratch` is overwritten by the numeric one.

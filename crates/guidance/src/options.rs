@@ -1,8 +1,9 @@
 //! Names of the options that appear on the command line and in TOML files. Each option is one
-//! enum deriving strum's `EnumString`, `IntoStaticStr`, `VariantArray` (command line, through
-//! the CLI's value parser) and serde, both with kebab-case names derived from the variant names,
-//! so a name is written nowhere by hand. [`option_names!`](crate::option_names) gives each such
-//! enum `name()` and `Display`; [`OptionEnum`] is what a command-line parser needs of it.
+//! enum defined through [`option_enum!`](crate::option_enum): strum's `EnumString`,
+//! `IntoStaticStr`, `VariantArray` (command line, through the CLI's value parser) and serde, both
+//! with kebab-case names derived from the variant names, so a name is written nowhere by hand,
+//! and `name()` and `Display` ([`option_names!`](crate::option_names)). [`OptionEnum`] is what a
+//! command-line parser needs of such an enum.
 
 #[doc(hidden)]
 pub use strum as __strum;
@@ -20,6 +21,33 @@ pub trait OptionEnum:
 impl<T> OptionEnum for T where
     T: Copy + std::str::FromStr + strum::VariantArray + Into<&'static str> + 'static
 {
+}
+
+/// Define an option enum: its variants' kebab-case names in files (serde) and on the command line
+/// (strum), `name()` and `Display`, with `Clone, Copy, Debug, PartialEq, Eq`. Further derives
+/// (`Default`, `Hash`, ...) go in the enum's own attributes. The defining crate depends on serde
+/// and strum (the derives name them).
+#[macro_export]
+macro_rules! option_enum {
+    ($(#[$meta:meta])* $vis:vis enum $name:ident { $($body:tt)* }) => {
+        $(#[$meta])*
+        #[derive(
+            Clone,
+            Copy,
+            Debug,
+            PartialEq,
+            Eq,
+            serde::Serialize,
+            serde::Deserialize,
+            strum::EnumString,
+            strum::IntoStaticStr,
+            strum::VariantArray,
+        )]
+        #[serde(rename_all = "kebab-case")]
+        #[strum(serialize_all = "kebab-case")]
+        $vis enum $name { $($body)* }
+        $crate::option_names!($name);
+    };
 }
 
 /// Give option enums `name()` (their command-line and file name) and `Display`, from their

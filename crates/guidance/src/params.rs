@@ -3,59 +3,33 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// How the preferred-direction coefficient `c_p` of eq. (2) is computed.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Serialize,
-    Deserialize,
-    Default,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum CpRule {
-    /// The paper's literal rule: like `c_a` with the force condition dropped, so motion toward the
-    /// target slows in the boundary layer and stops outside the cone.
-    #[default]
-    Paper,
-    /// `c_p = 1`: motion along `eta_g` runs along a generator line to the apex and cannot leave
-    /// the cone, so it is never gated.
-    Ungated,
+crate::option_enum! {
+    /// How the preferred-direction coefficient `c_p` of eq. (2) is computed.
+    #[derive(Default)]
+    pub enum CpRule {
+        /// The paper's literal rule: like `c_a` with the force condition dropped, so motion toward the
+        /// target slows in the boundary layer and stops outside the cone.
+        #[default]
+        Paper,
+        /// `c_p = 1`: motion along `eta_g` runs along a generator line to the apex and cannot leave
+        /// the cone, so it is never gated.
+        Ungated,
+    }
 }
 
-/// What S-VF's rotation mode does with the translation (Sec. IV).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Serialize,
-    Deserialize,
-    Default,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum SvfRotate {
-    /// The translational fixture keeps acting: forces that come with twisting move the TCP, the
-    /// drift the paper gives as the cause of S-VF's position error. (ours: the paper does not say
-    /// how the mode is switched)
-    #[default]
-    Fixture,
-    /// The translation is held (`v = 0`) while rotating.
-    Locked,
+crate::option_enum! {
+    /// What S-VF's rotation mode does with the translation (Sec. IV).
+    #[derive(Default)]
+    pub enum SvfRotate {
+        /// The translational fixture keeps acting: forces that come with twisting move the TCP, the
+        /// drift the paper gives as the cause of S-VF's position error. (ours: the paper does not say
+        /// how the mode is switched)
+        #[default]
+        Fixture,
+        /// The translation is held (`v = 0`) while rotating.
+        Locked,
+    }
 }
-
-crate::option_names!(CpRule, SvfRotate);
 
 /// Parameters of the guidance layer. Field docs say which come from the paper.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -6,7 +6,7 @@ use crate::output::{OutputDir, OutputOptions};
 use crate::states::{random_state, IvfState, StateKind};
 use crate::Error;
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
-use ivf_guidance::{beta, GradientMethod, Guidance, GuidanceParams};
+use ivf_guidance::{beta, GradientMethod, GuidanceParams};
 use ivf_ik::{Hessian, MuRule};
 use ivf_kinematics::{kuka_lbr_med7_r800, so3};
 use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolver};
@@ -239,11 +239,11 @@ pub fn problem_of(
     settings: &ControlSettings,
 ) -> Result<(QpProblem<7, 6>, Option<f64>, &'static str), Error> {
     let robot = kuka_lbr_med7_r800();
-    // The state's own fixture start (a random state's is not FK of a start configuration).
-    let guidance = Guidance::new(GuidanceParams::default(), &state.start, state.target)?;
-    let c = Controller::new(
+    let c = Controller::for_fixture(
         &robot,
-        guidance,
+        GuidanceParams::default(),
+        &state.start,
+        state.target,
         Scheme::Ivf,
         Backend::QP_GOLDFARB_IDNANI,
         settings.clone(),
@@ -390,8 +390,7 @@ fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
         let e = ivf_sim::Experiment::load(name, &robot)?;
         let subject = ivf_sim::runner::subjects(&e)[0];
         let target = e.target_pose(&robot);
-        let mut kin = ivf_kinematics::KinematicsData::new(&robot);
-        robot.forward_kinematics(&e.q0(), &mut kin);
+        let start = ivf_control::start_pose(&robot, &e.q0()).translation;
         for &scheme in &e.schemes {
             let setup = e.trial_setup(
                 &robot,
@@ -404,7 +403,7 @@ fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
             runs.push((
                 scheme.name().to_string(),
                 r.trajectory,
-                kin.tcp.translation,
+                start,
                 target,
                 e.control(),
             ));

@@ -7,8 +7,8 @@
 
 use hdrhistogram::Histogram;
 use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme, SvfMode, Workspace};
-use ivf_guidance::{Guidance, GuidanceParams, Target};
-use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use ivf_guidance::{GuidanceParams, Target};
+use ivf_kinematics::{Robot7, Q7};
 use ivf_sim::runner::subjects;
 use ivf_sim::{run_trial, Experiment};
 use nalgebra::Vector3;
@@ -49,8 +49,6 @@ impl Workload {
         );
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(e.seed);
         let r = run_trial(robot, &setup, subjects(&e)[0], (0, 0), &mut rng)?;
-        let mut kin = KinematicsData::new(robot);
-        robot.forward_kinematics(&e.q0(), &mut kin);
         let states = r
             .trajectory
             .iter()
@@ -59,7 +57,7 @@ impl Workload {
         Ok(Self {
             name: "closed-loop".into(),
             runs: vec![Run {
-                start: kin.tcp.translation,
+                start: ivf_control::start_pose(robot, &e.q0()).translation,
                 target: setup.target,
                 states,
             }],
@@ -166,8 +164,15 @@ pub fn measure(
 ) -> Result<LatencyRow, ControlError> {
     let mut loops: Vec<(Controller, Workspace, &Run)> = Vec::with_capacity(workload.runs.len());
     for run in &workload.runs {
-        let guidance = Guidance::new(params.clone(), &run.start, run.target)?;
-        let c = Controller::new(robot, guidance, Scheme::Ivf, backend, settings.clone())?;
+        let c = Controller::for_fixture(
+            robot,
+            params.clone(),
+            &run.start,
+            run.target,
+            Scheme::Ivf,
+            backend,
+            settings.clone(),
+        )?;
         let ws = c.workspace();
         loops.push((c, ws, run));
     }

@@ -9,8 +9,8 @@
 
 use crate::states::IvfState;
 use ivf_control::fault::FaultInjector;
-use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme, SvfMode, Workspace};
-use ivf_guidance::{Guidance, GuidanceParams, GuidanceState};
+use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode, Workspace};
+use ivf_guidance::{GuidanceParams, GuidanceState};
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7, Q7};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -93,17 +93,19 @@ fn pool(robot: &Robot7, backend: Backend, seed: u64, counts: &mut StressCounts) 
     }
     let mut out = Vec::new();
     for s in states {
-        let controller = Guidance::new(params.clone(), &s.start, s.target)
-            .map_err(ControlError::from)
-            .and_then(|g| {
-                Controller::new(robot, g, Scheme::Ivf, backend, ControlSettings::default())
-            });
-        match controller {
+        match Controller::for_fixture(
+            robot,
+            params.clone(),
+            &s.start,
+            s.target,
+            Scheme::Ivf,
+            backend,
+            ControlSettings::default(),
+        ) {
             Ok(c) => {
-                let mut ws = c.workspace();
                 let injected = Rc::new(Cell::new(0));
                 let counter = injected.clone();
-                ws.wrap_backend(|b| Box::new(FaultInjector::new(b, 97, counter)));
+                let ws = c.workspace_wrapping(|b| Box::new(FaultInjector::new(b, 97, counter)));
                 out.push(Entry {
                     c,
                     ws,

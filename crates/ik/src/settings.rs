@@ -3,79 +3,43 @@
 use ivf_guidance::{GradientMethod, HessianMethod};
 use serde::{Deserialize, Serialize};
 
-/// How `mu` of eq. (13) scales the delta/h bounds.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum MuRule {
-    /// The paper: one `mu` (gated by `xdot_delta < 0`) on both sides of the delta and h rows.
-    #[default]
-    Symmetric,
-    /// Cone-safe: only the outward side (`delta` velocity < 0) and the `h` rows shrink near the
-    /// boundary, by the position-only gain; the inward side keeps its full width.
-    OneSided,
+ivf_guidance::option_enum! {
+    /// How `mu` of eq. (13) scales the delta/h bounds.
+    #[derive(Default)]
+    pub enum MuRule {
+        /// The paper: one `mu` (gated by `xdot_delta < 0`) on both sides of the delta and h rows.
+        #[default]
+        Symmetric,
+        /// Cone-safe: only the outward side (`delta` velocity < 0) and the `h` rows shrink near the
+        /// boundary, by the position-only gain; the inward side keeps its full width.
+        OneSided,
+    }
 }
 
-/// How the sign and size of the beta term follow beta.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum BetaRule {
-    /// The paper: maximise `s beta` with `s = +1` below 90 deg, `-1` above (chatters at 90).
-    #[default]
-    BangBang,
-    /// Maximise `-cos^2(beta)`: gradient `sin(2 beta) grad beta`, zero at 90 deg.
-    Smooth,
+ivf_guidance::option_enum! {
+    /// How the sign and size of the beta term follow beta.
+    #[derive(Default)]
+    pub enum BetaRule {
+        /// The paper: maximise `s beta` with `s = +1` below 90 deg, `-1` above (chatters at 90).
+        #[default]
+        BangBang,
+        /// Maximise `-cos^2(beta)`: gradient `sin(2 beta) grad beta`, zero at 90 deg.
+        Smooth,
+    }
 }
 
-/// Whether the Hessian of beta enters the QP cost `Q~` (eq. 14), and how it is computed.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum Hessian {
-    /// `Q~ = Q` (first-order beta term).
-    #[default]
-    Off,
-    /// `Q~ = Q - k T H_beta` with `H_beta` in closed form, convexified when not positive definite.
-    Analytic,
-    /// The same with `H_beta` by central differences of the analytic gradient.
-    Numeric,
+ivf_guidance::option_enum! {
+    /// Whether the Hessian of beta enters the QP cost `Q~` (eq. 14), and how it is computed.
+    #[derive(Default)]
+    pub enum Hessian {
+        /// `Q~ = Q` (first-order beta term).
+        #[default]
+        Off,
+        /// `Q~ = Q - k T H_beta` with `H_beta` in closed form, convexified when not positive definite.
+        Analytic,
+        /// The same with `H_beta` by central differences of the analytic gradient.
+        Numeric,
+    }
 }
 
 impl Hessian {
@@ -93,8 +57,6 @@ impl Hessian {
         }
     }
 }
-
-ivf_guidance::option_names!(MuRule, BetaRule, Hessian);
 
 /// The control loop's timing. (`[loop]` in files)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

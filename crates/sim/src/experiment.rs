@@ -9,7 +9,7 @@ use ivf_control::Scheme;
 use ivf_control::{ControlSettings, SafetySettings, SolverSettings};
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_ik::{BetaTermSettings, IkSettings, LoopSettings};
-use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
+use ivf_kinematics::{so3, Robot7, Q7};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -225,11 +225,7 @@ impl Experiment {
     /// The file's text as an experiment, keys of the earlier flat `[ik]` table refused with
     /// their new place.
     fn parse(text: &str) -> Result<Self, Invalid> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| Invalid(e.to_string()))?;
-        if let Some(moved) = ivf_control::settings::moved_key(&table) {
-            return Err(Invalid(moved));
-        }
-        Self::deserialize(toml::Value::Table(table)).map_err(|e| Invalid(e.to_string()))
+        ivf_control::settings::from_toml_checked(text).map_err(|e| Invalid(e.to_string()))
     }
 
     /// The control settings of every trial.
@@ -406,12 +402,7 @@ impl Experiment {
 
     /// The target pose from the TCP pose at `q0`.
     pub fn target_pose(&self, robot: &Robot7) -> Target {
-        let mut kin = KinematicsData::new(robot);
-        robot.forward_kinematics(&self.q0(), &mut kin);
-        debug_assert_eq!(
-            kin.tcp.translation,
-            ivf_control::fixture_start(robot, &self.q0())
-        );
+        let tcp = ivf_control::start_pose(robot, &self.q0());
         let t = &self.target;
         let eta = Vector3::from(t.direction).normalize();
         let hint = Vector3::from(t.axis_hint);
@@ -419,8 +410,8 @@ impl Experiment {
         let b = t.beta0_deg.to_radians();
         let axis = eta * b.cos() + side * b.sin();
         Target {
-            position: kin.tcp.translation + eta * t.distance_m,
-            rotation: so3::exp(&(axis * t.rotation_deg.to_radians())) * kin.tcp.rotation,
+            position: tcp.translation + eta * t.distance_m,
+            rotation: so3::exp(&(axis * t.rotation_deg.to_radians())) * tcp.rotation,
         }
     }
 }
@@ -430,6 +421,7 @@ mod tests {
     use super::*;
     use ivf_guidance::beta::beta;
     use ivf_kinematics::kuka_lbr_med7_r800;
+    use ivf_kinematics::KinematicsData;
 
     #[test]
     fn builtin_targets_have_the_stated_geometry() {

@@ -32,59 +32,33 @@ impl Spread {
     }
 }
 
-/// How the hand's push turns into torque at the sensor.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum GripModel {
-    /// The hand holds the handle at a fixed offset `r_grip` (TCP frame): the sensor feels the
-    /// wrist torque plus `r_grip x f`, of which the subject cancels `grip_compensation`.
-    #[default]
-    FixedOffset,
-    /// The paper's reading of Sec. III-A: a push `f` brings any torque
-    /// perpendicular to it, up to `|f| lever_arm`, for free; only the rest goes through the wrist.
-    FreeLever,
+ivf_guidance::option_enum! {
+    /// How the hand's push turns into torque at the sensor.
+    #[derive(Default)]
+    pub enum GripModel {
+        /// The hand holds the handle at a fixed offset `r_grip` (TCP frame): the sensor feels the
+        /// wrist torque plus `r_grip x f`, of which the subject cancels `grip_compensation`.
+        #[default]
+        FixedOffset,
+        /// The paper's reading of Sec. III-A: a push `f` brings any torque
+        /// perpendicular to it, up to `|f| lever_arm`, for free; only the rest goes through the wrist.
+        FreeLever,
+    }
 }
 
-/// How the subject sets the size of the push.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-    strum::IntoStaticStr,
-    strum::VariantArray,
-)]
-#[serde(rename_all = "kebab-case")]
-#[strum(serialize_all = "kebab-case")]
-pub enum PushStrategy {
-    /// Force in proportion to the perceived distance: `push_gain * distance`, clamped.
-    #[default]
-    Distance,
-    /// Force adapted until the TCP moves toward the target at a comfortable speed,
-    /// `min(comfortable_speed, distance / braking_time)`: the force then depends on the damping
-    /// the scheme presents, so effort and work can differ between schemes.
-    ComfortableSpeed,
+ivf_guidance::option_enum! {
+    /// How the subject sets the size of the push.
+    #[derive(Default)]
+    pub enum PushStrategy {
+        /// Force in proportion to the perceived distance: `push_gain * distance`, clamped.
+        #[default]
+        Distance,
+        /// Force adapted until the TCP moves toward the target at a comfortable speed,
+        /// `min(comfortable_speed, distance / braking_time)`: the force then depends on the damping
+        /// the scheme presents, so effort and work can differ between schemes.
+        ComfortableSpeed,
+    }
 }
-
-ivf_guidance::option_names!(GripModel, PushStrategy);
 
 /// Distributions of the subject parameters (population), with documented defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

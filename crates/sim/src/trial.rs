@@ -214,24 +214,25 @@ pub fn run_trial<R: Rng>(
     rng: &mut R,
 ) -> Result<TrialResult, ControlError> {
     let dt = setup.control.control_loop.period;
-    let mut kin = KinematicsData::new(robot);
-    robot.forward_kinematics(&setup.q0, &mut kin);
+    let start = ivf_control::start_pose(robot, &setup.q0);
     let controller = Controller::for_fixture(
         robot,
         setup.guidance.clone(),
-        &setup.q0,
+        &start.translation,
         setup.target,
         setup.scheme,
         setup.backend,
         setup.control.clone(),
     )?;
     let mut ws = controller.workspace();
+    // For the final pose (allocated here: the loop does not allocate).
+    let mut kin = KinematicsData::new(robot);
     let mut op = Operator::new(subject, setup.scheme, dt, rng);
     let max_steps = (setup.timeout_s / dt).ceil() as usize;
     // Preallocated records: (path length so far, distance to the target, beta) per step, and
     // the trajectory.
     let mut betas: Vec<(f64, f64, f64)> = Vec::with_capacity(max_steps + 1);
-    let dist0 = (setup.target.position - kin.tcp.translation).norm();
+    let dist0 = (setup.target.position - start.translation).norm();
     let mut trajectory = Vec::with_capacity(if setup.record == Record::Trajectory {
         max_steps + 1
     } else {
@@ -240,8 +241,7 @@ pub fn run_trial<R: Rng>(
     let path_every = ((PATH_SAMPLE_S / dt).round() as usize).max(1);
     let mut tcp_path = Vec::with_capacity(max_steps / path_every + 2);
     let mut q = setup.q0;
-    let beta_initial =
-        beta::beta(&kin.tcp, &setup.target).map_or(f64::NAN, |b| b.beta.to_degrees());
+    let beta_initial = beta::beta(&start, &setup.target).map_or(f64::NAN, |b| b.beta.to_degrees());
     let (mut path, mut energy, mut cone_viol) = (0.0, 0.0, 0.0f64);
     let (mut clipping, mut failures, mut tcp_limited) = (0u64, 0u64, 0u64);
     // Step times (ns) into a histogram allocated here, so the loop does not allocate.

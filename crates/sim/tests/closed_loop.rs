@@ -86,7 +86,7 @@ fn no_contact_no_motion_in_closed_loop() {
             let c = Controller::for_fixture(
                 &robot,
                 GuidanceParams::default(),
-                &q,
+                &ivf_control::start_pose(&robot, &q).translation,
                 target,
                 scheme,
                 backend,
