@@ -7,6 +7,7 @@ use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{finish, record, BenchMeta};
 use ivf_control::ControlSettings;
 use ivf_control::{Backend, Controller, Scheme, SvfMode};
+use ivf_guidance::beta::PoseToTarget;
 use ivf_ik::eigen::SymmetricEigen7;
 use ivf_ik::formulation::convexify;
 use ivf_ik::{beta_term, BetaTermState, Hessian, StepInput};
@@ -40,10 +41,10 @@ fn trial_matrices(settings: &ControlSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize
         let Ok(step) = c.step(&mut ws, q, f, tau, SvfMode::Translate) else {
             continue;
         };
+        let kin = c.kinematics(&mut ws, q);
+        let pose = PoseToTarget::new(q, kin, &c.guidance().fixture.target);
         let input = StepInput {
-            q,
-            kin: &ws.kin,
-            fixture: &c.guidance().fixture,
+            pose: &pose,
             guidance: &step.guidance,
             in_contact: settings.safety.in_contact(f, tau),
             beta_enabled: true,

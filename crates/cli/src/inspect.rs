@@ -38,38 +38,11 @@ pub fn run(args: &StateArgs) -> Result<String, Error> {
         )?
         .guidance;
     let mut scratch = s.kin.clone();
-    let analytic = beta::gradient(
-        GradientMethod::Analytic,
-        &s.robot,
-        &s.q,
-        &s.kin,
-        target,
-        &mut scratch,
-    );
-    let numeric = beta::gradient(
-        GradientMethod::Numeric,
-        &s.robot,
-        &s.q,
-        &s.kin,
-        target,
-        &mut scratch,
-    );
-    let hess = beta::hessian(
-        HessianMethod::Analytic,
-        &s.robot,
-        &s.q,
-        &s.kin,
-        target,
-        &mut scratch,
-    );
-    let hess_numeric = beta::hessian(
-        HessianMethod::Numeric,
-        &s.robot,
-        &s.q,
-        &s.kin,
-        target,
-        &mut scratch,
-    );
+    let pose = beta::PoseToTarget::new(&s.q, &s.kin, target);
+    let analytic = beta::gradient(GradientMethod::Analytic, &s.robot, &pose, &mut scratch);
+    let numeric = beta::gradient(GradientMethod::Numeric, &s.robot, &pose, &mut scratch);
+    let hess = beta::hessian(HessianMethod::Analytic, &s.robot, &pose, &mut scratch);
+    let hess_numeric = beta::hessian(HessianMethod::Numeric, &s.robot, &pose, &mut scratch);
     let beta_value = beta::beta(&s.kin.tcp, target);
     let f = &out.frame;
     if args.json {

@@ -8,7 +8,7 @@ use ivf_control::Backend;
 use ivf_control::ControlSettings;
 use ivf_guidance::{GradientMethod, GuidanceParams};
 use ivf_harness::latency::{
-    measure, new_histogram, percentile_distribution, LatencyConfig, Workload,
+    measure, new_histogram, percentile_distribution, LatencyConfig, Variant, Workload,
 };
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
 use ivf_harness::provenance::{machine, COMMIT};
@@ -142,8 +142,12 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
         let mut settings = ControlSettings::default();
         settings.beta.gradient = g;
         settings.ik.hessian = h;
+        let variant = Variant {
+            backend: b,
+            settings,
+        };
         let base = k as u64 * args.steps;
-        let mut row = measure(&robot, &params, &w, b, &settings, &cfg, &mut hist, &|n| {
+        let mut row = measure(&robot, &params, &w, &variant, &cfg, &mut hist, &|n| {
             bar.set_position(base + n)
         })?;
         row.pinned = pinned.clone();

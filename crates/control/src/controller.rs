@@ -8,6 +8,7 @@ use crate::backend::{Backend, Unavailable};
 use crate::clock::StepClock;
 use crate::scheme::{Scheme, SvfMode};
 use crate::settings::ControlSettings;
+use ivf_guidance::beta::PoseToTarget;
 use ivf_guidance::{Guidance, GuidanceOutput, GuidanceParams, GuidanceState, Target};
 use ivf_ik::{IkBackend, SettingsError, StepDiagnostics, StepInput};
 use ivf_kinematics::{Frame, KinematicsData, Robot7, Q7};
@@ -250,17 +251,17 @@ impl Controller {
         check_range("force", force.norm(), MAX_FORCE)?;
         check_range("torque", torque.norm(), MAX_TORQUE)?;
         self.update_kinematics(ws, q);
+        // One SO(3) log at this pose: the guidance's g and the beta term read the same one.
+        let pose = PoseToTarget::new(q, &ws.kin, &self.guidance.fixture.target);
         let mut out = self
             .guidance
-            .evaluate(&mut ws.guidance, &ws.kin.tcp, force, torque);
+            .evaluate_at(&mut ws.guidance, &pose, force, torque);
         self.scheme
             .apply(&mut out, &self.guidance.params, svf_mode, force, torque);
         // The contact gate, once: the beta term acts only in contact, and the hold reads it.
         let in_contact = self.settings.safety.in_contact(force, torque);
         let s = ws.backend.step(&StepInput {
-            q,
-            kin: &ws.kin,
-            fixture: &self.guidance.fixture,
+            pose: &pose,
             guidance: &out,
             in_contact,
             beta_enabled: self.scheme.beta_enabled(),

@@ -74,7 +74,7 @@ mod tests {
     use strum::VariantArray;
     #[test]
     fn names_agree_on_the_command_line_and_in_files() {
-        ivf_guidance::options::serde_names_match::<Scheme>().unwrap();
+        ivf_guidance::options::assert_serde_names::<Scheme>();
         let names: Vec<&str> = Scheme::VARIANTS.iter().map(Scheme::name).collect();
         assert_eq!(names, ["ivf", "svf", "vf", "adm"]);
     }

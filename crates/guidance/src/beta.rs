@@ -108,14 +108,62 @@ pub fn beta(tcp: &Frame, target: &Target) -> Result<BetaValue, BetaUndefined> {
     beta_with_log(&orientation_log(tcp, target), tcp, target)
 }
 
-/// [`beta`] from the pose's [`orientation_log`], computed already (the guidance's
-/// `orientation_log`): the same result without a second log.
-pub fn beta_with_log(
+/// beta at a [`PoseToTarget`], from its log (no second SO(3) log).
+pub fn beta_at(pose: &PoseToTarget<'_>) -> Result<BetaValue, BetaUndefined> {
+    beta_with_log(&pose.log, pose.tcp(), pose.target)
+}
+
+fn beta_with_log(
     log: &LogResult,
     tcp: &Frame,
     target: &Target,
 ) -> Result<BetaValue, BetaUndefined> {
     beta_parts(log, tcp, target).map(|(b, _, _)| b)
+}
+
+/// The TCP at joint positions `q` (its FK and Jacobian in `kin`) toward a target, with the SO(3)
+/// log of `R^d (R^e)^T` at that TCP: what beta (eq. 8) with its gradient and Hessian, and the
+/// guidance's preferred rotation `g` (eq. 4), read. The one constructor computes the log from
+/// `kin`'s TCP, so the log is the pose's by construction and is computed once per step.
+#[derive(Clone, Copy, Debug)]
+pub struct PoseToTarget<'a> {
+    q: &'a Q7,
+    kin: &'a KinematicsData<7>,
+    target: &'a Target,
+    log: LogResult,
+}
+
+impl<'a> PoseToTarget<'a> {
+    /// The pose whose FK and Jacobian at `q` are in `kin`, toward `target`.
+    #[inline]
+    pub fn new(q: &'a Q7, kin: &'a KinematicsData<7>, target: &'a Target) -> Self {
+        Self {
+            q,
+            kin,
+            target,
+            log: orientation_log(&kin.tcp, target),
+        }
+    }
+    /// Joint positions.
+    pub fn q(&self) -> &'a Q7 {
+        self.q
+    }
+    /// FK and Jacobian at `q`.
+    pub fn kin(&self) -> &'a KinematicsData<7> {
+        self.kin
+    }
+    /// The TCP pose.
+    pub fn tcp(&self) -> &'a Frame {
+        &self.kin.tcp
+    }
+    /// The target.
+    pub fn target(&self) -> &'a Target {
+        self.target
+    }
+    /// The SO(3) log of `R^d (R^e)^T` at the TCP (`phi` is the guidance's `g`).
+    pub fn log(&self) -> &LogResult {
+        &self.log
+    }
 }
 
 /// The SO(3) log of `R^d (R^e)^T` at `tcp`, with its angle, sine and cosine.
@@ -264,43 +312,19 @@ pub fn gradient_numeric(
     })
 }
 
-/// The gradient by the chosen method. `kin` holds FK and Jacobian at `q` (read by the analytic
-/// method); `scratch` is overwritten by the numeric one.
+/// The gradient by the chosen method at `pose` (the analytic method reads its Jacobian and log);
+/// `scratch` is overwritten by the numeric one.
 pub fn gradient(
     method: GradientMethod,
     robot: &Robot7,
-    q: &Q7,
-    kin: &KinematicsData<7>,
-    target: &Target,
-    scratch: &mut KinematicsData<7>,
-) -> Result<BetaGradient, BetaUndefined> {
-    gradient_with_log(
-        method,
-        robot,
-        q,
-        kin,
-        target,
-        &orientation_log(&kin.tcp, target),
-        scratch,
-    )
-}
-
-/// [`gradient`] with the [`orientation_log`] at `kin`'s TCP computed already (the analytic
-/// method reads it; the numeric one evaluates beta at displaced poses of its own).
-pub fn gradient_with_log(
-    method: GradientMethod,
-    robot: &Robot7,
-    q: &Q7,
-    kin: &KinematicsData<7>,
-    target: &Target,
-    log: &LogResult,
+    pose: &PoseToTarget<'_>,
     scratch: &mut KinematicsData<7>,
 ) -> Result<BetaGradient, BetaUndefined> {
     match method {
         GradientMethod::Analytic => {
-            gradient_analytic_with_log(log, &kin.tcp, &kin.jacobian, target)
+            gradient_analytic_with_log(&pose.log, pose.tcp(), &pose.kin.jacobian, pose.target)
         }
-        GradientMethod::Numeric => gradient_numeric(robot, q, target, scratch),
+        GradientMethod::Numeric => gradient_numeric(robot, pose.q, pose.target, scratch),
     }
 }
 
@@ -316,64 +340,42 @@ crate::option_enum! {
     }
 }
 
-/// The Hessian by the chosen method. `kin` holds FK and Jacobian at `q` (read by the analytic
-/// method); `scratch` is overwritten by the numeric one.
+/// The Hessian by the chosen method at `pose` (the analytic method reads its Jacobian);
+/// `scratch` is overwritten by the numeric one.
 pub fn hessian(
     method: HessianMethod,
     robot: &Robot7,
-    q: &Q7,
-    kin: &KinematicsData<7>,
-    target: &Target,
+    pose: &PoseToTarget<'_>,
     scratch: &mut KinematicsData<7>,
 ) -> Result<SMatrix<f64, 7, 7>, BetaUndefined> {
     match method {
-        HessianMethod::Analytic => hessian_analytic(&kin.tcp, &kin.jacobian, target),
-        HessianMethod::Numeric => hessian_numeric(robot, q, target, scratch),
+        HessianMethod::Analytic => hessian_from_parts::<false>(
+            beta_parts(&pose.log, pose.tcp(), pose.target)?,
+            &pose.kin.jacobian,
+        ),
+        HessianMethod::Numeric => hessian_numeric(robot, pose.q, pose.target, scratch),
     }
 }
 
-/// [`gradient`] and [`hessian`] by their methods, from one SO(3) log when both are analytic
-/// (the results are the two calls').
-#[allow(clippy::too_many_arguments)]
+/// [`gradient`] and [`hessian`] by their methods at `pose`, from its one SO(3) log (the results
+/// are the two calls').
 pub fn gradient_and_hessian(
     gradient_method: GradientMethod,
     hessian_method: HessianMethod,
     robot: &Robot7,
-    q: &Q7,
-    kin: &KinematicsData<7>,
-    target: &Target,
-    scratch: &mut KinematicsData<7>,
-) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
-    let log = orientation_log(&kin.tcp, target);
-    gradient_and_hessian_with_log(
-        gradient_method,
-        hessian_method,
-        robot,
-        q,
-        kin,
-        target,
-        &log,
-        scratch,
-    )
-}
-
-/// [`gradient_and_hessian`] with the [`orientation_log`] at `kin`'s TCP computed already.
-#[allow(clippy::too_many_arguments)]
-pub fn gradient_and_hessian_with_log(
-    gradient_method: GradientMethod,
-    hessian_method: HessianMethod,
-    robot: &Robot7,
-    q: &Q7,
-    kin: &KinematicsData<7>,
-    target: &Target,
-    log: &LogResult,
+    pose: &PoseToTarget<'_>,
     scratch: &mut KinematicsData<7>,
 ) -> Result<(BetaGradient, SMatrix<f64, 7, 7>), BetaUndefined> {
     if (gradient_method, hessian_method) == (GradientMethod::Analytic, HessianMethod::Analytic) {
-        return gradient_and_hessian_analytic_with_log(log, &kin.tcp, &kin.jacobian, target);
+        return gradient_and_hessian_analytic_with_log(
+            &pose.log,
+            pose.tcp(),
+            &pose.kin.jacobian,
+            pose.target,
+        );
     }
-    let g = gradient_with_log(gradient_method, robot, q, kin, target, log, scratch)?;
-    Ok((g, hessian(hessian_method, robot, q, kin, target, scratch)?))
+    let g = gradient(gradient_method, robot, pose, scratch)?;
+    Ok((g, hessian(hessian_method, robot, pose, scratch)?))
 }
 
 /// Hessian `H_beta` of eq. (14): central differences of the analytic gradient, symmetrised.
@@ -696,11 +698,11 @@ mod tests {
                 what
             );
             for m in [GradientMethod::Analytic, GradientMethod::Numeric] {
-                let res = gradient(m, &kuka, &q, &kin, &t, &mut scratch);
+                let res = gradient(m, &kuka, &PoseToTarget::new(&q, &kin, &t), &mut scratch);
                 assert_eq!(res.map_err(reason).err(), Some(what), "{what} with {m:?}");
             }
             for m in [HessianMethod::Analytic, HessianMethod::Numeric] {
-                let res = hessian(m, &kuka, &q, &kin, &t, &mut scratch);
+                let res = hessian(m, &kuka, &PoseToTarget::new(&q, &kin, &t), &mut scratch);
                 assert_eq!(
                     res.map_err(reason).err(),
                     Some(what),
@@ -712,7 +714,7 @@ mod tests {
 
     #[test]
     fn gradient_method_names_agree_on_the_command_line_and_in_files() {
-        crate::options::serde_names_match::<GradientMethod>().unwrap();
+        crate::options::assert_serde_names::<GradientMethod>();
     }
 
     #[test]
@@ -770,8 +772,8 @@ mod tests {
             let mut kin = KinematicsData::new(&kuka);
             let mut scratch = kin.clone();
             kuka.fk_jacobian(&q, &mut kin);
-            let a = gradient(GradientMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
-            let n = gradient(GradientMethod::Numeric, &kuka, &q, &kin, &target, &mut scratch).unwrap();
+            let a = gradient(GradientMethod::Analytic, &kuka, &PoseToTarget::new(&q, &kin, &target), &mut scratch).unwrap();
+            let n = gradient(GradientMethod::Numeric, &kuka, &PoseToTarget::new(&q, &kin, &target), &mut scratch).unwrap();
             // beta itself against an independent construction: nalgebra's axis-angle of the
             // rotation still to go, and the direction to the target.
             kuka.forward_kinematics(&q, &mut scratch);
@@ -832,8 +834,8 @@ mod tests {
             // Symmetric before symmetrisation: each half comes from a different formula.
             prop_assert!((raw - raw.transpose()).amax() < 1e-10 * scale, "{}", raw - raw.transpose());
             let mut scratch = KinematicsData::new(&kuka);
-            let n = hessian(HessianMethod::Numeric, &kuka, &q, &kin, &target, &mut scratch).unwrap();
-            let a = hessian(HessianMethod::Analytic, &kuka, &q, &kin, &target, &mut scratch).unwrap();
+            let n = hessian(HessianMethod::Numeric, &kuka, &PoseToTarget::new(&q, &kin, &target), &mut scratch).unwrap();
+            let a = hessian(HessianMethod::Analytic, &kuka, &PoseToTarget::new(&q, &kin, &target), &mut scratch).unwrap();
             let rel = (a - n).amax() / n.amax().max(1.0);
             prop_assert!(rel < 1e-6, "relative difference {rel:e}\nanalytic {a}\nnumeric {n}");
             // The mirrored lower triangle is the raw matrix's symmetric part, to rounding.
@@ -844,6 +846,10 @@ mod tests {
             let (g2, h2) = gradient_and_hessian_analytic(&kin.tcp, &kin.jacobian, &target).unwrap();
             prop_assert_eq!(g2, gradient_analytic(&kin.tcp, &kin.jacobian, &target).unwrap());
             prop_assert_eq!(h2, a);
+            let pose = PoseToTarget::new(&q, &kin, &target);
+            let (g3, h3) = gradient_and_hessian(GradientMethod::Analytic, HessianMethod::Analytic, &kuka, &pose, &mut scratch).unwrap();
+            prop_assert_eq!((g3, h3), (g2, h2));
+            prop_assert_eq!(beta_at(&pose).unwrap(), beta(&kin.tcp, &target).unwrap());
         }
     }
 
@@ -877,18 +883,14 @@ mod tests {
                 let n = hessian(
                     HessianMethod::Numeric,
                     robot,
-                    &q,
-                    &kin,
-                    &target,
+                    &PoseToTarget::new(&q, &kin, &target),
                     &mut scratch,
                 )
                 .unwrap();
                 let a = hessian(
                     HessianMethod::Analytic,
                     robot,
-                    &q,
-                    &kin,
-                    &target,
+                    &PoseToTarget::new(&q, &kin, &target),
                     &mut scratch,
                 )
                 .unwrap();

@@ -58,9 +58,6 @@ pub struct GuidanceOutput {
     pub v: Vector3<f64>,
     /// Preferred rotation direction `g = theta u` (rad, base frame).
     pub g: Vector3<f64>,
-    /// The SO(3) log behind `g` ([`admittance::orientation_log`]: `g` is its `phi`), kept for
-    /// beta, eq. (8), which needs the same log at the same pose.
-    pub orientation_log: ivf_kinematics::so3::LogResult,
     /// Angular velocity from eq. (4) (rad/s, base frame).
     pub omega: Vector3<f64>,
 }
@@ -130,13 +127,40 @@ impl Guidance {
         f_u: &Vector3<f64>,
         tau: &Vector3<f64>,
     ) -> GuidanceOutput {
+        let log = admittance::orientation_log(&tcp.rotation, &self.fixture.target.rotation);
+        self.evaluate_with_log(state, tcp, &log, f_u, tau)
+    }
+
+    /// [`Guidance::evaluate`] at `pose`'s TCP, taking `g` from its SO(3) log when `pose` looks
+    /// toward this fixture's target (the control step's one log; otherwise a log of its own).
+    pub fn evaluate_at(
+        &self,
+        state: &mut GuidanceState,
+        pose: &beta::PoseToTarget<'_>,
+        f_u: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> GuidanceOutput {
+        if *pose.target() == self.fixture.target {
+            self.evaluate_with_log(state, pose.tcp(), pose.log(), f_u, tau)
+        } else {
+            self.evaluate(state, pose.tcp(), f_u, tau)
+        }
+    }
+
+    #[inline]
+    fn evaluate_with_log(
+        &self,
+        state: &mut GuidanceState,
+        tcp: &Frame,
+        log: &ivf_kinematics::so3::LogResult,
+        f_u: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> GuidanceOutput {
         let p = &self.params;
         let frame = self.frame(state, &tcp.translation);
         let force = force::regulate(&frame, f_u, p.eps_r, p.cp_rule);
         let damping = damping::ellipsoid_damping(&frame, &force.f_r, p.d_min, p.d_mid(), p.d_max);
-        let orientation_log =
-            admittance::orientation_log(&tcp.rotation, &self.fixture.target.rotation);
-        let g = orientation_log.phi;
+        let g = log.phi;
         let omega = admittance::rotational_admittance(&g, tau, p.c, p.c_tau, p.theta_reg);
         GuidanceOutput {
             frame,
@@ -144,7 +168,6 @@ impl Guidance {
             damping,
             v: force.f_r / damping,
             g,
-            orientation_log,
             omega,
         }
     }
@@ -369,25 +392,28 @@ mod tests {
         assert_eq!(out.xdot_vf(), Vector6::zeros());
     }
 
-    /// The beta term reads the guidance's log instead of taking its own: it must be the log at
-    /// the same pose and target, to the bit.
+    /// The control step hands the guidance its one log (the beta term's): the output must be
+    /// the one from a log of its own, to the bit, and a pose toward another target must not
+    /// lend its log.
     #[test]
-    fn the_orientation_log_is_betas_at_the_same_pose() {
+    fn evaluating_at_a_pose_is_evaluating_at_its_tcp() {
         let gd = guidance(CpRule::Paper);
-        let mut st = GuidanceState::default();
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
+        let mut kin = ivf_kinematics::KinematicsData::new(&robot);
+        let elsewhere =
+            Target::from_rotation_vector(gd.fixture.target.position, Vector3::new(0.4, -0.2, 0.1));
         for k in 0..50 {
             let a = k as f64 * 0.37;
-            let mut tcp = tcp_at(Vector3::new(0.45, 0.1 * a.sin(), 0.5));
-            tcp.rotation = ivf_kinematics::so3::exp(&Vector3::new(a.cos(), 0.3, a.sin() * 0.8));
-            let out = gd.evaluate(
-                &mut st,
-                &tcp,
-                &Vector3::new(1.0, 2.0, 0.5),
-                &Vector3::zeros(),
-            );
-            let log = beta::orientation_log(&tcp, &gd.fixture.target);
-            assert_eq!(out.orientation_log, log);
-            assert_eq!(out.g, log.phi);
+            let q = ivf_kinematics::Q7::from_fn(|i, _| (a + i as f64).sin());
+            robot.fk_jacobian(&q, &mut kin);
+            let f = Vector3::new(1.0, 2.0, 0.5);
+            let tau = Vector3::new(0.0, 0.1 * a.cos(), 0.0);
+            for target in [&gd.fixture.target, &elsewhere] {
+                let pose = beta::PoseToTarget::new(&q, &kin, target);
+                let (mut s1, mut s2) = (GuidanceState::default(), GuidanceState::default());
+                let at = gd.evaluate_at(&mut s1, &pose, &f, &tau);
+                assert_eq!(at, gd.evaluate(&mut s2, &kin.tcp, &f, &tau));
+            }
         }
     }
 }

@@ -69,10 +69,10 @@ macro_rules! option_names {
     )+};
 }
 
-/// Check that an option enum's serde names are its strum names (for the tests of each crate
+/// Assert that an option enum's serde names are its strum names (for the tests of each crate
 /// that defines options): every variant serialises to its command-line name, and that name
 /// parses back to the variant, through serde and through `FromStr`.
-pub fn serde_names_match<T>() -> Result<(), String>
+pub fn assert_serde_names<T>()
 where
     T: OptionEnum + serde::Serialize + serde::de::DeserializeOwned + PartialEq + std::fmt::Debug,
 {
@@ -82,19 +82,18 @@ where
     }
     for &v in T::VARIANTS {
         let name = v.option_name();
-        let text = toml::to_string(&Wrap { v }).map_err(|e| e.to_string())?;
-        if text.trim() != format!("v = \"{name}\"") {
-            return Err(format!(
-                "{v:?}: file form {text:?}, command-line name {name:?}"
-            ));
-        }
-        let back: Wrap<T> = toml::from_str(&text).map_err(|e| e.to_string())?;
-        if back.v != v {
-            return Err(format!("{v:?}: {name:?} parses back as {:?}", back.v));
-        }
-        if name.parse::<T>().ok() != Some(v) {
-            return Err(format!("{v:?}: {name:?} does not parse back with FromStr"));
-        }
+        let text = toml::to_string(&Wrap { v }).expect("an option serialises");
+        assert_eq!(
+            text.trim(),
+            format!("v = \"{name}\""),
+            "{v:?}: file form, command-line name {name:?}"
+        );
+        let back: Wrap<T> = toml::from_str(&text).expect("an option's file form parses");
+        assert_eq!(back.v, v, "{v:?}: {name:?} parses back as {:?}", back.v);
+        assert_eq!(
+            name.parse::<T>().ok(),
+            Some(v),
+            "{v:?}: {name:?} by FromStr"
+        );
     }
-    Ok(())
 }

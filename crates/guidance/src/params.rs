@@ -248,8 +248,8 @@ mod tests {
 
     #[test]
     fn cp_rule_names_agree_on_the_command_line_and_in_files() {
-        crate::options::serde_names_match::<CpRule>().unwrap();
-        crate::options::serde_names_match::<SvfRotate>().unwrap();
+        crate::options::assert_serde_names::<CpRule>();
+        crate::options::assert_serde_names::<SvfRotate>();
         assert_eq!(CpRule::Ungated.to_string(), "ungated");
     }
 }

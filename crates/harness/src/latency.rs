@@ -147,21 +147,29 @@ pub struct LatencyRow {
 
 pub use ivf_sim::stats::new_histogram;
 
-/// Replay `workload` through a controller per run with `backend` and `settings`, and time `cfg.steps`
-/// steps after `cfg.warmup`. `hist` receives every timed step (ns); `progress` is called every
-/// 10000 steps with the count so far. A run that is replayed again starts from a reset workspace
-/// (outside the timing).
-#[allow(clippy::too_many_arguments)]
+/// What one latency row measures: a back-end with its control settings.
+#[derive(Clone, Debug)]
+pub struct Variant {
+    /// The back-end.
+    pub backend: Backend,
+    /// Its settings (gradient and Hessian methods among them).
+    pub settings: ControlSettings,
+}
+
+/// Replay `workload` through a controller per run with the `variant`'s back-end and settings,
+/// and time `cfg.steps` steps after `cfg.warmup`. `hist` receives every timed step (ns);
+/// `progress` is called every 10000 steps with the count so far. A run that is replayed again
+/// starts from a reset workspace (outside the timing).
 pub fn measure(
     robot: &Robot7,
     params: &GuidanceParams,
     workload: &Workload,
-    backend: Backend,
-    settings: &ControlSettings,
+    variant: &Variant,
     cfg: &LatencyConfig,
     hist: &mut Histogram<u64>,
     progress: &dyn Fn(u64),
 ) -> Result<LatencyRow, ControlError> {
+    let (backend, settings) = (variant.backend, &variant.settings);
     let mut loops: Vec<(Controller, Workspace, &Run)> = Vec::with_capacity(workload.runs.len());
     for run in &workload.runs {
         let c = Controller::for_fixture(
@@ -426,8 +434,10 @@ mod tests {
             &robot,
             &GuidanceParams::default(),
             &w,
-            Backend::QP_GOLDFARB_IDNANI,
-            &ControlSettings::default(),
+            &Variant {
+                backend: Backend::QP_GOLDFARB_IDNANI,
+                settings: ControlSettings::default(),
+            },
             &cfg,
             &mut h,
             &|_| calls.set(calls.get() + 1),

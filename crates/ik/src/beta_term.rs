@@ -72,8 +72,8 @@ pub fn fade_factor(settings: &BetaTermSettings, dist: f64) -> f64 {
     }
 }
 
-/// Evaluate the beta term at the input's pose: its `kin` holds FK and Jacobian at `q`, its
-/// guidance output the [`beta::orientation_log`] at that TCP; `scratch` is overwritten.
+/// Evaluate the beta term at the input's pose (its log is the guidance's); `scratch` is
+/// overwritten.
 #[inline(always)]
 pub fn evaluate(
     settings: &BackendSettings,
@@ -81,16 +81,10 @@ pub fn evaluate(
     input: &StepInput<'_>,
     scratch: &mut KinematicsData<7>,
 ) -> BetaTerm {
-    let (q, kin, target) = (input.q, input.kin, &input.fixture.target);
-    let log = &input.guidance.orientation_log;
+    let pose = input.pose;
     let (bs, hessian) = (&settings.beta, settings.ik.hessian);
-    // beta for the diagnostics; when the term acts, the gradient brings it. Both read the
-    // guidance's log of SO(3) at this pose.
-    let beta_now = || {
-        beta::beta_with_log(log, &kin.tcp, target)
-            .ok()
-            .map(|b| b.beta)
-    };
+    // beta for the diagnostics; when the term acts, the gradient brings it.
+    let beta_now = || beta::beta_at(pose).ok().map(|b| b.beta);
     if !input.beta_enabled || bs.k == 0.0 {
         return BetaTerm::inactive(BetaTermState::Disabled, beta_now());
     }
@@ -98,21 +92,12 @@ pub fn evaluate(
         return BetaTerm::inactive(BetaTermState::NoContact, beta_now());
     }
     let (g, hb) = if let Some(method) = hessian.method() {
-        match beta::gradient_and_hessian_with_log(
-            bs.gradient,
-            method,
-            robot,
-            q,
-            kin,
-            target,
-            log,
-            scratch,
-        ) {
+        match beta::gradient_and_hessian(bs.gradient, method, robot, pose, scratch) {
             Ok((g, h)) => (g, Some(h)),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
     } else {
-        match beta::gradient_with_log(bs.gradient, robot, q, kin, target, log, scratch) {
+        match beta::gradient(bs.gradient, robot, pose, scratch) {
             Ok(g) => (g, None),
             Err(e) => return BetaTerm::inactive(BetaTermState::Undefined(e), beta_now()),
         }
@@ -137,7 +122,7 @@ pub fn evaluate(
             (g.grad * (k * s2), h)
         }
     };
-    let fade = fade_factor(bs, (target.position - kin.tcp.translation).norm());
+    let fade = fade_factor(bs, (pose.target().position - pose.tcp().translation).norm());
     // With the Hessian off `hess` is zero: no 49 products (the same bits, `fade` is in [0, 1]).
     let grad = grad * fade;
     let hess = if hessian.is_on() { hess * fade } else { hess };
@@ -153,7 +138,7 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ivf_guidance::{Guidance, GuidanceParams, GuidanceState, Target};
+    use ivf_guidance::{beta::PoseToTarget, Guidance, GuidanceParams, GuidanceState, Target};
     use ivf_kinematics::kuka_lbr_med7_r800;
     use nalgebra::Vector3;
 
@@ -178,11 +163,10 @@ mod tests {
             };
             let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, target).unwrap();
             let (f, tau) = (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros());
-            let out = g.evaluate(&mut GuidanceState::default(), &kin.tcp, &f, &tau);
+            let pose = PoseToTarget::new(&q, &kin, &g.fixture.target);
+            let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
             let input = StepInput {
-                q: &q,
-                kin: &kin,
-                fixture: &g.fixture,
+                pose: &pose,
                 guidance: &out,
                 in_contact: true,
                 beta_enabled: true,

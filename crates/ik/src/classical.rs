@@ -106,7 +106,7 @@ impl IkBackend for Classical {
         let t0 = s.time_solve.then(Instant::now);
         let raw = classical_qdot(
             &s.ik,
-            &input.kin.jacobian,
+            &input.pose.kin().jacobian,
             &rows.jm,
             &input.guidance.xdot_vf(),
             &term.grad,
@@ -116,7 +116,12 @@ impl IkBackend for Classical {
             Ok((qd, lambda_sq)) => {
                 diag.pinv_lambda_sq = lambda_sq;
                 Some(if s.ik.joint_limits {
-                    safety::fit_joint_bounds(&self.robot, input.q, s.control_loop.period, &qd)
+                    safety::fit_joint_bounds(
+                        &self.robot,
+                        input.pose.q(),
+                        s.control_loop.period,
+                        &qd,
+                    )
                 } else {
                     qd
                 })

@@ -28,23 +28,18 @@ pub use settings::{
     SettingsError,
 };
 
-use ivf_guidance::{Fixture, GuidanceOutput};
+use ivf_guidance::{beta::PoseToTarget, GuidanceOutput};
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
 use ivf_qp::{QpProblem, QpStatus};
 use std::time::Duration;
 
-/// What a back-end needs at one step. Built by the controller only.
+/// What a back-end needs at one step. Built by the controller.
 #[derive(Clone, Copy, Debug)]
 pub struct StepInput<'a> {
-    /// Joint positions.
-    pub q: &'a Q7,
-    /// FK and Jacobian at `q`.
-    pub kin: &'a KinematicsData<7>,
-    /// The fixture (cone and target pose; beta is measured against its target).
-    pub fixture: &'a Fixture,
-    /// The guidance layer's output at this pose and wrench, after the scheme. Its
-    /// `orientation_log` is read as the log at `kin`'s TCP (beta's, eq. 8): it is when it comes
-    /// from `Guidance::evaluate` at that pose.
+    /// Joint positions, FK and Jacobian, and the SO(3) log toward the fixture's target: beta's
+    /// pose (eq. 8), with the log the guidance's `g` came from.
+    pub pose: &'a PoseToTarget<'a>,
+    /// The guidance layer's output at this pose and wrench, after the scheme.
     pub guidance: &'a GuidanceOutput,
     /// Whether the operator touches the handle (the controller's contact gate): the beta term
     /// acts only then.
@@ -165,7 +160,12 @@ fn prepare(
     rows: &mut TaskRows,
 ) {
     *term = beta_term::evaluate(settings, robot, input, scratch);
-    rows.update(&settings.beta, input.guidance, input.kin, term.weight);
+    rows.update(
+        &settings.beta,
+        input.guidance,
+        input.pose.kin(),
+        term.weight,
+    );
 }
 
 #[cfg(test)]

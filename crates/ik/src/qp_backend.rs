@@ -62,7 +62,7 @@ impl<S: QpSolver<7, 6>> IkBackend for QpBackend<S> {
                 Vector6::zeros(),
             )
         });
-        diag.convexification = build_qp(s, &self.robot, input.q, rows, term, qp);
+        diag.convexification = build_qp(s, &self.robot, input.pose.q(), rows, term, qp);
         let sol = self.solver.solve(qp);
         diag.status = sol.status;
         diag.iterations = sol.iterations;

@@ -314,9 +314,9 @@ mod tests {
 
     #[test]
     fn option_names_agree_on_the_command_line_and_in_files() {
-        ivf_guidance::options::serde_names_match::<MuRule>().unwrap();
-        ivf_guidance::options::serde_names_match::<BetaRule>().unwrap();
-        ivf_guidance::options::serde_names_match::<Hessian>().unwrap();
+        ivf_guidance::options::assert_serde_names::<MuRule>();
+        ivf_guidance::options::assert_serde_names::<BetaRule>();
+        ivf_guidance::options::assert_serde_names::<Hessian>();
         let s: IkSettings = toml::from_str("hessian = \"numeric\"").unwrap();
         assert_eq!(s.hessian.method(), Some(HessianMethod::Numeric));
         let b: BetaTermSettings = toml::from_str("mu_rule = \"one-sided\"").unwrap();

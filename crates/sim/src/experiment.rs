@@ -258,18 +258,14 @@ impl Experiment {
 
     /// Check every field (also after command-line overrides); the error names the field.
     pub fn validate(&self, robot: &Robot7) -> Result<(), Invalid> {
-        self.check(robot).map_err(Invalid)
-    }
-
-    fn check(&self, robot: &Robot7) -> Result<(), String> {
         let pos = |field: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!(
+                Err(Invalid(format!(
                     "{field} = {}: expected a finite number > 0",
                     ivf_kinematics::show(v)
-                ))
+                )))
             }
         };
         // The name becomes file names in the output folder: a plain word only.
@@ -281,93 +277,99 @@ impl Experiment {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
         {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "name = {n:?}: expected 1 to 64 letters, digits, '-', '_' or '.', not starting with '.'"
-            ));
+            )));
         }
         if self.schemes.is_empty() {
-            return Err("schemes = []: expected at least one of ivf, svf, vf, adm".into());
+            return Err(Invalid(
+                "schemes = []: expected at least one of ivf, svf, vf, adm".into(),
+            ));
         }
         for (i, sc) in self.schemes.iter().enumerate() {
             if self.schemes[..i].contains(sc) {
-                return Err(format!(
+                return Err(Invalid(format!(
                     "schemes: {sc} is listed twice; expected each scheme at most once"
-                ));
+                )));
             }
         }
         for (field, v) in [("subjects", self.subjects), ("trials", self.trials)] {
             if !(1..=MAX_COUNT).contains(&v) {
-                return Err(format!("{field} = {v}: expected 1 to {MAX_COUNT}"));
+                return Err(Invalid(format!("{field} = {v}: expected 1 to {MAX_COUNT}")));
             }
         }
         let jobs = self.trial_count();
         if jobs > MAX_TRIALS {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "{} schemes x {} subjects x {} trials = {jobs} trials: expected at most {MAX_TRIALS}",
                 self.schemes.len(),
                 self.subjects,
                 self.trials
-            ));
+            )));
         }
         pos("timeout_s", self.timeout_s)?;
         if self.timeout_s > MAX_TIMEOUT_S {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "timeout_s = {}: expected at most {MAX_TIMEOUT_S} s per trial",
                 ivf_kinematics::show(self.timeout_s)
-            ));
+            )));
         }
-        self.control().validate().map_err(|e| e.to_string())?;
+        self.control()
+            .validate()
+            .map_err(|e| Invalid(e.to_string()))?;
         let steps = self.steps_per_trial();
         if steps > MAX_STEPS_PER_TRIAL {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "timeout_s / loop.period = {} / {} = {} control steps per trial: expected at most {}",
                 ivf_kinematics::show(self.timeout_s),
                 ivf_kinematics::show(self.control_loop.period),
                 ivf_kinematics::show(steps),
                 ivf_kinematics::show(MAX_STEPS_PER_TRIAL)
-            ));
+            )));
         }
         let q = Q7::from(self.q0);
-        robot.check_limits(&q).map_err(|e| format!("q0: {e}"))?;
+        robot
+            .check_limits(&q)
+            .map_err(|e| Invalid(format!("q0: {e}")))?;
         let t = &self.target;
         let d = Vector3::from(t.direction);
         if !(d.iter().all(|x| x.is_finite()) && d.norm() > 1e-9) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "target.direction = [{}]: expected a non-zero finite vector",
                 t.direction.map(ivf_kinematics::show).join(", ")
-            ));
+            )));
         }
         if !(t.distance_m.is_finite() && (1e-3..=3.0).contains(&t.distance_m)) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "target.distance_m = {}: expected 0.001 to 3 m (the cone needs the target away from the start; the arm reaches 1.3 m)",
                 ivf_kinematics::show(t.distance_m)
-            ));
+            )));
         }
         if !(t.rotation_deg.is_finite() && t.rotation_deg > 0.0 && t.rotation_deg < 180.0) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "target.rotation_deg = {}: expected an angle in (0, 180)",
                 ivf_kinematics::show(t.rotation_deg)
-            ));
+            )));
         }
         if !(t.beta0_deg.is_finite() && (0.0..=180.0).contains(&t.beta0_deg)) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "target.beta0_deg = {}: expected an angle in [0, 180]",
                 ivf_kinematics::show(t.beta0_deg)
-            ));
+            )));
         }
         let h = Vector3::from(t.axis_hint);
         if !(h.iter().all(|x| x.is_finite()) && d.normalize().cross(&h).norm() > 1e-6) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "target.axis_hint = [{}]: expected a finite vector not parallel to target.direction",
                 t.axis_hint.map(ivf_kinematics::show).join(", ")
-            ));
+            )));
         }
         pos("success.position_mm", self.success.position_mm)?;
         pos("success.orientation_deg", self.success.orientation_deg)?;
-        self.operator.check()?;
+        self.operator.validate()?;
         self.guidance
             .validate()
-            .map_err(|e| format!("guidance: {e}"))?;
+            .map_err(|e| Invalid(format!("guidance: {e}")))?;
         Ok(())
     }
 

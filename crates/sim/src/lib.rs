@@ -1,16 +1,19 @@
-//! Closed-loop I-VF simulation on the KUKA model: a kinematic robot at `T = 1 ms` driven by the
-//! controller of `ivf-control`, simulated operators ([`operator`], documented in
-//! `docs/operator-model.md`), trials with their metrics ([`trial`]), experiments as data
-//! ([`experiment`]), a deterministic parallel runner ([`runner`]), the statistics at the bottom
-//! ([`stats`]) and the tables of the results ([`report`]).
+//! Closed-loop I-VF simulation on the KUKA model: a kinematic robot at `T = 1 ms` ([`plant`])
+//! driven by the controller of `ivf-control`, simulated operators ([`operator`], documented in
+//! `docs/operator-model.md`), trials ([`trial`]) with their [`metrics`] and [`recording`],
+//! experiments as data ([`experiment`]), a deterministic parallel runner ([`runner`]), the
+//! statistics at the bottom ([`stats`]) and the tables of the results ([`report`]).
 //!
 //! The paper ran human subjects on a real robot; this runs simulated operators, and its figures
 //! are those of the model, not of people.
 
 pub mod experiment;
 pub mod invalid;
+pub mod metrics;
 pub mod operator;
+pub mod plant;
 pub mod provenance;
+pub mod recording;
 pub mod report;
 pub mod runner;
 pub mod stats;

@@ -3,9 +3,11 @@
 //! every scheme, and the torque `r_grip x f` of a hand that holds the handle at a fixed grip offset.
 //! Model and literature: `docs/operator-model.md`.
 
+use crate::invalid::Invalid;
 use ivf_control::{Scheme, SvfMode};
+use ivf_guidance::Target;
 use ivf_kinematics::{so3, Frame};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -178,11 +180,7 @@ impl Population {
     }
 
     /// Check every spread: finite, non-negative sd.
-    pub fn validate(&self) -> Result<(), crate::invalid::Invalid> {
-        self.check().map_err(crate::invalid::Invalid)
-    }
-
-    pub(crate) fn check(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Invalid> {
         let all = [
             ("reaction_delay", self.reaction_delay),
             ("muscle_lag", self.muscle_lag),
@@ -211,20 +209,20 @@ impl Population {
         ];
         for (name, s) in all {
             if !(s.mean.is_finite() && s.sd.is_finite() && s.mean >= 0.0 && s.sd >= 0.0) {
-                return Err(format!("operator.{name} = {{ mean = {}, sd = {} }}: expected finite mean >= 0 and sd >= 0", s.mean, s.sd));
+                return Err(Invalid(format!("operator.{name} = {{ mean = {}, sd = {} }}: expected finite mean >= 0 and sd >= 0", s.mean, s.sd)));
             }
         }
         // Offsets may be negative; they must be finite and small enough to be a hand on a handle.
         for (k, s) in self.grip_offset.iter().enumerate() {
             if !(s.mean.is_finite() && s.sd.is_finite() && s.mean.abs() <= 0.5 && s.sd >= 0.0) {
-                return Err(format!("operator.grip_offset[{k}] = {{ mean = {}, sd = {} }}: expected a finite mean within +-0.5 m and sd >= 0", s.mean, s.sd));
+                return Err(Invalid(format!("operator.grip_offset[{k}] = {{ mean = {}, sd = {} }}: expected a finite mean within +-0.5 m and sd >= 0", s.mean, s.sd)));
             }
         }
         if self.grip_compensation.mean > 1.0 {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "operator.grip_compensation.mean = {}: expected a fraction in [0, 1]",
                 self.grip_compensation.mean
-            ));
+            )));
         }
         Ok(())
     }
@@ -643,17 +641,17 @@ impl Operator {
 
     /// Perceive the target from the delayed pose: direction and axis turned by the slowly
     /// varying errors, distance and angle scaled by the Weber factors plus the absolute floors.
-    fn perceive(&self, target_p: &Vector3<f64>, target_r: &Matrix3<f64>) -> Perceived {
+    fn perceive(&self, target: &Target) -> Perceived {
         let pose = self.delayed();
         let s = &self.subject;
-        let d = target_p - pose.translation;
+        let d = target.position - pose.translation;
         let dist = d.norm();
         let direction = if dist > 0.0 {
             self.dir_err.rotate(&(d / dist))
         } else {
             Vector3::zeros()
         };
-        let g = so3::log(&(target_r * pose.rotation.transpose()));
+        let g = so3::log(&(target.rotation * pose.rotation.transpose()));
         let angle = g.norm();
         let axis = if angle > 0.0 {
             self.axis_err.rotate(&(g / angle))
@@ -680,15 +678,13 @@ impl Operator {
 
     /// One step: observe the TCP pose and velocity (m/s), return the wrench (N, N m) at the
     /// TCP, in the base frame.
-    #[allow(clippy::too_many_arguments)]
     pub fn step<R: Rng>(
         &mut self,
         t: f64,
         dt: f64,
         tcp: &Frame,
         tcp_velocity: &Vector3<f64>,
-        target_p: &Vector3<f64>,
-        target_r: &Matrix3<f64>,
+        target: &Target,
         rng: &mut R,
     ) -> (Vector3<f64>, Vector3<f64>) {
         // Delay line of observed poses.
@@ -702,7 +698,7 @@ impl Operator {
         self.dir_err.step(dt, rng);
         self.axis_err.step(dt, rng);
         self.floor_err.step(dt, rng);
-        let p = self.perceive(target_p, target_r);
+        let p = self.perceive(target);
         let s = self.subject;
         let reached_p = p.distance < s.stop_position;
         let reached_o = p.angle < s.stop_orientation;
@@ -861,6 +857,7 @@ pub fn torque_through_grip(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Matrix3;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -900,7 +897,7 @@ mod tests {
     fn run<F: FnMut(usize, &(Vector3<f64>, Vector3<f64>)) -> Vector3<f64>>(
         op: &mut Operator,
         tcp: &Frame,
-        target: (&Vector3<f64>, &Matrix3<f64>),
+        target: &Target,
         steps: usize,
         mut velocity: F,
     ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
@@ -908,7 +905,7 @@ mod tests {
         let mut v = Vector3::zeros();
         let mut out = Vec::with_capacity(steps);
         for k in 0..steps {
-            let w = op.step(k as f64 * 1e-3, 1e-3, tcp, &v, target.0, target.1, &mut rng);
+            let w = op.step(k as f64 * 1e-3, 1e-3, tcp, &v, target, &mut rng);
             v = velocity(k, &w);
             out.push(w);
         }
@@ -940,9 +937,16 @@ mod tests {
         // 12 N of push: its lever torque (<= 0.96 N m) is within the wrist's strength.
         let target = Vector3::new(0.0, 0.1, 0.0);
         let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        let w = run(&mut op, &tcp, (&target, &tcp.rotation), 1000, |_, _| {
-            Vector3::zeros()
-        });
+        let w = run(
+            &mut op,
+            &tcp,
+            &Target {
+                position: target,
+                rotation: tcp.rotation,
+            },
+            1000,
+            |_, _| Vector3::zeros(),
+        );
         let (f, tau) = w[999];
         assert!(
             f.norm() > 10.0 && f.normalize().dot(&Vector3::y()) > 0.999,
@@ -961,9 +965,16 @@ mod tests {
             ..s
         };
         let mut op = Operator::new(full, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        let w = run(&mut op, &tcp, (&target, &tcp.rotation), 1000, |_, _| {
-            Vector3::zeros()
-        });
+        let w = run(
+            &mut op,
+            &tcp,
+            &Target {
+                position: target,
+                rotation: tcp.rotation,
+            },
+            1000,
+            |_, _| Vector3::zeros(),
+        );
         assert!(w[999].1.norm() < 1e-9, "{}", w[999].1);
     }
 
@@ -977,15 +988,29 @@ mod tests {
         let target = Vector3::new(0.3, 0.0, 0.0);
         let rot = Matrix3::identity();
         let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        run(&mut op, &tcp, (&target, &rot), 6000, |k, _| {
-            Vector3::y() * if k % 2 == 0 { 0.05 } else { -0.05 }
-        });
+        run(
+            &mut op,
+            &tcp,
+            &Target {
+                position: target,
+                rotation: rot,
+            },
+            6000,
+            |k, _| Vector3::y() * if k % 2 == 0 { 0.05 } else { -0.05 },
+        );
         assert!(!op.settle_timed_out, "{}", op.settle_s);
         assert!((op.settle_s - SETTLE_MIN_S).abs() < 0.01, "{}", op.settle_s);
         let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        run(&mut op, &tcp, (&target, &rot), 6000, |_, _| {
-            Vector3::y() * 0.02
-        });
+        run(
+            &mut op,
+            &tcp,
+            &Target {
+                position: target,
+                rotation: rot,
+            },
+            6000,
+            |_, _| Vector3::y() * 0.02,
+        );
         assert!(op.settle_timed_out && (op.settle_s - s.contact_patience).abs() < 0.01);
     }
 
@@ -996,9 +1021,16 @@ mod tests {
         // At the target position, 30 deg to turn: S-VF switches to rotation at once.
         let rot = so3::exp(&Vector3::new(0.0, 0.0, 30f64.to_radians()));
         let mut op = Operator::new(s, Scheme::Svf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        let w = run(&mut op, &tcp, (&Vector3::zeros(), &rot), 2000, |_, _| {
-            Vector3::zeros()
-        });
+        let w = run(
+            &mut op,
+            &tcp,
+            &Target {
+                position: Vector3::zeros(),
+                rotation: rot,
+            },
+            2000,
+            |_, _| Vector3::zeros(),
+        );
         assert_eq!(op.mode_switches, 1);
         let off = w
             .iter()
@@ -1030,7 +1062,12 @@ mod tests {
         let (mut sum, n) = (0.0, 400_000);
         for _ in 0..n {
             op.floor_err.step(1e-3, &mut rng);
-            sum += op.perceive(&Vector3::zeros(), &Matrix3::identity()).angle;
+            sum += op
+                .perceive(&Target {
+                    position: Vector3::zeros(),
+                    rotation: Matrix3::identity(),
+                })
+                .angle;
         }
         let mean = sum / n as f64;
         let expect = s.angle_floor / (2.0 * PI).sqrt();
@@ -1055,7 +1092,10 @@ mod tests {
             let w = run(
                 &mut op,
                 &Frame::identity(),
-                (&far, &Matrix3::identity()),
+                &Target {
+                    position: far,
+                    rotation: Matrix3::identity(),
+                },
                 4000,
                 |_, w| w.0 / damping,
             );
@@ -1080,8 +1120,10 @@ mod tests {
                     1e-3,
                     &Frame::identity(),
                     &Vector3::zeros(),
-                    &Vector3::new(0.0, 0.001, 0.0),
-                    &rot,
+                    &Target {
+                        position: Vector3::new(0.0, 0.001, 0.0),
+                        rotation: rot,
+                    },
                     &mut rng,
                 );
             }
@@ -1095,8 +1137,8 @@ mod tests {
 
     #[test]
     fn operator_option_names_agree_on_the_command_line_and_in_files() {
-        ivf_guidance::options::serde_names_match::<GripModel>().unwrap();
-        ivf_guidance::options::serde_names_match::<PushStrategy>().unwrap();
+        ivf_guidance::options::assert_serde_names::<GripModel>();
+        ivf_guidance::options::assert_serde_names::<PushStrategy>();
     }
 
     #[test]
@@ -1118,7 +1160,10 @@ mod tests {
             let w = run(
                 &mut op,
                 &Frame::identity(),
-                (&Vector3::x(), &Matrix3::identity()),
+                &Target {
+                    position: Vector3::x(),
+                    rotation: Matrix3::identity(),
+                },
                 100,
                 |_, _| Vector3::zeros(),
             );
