@@ -1,6 +1,6 @@
 //! One closed-loop trial: the [`plant`] at period `T`, the controller of a scheme
-//! with its IK back-end, and an operator; the [`metrics`] accumulated per step
-//! and the [`recording`] kept beside them. Everything is allocated at set-up;
+//! with its IK back-end, and an operator; the [`metrics`](crate::metrics) accumulated per step
+//! and the [`recording`](crate::recording) kept beside them. Everything is allocated at set-up;
 //! the step loop does not allocate.
 
 use crate::metrics::{Arrival, BetaTrack, ConeViolation, StepCounts, StepTimes, Work};
