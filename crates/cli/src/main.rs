@@ -11,6 +11,7 @@ mod report;
 mod state;
 mod step;
 mod stress;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -46,6 +47,9 @@ enum Command {
     BenchProblems(bench_problems::BenchProblemsArgs),
     /// Figures (SVG/PNG) and report.html from what the other commands wrote.
     Report(report::ReportArgs),
+    /// Parameter sweeps: plan a grid of experiment runs, run it by shards (here or as a SLURM
+    /// job array), follow it, merge it.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Print the result. A closed pipe (`ivf fk --json | head -c 10`) ends quietly, as command-line
@@ -75,6 +79,13 @@ fn main() -> ExitCode {
         Command::Latency(a) => latency::run(a),
         Command::Report(a) => report::run(a),
         Command::BenchProblems(a) => bench_problems::run(a),
+        Command::Sweep(a) => match sweep::run(a) {
+            Ok((text, passed)) => {
+                let code = emit(&text);
+                return if passed { code } else { ExitCode::from(1) };
+            }
+            Err(e) => Err(e),
+        },
         Command::Stress(a) => match stress::run(a) {
             Ok((text, passed)) => {
                 let code = emit(&text);

@@ -4,27 +4,12 @@
 
 use ivf_harness::Error;
 use ivf_kinematics::{so3, Robot7};
-use ivf_sim::trial::{TrialResult, PATH_SAMPLE_S, PROFILE_BINS};
+use ivf_sim::trial::{TrialResult, PATH_SAMPLE_S};
 use ivf_sim::Experiment;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// One bin of one trial's beta profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ProfileRow {
-    /// Scheme name.
-    pub scheme: String,
-    /// Subject index.
-    pub subject: usize,
-    /// Trial index.
-    pub trial: usize,
-    /// Lower edge of the progress bin.
-    pub progress_lo: f64,
-    /// Upper edge of the progress bin.
-    pub progress_hi: f64,
-    /// Mean beta of the steps in the bin (deg; empty when none).
-    pub beta_deg: Option<f64>,
-}
+pub use ivf_sim::report::{profile_rows, ProfileRow};
 
 /// One sample of a trial's TCP path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,28 +44,6 @@ pub struct Geometry {
     pub target_rotation_vector: [f64; 3],
     /// Cone half-angle phi (deg).
     pub cone_half_angle_deg: f64,
-}
-
-/// Profile rows of every trial.
-pub fn profile_rows(results: &[TrialResult]) -> Vec<ProfileRow> {
-    let w = 1.0 / PROFILE_BINS as f64;
-    results
-        .iter()
-        .flat_map(|r| {
-            let m = &r.metrics;
-            r.beta_profile
-                .iter()
-                .enumerate()
-                .map(move |(k, &b)| ProfileRow {
-                    scheme: m.scheme.name().to_string(),
-                    subject: m.subject,
-                    trial: m.trial,
-                    progress_lo: k as f64 * w,
-                    progress_hi: (k + 1) as f64 * w,
-                    beta_deg: b.is_finite().then_some(b),
-                })
-        })
-        .collect()
 }
 
 /// Path rows of trial 0 of the first `per_scheme` subjects of every scheme.

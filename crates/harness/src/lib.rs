@@ -13,6 +13,7 @@ pub mod provenance;
 pub mod results;
 pub mod states;
 pub mod stress;
+pub mod sweep;
 
 pub use error::{Error, Result};
 pub use output::{OutputDir, OutputOptions, Provenance};

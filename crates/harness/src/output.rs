@@ -264,7 +264,7 @@ fn sibling(target: &Path, what: &str) -> PathBuf {
 }
 
 /// SHA-256 and size of a file.
-fn digest(path: &Path) -> Result<(u64, String)> {
+pub fn digest(path: &Path) -> Result<(u64, String)> {
     let mut f = File::open(path).map_err(io("read", path))?;
     let mut h = Sha256::new();
     let bytes = std::io::copy(&mut f, &mut h).map_err(io("read", path))?;
@@ -311,7 +311,7 @@ fn walk(dir: &Path) -> Result<Vec<(String, PathBuf, std::fs::FileType)>> {
 }
 
 /// The manifest of an output folder, if it is one of ours: `(kind, files)`.
-fn read_manifest(dir: &Path) -> Option<(String, Vec<ListedFile>)> {
+pub fn read_manifest(dir: &Path) -> Option<(String, Vec<ListedFile>)> {
     let text = std::fs::read_to_string(dir.join(MANIFEST)).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     if v.get("format")?.as_str()? != FORMAT {

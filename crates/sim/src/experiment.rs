@@ -184,8 +184,22 @@ impl Experiment {
                 (text, path.parent().map(Path::to_path_buf))
             }
         };
-        let mut e = Self::parse(&text).map_err(|e| err(e.0))?;
-        e.source_dir = dir;
+        Self::from_toml_with_robot(&text, name_or_path, dir)
+    }
+
+    /// Parse experiment text whose relative robot paths are taken from `source_dir`, load the
+    /// arm it names and validate it against that arm; `source_name` names it in errors.
+    pub fn from_toml_with_robot(
+        text: &str,
+        source_name: &str,
+        source_dir: Option<std::path::PathBuf>,
+    ) -> Result<(Self, Robot7), ExperimentError> {
+        let err = |message: String| ExperimentError {
+            source_name: source_name.into(),
+            message,
+        };
+        let mut e = Self::parse(text).map_err(|e| err(e.0))?;
+        e.source_dir = source_dir;
         let robot = e.load_robot().map_err(|e| err(e.0))?;
         e.validate(&robot).map_err(|e| err(e.0))?;
         Ok((e, robot))

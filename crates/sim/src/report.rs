@@ -4,7 +4,7 @@
 use crate::experiment::Experiment;
 use crate::trial::{TrajectoryRow, TrialMetrics};
 use ivf_control::{Backend, Scheme};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 pub use crate::stats::{mean_sd, median_iqr};
 
@@ -373,6 +373,45 @@ pub fn trajectory_record(s: &TrajectoryRow) -> Vec<f64> {
     }
     row.extend([s.beta_deg, s.cone_radius, s.dist_axis]);
     row
+}
+
+/// One bin of one trial's beta profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProfileRow {
+    /// Scheme name.
+    pub scheme: String,
+    /// Subject index.
+    pub subject: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// Lower edge of the progress bin.
+    pub progress_lo: f64,
+    /// Upper edge of the progress bin.
+    pub progress_hi: f64,
+    /// Mean beta of the steps in the bin (deg; empty when none).
+    pub beta_deg: Option<f64>,
+}
+
+/// Profile rows of every trial.
+pub fn profile_rows(results: &[crate::trial::TrialResult]) -> Vec<ProfileRow> {
+    let w = 1.0 / crate::trial::PROFILE_BINS as f64;
+    results
+        .iter()
+        .flat_map(|r| {
+            let m = &r.metrics;
+            r.beta_profile
+                .iter()
+                .enumerate()
+                .map(move |(k, &b)| ProfileRow {
+                    scheme: m.scheme.name().to_string(),
+                    subject: m.subject,
+                    trial: m.trial,
+                    progress_lo: k as f64 * w,
+                    progress_hi: (k + 1) as f64 * w,
+                    beta_deg: b.is_finite().then_some(b),
+                })
+        })
+        .collect()
 }
 
 #[cfg(test)]

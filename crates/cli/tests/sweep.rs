@@ -1,0 +1,292 @@
+//! `ivf sweep` end to end: a small grid planned, run by shards in any order and thread count,
+//! killed mid-run and finished, merged byte-identically; bad input refused with nothing lost.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ivf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ivf"))
+        .args(args)
+        .output()
+        .expect("ivf runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = ivf(args);
+    assert!(
+        o.status.success(),
+        "ivf {args:?}: {}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn refused(args: &[&str], code: i32, fragment: &str) {
+    let o = ivf(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(code), "ivf {args:?}: {err}");
+    assert!(err.contains(fragment), "ivf {args:?}: {err}");
+}
+
+/// A scratch folder with a small sweep file: 2 factors x 2 levels x 2 seeds on exp2, one
+/// subject, one trial, short trials (seconds in a debug build).
+fn scratch(name: &str) -> (PathBuf, String) {
+    scratch_with(name, 2.0)
+}
+
+/// [`scratch`] with trials of up to `timeout_s`.
+fn scratch_with(name: &str, timeout_s: f64) -> (PathBuf, String) {
+    let d = std::env::temp_dir().join(format!("ivf-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("small.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"base = "exp2"
+seeds = [1, 2]
+[set]
+subjects = 1
+trials = 1
+timeout_s = {timeout_s:?}
+[factors]
+"operator.contact_patience_s.mean" = [1.0, 5.0]
+beta.k = [0.0, 0.2]
+"#
+        ),
+    )
+    .unwrap();
+    (d.clone(), file.display().to_string())
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+#[test]
+fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
+    let (d, file) = scratch("shards");
+    let (a, b) = (d.join("a"), d.join("b"));
+    assert!(ok(&["sweep", "plan", &file, "--out", &s(&a)]).contains("planned 8 cells"));
+    // The same plan again changes nothing; another plan is refused.
+    assert!(ok(&["sweep", "plan", &file, "--out", &s(&a)]).contains("holds this plan already"));
+    let other = d.join("other.toml");
+    std::fs::write(&other, "base = \"exp2\"\nseeds = [3]\n").unwrap();
+    refused(
+        &["sweep", "plan", &s(&other), "--out", &s(&a)],
+        2,
+        "holds another sweep's plan",
+    );
+    // Shards 2, 0, 1 of 3, with different thread counts; a shard run twice skips its cells.
+    ok(&["sweep", "run", &s(&a), "--shard", "2/3", "--threads", "2"]);
+    let st = ok(&["sweep", "status", &s(&a), "--shards", "3", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&st).unwrap();
+    assert_eq!(
+        (
+            v["cells"].as_u64(),
+            v["done"].as_u64(),
+            v["missing"].as_u64()
+        ),
+        (Some(8), Some(2), Some(6))
+    );
+    assert_eq!(v["shards"][2]["done"], 2);
+    assert_eq!(v["shards"][0]["done"], 0);
+    refused(&["sweep", "merge", &s(&a)], 2, "6 of 8 cells are missing");
+    ok(&["sweep", "run", &s(&a), "--shard", "0/3", "--threads", "1"]);
+    ok(&["sweep", "run", &s(&a), "--shard", "1/3"]);
+    assert!(
+        ok(&["sweep", "run", &s(&a), "--shard", "1/3"]).contains("3 complete before, 0 run now")
+    );
+    ok(&["sweep", "merge", &s(&a)]);
+    // The whole plan in one shard, elsewhere.
+    ok(&["sweep", "plan", &file, "--out", &s(&b)]);
+    ok(&["sweep", "run", &s(&b), "--threads", "1"]);
+    ok(&["sweep", "merge", &s(&b), "--out", &s(&d.join("b-merged"))]);
+    let ma = std::fs::read(a.join("merged/sweep.csv")).unwrap();
+    let mb = std::fs::read(d.join("b-merged/sweep.csv")).unwrap();
+    assert!(ma == mb, "merges differ");
+    let text = String::from_utf8(ma).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("cell,experiment_seed,operator.contact_patience_s.mean,beta.k,scheme,"),
+        "{header}"
+    );
+    // 8 cells x 3 schemes x 1 subject x 1 trial, in plan order (factors first slowest, seeds
+    // innermost).
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 24);
+    let lead: Vec<(&str, &str, &str)> =
+        rows.iter().step_by(3).map(|r| (r[1], r[2], r[3])).collect();
+    assert_eq!(lead[0], ("1", "1.0", "0.0"));
+    assert_eq!(lead[1], ("2", "1.0", "0.0"));
+    assert_eq!(lead[2], ("1", "1.0", "0.2"));
+    assert_eq!(lead[7], ("2", "5.0", "0.2"));
+    // A second merge replaces the first whole.
+    ok(&["sweep", "merge", &s(&a)]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_killed_run_leaves_no_cell_that_looks_complete_and_the_rerun_finishes() {
+    // Cells of about 0.1-0.3 s, so that the kills land while cells run and while they are
+    // written.
+    let (d, file) = scratch_with("kill", 30.0);
+    let a = d.join("a");
+    ok(&["sweep", "plan", &file, "--out", &s(&a)]);
+    let mut cut_short = 0;
+    for delay_ms in [100u64, 250, 400, 550] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ivf"))
+            .args(["sweep", "run", &s(&a), "--threads", "2"])
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&ok(&["sweep", "status", &s(&a), "--json"])).unwrap();
+        assert_eq!(v["broken"].as_array().unwrap().len(), 0, "{v}");
+        // Every cell counted done is complete (the merge checks each file's SHA-256).
+        if v["done"] == v["cells"] {
+            break;
+        }
+        cut_short += 1;
+        ok(&[
+            "sweep",
+            "merge",
+            &s(&a),
+            "--partial",
+            "--out",
+            &s(&d.join("partial")),
+        ]);
+    }
+    assert!(cut_short > 0, "no kill landed before the sweep was done");
+    ok(&["sweep", "run", &s(&a)]);
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["sweep", "status", &s(&a), "--json"])).unwrap();
+    assert_eq!(v["done"], 8);
+    ok(&["sweep", "merge", &s(&a)]);
+    // The same bytes as a run that was never killed.
+    let b = d.join("b");
+    ok(&["sweep", "plan", &file, "--out", &s(&b)]);
+    ok(&["sweep", "run", &s(&b)]);
+    ok(&["sweep", "merge", &s(&b)]);
+    assert!(
+        std::fs::read(a.join("merged/sweep.csv")).unwrap()
+            == std::fs::read(b.join("merged/sweep.csv")).unwrap(),
+        "a killed and resumed sweep merges differently"
+    );
+    // No staging folders or lock files left beside the cells.
+    let leftovers: Vec<String> = std::fs::read_dir(a.join("cells"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_input_is_refused_and_a_broken_cell_is_never_overwritten() {
+    let (d, file) = scratch("bad");
+    let a = d.join("a");
+    refused(&["sweep", "run", &s(&a)], 2, "no plan.json");
+    ok(&["sweep", "plan", &file, "--out", &s(&a)]);
+    for (shard, why) in [
+        ("3/3", "I must be below N"),
+        ("0/0", "N out of range"),
+        ("x", "no '/'"),
+    ] {
+        refused(
+            &["sweep", "run", &s(&a), "--shard", shard],
+            2,
+            &format!("--shard {shard}"),
+        );
+        let _ = why;
+    }
+    refused(
+        &["sweep", "status", &s(&a), "--shards", "0"],
+        2,
+        "--shards 0",
+    );
+    refused(
+        &["sweep", "slurm", &s(&a), "--tasks", "9"],
+        2,
+        "the plan has 8 cells",
+    );
+    refused(
+        &[
+            "sweep",
+            "slurm",
+            &s(&a),
+            "--tasks",
+            "2",
+            "--partition",
+            "a b",
+        ],
+        2,
+        "--partition",
+    );
+    ok(&["sweep", "run", &s(&a), "--shard", "0/4", "--threads", "1"]);
+    // Damage a complete cell: it is reported, left as it is, and blocks the merge.
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("plan.json")).unwrap()).unwrap();
+    let id = plan["cells"][0]["id"].as_str().unwrap().to_string();
+    let rows = a.join("cells").join(&id).join("trials.csv");
+    std::fs::write(&rows, "edited by hand\n").unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["sweep", "status", &s(&a), "--json"])).unwrap();
+    assert!(v["broken"][0].as_str().unwrap().contains(&id), "{v}");
+    refused(
+        &["sweep", "run", &s(&a), "--shard", "0/4"],
+        2,
+        "do not match their manifests",
+    );
+    refused(&["sweep", "merge", &s(&a), "--partial"], 2, &id);
+    assert_eq!(std::fs::read_to_string(&rows).unwrap(), "edited by hand\n");
+    // The job script names this binary and the folder, one task per shard.
+    let out = ok(&[
+        "sweep",
+        "slurm",
+        &s(&a),
+        "--tasks",
+        "4",
+        "--max-parallel",
+        "2",
+        "--time",
+        "0:10:00",
+    ]);
+    assert!(out.contains("sweep.sbatch"));
+    let script = std::fs::read_to_string(a.join("sweep.sbatch")).unwrap();
+    assert!(
+        script.contains("#SBATCH --array=0-3%2") && script.contains("#SBATCH --time=0:10:00"),
+        "{script}"
+    );
+    assert!(
+        script.contains("sweep run") && script.contains("--shard \"$SLURM_ARRAY_TASK_ID/4\""),
+        "{script}"
+    );
+    // With --missing, only the shards with missing cells (shard 0 holds the broken cell).
+    ok(&["sweep", "slurm", &s(&a), "--tasks", "4", "--missing"]);
+    let script = std::fs::read_to_string(a.join("sweep.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=0,1,2,3\n"), "{script}");
+    // A job script we did not write is not replaced.
+    std::fs::write(a.join("sweep.sbatch"), "#!/bin/bash\n# mine\n").unwrap();
+    refused(
+        &["sweep", "slurm", &s(&a), "--tasks", "2"],
+        2,
+        "not written by `ivf sweep slurm`",
+    );
+    // sbatch missing from PATH.
+    std::fs::remove_file(a.join("sweep.sbatch")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_ivf"))
+        .args(["sweep", "slurm", &s(&a), "--tasks", "2", "--submit"])
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sbatch is not on PATH"));
+    let _ = std::fs::remove_dir_all(&d);
+}

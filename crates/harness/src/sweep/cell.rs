@@ -1,0 +1,201 @@
+//! One cell on disk: `DIR/cells/<id>/` written whole (an output folder of ours, kind
+//! [`CELL_KIND`]) with its rows (`trials.csv`, no wall-clock columns), beta profiles
+//! (`profiles.csv`), compute times (`timing.csv`) and a manifest with the command, commit, host,
+//! CPU model, SLURM ids and wall time. A cell that failed leaves `DIR/failures/<id>.json` with the
+//! message instead (replaced by the next attempt, removed when the cell completes).
+
+use super::plan::{Plan, PlannedCell};
+use super::spec::cell_id;
+use crate::output::{digest, read_manifest, write_csv, OutputDir, OutputOptions};
+use crate::{Error, Result};
+use ivf_control::Backend;
+use ivf_sim::report::{profile_rows, TimingRow};
+use ivf_sim::{run_experiment, Experiment, Record, TrialMetrics};
+use std::path::{Path, PathBuf};
+
+/// The kind of a cell's output folder.
+pub const CELL_KIND: &str = "sweep cell";
+/// The cells' folder in a sweep folder.
+pub const CELLS: &str = "cells";
+/// The failures' folder in a sweep folder.
+pub const FAILURES: &str = "failures";
+/// A cell's rows.
+pub const ROWS: &str = "trials.csv";
+/// The files of a complete cell.
+pub const CELL_FILES: [&str; 3] = [ROWS, "profiles.csv", "timing.csv"];
+
+/// Where a cell stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CellState {
+    /// Written whole.
+    Done,
+    /// Not written; with the last failure's message, if one was recorded.
+    Missing(Option<String>),
+    /// A folder is there but does not match its manifest (or has none): never overwritten.
+    Broken(String),
+}
+
+/// The folder of cell `id`.
+pub fn cell_dir(dir: &Path, id: &str) -> PathBuf {
+    dir.join(CELLS).join(id)
+}
+
+fn failure_path(dir: &Path, id: &str) -> PathBuf {
+    dir.join(FAILURES).join(format!("{id}.json"))
+}
+
+/// The state of `cell`: complete when its manifest is ours and every file it lists has its
+/// size (and, with `full`, its SHA-256).
+pub fn state(dir: &Path, cell: &PlannedCell, full: bool) -> CellState {
+    let d = cell_dir(dir, &cell.id);
+    let shown = format!("{CELLS}/{}", cell.id);
+    if d.symlink_metadata().is_err() {
+        let failure = std::fs::read_to_string(failure_path(dir, &cell.id))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v.get("error")?.as_str().map(str::to_string));
+        return CellState::Missing(failure);
+    }
+    let Some((kind, listed)) = read_manifest(&d) else {
+        return CellState::Broken(format!(
+            "{shown}: no manifest of ours; a complete cell has one (move the folder away to run the cell again)"
+        ));
+    };
+    if kind != CELL_KIND {
+        return CellState::Broken(format!(
+            "{shown}: holds the output of `ivf {kind}`, not a cell"
+        ));
+    }
+    for f in CELL_FILES {
+        let Some(l) = listed.iter().find(|l| l.path == f) else {
+            return CellState::Broken(format!("{shown}: its manifest lists no {f}"));
+        };
+        let p = d.join(f);
+        let ok = if full {
+            digest(&p).is_ok_and(|(b, sha)| b == l.bytes && sha == l.sha256)
+        } else {
+            p.metadata().is_ok_and(|m| m.len() == l.bytes)
+        };
+        if !ok {
+            return CellState::Broken(format!(
+                "{shown}/{f}: does not match its manifest ({} bytes listed); move the folder away to run the cell again",
+                l.bytes
+            ));
+        }
+    }
+    CellState::Done
+}
+
+/// The SLURM ids of this process, when it runs as a SLURM job.
+fn slurm_ids() -> serde_json::Value {
+    let var = |k: &str| std::env::var(k).ok();
+    match var("SLURM_JOB_ID") {
+        None => serde_json::Value::Null,
+        Some(job) => serde_json::json!({
+            "job_id": job,
+            "array_job_id": var("SLURM_ARRAY_JOB_ID"),
+            "array_task_id": var("SLURM_ARRAY_TASK_ID"),
+            "node": var("SLURMD_NODENAME"),
+        }),
+    }
+}
+
+/// This machine's host name.
+pub fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .or_else(|_| std::env::var("HOSTNAME"))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// The experiment of a planned cell, checked to be the one that was planned.
+pub fn experiment(plan: &Plan, cell: &PlannedCell) -> Result<(Experiment, ivf_kinematics::Robot7)> {
+    let (e, robot) = Experiment::from_toml_with_robot(
+        &cell.experiment,
+        &format!("cell {}", cell.id),
+        plan.source_dir.clone(),
+    )?;
+    let now = toml::to_string(&e).expect("an experiment serialises");
+    if cell_id(&now) != cell.id {
+        return Err(Error::input(format!(
+            "cell {}: this ivf ({}) reads the cell's experiment differently from the ivf that planned it ({}); plan the sweep again with this ivf into a new folder",
+            cell.id,
+            crate::provenance::VERSION,
+            plan.ivf
+        )));
+    }
+    Ok((e, robot))
+}
+
+/// Run cell `k` of `plan` into `dir` (the caller checked it is not done). A failure is
+/// recorded in `DIR/failures/` and returned.
+pub fn run(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
+    let cell = &plan.cells[k];
+    let r = run_inner(dir, plan, k, shard);
+    let fp = failure_path(dir, &cell.id);
+    match &r {
+        Ok(_) => {
+            if fp.exists() {
+                std::fs::remove_file(&fp).map_err(|e| Error::io("remove", &fp, e))?;
+            }
+        }
+        Err(e) => {
+            let text = serde_json::json!({
+                "cell": cell.id,
+                "index": k,
+                "error": e.to_string(),
+                "host": host(),
+                "commit": crate::provenance::COMMIT,
+                "slurm": slurm_ids(),
+            });
+            write_atomic(&fp, format!("{text:#}\n").as_bytes())?;
+        }
+    }
+    r
+}
+
+/// Write `bytes` to `path` through a temporary file and a rename: whole or not at all.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let parent = path.parent().expect("a file in a folder");
+    std::fs::create_dir_all(parent).map_err(|e| Error::io("create", parent, e))?;
+    let name = path.file_name().expect("a file name").to_string_lossy();
+    let tmp = parent.join(format!(".{name}.ivf-tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io("write", &tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io("move", path, e))
+}
+
+fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
+    let cell = &plan.cells[k];
+    let (e, robot) = experiment(plan, cell)?;
+    let out = OutputDir::create(
+        &cell_dir(dir, &cell.id),
+        &OutputOptions::new(CELL_KIND, false),
+    )?;
+    let t0 = std::time::Instant::now();
+    let backend = Backend::QP_GOLDFARB_IDNANI;
+    let results = run_experiment(&e, &robot, backend, Record::Metrics, &|| {})?;
+    let wall = t0.elapsed().as_secs_f64();
+    let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
+    out.write_with(ROWS, |p| write_csv(p, &rows))?;
+    out.write_with("profiles.csv", |p| write_csv(p, profile_rows(&results)))?;
+    out.write_with("timing.csv", |p| {
+        write_csv(p, rows.iter().map(TimingRow::from))
+    })?;
+    out.finish_with(serde_json::json!({
+        "cell": cell.id,
+        "index": k,
+        "seed": cell.seed,
+        "factors": plan.factors,
+        "levels": cell.levels,
+        "backend": backend.name(),
+        "trials": rows.len(),
+        "shard": shard,
+        "host": host(),
+        "cpu": ivf_sim::provenance::cpu_model(),
+        "threads": rayon::current_num_threads(),
+        "slurm": slurm_ids(),
+        "wall_time_s": wall,
+        "experiment": cell.experiment,
+    }))?;
+    Ok(wall)
+}

@@ -1,0 +1,114 @@
+//! `ivf sweep merge`: every cell's rows in one tidy table, `sweep.csv`: one row per trial with
+//! the cell id, the experiment's seed (`experiment_seed`: the rows' own `seed` column is each
+//! trial's noise seed) and one column per factor (named by its dotted key) before the
+//! experiment's own columns, in plan order. The rows are streamed: memory does not grow with
+//! the number of cells.
+
+use super::cell::{self, CellState, ROWS};
+use super::plan::Plan;
+use crate::output::{csv_error, OutputDir, OutputOptions};
+use crate::{Error, Result};
+use std::path::Path;
+
+/// The kind of a merged output folder.
+pub const MERGE_KIND: &str = "sweep merge";
+
+/// What a merge wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Merged {
+    /// Cells merged.
+    pub cells: usize,
+    /// Trial rows written.
+    pub rows: usize,
+    /// Cells left out (with `partial`).
+    pub missing: Vec<String>,
+}
+
+/// Merge the sweep in `dir` into `out` (written whole; an earlier merge of ours there is
+/// replaced). Missing cells are refused unless `partial`, which lists them in the manifest.
+pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
+    let plan = Plan::load(dir)?;
+    let mut missing = Vec::new();
+    for c in &plan.cells {
+        match cell::state(dir, c, true) {
+            CellState::Done => {}
+            CellState::Missing(_) => missing.push(c.id.clone()),
+            CellState::Broken(why) => {
+                return Err(Error::input(format!("{}: {why}", dir.display())))
+            }
+        }
+    }
+    if !missing.is_empty() && !partial {
+        let shown: Vec<&str> = missing.iter().take(10).map(String::as_str).collect();
+        return Err(Error::input(format!(
+            "{}: {} of {} cells are missing ({}{}); run them (`ivf sweep run`), or pass --partial to merge the others",
+            dir.display(),
+            missing.len(),
+            plan.cells.len(),
+            shown.join(", "),
+            if missing.len() > 10 { ", ..." } else { "" }
+        )));
+    }
+    let target = OutputDir::create(
+        out,
+        &OutputOptions::new(MERGE_KIND, true).protecting(&dir.join(cell::CELLS)),
+    )?;
+    let path = target.path("sweep.csv");
+    let err = csv_error(&path);
+    let mut w = csv::Writer::from_path(&path).map_err(&err)?;
+    let mut header: Option<csv::StringRecord> = None;
+    let (mut cells, mut rows) = (0, 0);
+    let mut record = csv::StringRecord::new();
+    for c in &plan.cells {
+        if missing.contains(&c.id) {
+            continue;
+        }
+        let p = cell::cell_dir(dir, &c.id).join(ROWS);
+        let rerr = csv_error(&p);
+        let mut r = csv::Reader::from_path(&p).map_err(&rerr)?;
+        let h = r.headers().map_err(&rerr)?.clone();
+        match &header {
+            None => {
+                let mut first = vec!["cell".to_string(), "experiment_seed".to_string()];
+                first.extend(plan.factors.iter().cloned());
+                first.extend(h.iter().map(str::to_string));
+                w.write_record(&first).map_err(&err)?;
+                header = Some(h);
+            }
+            Some(h0) if *h0 != h => {
+                return Err(Error::input(format!(
+                    "{}: its columns differ from the first cell's; cells of one merge must come from one ivf",
+                    p.display()
+                )))
+            }
+            Some(_) => {}
+        }
+        let seed = c.seed.to_string();
+        while r.read_record(&mut record).map_err(&rerr)? {
+            let lead = [c.id.as_str(), seed.as_str()];
+            let fields = lead
+                .into_iter()
+                .chain(c.levels.iter().map(String::as_str))
+                .chain(record.iter());
+            w.write_record(fields).map_err(&err)?;
+            rows += 1;
+        }
+        cells += 1;
+    }
+    w.flush().map_err(|e| Error::io("write", &path, e))?;
+    drop(w);
+    target.finish_with(serde_json::json!({
+        "sweep": dir.display().to_string(),
+        "sweep_file": plan.sweep_file,
+        "factors": plan.factors,
+        "cells": cells,
+        "rows": rows,
+        "missing": missing,
+        "files": [{"file": "sweep.csv", "rows": rows}],
+    }))?;
+    Ok(Merged {
+        cells,
+        rows,
+        missing,
+    })
+}

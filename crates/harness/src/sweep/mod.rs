@@ -1,0 +1,27 @@
+//! Parameter sweeps that scale out: a grid of experiment runs (cells) planned once, run by
+//! shards on one machine or as a SLURM job array, and merged into one table.
+//!
+//! - [`spec`]: the sweep file and its cells;
+//! - [`plan`]: `plan.json`, the cells with their stable ids;
+//! - [`shard`]: which cells a shard runs (cell `k` in shard `k mod N`);
+//! - [`cell`]: one cell on disk, written whole;
+//! - [`run`], [`status`], [`merge`]: the commands' work;
+//! - [`slurm`]: the job array.
+//!
+//! Every cell is deterministic (its rows depend on its experiment and seed only), idempotent (a
+//! complete cell is skipped) and mergeable (the merge reads cells in plan order), so shards may
+//! run anywhere, in any order, any number of times.
+
+pub mod cell;
+pub mod merge;
+pub mod plan;
+pub mod run;
+pub mod shard;
+pub mod slurm;
+pub mod spec;
+pub mod status;
+
+pub use plan::Plan;
+pub use shard::Shard;
+pub use spec::Sweep;
+pub use status::Status;

@@ -1,0 +1,66 @@
+//! `ivf sweep run`: the cells of one shard that are not complete, on a pool of threads.
+
+use super::cell::{self, CellState};
+use super::plan::Plan;
+use super::shard::Shard;
+use crate::{Error, Result};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// What a shard's run did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunReport {
+    /// Cells of the shard.
+    pub cells: usize,
+    /// Complete before the run (skipped).
+    pub skipped: usize,
+    /// Run and written now, with their compute time (s).
+    pub ran: Vec<(String, f64)>,
+    /// Failed now: id and message (recorded in `failures/`).
+    pub failed: Vec<(String, String)>,
+    /// Folders that do not match their manifest: never touched.
+    pub broken: Vec<String>,
+}
+
+/// Run the missing cells of `shard` of the plan in `dir` with `threads` threads (cells and
+/// their trials share the pool); `progress` gets each finished cell's id and outcome.
+pub fn run_shard(
+    dir: &Path,
+    shard: Shard,
+    threads: usize,
+    progress: &(dyn Fn(&str, &Result<f64>) + Sync),
+) -> Result<RunReport> {
+    let plan = Plan::load(dir)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::input(format!("--threads {threads}: {e}")))?;
+    let mut report = RunReport::default();
+    let mut todo = Vec::new();
+    for k in (0..plan.cells.len()).filter(|&k| shard.owns(k)) {
+        report.cells += 1;
+        match cell::state(dir, &plan.cells[k], false) {
+            CellState::Done => report.skipped += 1,
+            CellState::Missing(_) => todo.push(k),
+            CellState::Broken(why) => report.broken.push(why),
+        }
+    }
+    let label = shard.to_string();
+    let outcomes: Vec<(usize, Result<f64>)> = pool.install(|| {
+        todo.par_iter()
+            .map(|&k| {
+                let r = cell::run(dir, &plan, k, &label);
+                progress(&plan.cells[k].id, &r);
+                (k, r)
+            })
+            .collect()
+    });
+    for (k, r) in outcomes {
+        let id = plan.cells[k].id.clone();
+        match r {
+            Ok(wall) => report.ran.push((id, wall)),
+            Err(e) => report.failed.push((id, e.to_string())),
+        }
+    }
+    Ok(report)
+}

@@ -1,0 +1,103 @@
+//! `ivf sweep status`: how far a sweep has come, per shard.
+
+use super::cell::{self, CellState};
+use super::plan::Plan;
+use super::shard::Shard;
+use crate::Result;
+use serde::Serialize;
+use std::path::Path;
+
+/// One shard's progress.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct ShardStatus {
+    /// Shard index.
+    pub shard: usize,
+    /// Its cells.
+    pub cells: usize,
+    /// Complete.
+    pub done: usize,
+}
+
+/// A failed cell.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Failure {
+    /// Cell id.
+    pub cell: String,
+    /// Its shard.
+    pub shard: usize,
+    /// The message.
+    pub message: String,
+}
+
+/// A sweep's progress: counts over all cells, the failures with their messages, the cells
+/// whose folders do not match their manifests, and per shard.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Status {
+    /// Cells in the plan.
+    pub cells: usize,
+    /// Complete.
+    pub done: usize,
+    /// Not complete (failed ones included).
+    pub missing: usize,
+    /// Missing cells whose last attempt failed.
+    pub failed: Vec<Failure>,
+    /// Cell folders that do not match their manifest (listed, never touched).
+    pub broken: Vec<String>,
+    /// Per shard of `shard_count`.
+    pub shards: Vec<ShardStatus>,
+}
+
+impl Status {
+    /// The status of the sweep in `dir` over `shard_count` shards.
+    pub fn of(dir: &Path, shard_count: usize) -> Result<Self> {
+        let plan = Plan::load(dir)?;
+        let mut s = Status {
+            cells: plan.cells.len(),
+            done: 0,
+            missing: 0,
+            failed: Vec::new(),
+            broken: Vec::new(),
+            shards: (0..shard_count)
+                .map(|shard| ShardStatus {
+                    shard,
+                    cells: 0,
+                    done: 0,
+                })
+                .collect(),
+        };
+        for (k, c) in plan.cells.iter().enumerate() {
+            let shard = Shard::of(k, shard_count);
+            s.shards[shard].cells += 1;
+            match cell::state(dir, c, false) {
+                CellState::Done => {
+                    s.done += 1;
+                    s.shards[shard].done += 1;
+                }
+                CellState::Missing(f) => {
+                    s.missing += 1;
+                    if let Some(message) = f {
+                        s.failed.push(Failure {
+                            cell: c.id.clone(),
+                            shard,
+                            message,
+                        });
+                    }
+                }
+                CellState::Broken(why) => {
+                    s.missing += 1;
+                    s.broken.push(why);
+                }
+            }
+        }
+        Ok(s)
+    }
+
+    /// The shards with cells still missing.
+    pub fn unfinished_shards(&self) -> Vec<usize> {
+        self.shards
+            .iter()
+            .filter(|s| s.done < s.cells)
+            .map(|s| s.shard)
+            .collect()
+    }
+}
