@@ -123,6 +123,61 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
     assert_eq!(lead[1], ("2", "1.0", "0.0"));
     assert_eq!(lead[2], ("1", "1.0", "0.2"));
     assert_eq!(lead[7], ("2", "5.0", "0.2"));
+    // summary.csv against its own computation from sweep.csv: time_s of VF at beta.k = 0.2,
+    // and VF - I-VF paired by cell and subject.
+    let col = |name: &str| header.split(',').position(|h| h == name).unwrap();
+    let (k, sc, t, cell, sub) = (
+        col("beta.k"),
+        col("scheme"),
+        col("time_s"),
+        col("cell"),
+        col("subject"),
+    );
+    let at = |scheme: &str| -> Vec<&Vec<&str>> {
+        rows.iter()
+            .filter(|r| r[k] == "0.2" && r[sc] == scheme)
+            .collect()
+    };
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            (v[n / 2 - 1] + v[n / 2]) / 2.0
+        }
+    };
+    let vf_times: Vec<f64> = at("vf").iter().map(|r| r[t].parse().unwrap()).collect();
+    let diffs: Vec<f64> = at("vf")
+        .iter()
+        .map(|r| {
+            let i = at("ivf")
+                .into_iter()
+                .find(|x| x[cell] == r[cell] && x[sub] == r[sub])
+                .unwrap();
+            r[t].parse::<f64>().unwrap() - i[t].parse::<f64>().unwrap()
+        })
+        .collect();
+    let summary = std::fs::read_to_string(a.join("merged/summary.csv")).unwrap();
+    let line = summary
+        .lines()
+        .find(|l| l.starts_with("beta.k,0.2,vf,time_s,"))
+        .unwrap_or_else(|| panic!("no row for beta.k 0.2, vf, time_s:\n{summary}"));
+    let f: Vec<&str> = line.split(',').collect();
+    assert_eq!(f[4], "4", "{line}");
+    assert!(
+        (f[5].parse::<f64>().unwrap() - median(vf_times)).abs() < 1e-12,
+        "{line}"
+    );
+    assert_eq!(f[8], "4", "{line}");
+    assert!(
+        (f[9].parse::<f64>().unwrap() - median(diffs)).abs() < 1e-12,
+        "{line}"
+    );
+    // I-VF has no paired difference with itself.
+    assert!(summary
+        .lines()
+        .any(|l| l.starts_with("beta.k,0.2,ivf,time_s,4,") && l.ends_with(",,,,")));
     // A second merge replaces the first whole.
     ok(&["sweep", "merge", &s(&a)]);
     let _ = std::fs::remove_dir_all(&d);

@@ -2,7 +2,7 @@
 //! the cell id, the experiment's seed (`experiment_seed`: the rows' own `seed` column is each
 //! trial's noise seed) and one column per factor (named by its dotted key) before the
 //! experiment's own columns, in plan order. The rows are streamed: memory does not grow with
-//! the number of cells.
+//! the number of cells. Beside it, [`summary.csv`](super::summary).
 
 use super::cell::{self, CellState, ROWS};
 use super::plan::Plan;
@@ -28,9 +28,11 @@ pub struct Merged {
 /// replaced). Missing cells are refused unless `partial`, which lists them in the manifest.
 pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
     let plan = Plan::load(dir)?;
-    let mut missing = Vec::new();
+    let (mut missing, mut included) = (Vec::new(), Vec::with_capacity(plan.cells.len()));
     for c in &plan.cells {
-        match cell::state(dir, c, true) {
+        let state = cell::state(dir, c, true);
+        included.push(state == CellState::Done);
+        match state {
             CellState::Done => {}
             CellState::Missing(_) => missing.push(c.id.clone()),
             CellState::Broken(why) => {
@@ -59,10 +61,7 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
     let mut header: Option<csv::StringRecord> = None;
     let (mut cells, mut rows) = (0, 0);
     let mut record = csv::StringRecord::new();
-    for c in &plan.cells {
-        if missing.contains(&c.id) {
-            continue;
-        }
+    for (c, _) in plan.cells.iter().zip(&included).filter(|(_, &i)| i) {
         let p = cell::cell_dir(dir, &c.id).join(ROWS);
         let rerr = csv_error(&p);
         let mut r = csv::Reader::from_path(&p).map_err(&rerr)?;
@@ -97,6 +96,12 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
     }
     w.flush().map_err(|e| Error::io("write", &path, e))?;
     drop(w);
+    let included: Vec<bool> = plan
+        .cells
+        .iter()
+        .map(|c| !missing.contains(&c.id))
+        .collect();
+    let summary_rows = super::summary::write(dir, &plan, &included, &target.path("summary.csv"))?;
     target.finish_with(serde_json::json!({
         "sweep": dir.display().to_string(),
         "sweep_file": plan.sweep_file,
@@ -104,7 +109,10 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
         "cells": cells,
         "rows": rows,
         "missing": missing,
-        "files": [{"file": "sweep.csv", "rows": rows}],
+        "files": [
+            {"file": "sweep.csv", "rows": rows},
+            {"file": "summary.csv", "rows": summary_rows},
+        ],
     }))?;
     Ok(Merged {
         cells,

@@ -5,7 +5,7 @@
 //! - [`plan`]: `plan.json`, the cells with their stable ids;
 //! - [`shard`]: which cells a shard runs (cell `k` in shard `k mod N`);
 //! - [`cell`]: one cell on disk, written whole;
-//! - [`run`], [`status`], [`merge`]: the commands' work;
+//! - [`run`], [`status`], [`merge`] (with its [`summary`]): the commands' work;
 //! - [`slurm`]: the job array.
 //!
 //! Every cell is deterministic (its rows depend on its experiment and seed only), idempotent (a
@@ -20,6 +20,7 @@ pub mod shard;
 pub mod slurm;
 pub mod spec;
 pub mod status;
+pub mod summary;
 
 pub use plan::Plan;
 pub use shard::Shard;

@@ -1,0 +1,198 @@
+//! `summary.csv` of a merge: per factor level and scheme, the median and IQR of every metric of
+//! the trials at that level, and of the paired differences against I-VF (the same subject and
+//! trial of the same cell, other scheme minus I-VF), in long form: one row per factor, level,
+//! scheme and metric. Booleans count as 0/1 (their median and quartiles are shares' cut
+//! points); undefined values (empty, NaN) are left out and `n` counts the rest.
+//!
+//! Memory: the groups are summarised one factor level at a time, each from its cells' files, so
+//! what is held is one level's values, not the sweep's.
+
+use super::cell::{cell_dir, ROWS};
+use super::plan::Plan;
+use crate::output::csv_error;
+use crate::{Error, Result};
+use ivf_sim::stats::median_iqr;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Columns of a cell's rows that identify a trial rather than measure it.
+const IDS: [&str; 5] = ["scheme", "backend", "subject", "trial", "seed"];
+
+/// The values of one factor level: per scheme (in order of appearance) each metric's values, and
+/// the paired differences against I-VF.
+#[derive(Default)]
+struct Level {
+    schemes: Vec<String>,
+    values: Vec<Vec<Vec<f64>>>,
+    diffs: Vec<Vec<Vec<f64>>>,
+}
+
+fn value(s: &str) -> f64 {
+    match s {
+        "true" => 1.0,
+        "false" => 0.0,
+        s => s.parse().unwrap_or(f64::NAN),
+    }
+}
+
+impl Level {
+    fn scheme(&mut self, name: &str, metrics: usize) -> usize {
+        if let Some(i) = self.schemes.iter().position(|s| s == name) {
+            return i;
+        }
+        self.schemes.push(name.into());
+        self.values.push(vec![Vec::new(); metrics]);
+        self.diffs.push(vec![Vec::new(); metrics]);
+        self.schemes.len() - 1
+    }
+
+    /// Add one cell's rows.
+    fn add(
+        &mut self,
+        path: &Path,
+        metrics: &[(usize, String)],
+        header: &csv::StringRecord,
+    ) -> Result<()> {
+        let err = csv_error(path);
+        let mut r = csv::Reader::from_path(path).map_err(&err)?;
+        if r.headers().map_err(&err)? != header {
+            return Err(Error::input(format!(
+                "{}: its columns differ from the first cell's; cells of one merge must come from one ivf",
+                path.display()
+            )));
+        }
+        let col = |name: &str| header.iter().position(|h| h == name).expect("checked");
+        let (sc, su, tr) = (col("scheme"), col("subject"), col("trial"));
+        let mut ivf: HashMap<(String, String), Vec<f64>> = HashMap::new();
+        let mut others = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(&err)?;
+            let v: Vec<f64> = metrics.iter().map(|(i, _)| value(&rec[*i])).collect();
+            let s = self.scheme(&rec[sc], metrics.len());
+            for (m, x) in v.iter().enumerate() {
+                self.values[s][m].push(*x);
+            }
+            let key = (rec[su].to_string(), rec[tr].to_string());
+            if &rec[sc] == "ivf" {
+                ivf.insert(key, v);
+            } else {
+                others.push((s, key, v));
+            }
+        }
+        for (s, key, v) in others {
+            if let Some(base) = ivf.get(&key) {
+                for (m, (x, b)) in v.iter().zip(base).enumerate() {
+                    self.diffs[s][m].push(x - b);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finite(v: &[f64]) -> usize {
+    v.iter().filter(|x| x.is_finite()).count()
+}
+
+/// Write `summary.csv` at `out` from the cells of `plan` in `dir` that `included` marks; the
+/// rows written.
+pub fn write(dir: &Path, plan: &Plan, included: &[bool], out: &Path) -> Result<usize> {
+    let err = csv_error(out);
+    let mut w = csv::Writer::from_path(out).map_err(&err)?;
+    w.write_record([
+        "factor",
+        "level",
+        "scheme",
+        "metric",
+        "n",
+        "median",
+        "q25",
+        "q75",
+        "paired_n",
+        "paired_diff_median",
+        "paired_diff_q25",
+        "paired_diff_q75",
+    ])
+    .map_err(&err)?;
+    let first = plan
+        .cells
+        .iter()
+        .zip(included)
+        .find(|(_, &i)| i)
+        .map(|(c, _)| c);
+    let Some(first) = first else {
+        w.flush().map_err(|e| Error::io("write", out, e))?;
+        return Ok(0);
+    };
+    let p = cell_dir(dir, &first.id).join(ROWS);
+    let header = csv::Reader::from_path(&p)
+        .map_err(csv_error(&p))?
+        .headers()
+        .map_err(csv_error(&p))?
+        .clone();
+    for id in ["scheme", "subject", "trial"] {
+        if !header.iter().any(|h| h == id) {
+            return Err(Error::input(format!("{}: no column {id}", p.display())));
+        }
+    }
+    let metrics: Vec<(usize, String)> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| !IDS.contains(h))
+        .map(|(i, h)| (i, h.to_string()))
+        .collect();
+    // Without factors, one group: the whole sweep.
+    let factors: Vec<Option<usize>> = if plan.factors.is_empty() {
+        vec![None]
+    } else {
+        (0..plan.factors.len()).map(Some).collect()
+    };
+    let mut rows = 0;
+    for f in factors {
+        let mut levels: Vec<&str> = Vec::new();
+        for c in &plan.cells {
+            let l = f.map_or("", |f| c.levels[f].as_str());
+            if !levels.contains(&l) {
+                levels.push(l);
+            }
+        }
+        for level in levels {
+            let mut g = Level::default();
+            for (c, _) in plan.cells.iter().zip(included).filter(|(_, &i)| i) {
+                if f.is_none_or(|f| c.levels[f] == level) {
+                    g.add(&cell_dir(dir, &c.id).join(ROWS), &metrics, &header)?;
+                }
+            }
+            let factor = f.map_or("", |f| plan.factors[f].as_str());
+            for (s, scheme) in g.schemes.iter().enumerate() {
+                for (m, (_, metric)) in metrics.iter().enumerate() {
+                    let (md, q1, q3) = median_iqr(&g.values[s][m]);
+                    let d = &g.diffs[s][m];
+                    let paired = if scheme == "ivf" {
+                        [String::new(), String::new(), String::new(), String::new()]
+                    } else {
+                        let (dm, d1, d3) = median_iqr(d);
+                        [
+                            finite(d).to_string(),
+                            dm.to_string(),
+                            d1.to_string(),
+                            d3.to_string(),
+                        ]
+                    };
+                    let n = finite(&g.values[s][m]).to_string();
+                    let stats = [md.to_string(), q1.to_string(), q3.to_string()];
+                    w.write_record(
+                        [factor, level, scheme.as_str(), metric.as_str(), n.as_str()]
+                            .into_iter()
+                            .chain(stats.iter().map(String::as_str))
+                            .chain(paired.iter().map(String::as_str)),
+                    )
+                    .map_err(&err)?;
+                    rows += 1;
+                }
+            }
+        }
+    }
+    w.flush().map_err(|e| Error::io("write", out, e))?;
+    Ok(rows)
+}
