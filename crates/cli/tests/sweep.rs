@@ -123,13 +123,13 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
     assert_eq!(lead[1], ("2", "1.0", "0.0"));
     assert_eq!(lead[2], ("1", "1.0", "0.2"));
     assert_eq!(lead[7], ("2", "5.0", "0.2"));
-    // summary.csv against its own computation from sweep.csv: time_s of VF at beta.k = 0.2,
+    // summary.csv against its own computation from sweep.csv: the path length of VF at beta.k = 0.2,
     // and VF - I-VF paired by cell and subject.
     let col = |name: &str| header.split(',').position(|h| h == name).unwrap();
     let (k, sc, t, cell, sub) = (
         col("beta.k"),
         col("scheme"),
-        col("time_s"),
+        col("path_length_m"),
         col("cell"),
         col("subject"),
     );
@@ -161,23 +161,30 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
     let summary = std::fs::read_to_string(a.join("merged/summary.csv")).unwrap();
     let line = summary
         .lines()
-        .find(|l| l.starts_with("beta.k,0.2,vf,time_s,"))
-        .unwrap_or_else(|| panic!("no row for beta.k 0.2, vf, time_s:\n{summary}"));
+        .find(|l| l.starts_with("beta.k,0.2,vf,path_length_m,"))
+        .unwrap_or_else(|| panic!("no row for beta.k 0.2, vf, path_length_m:\n{summary}"));
     let f: Vec<&str> = line.split(',').collect();
     assert_eq!(f[4], "4", "{line}");
+    let mean = vf_times.iter().sum::<f64>() / 4.0;
     assert!(
-        (f[5].parse::<f64>().unwrap() - median(vf_times)).abs() < 1e-12,
+        (f[5].parse::<f64>().unwrap() - mean).abs() < 1e-12,
         "{line}"
     );
-    assert_eq!(f[8], "4", "{line}");
     assert!(
-        (f[9].parse::<f64>().unwrap() - median(diffs)).abs() < 1e-12,
+        (f[6].parse::<f64>().unwrap() - median(vf_times)).abs() < 1e-12,
         "{line}"
     );
+    assert_eq!(f[9], "4", "{line}");
+    assert!(
+        (f[10].parse::<f64>().unwrap() - median(diffs.clone())).abs() < 1e-12,
+        "{line}"
+    );
+    let above = diffs.iter().filter(|d| **d > 0.0).count() as f64 / 4.0;
+    assert_eq!(f[13].parse::<f64>().unwrap(), above, "{line}");
     // I-VF has no paired difference with itself.
     assert!(summary
         .lines()
-        .any(|l| l.starts_with("beta.k,0.2,ivf,time_s,4,") && l.ends_with(",,,,")));
+        .any(|l| l.starts_with("beta.k,0.2,ivf,path_length_m,4,") && l.ends_with(",,,,,")));
     // A second merge replaces the first whole.
     ok(&["sweep", "merge", &s(&a)]);
     let _ = std::fs::remove_dir_all(&d);
@@ -343,5 +350,53 @@ fn bad_input_is_refused_and_a_broken_cell_is_never_overwritten() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("sbatch is not on PATH"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_cell_is_the_experiment_it_resolves_to() {
+    let d = std::env::temp_dir().join(format!("ivf-sweep-same-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("one.toml");
+    std::fs::write(
+        &file,
+        "base = \"exp2\"\nseeds = [7]\n[set]\nsubjects = 2\ntrials = 1\n",
+    )
+    .unwrap();
+    let a = d.join("a");
+    ok(&["sweep", "plan", &s(&file), "--out", &s(&a)]);
+    ok(&["sweep", "run", &s(&a)]);
+    let e = d.join("e.toml");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("plan.json")).unwrap()).unwrap();
+    let cell = &plan["cells"][0];
+    std::fs::write(&e, cell["experiment"].as_str().unwrap()).unwrap();
+    let out = d.join("results");
+    ok(&["experiment", &s(&e), "--out", &s(&out), "--no-figures"]);
+    let direct = std::fs::read(out.join("exp2/trials.csv")).unwrap();
+    let id = cell["id"].as_str().unwrap();
+    let swept = std::fs::read(a.join("cells").join(id).join("trials.csv")).unwrap();
+    assert!(
+        direct == swept,
+        "the cell's rows differ from `ivf experiment` of its experiment"
+    );
+    // And that experiment is exp2 with the overrides and the seed: the same rows as
+    // `ivf experiment exp2` given them on the command line.
+    let r2 = d.join("r2");
+    ok(&[
+        "experiment",
+        "exp2",
+        "--subjects",
+        "2",
+        "--trials",
+        "1",
+        "--seed",
+        "7",
+        "--out",
+        &s(&r2),
+        "--no-figures",
+    ]);
+    assert!(std::fs::read(r2.join("exp2/trials.csv")).unwrap() == swept);
     let _ = std::fs::remove_dir_all(&d);
 }

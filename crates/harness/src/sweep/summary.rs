@@ -1,8 +1,9 @@
-//! `summary.csv` of a merge: per factor level and scheme, the median and IQR of every metric of
-//! the trials at that level, and of the paired differences against I-VF (the same subject and
-//! trial of the same cell, other scheme minus I-VF), in long form: one row per factor, level,
-//! scheme and metric. Booleans count as 0/1 (their median and quartiles are shares' cut
-//! points); undefined values (empty, NaN) are left out and `n` counts the rest.
+//! `summary.csv` of a merge: per factor level and scheme, the mean, median and IQR of every
+//! metric of the trials at that level, and of the paired differences against I-VF (the same
+//! subject and trial of the same cell, other scheme minus I-VF) the median, IQR and the share
+//! above zero, in long form: one row per factor, level, scheme and metric. Booleans count as
+//! 0/1 (the mean is the share of true); undefined values (empty, NaN) are left out and `n`
+//! counts the rest (NaN statistics when none is left).
 //!
 //! Memory: the groups are summarised one factor level at a time, each from its cells' files, so
 //! what is held is one level's values, not the sweep's.
@@ -105,6 +106,7 @@ pub fn write(dir: &Path, plan: &Plan, included: &[bool], out: &Path) -> Result<u
         "scheme",
         "metric",
         "n",
+        "mean",
         "median",
         "q25",
         "q75",
@@ -112,6 +114,7 @@ pub fn write(dir: &Path, plan: &Plan, included: &[bool], out: &Path) -> Result<u
         "paired_diff_median",
         "paired_diff_q25",
         "paired_diff_q75",
+        "paired_share_positive",
     ])
     .map_err(&err)?;
     let first = plan
@@ -168,19 +171,20 @@ pub fn write(dir: &Path, plan: &Plan, included: &[bool], out: &Path) -> Result<u
                 for (m, (_, metric)) in metrics.iter().enumerate() {
                     let (md, q1, q3) = median_iqr(&g.values[s][m]);
                     let d = &g.diffs[s][m];
-                    let paired = if scheme == "ivf" {
-                        [String::new(), String::new(), String::new(), String::new()]
+                    let paired: [String; 5] = if scheme == "ivf" {
+                        Default::default()
                     } else {
                         let (dm, d1, d3) = median_iqr(d);
-                        [
-                            finite(d).to_string(),
-                            dm.to_string(),
-                            d1.to_string(),
-                            d3.to_string(),
-                        ]
+                        let nd = finite(d);
+                        let pos = d.iter().filter(|x| **x > 0.0).count() as f64 / nd as f64;
+                        let [a, b, c, e] = [dm, d1, d3, pos].map(|x| x.to_string());
+                        [nd.to_string(), a, b, c, e]
                     };
-                    let n = finite(&g.values[s][m]).to_string();
-                    let stats = [md.to_string(), q1.to_string(), q3.to_string()];
+                    let v = &g.values[s][m];
+                    let n = finite(v);
+                    let mean = v.iter().filter(|x| x.is_finite()).sum::<f64>() / n as f64;
+                    let stats = [mean, md, q1, q3].map(|x| x.to_string());
+                    let n = n.to_string();
                     w.write_record(
                         [factor, level, scheme.as_str(), metric.as_str(), n.as_str()]
                             .into_iter()
