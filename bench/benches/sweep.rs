@@ -22,7 +22,9 @@ fn sweep_of(n: usize) -> PathBuf {
     let _ = std::fs::remove_dir_all(&root);
     std::fs::create_dir_all(&root).unwrap();
     let seeds: Vec<String> = (0..n / 100).map(|s| s.to_string()).collect();
-    let levels: Vec<String> = (1..=100).map(|k| format!("{:.3}", k as f64 * 0.002)).collect();
+    let levels: Vec<String> = (1..=100)
+        .map(|k| format!("{:.3}", k as f64 * 0.002))
+        .collect();
     let text = format!(
         "base = \"exp2\"\nseeds = [{}]\n[factors]\n\"beta.k\" = [{}]\n",
         seeds.join(", "),
@@ -31,7 +33,12 @@ fn sweep_of(n: usize) -> PathBuf {
     let file = root.join("bench.toml");
     std::fs::write(&file, &text).unwrap();
     let (s, _) = Sweep::load(&file).unwrap();
-    let plan = Plan::new(&s, &text, &file.display().to_string(), s.cells(false).unwrap());
+    let plan = Plan::new(
+        &s,
+        &text,
+        &file.display().to_string(),
+        s.cells(false).unwrap(),
+    );
     plan.write(&dir).unwrap();
     // One real cell's files, for every cell.
     ivf_harness::sweep::cell::run(&dir, &plan, 0, "0/1").unwrap();
@@ -61,7 +68,7 @@ fn bench(c: &mut Criterion) {
         let dir = sweep_of(n);
         let out = dir.join("merged");
         g.bench_function(format!("{n} cells x 90 rows"), |b| {
-            b.iter(|| merge::merge(&dir, &out, false).unwrap())
+            b.iter(|| merge::merge(&dir, &out, false, false).unwrap())
         });
     }
     g.finish();

@@ -58,6 +58,9 @@ enum SweepCommand {
         /// Merge the complete cells and list the missing ones instead of refusing.
         #[arg(long)]
         partial: bool,
+        /// Merge timing cells measured on different CPU models into one table.
+        #[arg(long)]
+        mix_hosts: bool,
     },
     /// Write DIR/sweep.sbatch, a job array of one task per shard (and submit it).
     Slurm {
@@ -178,9 +181,14 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
             }
             Ok((text, true))
         }
-        SweepCommand::Merge { dir, out, partial } => {
+        SweepCommand::Merge {
+            dir,
+            out,
+            partial,
+            mix_hosts,
+        } => {
             let out = out.clone().unwrap_or_else(|| dir.join("merged"));
-            let m = merge::merge(dir, &out, *partial)?;
+            let m = merge::merge(dir, &out, *partial, *mix_hosts)?;
             let mut text = format!(
                 "merged {} cells ({} rows) into {}",
                 m.cells,

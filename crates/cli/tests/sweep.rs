@@ -400,3 +400,84 @@ fn a_cell_is_the_experiment_it_resolves_to() {
     assert!(std::fs::read(r2.join("exp2/trials.csv")).unwrap() == swept);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn timing_cells_refuse_to_mix_cpu_models_and_ask_for_exclusive_nodes() {
+    let d = std::env::temp_dir().join(format!("ivf-sweep-timing-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let problems = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../problems/ivf_near_target"
+    );
+    let file = d.join("timing.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "seeds = [0]\n[bench]\nproblems = [{problems:?}]\nrepeat = 2\ncold_only = true\n[factors]\nsolvers = [\"goldfarb-idnani\", \"clarabel\"]\n"
+        ),
+    )
+    .unwrap();
+    let a = d.join("a");
+    ok(&["sweep", "plan", &s(&file), "--out", &s(&a)]);
+    ok(&["sweep", "run", &s(&a)]);
+    ok(&["sweep", "merge", &s(&a)]);
+    let merged = std::fs::read_to_string(a.join("merged/sweep.csv")).unwrap();
+    let header = merged.lines().next().unwrap();
+    assert!(
+        header.starts_with("cell,experiment_seed,solvers,cpu,problem,solver,settings,runtime,"),
+        "{header}"
+    );
+    let n = std::fs::read_dir(problems)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter(|p| p.file_stem().is_some_and(|s| s != "manifest"))
+        .count();
+    assert_eq!(merged.lines().count(), 1 + 2 * n);
+    assert!(!a.join("merged/summary.csv").exists());
+    // One cell "measured" on another CPU: the merge refuses, --mix-hosts accepts.
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("plan.json")).unwrap()).unwrap();
+    let id = plan["cells"][1]["id"].as_str().unwrap();
+    let mpath = a.join("cells").join(id).join("manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
+    m["cpu"] = "Another CPU".into();
+    std::fs::write(&mpath, m.to_string()).unwrap();
+    refused(&["sweep", "merge", &s(&a)], 2, "2 CPU models");
+    ok(&["sweep", "merge", &s(&a), "--mix-hosts"]);
+    ok(&["sweep", "slurm", &s(&a), "--tasks", "2"]);
+    let script = std::fs::read_to_string(a.join("sweep.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --exclusive\n"), "{script}");
+    // Bad timing configurations name the key.
+    std::fs::write(&file, "seeds = [0]\n[bench]\nproblems = [\"nowhere\"]\n").unwrap();
+    refused(
+        &["sweep", "plan", &s(&file), "--out", &s(&d.join("b"))],
+        2,
+        "bench.problems",
+    );
+    std::fs::write(
+        &file,
+        format!(
+            "seeds = [0]\n[bench]\nproblems = [{problems:?}]\n[factors]\nsolvers = [\"cplex\"]\n"
+        ),
+    )
+    .unwrap();
+    refused(
+        &["sweep", "plan", &s(&file), "--out", &s(&d.join("b"))],
+        2,
+        "bench.solvers",
+    );
+    std::fs::write(
+        &file,
+        "base = \"exp2\"\nseeds = [0]\n[bench]\nproblems = []\n",
+    )
+    .unwrap();
+    refused(
+        &["sweep", "plan", &s(&file), "--out", &s(&d.join("b"))],
+        2,
+        "not both or neither",
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

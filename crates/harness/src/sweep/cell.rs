@@ -1,11 +1,12 @@
 //! One cell on disk: `DIR/cells/<id>/` written whole (an output folder of ours, kind
-//! [`CELL_KIND`]) with its rows (`trials.csv`, no wall-clock columns), beta profiles
-//! (`profiles.csv`), compute times (`timing.csv`) and a manifest with the command, commit, host,
-//! CPU model, SLURM ids and wall time. A cell that failed leaves `DIR/failures/<id>.json` with the
+//! [`CELL_KIND`]) with, for an experiment cell, its rows (`trials.csv`, no wall-clock columns),
+//! beta profiles (`profiles.csv`) and compute times (`timing.csv`), for a timing cell its rows
+//! (`results.csv`, `ivf bench-problems`' columns), and a manifest with the command, commit,
+//! host, CPU model, SLURM ids and wall time. A cell that failed leaves `DIR/failures/<id>.json` with the
 //! message instead (replaced by the next attempt, removed when the cell completes).
 
 use super::plan::{Plan, PlannedCell};
-use super::spec::cell_id;
+use super::spec::{cell_id, BenchSpec, CellKind};
 use crate::output::{digest, read_manifest, write_csv, OutputDir, OutputOptions};
 use crate::{Error, Result};
 use ivf_control::Backend;
@@ -19,10 +20,27 @@ pub const CELL_KIND: &str = "sweep cell";
 pub const CELLS: &str = "cells";
 /// The failures' folder in a sweep folder.
 pub const FAILURES: &str = "failures";
-/// A cell's rows.
+/// An experiment cell's rows.
 pub const ROWS: &str = "trials.csv";
-/// The files of a complete cell.
+/// The files of a complete experiment cell.
 pub const CELL_FILES: [&str; 3] = [ROWS, "profiles.csv", "timing.csv"];
+/// A timing cell's rows (`ivf bench-problems`' columns).
+pub const BENCH_ROWS: &str = "results.csv";
+
+/// The rows file of a cell of `kind`.
+pub fn rows_file(kind: CellKind) -> &'static str {
+    match kind {
+        CellKind::Experiment => ROWS,
+        CellKind::BenchProblems => BENCH_ROWS,
+    }
+}
+
+fn files_of(kind: CellKind) -> &'static [&'static str] {
+    match kind {
+        CellKind::Experiment => &CELL_FILES,
+        CellKind::BenchProblems => &[BENCH_ROWS],
+    }
+}
 
 /// Where a cell stands.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,7 +64,7 @@ fn failure_path(dir: &Path, id: &str) -> PathBuf {
 
 /// The state of `cell`: complete when its manifest is ours and every file it lists has its
 /// size (and, with `full`, its SHA-256).
-pub fn state(dir: &Path, cell: &PlannedCell, full: bool) -> CellState {
+pub fn state(dir: &Path, kind: CellKind, cell: &PlannedCell, full: bool) -> CellState {
     let d = cell_dir(dir, &cell.id);
     let shown = format!("{CELLS}/{}", cell.id);
     if d.symlink_metadata().is_err() {
@@ -56,17 +74,17 @@ pub fn state(dir: &Path, cell: &PlannedCell, full: bool) -> CellState {
             .and_then(|v| v.get("error")?.as_str().map(str::to_string));
         return CellState::Missing(failure);
     }
-    let Some((kind, listed)) = read_manifest(&d) else {
+    let Some((found, listed)) = read_manifest(&d) else {
         return CellState::Broken(format!(
             "{shown}: no manifest of ours; a complete cell has one (move the folder away to run the cell again)"
         ));
     };
-    if kind != CELL_KIND {
+    if found != CELL_KIND {
         return CellState::Broken(format!(
-            "{shown}: holds the output of `ivf {kind}`, not a cell"
+            "{shown}: holds the output of `ivf {found}`, not a cell"
         ));
     }
-    for f in CELL_FILES {
+    for &f in files_of(kind) {
         let Some(l) = listed.iter().find(|l| l.path == f) else {
             return CellState::Broken(format!("{shown}: its manifest lists no {f}"));
         };
@@ -166,36 +184,90 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
     let cell = &plan.cells[k];
-    let (e, robot) = experiment(plan, cell)?;
-    let out = OutputDir::create(
-        &cell_dir(dir, &cell.id),
-        &OutputOptions::new(CELL_KIND, false),
-    )?;
-    let t0 = std::time::Instant::now();
-    let backend = Backend::QP_GOLDFARB_IDNANI;
-    let results = run_experiment(&e, &robot, backend, Record::Metrics, &|| {})?;
-    let wall = t0.elapsed().as_secs_f64();
-    let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
-    out.write_with(ROWS, |p| write_csv(p, &rows))?;
-    out.write_with("profiles.csv", |p| write_csv(p, profile_rows(&results)))?;
-    out.write_with("timing.csv", |p| {
-        write_csv(p, rows.iter().map(TimingRow::from))
-    })?;
-    out.finish_with(serde_json::json!({
+    let kind = plan.cell_kind();
+    let target = cell_dir(dir, &cell.id);
+    let (out, wall, extra) = match kind {
+        CellKind::Experiment => {
+            let (e, robot) = experiment(plan, cell)?;
+            let out = OutputDir::create(&target, &OutputOptions::new(CELL_KIND, false))?;
+            let t0 = std::time::Instant::now();
+            let backend = Backend::QP_GOLDFARB_IDNANI;
+            let results = run_experiment(&e, &robot, backend, Record::Metrics, &|| {})?;
+            let wall = t0.elapsed().as_secs_f64();
+            let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
+            out.write_with(ROWS, |p| write_csv(p, &rows))?;
+            out.write_with("profiles.csv", |p| write_csv(p, profile_rows(&results)))?;
+            out.write_with("timing.csv", |p| {
+                write_csv(p, rows.iter().map(TimingRow::from))
+            })?;
+            let extra = serde_json::json!({"backend": backend.name(), "trials": rows.len()});
+            (out, wall, extra)
+        }
+        CellKind::BenchProblems => {
+            use crate::bench_problems::{bench, load, SettingsLevel, SolverName};
+            let b: BenchSpec = toml::from_str(&cell.experiment)
+                .map_err(|e| Error::input(format!("cell {}: bench: {e}", cell.id)))?;
+            if cell_id(&toml::to_string(&b).expect("a bench spec serialises")) != cell.id {
+                return Err(Error::input(format!(
+                    "cell {}: this ivf ({}) reads the cell's configuration differently from the ivf that planned it ({}); plan the sweep again with this ivf into a new folder",
+                    cell.id,
+                    crate::provenance::VERSION,
+                    plan.ivf
+                )));
+            }
+            b.check(plan.source_dir.as_deref())?;
+            let solvers = b
+                .solvers
+                .iter()
+                .map(|s| SolverName::parse(s))
+                .collect::<Result<Vec<_>>>()?;
+            let levels = b
+                .settings
+                .iter()
+                .map(|s| SettingsLevel::parse(s))
+                .collect::<Result<Vec<_>>>()?;
+            let out = OutputDir::create(&target, &OutputOptions::new(CELL_KIND, false))?;
+            let t0 = std::time::Instant::now();
+            let mut rows = Vec::new();
+            for d in b.folders(plan.source_dir.as_deref()) {
+                rows.extend(bench(
+                    &load(&d)?,
+                    &solvers,
+                    &levels,
+                    b.repeat,
+                    !b.cold_only,
+                )?);
+            }
+            let wall = t0.elapsed().as_secs_f64();
+            out.write_with(BENCH_ROWS, |p| write_csv(p, &rows))?;
+            (out, wall, serde_json::json!({"rows": rows.len()}))
+        }
+    };
+    let mut manifest = serde_json::json!({
         "cell": cell.id,
         "index": k,
         "seed": cell.seed,
         "factors": plan.factors,
         "levels": cell.levels,
-        "backend": backend.name(),
-        "trials": rows.len(),
         "shard": shard,
         "host": host(),
         "cpu": ivf_sim::provenance::cpu_model(),
         "threads": rayon::current_num_threads(),
         "slurm": slurm_ids(),
         "wall_time_s": wall,
+        "kind": kind.name(),
         "experiment": cell.experiment,
-    }))?;
+    });
+    if let (Some(m), Some(e)) = (manifest.as_object_mut(), extra.as_object()) {
+        m.extend(e.clone());
+    }
+    out.finish_with(manifest)?;
     Ok(wall)
+}
+
+/// The CPU model a complete cell ran on (from its manifest).
+pub fn cpu_of(dir: &Path, id: &str) -> Option<String> {
+    let text = std::fs::read_to_string(cell_dir(dir, id).join(crate::output::MANIFEST)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("cpu")?.as_str().map(str::to_string)
 }

@@ -4,8 +4,9 @@
 //! experiment's own columns, in plan order. The rows are streamed: memory does not grow with
 //! the number of cells. Beside it, [`summary.csv`](super::summary).
 
-use super::cell::{self, CellState, ROWS};
+use super::cell::{self, CellState};
 use super::plan::Plan;
+use super::spec::CellKind;
 use crate::output::{csv_error, OutputDir, OutputOptions};
 use crate::{Error, Result};
 use std::path::Path;
@@ -26,11 +27,14 @@ pub struct Merged {
 
 /// Merge the sweep in `dir` into `out` (written whole; an earlier merge of ours there is
 /// replaced). Missing cells are refused unless `partial`, which lists them in the manifest.
-pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
+/// Timing cells measured on different CPU models are refused unless `mix_hosts` (their wall
+/// times do not compare); their rows carry a `cpu` column after the factors.
+pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<Merged> {
     let plan = Plan::load(dir)?;
+    let kind = plan.cell_kind();
     let (mut missing, mut included) = (Vec::new(), Vec::with_capacity(plan.cells.len()));
     for c in &plan.cells {
-        let state = cell::state(dir, c, true);
+        let state = cell::state(dir, plan.cell_kind(), c, true);
         included.push(state == CellState::Done);
         match state {
             CellState::Done => {}
@@ -51,6 +55,25 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
             if missing.len() > 10 { ", ..." } else { "" }
         )));
     }
+    let timing = kind == CellKind::BenchProblems;
+    let mut cpus: Vec<String> = Vec::with_capacity(if timing { plan.cells.len() } else { 0 });
+    if timing {
+        for (c, _) in plan.cells.iter().zip(&included).filter(|(_, &i)| i) {
+            cpus.push(cell::cpu_of(dir, &c.id).unwrap_or_else(|| "unknown".into()));
+        }
+        let mut models: Vec<&String> = cpus.iter().collect();
+        models.sort();
+        models.dedup();
+        if models.len() > 1 && !mix_hosts {
+            let shown: Vec<&str> = models.iter().map(|m| m.as_str()).collect();
+            return Err(Error::input(format!(
+                "{}: its timing cells ran on {} CPU models ({}); wall times from different CPUs do not compare in one table: merge one model's cells (run the shards on one kind of node), or pass --mix-hosts",
+                dir.display(),
+                models.len(),
+                shown.join("; ")
+            )));
+        }
+    }
     let target = OutputDir::create(
         out,
         &OutputOptions::new(MERGE_KIND, true).protecting(&dir.join(cell::CELLS)),
@@ -61,8 +84,14 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
     let mut header: Option<csv::StringRecord> = None;
     let (mut cells, mut rows) = (0, 0);
     let mut record = csv::StringRecord::new();
-    for (c, _) in plan.cells.iter().zip(&included).filter(|(_, &i)| i) {
-        let p = cell::cell_dir(dir, &c.id).join(ROWS);
+    for (n, (c, _)) in plan
+        .cells
+        .iter()
+        .zip(&included)
+        .filter(|(_, &i)| i)
+        .enumerate()
+    {
+        let p = cell::cell_dir(dir, &c.id).join(cell::rows_file(kind));
         let rerr = csv_error(&p);
         let mut r = csv::Reader::from_path(&p).map_err(&rerr)?;
         let h = r.headers().map_err(&rerr)?.clone();
@@ -70,6 +99,9 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
             None => {
                 let mut first = vec!["cell".to_string(), "experiment_seed".to_string()];
                 first.extend(plan.factors.iter().cloned());
+                if timing {
+                    first.push("cpu".into());
+                }
                 first.extend(h.iter().map(str::to_string));
                 w.write_record(&first).map_err(&err)?;
                 header = Some(h);
@@ -85,9 +117,11 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
         let seed = c.seed.to_string();
         while r.read_record(&mut record).map_err(&rerr)? {
             let lead = [c.id.as_str(), seed.as_str()];
+            let cpu = cpus.get(n).map(String::as_str);
             let fields = lead
                 .into_iter()
                 .chain(c.levels.iter().map(String::as_str))
+                .chain(cpu)
                 .chain(record.iter());
             w.write_record(fields).map_err(&err)?;
             rows += 1;
@@ -101,7 +135,17 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
         .iter()
         .map(|c| !missing.contains(&c.id))
         .collect();
-    let summary_rows = super::summary::write(dir, &plan, &included, &target.path("summary.csv"))?;
+    // The summary is of trial metrics; timing rows are their own table.
+    let summary_rows = if timing {
+        None
+    } else {
+        Some(super::summary::write(
+            dir,
+            &plan,
+            &included,
+            &target.path("summary.csv"),
+        )?)
+    };
     target.finish_with(serde_json::json!({
         "sweep": dir.display().to_string(),
         "sweep_file": plan.sweep_file,
@@ -109,10 +153,15 @@ pub fn merge(dir: &Path, out: &Path, partial: bool) -> Result<Merged> {
         "cells": cells,
         "rows": rows,
         "missing": missing,
-        "files": [
-            {"file": "sweep.csv", "rows": rows},
-            {"file": "summary.csv", "rows": summary_rows},
-        ],
+        "kind": kind.name(),
+        "cpus": if timing { cpus.iter().collect::<std::collections::BTreeSet<_>>().into_iter().collect::<Vec<_>>() } else { Vec::new() },
+        "files": match summary_rows {
+            Some(n) => serde_json::json!([
+                {"file": "sweep.csv", "rows": rows},
+                {"file": "summary.csv", "rows": n},
+            ]),
+            None => serde_json::json!([{"file": "sweep.csv", "rows": rows}]),
+        },
     }))?;
     Ok(Merged {
         cells,

@@ -1,7 +1,7 @@
 //! `plan.json`: a sweep expanded into its cells, written once into the sweep folder. Every
 //! later step (run, status, merge, slurm) reads the cells from it, not from the sweep file.
 
-use super::spec::{show, Cell, Sweep};
+use super::spec::{show, Cell, CellKind, Sweep};
 use crate::output::{OutputDir, OutputOptions};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -21,8 +21,12 @@ pub struct PlannedCell {
     pub seed: u64,
     /// The level of each factor, as text (TOML for non-strings), in factor order.
     pub levels: Vec<String>,
-    /// The resolved experiment (TOML).
+    /// The resolved experiment, or timing configuration (TOML).
     pub experiment: String,
+}
+
+fn experiment_kind() -> String {
+    CellKind::Experiment.name().into()
 }
 
 /// A planned sweep.
@@ -30,6 +34,9 @@ pub struct PlannedCell {
 pub struct Plan {
     /// [`PLAN_FORMAT`].
     pub format: String,
+    /// What the cells run: `experiment` or `bench-problems` ([`CellKind`]).
+    #[serde(default = "experiment_kind")]
+    pub kind: String,
     /// The sweep file's text.
     pub sweep: String,
     /// The sweep file as given to `ivf sweep plan`.
@@ -53,6 +60,7 @@ impl Plan {
     pub fn new(sweep: &Sweep, text: &str, file: &str, cells: Vec<Cell>) -> Self {
         Plan {
             format: PLAN_FORMAT.into(),
+            kind: sweep.kind.name().into(),
             sweep: text.into(),
             sweep_file: file.into(),
             base: sweep.base.clone(),
@@ -88,6 +96,13 @@ impl Plan {
         })?;
         let plan: Plan = serde_json::from_str(&text)
             .map_err(|e| Error::input(format!("{}: not a sweep plan ({e})", p.display())))?;
+        if CellKind::parse(&plan.kind).is_none() {
+            return Err(Error::input(format!(
+                "{}: kind {:?}, expected experiment or bench-problems",
+                p.display(),
+                plan.kind
+            )));
+        }
         if plan.format != PLAN_FORMAT {
             return Err(Error::input(format!(
                 "{}: format {:?}, expected {PLAN_FORMAT:?}",
@@ -96,6 +111,11 @@ impl Plan {
             )));
         }
         Ok(plan)
+    }
+
+    /// What the cells run.
+    pub fn cell_kind(&self) -> CellKind {
+        CellKind::parse(&self.kind).expect("checked on load")
     }
 
     /// Whether `other` has the same cells (the same experiments and seeds, in the same order).

@@ -39,7 +39,7 @@ pub fn run_shard(
     let mut todo = Vec::new();
     for k in (0..plan.cells.len()).filter(|&k| shard.owns(k)) {
         report.cells += 1;
-        match cell::state(dir, &plan.cells[k], false) {
+        match cell::state(dir, plan.cell_kind(), &plan.cells[k], false) {
             CellState::Done => report.skipped += 1,
             CellState::Missing(_) => todo.push(k),
             CellState::Broken(why) => report.broken.push(why),

@@ -57,6 +57,7 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
     check_word("time", &o.time)?;
     check_word("mem", &o.mem)?;
     let status = Status::of(dir, o.tasks)?;
+    let exclusive = super::Plan::load(dir)?.cell_kind() == super::spec::CellKind::BenchProblems;
     if o.tasks > status.cells {
         return Err(Error::input(format!(
             "--tasks {}: the plan has {} cells; expected at most {} tasks (a task per shard)",
@@ -88,6 +89,10 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
     let mut s = format!("#!/bin/bash\n{MARKER}\n#SBATCH --job-name=ivf-sweep\n");
     s += &format!("#SBATCH --array={array}\n");
     s += &format!("#SBATCH --cpus-per-task={}\n", o.cpus_per_task);
+    if exclusive {
+        // Timing cells share no node: a neighbour's load would be in their wall times.
+        s += "#SBATCH --exclusive\n";
+    }
     s += &format!(
         "#SBATCH --output={}\n",
         dir.join("slurm").join("%A_%a.out").display()

@@ -27,7 +27,10 @@ pub const LARGE_GRID: u64 = 1_000_000;
 #[derive(Clone, Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SweepFile {
-    base: String,
+    #[serde(default)]
+    base: Option<String>,
+    #[serde(default)]
+    bench: Option<Table>,
     seeds: Vec<u64>,
     #[serde(default)]
     description: String,
@@ -37,9 +40,113 @@ struct SweepFile {
     factors: Table,
 }
 
+/// What a cell runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CellKind {
+    /// An experiment (`base = ...`): deterministic rows.
+    Experiment,
+    /// A solver timing run over exported problems (`[bench]`): rows with wall times, comparable
+    /// only on one CPU model.
+    BenchProblems,
+}
+
+impl CellKind {
+    /// Its name in `plan.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            CellKind::Experiment => "experiment",
+            CellKind::BenchProblems => "bench-problems",
+        }
+    }
+    /// The kind named `s` in `plan.json`.
+    pub fn parse(s: &str) -> Option<Self> {
+        [CellKind::Experiment, CellKind::BenchProblems]
+            .into_iter()
+            .find(|k| k.name() == s)
+    }
+}
+
+/// A timing cell's configuration (`[bench]` of a sweep file, with its defaults): the problem
+/// folders (relative to the sweep file), solvers, accuracy levels, solves per problem and mode,
+/// and whether to leave out warm starts. `seed` numbers the repetition (nothing is drawn).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BenchSpec {
+    /// Folders of exported problems.
+    pub problems: Vec<String>,
+    /// Solvers (`goldfarb-idnani`, `clarabel`, `osqp`).
+    #[serde(default = "default_solvers")]
+    pub solvers: Vec<String>,
+    /// Accuracy levels (`default`, `high_accuracy`, `low_accuracy`).
+    #[serde(default = "default_settings")]
+    pub settings: Vec<String>,
+    /// Solves per problem and mode.
+    #[serde(default = "default_repeat")]
+    pub repeat: u64,
+    /// Leave out the warm-start rows.
+    #[serde(default)]
+    pub cold_only: bool,
+    /// The repetition (the sweep's seed).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_solvers() -> Vec<String> {
+    vec!["goldfarb-idnani".into()]
+}
+fn default_settings() -> Vec<String> {
+    vec!["default".into()]
+}
+fn default_repeat() -> u64 {
+    100
+}
+
+impl BenchSpec {
+    /// Check a resolved timing cell: solvers and levels by name, repeat in range, problem folders
+    /// present (relative ones from `dir`).
+    pub fn check(&self, dir: Option<&Path>) -> Result<()> {
+        use crate::bench_problems::{SettingsLevel, SolverName, MAX_REPEAT};
+        if self.problems.is_empty() || self.solvers.is_empty() || self.settings.is_empty() {
+            return Err(input(
+                "bench: problems, solvers and settings must each list at least one".into(),
+            ));
+        }
+        for s in &self.solvers {
+            SolverName::parse(s).map_err(|e| e.context("bench.solvers"))?;
+        }
+        for s in &self.settings {
+            SettingsLevel::parse(s).map_err(|e| e.context("bench.settings"))?;
+        }
+        crate::error::check_count("repeat", self.repeat, 1, MAX_REPEAT)
+            .map_err(|e| e.context("bench"))?;
+        for p in self.folders(dir) {
+            if !p.is_dir() {
+                return Err(input(format!(
+                    "bench.problems: {} is not a folder; expected a folder of exported problems (ivf export-problems)",
+                    p.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The problem folders, relative ones taken from `dir`.
+    pub fn folders(&self, dir: Option<&Path>) -> Vec<PathBuf> {
+        self.problems
+            .iter()
+            .map(|p| match dir {
+                Some(d) if Path::new(p).is_relative() => d.join(p),
+                _ => PathBuf::from(p),
+            })
+            .collect()
+    }
+}
+
 /// A sweep: the base experiment with the fixed overrides applied, the factors and the seeds.
 #[derive(Clone, Debug)]
 pub struct Sweep {
+    /// What its cells run.
+    pub kind: CellKind,
     /// What it asks.
     pub description: String,
     /// The base as the file names it.
@@ -152,6 +259,8 @@ pub fn set_key(root: &mut Table, key: &str, value: &Value, what: &str) -> Result
         if last {
             let new = match (&*slot, value) {
                 (Value::Float(_), Value::Integer(n)) => Value::Float(*n as f64),
+                // One name where the schema has a list of them: the list of that one.
+                (Value::Array(_), Value::String(_)) => Value::Array(vec![value.clone()]),
                 (old, new) if std::mem::discriminant(old) == std::mem::discriminant(new) => {
                     new.clone()
                 }
@@ -209,31 +318,27 @@ impl Sweep {
                 )));
             }
         }
-        let builtin = ivf_sim::experiment::BUILTIN
-            .iter()
-            .find(|(n, _)| *n == file.base);
-        let (base_text, source_dir) = match builtin {
-            Some((_, t)) => (t.to_string(), None),
-            None => {
-                let p = dir.join(&file.base);
-                let t = std::fs::read_to_string(&p).map_err(|e| {
-                    input(format!(
-                        "sweep {name}: base = {:?}: expected a built-in experiment (exp1, exp2) or an experiment file relative to the sweep file ({}: {e})",
-                        file.base,
-                        p.display()
-                    ))
-                })?;
-                let d = p.parent().map(Path::to_path_buf).unwrap_or_default();
-                let d = std::fs::canonicalize(&d).map_err(|e| Error::io("read", &d, e))?;
-                (t, Some(d))
+        let (kind, base_name, source_dir, resolved) = match (&file.base, &file.bench) {
+            (Some(base), None) => {
+                let (dir, resolved) = Self::experiment_base(base, name, dir)?;
+                (CellKind::Experiment, base.clone(), dir, resolved)
+            }
+            (None, Some(bench)) => {
+                let spec: BenchSpec = toml::Value::Table(bench.clone())
+                    .try_into()
+                    .map_err(|e| input(format!("sweep {name}: bench: {e}")))?;
+                let d = std::fs::canonicalize(if dir.as_os_str().is_empty() { Path::new(".") } else { dir })
+                    .map_err(|e| Error::io("read", dir, e))?;
+                let resolved = toml::Table::try_from(&spec).expect("a bench spec serialises");
+                (CellKind::BenchProblems, "bench-problems".to_string(), Some(d), resolved)
+            }
+            _ => {
+                return Err(input(format!(
+                    "sweep {name}: expected either base = \"EXPERIMENT\" (experiment cells) or a [bench] table (solver timing cells), not both or neither"
+                )))
             }
         };
-        let (base, _) =
-            Experiment::from_toml_with_robot(&base_text, &file.base, source_dir.clone())
-                .map_err(|e| input(format!("sweep {name}: base: {e}")))?;
-        // The complete schema: every field, defaults included.
-        let mut resolved: Table = toml::Table::try_from(&base)
-            .map_err(|e| input(format!("sweep {name}: base {}: {e}", file.base)))?;
+        let mut resolved = resolved;
         let mut set = Vec::new();
         flatten("", &file.set, &mut set);
         for (k, v) in &set {
@@ -281,13 +386,43 @@ impl Sweep {
             factors.push((k, levels));
         }
         Ok(Sweep {
+            kind,
             description: file.description,
-            base: file.base,
+            base: base_name,
             source_dir,
             resolved_base: resolved,
             factors,
             seeds: file.seeds,
         })
+    }
+
+    /// The base experiment (built-in or a file relative to `dir`) as a complete table, with the
+    /// folder its relative paths are taken from.
+    fn experiment_base(base: &str, name: &str, dir: &Path) -> Result<(Option<PathBuf>, Table)> {
+        let builtin = ivf_sim::experiment::BUILTIN
+            .iter()
+            .find(|(n, _)| *n == base);
+        let (base_text, source_dir) = match builtin {
+            Some((_, t)) => (t.to_string(), None),
+            None => {
+                let p = dir.join(base);
+                let t = std::fs::read_to_string(&p).map_err(|e| {
+                    input(format!(
+                        "sweep {name}: base = {base:?}: expected a built-in experiment (exp1, exp2) or an experiment file relative to the sweep file ({}: {e})",
+                        p.display()
+                    ))
+                })?;
+                let d = p.parent().map(Path::to_path_buf).unwrap_or_default();
+                let d = std::fs::canonicalize(&d).map_err(|e| Error::io("read", &d, e))?;
+                (t, Some(d))
+            }
+        };
+        let (e, _) = Experiment::from_toml_with_robot(&base_text, base, source_dir.clone())
+            .map_err(|e| input(format!("sweep {name}: base: {e}")))?;
+        // The complete schema: every field, defaults included.
+        let resolved = toml::Table::try_from(&e)
+            .map_err(|e| input(format!("sweep {name}: base {base}: {e}")))?;
+        Ok((source_dir, resolved))
     }
 
     /// Cells of the grid (factors x seeds), refused above [`LARGE_GRID`] unless `allow_large`.
@@ -329,10 +464,22 @@ impl Sweep {
             s.join(", ")
         };
         let text = text_of(&t);
-        let (e, _) = Experiment::from_toml_with_robot(&text, &self.base, self.source_dir.clone())
-            .map_err(|e| input(format!("cell {}: {}", described(), e.message)))?;
-        // The canonical text: what the experiment reads back as.
-        let experiment = toml::to_string(&e).expect("an experiment serialises");
+        // The canonical text: what the cell's configuration reads back as.
+        let experiment = match self.kind {
+            CellKind::Experiment => {
+                let (e, _) =
+                    Experiment::from_toml_with_robot(&text, &self.base, self.source_dir.clone())
+                        .map_err(|e| input(format!("cell {}: {}", described(), e.message)))?;
+                toml::to_string(&e).expect("an experiment serialises")
+            }
+            CellKind::BenchProblems => {
+                let b: BenchSpec = toml::from_str(&text)
+                    .map_err(|e| input(format!("cell {}: bench: {e}", described())))?;
+                b.check(self.source_dir.as_deref())
+                    .map_err(|e| e.context(format!("cell {}", described())))?;
+                toml::to_string(&b).expect("a bench spec serialises")
+            }
+        };
         Ok(Cell {
             id: cell_id(&experiment),
             seed,

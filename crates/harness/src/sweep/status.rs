@@ -68,7 +68,7 @@ impl Status {
         for (k, c) in plan.cells.iter().enumerate() {
             let shard = Shard::of(k, shard_count);
             s.shards[shard].cells += 1;
-            match cell::state(dir, c, false) {
+            match cell::state(dir, plan.cell_kind(), c, false) {
                 CellState::Done => {
                     s.done += 1;
                     s.shards[shard].done += 1;
