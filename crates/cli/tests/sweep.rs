@@ -371,11 +371,15 @@ fn a_cell_is_the_experiment_it_resolves_to() {
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("plan.json")).unwrap()).unwrap();
     let cell = &plan["cells"][0];
-    std::fs::write(&e, cell["experiment"].as_str().unwrap()).unwrap();
+    let id = cell["id"].as_str().unwrap();
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(a.join("cells").join(id).join("manifest.json")).unwrap(),
+    )
+    .unwrap();
+    std::fs::write(&e, manifest["experiment"].as_str().unwrap()).unwrap();
     let out = d.join("results");
     ok(&["experiment", &s(&e), "--out", &s(&out), "--no-figures"]);
     let direct = std::fs::read(out.join("exp2/trials.csv")).unwrap();
-    let id = cell["id"].as_str().unwrap();
     let swept = std::fs::read(a.join("cells").join(id).join("trials.csv")).unwrap();
     assert!(
         direct == swept,

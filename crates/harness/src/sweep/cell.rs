@@ -6,7 +6,7 @@
 //! message instead (replaced by the next attempt, removed when the cell completes).
 
 use super::plan::{Plan, PlannedCell};
-use super::spec::{cell_id, BenchSpec, CellKind};
+use super::spec::{BenchSpec, CellKind};
 use crate::output::{digest, read_manifest, write_csv, OutputDir, OutputOptions};
 use crate::{Error, Result};
 use ivf_control::Backend;
@@ -126,23 +126,15 @@ pub fn host() -> String {
         .unwrap_or_else(|_| "unknown".into())
 }
 
-/// The experiment of a planned cell, checked to be the one that was planned.
-pub fn experiment(plan: &Plan, cell: &PlannedCell) -> Result<(Experiment, ivf_kinematics::Robot7)> {
+/// The experiment of cell `k`, checked to be the one that was planned, with its arm.
+pub fn experiment(plan: &Plan, k: usize) -> Result<(Experiment, ivf_kinematics::Robot7, String)> {
+    let text = plan.config(k)?;
     let (e, robot) = Experiment::from_toml_with_robot(
-        &cell.experiment,
-        &format!("cell {}", cell.id),
+        &text,
+        &format!("cell {}", plan.cells[k].id),
         plan.source_dir.clone(),
     )?;
-    let now = toml::to_string(&e).expect("an experiment serialises");
-    if cell_id(&now) != cell.id {
-        return Err(Error::input(format!(
-            "cell {}: this ivf ({}) reads the cell's experiment differently from the ivf that planned it ({}); plan the sweep again with this ivf into a new folder",
-            cell.id,
-            crate::provenance::VERSION,
-            plan.ivf
-        )));
-    }
-    Ok((e, robot))
+    Ok((e, robot, text))
 }
 
 /// Run cell `k` of `plan` into `dir` (the caller checked it is not done). A failure is
@@ -188,7 +180,7 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
     let target = cell_dir(dir, &cell.id);
     let (out, wall, extra) = match kind {
         CellKind::Experiment => {
-            let (e, robot) = experiment(plan, cell)?;
+            let (e, robot, text) = experiment(plan, k)?;
             let out = OutputDir::create(&target, &OutputOptions::new(CELL_KIND, false))?;
             let t0 = std::time::Instant::now();
             let backend = Backend::QP_GOLDFARB_IDNANI;
@@ -200,21 +192,18 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             out.write_with("timing.csv", |p| {
                 write_csv(p, rows.iter().map(TimingRow::from))
             })?;
-            let extra = serde_json::json!({"backend": backend.name(), "trials": rows.len()});
+            let extra = serde_json::json!({
+                "backend": backend.name(),
+                "trials": rows.len(),
+                "experiment": text,
+            });
             (out, wall, extra)
         }
         CellKind::BenchProblems => {
             use crate::bench_problems::{bench, load, SettingsLevel, SolverName};
-            let b: BenchSpec = toml::from_str(&cell.experiment)
+            let text = plan.config(k)?;
+            let b: BenchSpec = toml::from_str(&text)
                 .map_err(|e| Error::input(format!("cell {}: bench: {e}", cell.id)))?;
-            if cell_id(&toml::to_string(&b).expect("a bench spec serialises")) != cell.id {
-                return Err(Error::input(format!(
-                    "cell {}: this ivf ({}) reads the cell's configuration differently from the ivf that planned it ({}); plan the sweep again with this ivf into a new folder",
-                    cell.id,
-                    crate::provenance::VERSION,
-                    plan.ivf
-                )));
-            }
             b.check(plan.source_dir.as_deref())?;
             let solvers = b
                 .solvers
@@ -240,7 +229,11 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             }
             let wall = t0.elapsed().as_secs_f64();
             out.write_with(BENCH_ROWS, |p| write_csv(p, &rows))?;
-            (out, wall, serde_json::json!({"rows": rows.len()}))
+            (
+                out,
+                wall,
+                serde_json::json!({"rows": rows.len(), "experiment": text}),
+            )
         }
     };
     let mut manifest = serde_json::json!({
@@ -256,7 +249,6 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
         "slurm": slurm_ids(),
         "wall_time_s": wall,
         "kind": kind.name(),
-        "experiment": cell.experiment,
     });
     if let (Some(m), Some(e)) = (manifest.as_object_mut(), extra.as_object()) {
         m.extend(e.clone());

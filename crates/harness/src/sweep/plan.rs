@@ -21,16 +21,18 @@ pub struct PlannedCell {
     pub seed: u64,
     /// The level of each factor, as text (TOML for non-strings), in factor order.
     pub levels: Vec<String>,
-    /// The resolved experiment, or timing configuration (TOML).
-    pub experiment: String,
+    /// Each level's place in its factor's list (what the cell is resolved from).
+    pub index: Vec<usize>,
 }
 
 fn experiment_kind() -> String {
     CellKind::Experiment.name().into()
 }
 
-/// A planned sweep.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// A planned sweep: the base configuration and the factors' levels once, and per cell its
+/// levels and seed (a cell's experiment is resolved from them when it runs, and checked against
+/// its id), so the plan grows by about 100 bytes a cell.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Plan {
     /// [`PLAN_FORMAT`].
     pub format: String,
@@ -47,12 +49,22 @@ pub struct Plan {
     pub source_dir: Option<PathBuf>,
     /// The factors' dotted keys.
     pub factors: Vec<String>,
+    /// Each factor's levels, as TOML values.
+    pub factor_levels: Vec<Vec<String>>,
+    /// The base configuration with the sweep's `[set]` applied (TOML; every key of the schema).
+    pub resolved_base: String,
+    /// What the sweep file says it asks.
+    #[serde(default)]
+    pub description: String,
     /// The seeds.
     pub seeds: Vec<u64>,
     /// Cells in plan order.
     pub cells: Vec<PlannedCell>,
     /// The `ivf` that planned it (version and commit).
     pub ivf: String,
+    /// The sweep rebuilt from the plan, to resolve cells.
+    #[serde(skip)]
+    rebuilt: std::sync::OnceLock<Sweep>,
 }
 
 impl Plan {
@@ -66,6 +78,13 @@ impl Plan {
             base: sweep.base.clone(),
             source_dir: sweep.source_dir.clone(),
             factors: sweep.factors.iter().map(|(k, _)| k.clone()).collect(),
+            factor_levels: sweep
+                .factors
+                .iter()
+                .map(|(_, l)| l.iter().map(|v| v.to_string()).collect())
+                .collect(),
+            resolved_base: toml::to_string(&sweep.resolved_base).expect("a table serialises"),
+            description: sweep.description.clone(),
             seeds: sweep.seeds.clone(),
             cells: cells
                 .into_iter()
@@ -73,10 +92,11 @@ impl Plan {
                     id: c.id,
                     seed: c.seed,
                     levels: c.levels.iter().map(show).collect(),
-                    experiment: c.experiment,
+                    index: c.index,
                 })
                 .collect(),
             ivf: crate::provenance::VERSION.into(),
+            rebuilt: std::sync::OnceLock::new(),
         }
     }
 
@@ -111,6 +131,55 @@ impl Plan {
             )));
         }
         Ok(plan)
+    }
+
+    /// The sweep this plan was made from.
+    fn sweep(&self) -> Result<&Sweep> {
+        if let Some(s) = self.rebuilt.get() {
+            return Ok(s);
+        }
+        let bad = |what: String| Error::input(format!("{PLAN}: {what}; plan the sweep again"));
+        let base: toml::Table =
+            toml::from_str(&self.resolved_base).map_err(|e| bad(format!("resolved_base: {e}")))?;
+        let mut factors = Vec::with_capacity(self.factors.len());
+        for (k, levels) in self.factors.iter().zip(&self.factor_levels) {
+            let mut values = Vec::with_capacity(levels.len());
+            for l in levels {
+                let t: toml::Table = toml::from_str(&format!("v = {l}"))
+                    .map_err(|e| bad(format!("a level of {k}: {e}")))?;
+                values.push(t["v"].clone());
+            }
+            factors.push((k.clone(), values));
+        }
+        if factors.len() != self.factors.len() || self.factor_levels.len() != self.factors.len() {
+            return Err(bad("factors and factor_levels differ in length".into()));
+        }
+        let s = Sweep {
+            kind: self.cell_kind(),
+            description: self.description.clone(),
+            base: self.base.clone(),
+            source_dir: self.source_dir.clone(),
+            resolved_base: base,
+            factors,
+            seeds: self.seeds.clone(),
+        };
+        Ok(self.rebuilt.get_or_init(|| s))
+    }
+
+    /// Cell `k`'s resolved configuration (an experiment or a timing configuration, TOML),
+    /// checked to be the one that was planned.
+    pub fn config(&self, k: usize) -> Result<String> {
+        let c = &self.cells[k];
+        let cell = self.sweep()?.resolve(&c.index, c.seed)?;
+        if cell.id != c.id {
+            return Err(Error::input(format!(
+                "cell {}: this ivf ({}) resolves the cell differently from the ivf that planned it ({}); plan the sweep again with this ivf into a new folder",
+                c.id,
+                crate::provenance::VERSION,
+                self.ivf
+            )));
+        }
+        Ok(cell.experiment)
     }
 
     /// What the cells run.
@@ -158,5 +227,36 @@ impl Plan {
             "seeds": self.seeds,
         }))?;
         Ok(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_loaded_plan_resolves_every_cell_to_its_planned_experiment() {
+        let text = "base = \"exp2\"\nseeds = [1, 2]\n[set]\nsubjects = 2\n[factors]\n\"operator.grip\" = [\"fixed-offset\", \"free-lever\"]\n\"beta.k\" = [0.0, 0.2, 0.4]\n";
+        let s = Sweep::parse(text, "t.toml", Path::new(".")).unwrap();
+        let cells = s.cells(false).unwrap();
+        let expected: Vec<String> = cells.iter().map(|c| c.experiment.clone()).collect();
+        let plan = Plan::new(&s, text, "t.toml", cells);
+        let json = serde_json::to_string(&plan).unwrap();
+        let back: Plan = serde_json::from_str(&json).unwrap();
+        assert!(back.same_cells(&plan));
+        for (k, e) in expected.iter().enumerate() {
+            assert_eq!(&back.config(k).unwrap(), e, "cell {k}");
+        }
+        // About 100 bytes a cell beside the base: the experiments are not stored.
+        assert!(
+            json.len() < plan.resolved_base.len() + text.len() + 200 * plan.cells.len(),
+            "{}",
+            json.len()
+        );
+        // A plan whose cell does not resolve to its id is refused.
+        let mut bad: Plan = serde_json::from_str(&json).unwrap();
+        bad.cells[0].id = "0000000000000000".into();
+        let e = bad.config(0).unwrap_err().to_string();
+        assert!(e.contains("resolves the cell differently"), "{e}");
     }
 }

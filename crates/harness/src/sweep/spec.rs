@@ -143,7 +143,7 @@ impl BenchSpec {
 }
 
 /// A sweep: the base experiment with the fixed overrides applied, the factors and the seeds.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
     /// What its cells run.
     pub kind: CellKind,
@@ -170,6 +170,8 @@ pub struct Cell {
     pub seed: u64,
     /// One level per factor, in factor order.
     pub levels: Vec<Value>,
+    /// Each level's place in its factor's list.
+    pub index: Vec<usize>,
     /// The resolved experiment (TOML text, seed included).
     pub experiment: String,
 }
@@ -435,19 +437,36 @@ impl Sweep {
     }
 
     /// The levels of cell `k` in plan order (factors first slowest, seeds innermost).
-    fn levels_of(&self, mut k: u64) -> (Vec<Value>, u64) {
+    fn levels_of(&self, mut k: u64) -> (Vec<usize>, u64) {
         let seed = self.seeds[(k % self.seeds.len() as u64) as usize];
         k /= self.seeds.len() as u64;
-        let mut levels = vec![Value::Boolean(false); self.factors.len()];
+        let mut index = vec![0; self.factors.len()];
         for (i, (_, l)) in self.factors.iter().enumerate().rev() {
-            levels[i] = l[(k % l.len() as u64) as usize].clone();
+            index[i] = (k % l.len() as u64) as usize;
             k /= l.len() as u64;
         }
-        (levels, seed)
+        (index, seed)
     }
 
-    /// Resolve one cell: the base with its levels and seed, checked as an experiment file.
-    pub fn resolve(&self, levels: &[Value], seed: u64) -> Result<Cell> {
+    /// Resolve one cell, given each factor's level by its place in the factor's list: the base
+    /// with those levels and the seed, checked as an experiment file (or timing configuration).
+    pub fn resolve(&self, index: &[usize], seed: u64) -> Result<Cell> {
+        if index.len() != self.factors.len()
+            || index
+                .iter()
+                .zip(&self.factors)
+                .any(|(&i, (_, l))| i >= l.len())
+        {
+            return Err(input(format!(
+                "cell levels {index:?}: expected one place per factor within its list"
+            )));
+        }
+        let levels: Vec<Value> = index
+            .iter()
+            .zip(&self.factors)
+            .map(|(&i, (_, l))| l[i].clone())
+            .collect();
+        let levels = levels.as_slice();
         let mut t = self.resolved_base.clone();
         for ((k, _), v) in self.factors.iter().zip(levels) {
             set_key(&mut t, k, v, "factors")?;
@@ -484,6 +503,7 @@ impl Sweep {
             id: cell_id(&experiment),
             seed,
             levels: levels.to_vec(),
+            index: index.to_vec(),
             experiment,
         })
     }
@@ -503,8 +523,8 @@ impl Sweep {
         let mut cells = Vec::with_capacity(n as usize);
         let mut seen = std::collections::HashMap::new();
         for k in 0..n {
-            let (levels, seed) = self.levels_of(k);
-            let c = self.resolve(&levels, seed)?;
+            let (index, seed) = self.levels_of(k);
+            let c = self.resolve(&index, seed)?;
             if let Some(j) = seen.insert(c.id.clone(), k) {
                 return Err(input(format!(
                     "cells {j} and {k} resolve to the same experiment (id {}); a factor changes nothing there",
