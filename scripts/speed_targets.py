@@ -1,9 +1,8 @@
 #!/usr/bin/env python3
-"""Issue 11's speed figures by their protocols, in rounds, beside a DAQP probe.
+"""The workbench's speed targets by their protocols, in rounds, beside a DAQP probe.
 
-The issue's targets are absolute times set on one host; this machine's speed changes with the VM
-behind it (an Intel Xeon up to session 8, an AMD EPYC since, about 1.5x slower for this code)
-and with its neighbours (slow spells of seconds to minutes). So every round also measures DAQP's
+The targets are absolute times set on one host; a machine's speed changes with the VM behind
+it (an AMD EPYC ran this code about 1.5x slower than an Intel Xeon) and with its neighbours (slow spells of seconds to minutes). So every round also measures DAQP's
 wheel on the reference set by the same protocol as our dense solver: the times as multiples of
 DAQP's carry from host to host, the absolute times do not.
 
@@ -27,8 +26,8 @@ Writes ``--out`` (default ``results/speed_targets``) whole or not at all: ``roun
 reading of every round, and the round's own figures), ``summary.csv`` and ``summary.md`` (per
 target: the figure, the range of the rounds' own figures, met or not, and ``over_daqp``: a time
 as a multiple of DAQP's best probe, the closed loop as the wall time of a simulated millisecond)
-and ``manifest.json`` (command, commit, machine, date). A rerun replaces the folder. The issue's
-host read DAQP at 1.00-1.09 us (session 8), so there 0.5 us is about 0.48 DAQP, 1 us about 0.96,
+and ``manifest.json`` (command, commit, machine, date). A rerun replaces the folder. The host the
+targets were set on read DAQP at 1.00-1.09 us, so there 0.5 us is about 0.48 DAQP, 1 us about 0.96,
 2 us about 1.9, 100 ns about 0.096 and 1000x (1 us a simulated millisecond) about 0.96.
 """
 
@@ -164,7 +163,7 @@ def summarise(rounds):
 
 
 def markdown(rows, meta):
-    out = [f"Issue 11's targets, {meta['rounds']} rounds on {meta['machine']} "
+    out = [f"Speed targets, {meta['rounds']} rounds on {meta['machine']} "
            f"(commit {meta['commit'][:12]}, {meta['date']}). Figure: from each reading's best round "
            f"(DAQP's best probe: {rows[0]['daqp_probe_us']} us); range: the rounds' own figures.", "",
            "| target | bound | figure | range | met | figure / DAQP |", "| --- | --- | --- | --- | --- | --- |"]

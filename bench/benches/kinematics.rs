@@ -42,7 +42,7 @@ fn trig(c: &mut Criterion) {
     let qs = sample_configurations(64);
     let mut k = 0;
     // The seven sin/cos pairs by libm, one call each: what the FK spent before it took all seven
-    // from wide's four-lane kernel (session 8: FK + Jacobian 102 -> 84 ns).
+    // from wide's four-lane kernel (the kernel took FK + Jacobian from 102 to 84 ns).
     c.benchmark_group("kinematics")
         .bench_function("sin_cos x7", |b| {
             b.iter(|| {
