@@ -25,9 +25,10 @@ pub struct ExperimentArgs {
     /// Trials per subject and scheme (default: the experiment's).
     #[arg(long)]
     pub trials: Option<usize>,
-    /// IK back-end (see `ivf backends`).
-    #[arg(long, value_parser = crate::input::backend(), default_value_t = Backend::QP_GOLDFARB_IDNANI)]
-    pub backend: Backend,
+    /// IK back-end (see `ivf backends`; default: the experiment file's `backend`, else
+    /// qp-goldfarb-idnani).
+    #[arg(long, value_parser = crate::input::backend())]
+    pub backend: Option<Backend>,
     /// Seed (default: the experiment's).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -63,10 +64,15 @@ fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<(), Error> {
     w.flush().map_err(|e| Error::io("write", path, e))
 }
 
+/// The back-end of experiment `e`: the command line's, else the file's, else ours.
+fn backend_of(args: &ExperimentArgs, e: &Experiment) -> Backend {
+    args.backend
+        .or(e.backend)
+        .unwrap_or(Backend::QP_GOLDFARB_IDNANI)
+}
+
 /// Run `ivf experiment`.
 pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
-    let backend = args.backend;
-    crate::input::require_available(backend)?;
     let names: Vec<&str> = if args.name == "paper" {
         vec!["exp1", "exp2"]
     } else {
@@ -90,6 +96,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
         })?;
         ivf_harness::results::check_name(&e.name)
             .map_err(|m| m.context(format!("experiment {n}")))?;
+        crate::input::require_available(backend_of(args, &e))?;
         if args.trajectories
             && e.trajectory_bytes_bound() > ivf_sim::experiment::MAX_TRAJECTORY_BYTES
         {
@@ -139,6 +146,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
         } else {
             Record::Metrics
         };
+        let backend = backend_of(args, &e);
         let results = run_experiment(&e, &robot, backend, record, &|| bar.inc(1))?;
         let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
         dir.write_with("trials.csv", |p| write_csv(p, &rows))?;

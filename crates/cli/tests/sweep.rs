@@ -485,3 +485,92 @@ fn timing_cells_refuse_to_mix_cpu_models_and_ask_for_exclusive_nodes() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn the_backend_is_a_factor_like_any_other() {
+    let d = std::env::temp_dir().join(format!("ivf-sweep-backend-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("b.toml");
+    std::fs::write(
+        &file,
+        "base = \"exp2\"\nseeds = [1]\n[set]\nsubjects = 1\ntrials = 1\ntimeout_s = 2.0\n[factors]\nbackend = [\"qp-goldfarb-idnani\", \"classical\"]\n",
+    )
+    .unwrap();
+    let a = d.join("a");
+    ok(&["sweep", "plan", &s(&file), "--out", &s(&a)]);
+    ok(&["sweep", "run", &s(&a)]);
+    ok(&["sweep", "merge", &s(&a)]);
+    let merged = std::fs::read_to_string(a.join("merged/sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = merged
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // The factor column and the rows' own backend column agree.
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        assert_eq!(r[2], r[4], "{r:?}");
+    }
+    assert_eq!(rows[0][2], "qp-goldfarb-idnani");
+    assert_eq!(rows[5][2], "classical");
+    std::fs::write(
+        &file,
+        "base = \"exp2\"\nseeds = [1]\n[factors]\nbackend = [\"qp-cplex\"]\n",
+    )
+    .unwrap();
+    refused(
+        &["sweep", "plan", &s(&file), "--out", &s(&d.join("b"))],
+        2,
+        "qp-cplex",
+    );
+    // An experiment file may name its back-end; the command line overrides it.
+    let e = d.join("e.toml");
+    let exp2 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../experiments/exp2.toml"
+    ))
+    .unwrap();
+    std::fs::write(&e, format!("backend = \"classical\"\n{exp2}")).unwrap();
+    let out = d.join("r");
+    ok(&[
+        "experiment",
+        &s(&e),
+        "--subjects",
+        "1",
+        "--trials",
+        "1",
+        "--out",
+        &s(&out),
+        "--no-figures",
+    ]);
+    let t = std::fs::read_to_string(out.join("exp2/trials.csv")).unwrap();
+    assert!(
+        t.lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(1) == Some("classical")),
+        "{t}"
+    );
+    ok(&[
+        "experiment",
+        &s(&e),
+        "--subjects",
+        "1",
+        "--trials",
+        "1",
+        "--out",
+        &s(&out),
+        "--no-figures",
+        "--force",
+        "--backend",
+        "qp-goldfarb-idnani",
+    ]);
+    let t = std::fs::read_to_string(out.join("exp2/trials.csv")).unwrap();
+    assert!(
+        t.lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(1) == Some("qp-goldfarb-idnani")),
+        "{t}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

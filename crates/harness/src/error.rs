@@ -93,6 +93,7 @@ input_errors!(
     ivf_ik::classical::PinvError,
     ivf_control::ControlError,
     ivf_control::StepError,
+    ivf_control::Unavailable,
     ivf_qp::ProblemError,
     ivf_qp::io::FieldError,
     ivf_sim::ExperimentError,

@@ -115,6 +115,10 @@ pub struct Experiment {
     /// The arm (default: the KUKA LBR Med 7 R800 preset).
     #[serde(default)]
     pub robot: Option<RobotSpec>,
+    /// The IK back-end of every trial (default: `ivf experiment --backend`, else
+    /// qp-goldfarb-idnani); a sweep may vary it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backend: Option<ivf_control::Backend>,
     /// The folder relative robot paths are taken from (the experiment file's; not in the file).
     #[serde(skip)]
     pub source_dir: Option<std::path::PathBuf>,

@@ -183,7 +183,8 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             let (e, robot, text) = experiment(plan, k)?;
             let out = OutputDir::create(&target, &OutputOptions::new(CELL_KIND, false))?;
             let t0 = std::time::Instant::now();
-            let backend = Backend::QP_GOLDFARB_IDNANI;
+            let backend = e.backend.unwrap_or(Backend::QP_GOLDFARB_IDNANI);
+            backend.require()?;
             let results = run_experiment(&e, &robot, backend, Record::Metrics, &|| {})?;
             let wall = t0.elapsed().as_secs_f64();
             let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();

@@ -240,9 +240,14 @@ pub fn set_key(root: &mut Table, key: &str, value: &Value, what: &str) -> Result
     for (i, p) in parts.iter().enumerate() {
         let here = parts[..=i].join(".");
         let last = i + 1 == parts.len();
-        // The arm is optional in the schema: a sweep may name one for a base without it.
+        // The arm and the back-end are optional in the schema: a sweep may name them for a
+        // base without them.
         if i == 0 && *p == "robot" && !table.contains_key("robot") {
             table.insert("robot".into(), Value::Table(Table::new()));
+        }
+        if i == 0 && last && *p == "backend" && !table.contains_key("backend") {
+            table.insert("backend".into(), value.clone());
+            return Ok(value.clone());
         }
         if !table.contains_key(*p) {
             if here.starts_with("robot.") && i == 1 {
