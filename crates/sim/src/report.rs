@@ -57,26 +57,38 @@ pub fn scheme_median(rows: &[TrialMetrics], scheme: Scheme, metric: Metric) -> f
 }
 
 /// A paired comparison of scheme `b` against scheme `a` on one metric, over the trials both ran
-/// with the same (subject, trial), hence the same operator and noise.
+/// with the same (subject, trial), hence the same operator and noise. The unit of analysis is
+/// the subject (a subject's trials are not independent): each subject's mean difference, their
+/// median, a bootstrap over subjects and an exact signed-rank test on them; the trial-level
+/// figures are secondary, with the intra-class correlation that says how far they overstate
+/// the evidence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Paired {
+    /// Subjects with at least one pair.
+    pub subjects: usize,
     /// Pairs.
     pub n: usize,
-    /// Median of `b - a`.
+    /// Median over subjects of each subject's mean `b - a`.
     pub median_diff: f64,
-    /// Bootstrap 95 % confidence interval of that median (2000 resamples, fixed seed).
+    /// Bootstrap 95 % interval of that median, subjects resampled (2000 resamples, fixed seed).
     pub ci: (f64, f64),
-    /// Two-sided Wilcoxon signed-rank p (normal approximation, mid-ranks for ties, zero
-    /// differences dropped, no continuity correction: scipy's `zero_method="wilcox",
-    /// correction=False, method="approx"`).
+    /// Two-sided Wilcoxon signed-rank p of the subjects' mean differences
+    /// ([`stats::wilcoxon_p`](crate::stats::wilcoxon_p): exact up to 50 subjects).
     pub wilcoxon_p: f64,
     /// Fraction of pairs in which `a` is lower (better for times and errors).
     pub a_lower: f64,
+    /// Trial level: the median of all pairs' differences.
+    pub trial_median_diff: f64,
+    /// Trial level: the signed-rank p with every pair counted as independent.
+    pub trial_wilcoxon_p: f64,
+    /// ICC(1) of the pairs' differences by subject (NaN with one trial per subject).
+    pub icc: f64,
 }
 
 /// Pair the trials of `a` and `b` by (subject, trial) and compare `metric`.
 pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
-    let mut d = Vec::new();
+    use std::collections::BTreeMap;
+    let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
     for ra in rows.iter().filter(|m| m.scheme == a) {
         if let Some(rb) = rows
             .iter()
@@ -84,94 +96,41 @@ pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Op
         {
             let (x, y) = (metric(ra), metric(rb));
             if x.is_finite() && y.is_finite() {
-                d.push(y - x);
+                by_subject.entry(ra.subject).or_default().push(y - x);
             }
         }
     }
-    if d.is_empty() {
+    if by_subject.is_empty() {
         return None;
     }
-    let median = |v: &[f64]| median_iqr(v).0;
-    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = || {
-        rng = rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    };
-    let mut boot: Vec<f64> = (0..2000)
-        .map(|_| {
-            let sample: Vec<f64> = (0..d.len())
-                .map(|_| d[(next() % d.len() as u64) as usize])
-                .collect();
-            median(&sample)
-        })
+    let groups: Vec<Vec<f64>> = by_subject.into_values().collect();
+    let d: Vec<f64> = groups.iter().flatten().copied().collect();
+    let means: Vec<Vec<f64>> = groups
+        .iter()
+        .map(|g| vec![g.iter().sum::<f64>() / g.len() as f64])
         .collect();
-    boot.sort_by(|x, y| x.total_cmp(y));
+    let subject_means: Vec<f64> = means.iter().map(|m| m[0]).collect();
+    let median = |v: &[f64]| median_iqr(v).0;
+    let ci = crate::stats::cluster_bootstrap_ci(&means, median, 2000, 0x1f5e_eb00)
+        .expect("at least one subject");
     Some(Paired {
+        subjects: groups.len(),
         n: d.len(),
-        median_diff: median(&d),
-        ci: (boot[49], boot[1949]),
-        wilcoxon_p: wilcoxon_p(&d),
+        median_diff: median(&subject_means),
+        ci,
+        wilcoxon_p: crate::stats::wilcoxon_p(&subject_means),
         a_lower: d.iter().filter(|x| **x > 0.0).count() as f64 / d.len() as f64,
+        trial_median_diff: median(&d),
+        trial_wilcoxon_p: crate::stats::wilcoxon_p(&d),
+        icc: crate::stats::icc1(&groups),
     })
 }
 
-/// Two-sided Wilcoxon signed-rank p-value of differences `d` (see [`Paired::wilcoxon_p`]).
-pub fn wilcoxon_p(d: &[f64]) -> f64 {
-    let mut v: Vec<f64> = d.iter().copied().filter(|x| *x != 0.0).collect();
-    let n = v.len();
-    if n == 0 {
-        return 1.0;
-    }
-    v.sort_by(|a, b| a.abs().total_cmp(&b.abs()));
-    // Mid-ranks over ties of |d|, and the tie correction of the variance.
-    let (mut w_plus, mut ties) = (0.0, 0.0);
-    let mut i = 0;
-    while i < n {
-        let mut j = i;
-        while j + 1 < n && v[j + 1].abs() == v[i].abs() {
-            j += 1;
-        }
-        let rank = (i + j) as f64 / 2.0 + 1.0;
-        let t = (j - i + 1) as f64;
-        ties += t * t * t - t;
-        for x in &v[i..=j] {
-            if *x > 0.0 {
-                w_plus += rank;
-            }
-        }
-        i = j + 1;
-    }
-    let nf = n as f64;
-    let mean = nf * (nf + 1.0) / 4.0;
-    let var = nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - ties / 48.0;
-    if var <= 0.0 {
-        return 1.0;
-    }
-    let z = (w_plus - mean).abs() / var.sqrt();
-    erfc(z / std::f64::consts::SQRT_2)
-}
-
-/// Complementary error function (Numerical Recipes' erfcc, relative error below 1.2e-7).
-fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.26551223
-            + t * (1.00002368
-                + t * (0.37409196
-                    + t * (0.09678418
-                        + t * (-0.18628806
-                            + t * (0.27886807
-                                + t * (-1.13520398
-                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-            .exp();
-    if x >= 0.0 {
-        r
+fn show_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
     } else {
-        2.0 - r
+        format!("{p:.3}")
     }
 }
 
@@ -186,17 +145,17 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
         for (name, f) in PAIRED_METRICS.iter().filter_map(|l| summary_metric(l)) {
             if let Some(p) = paired(rows, Scheme::Ivf, other, f) {
                 s += &format!(
-                    "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}], Wilcoxon p {}, ivf lower in {:.0}% of {} pairs\n",
+                    "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}] over {} subjects, exact p {}, ivf lower in {:.0}% of {} pairs; trials: median {:+.3}, p {}, ICC {:.2}\n",
                     p.median_diff,
                     p.ci.0,
                     p.ci.1,
-                    if p.wilcoxon_p < 1e-3 {
-                        format!("{:.1e}", p.wilcoxon_p)
-                    } else {
-                        format!("{:.3}", p.wilcoxon_p)
-                    },
+                    p.subjects,
+                    show_p(p.wilcoxon_p),
                     p.a_lower * 100.0,
-                    p.n
+                    p.n,
+                    p.trial_median_diff,
+                    show_p(p.trial_wilcoxon_p),
+                    p.icc
                 );
             }
         }
@@ -459,20 +418,6 @@ mod tests {
         for l in PAIRED_METRICS {
             assert!(summary_metric(l).is_some(), "{l}");
         }
-    }
-
-    #[test]
-    fn wilcoxon_matches_scipy() {
-        // scipy.stats.wilcoxon(x, zero_method="wilcox", correction=False, method="approx")
-        let x = [
-            1.5, -0.5, 2.0, 3.0, 0.0, 1.5, -1.0, 2.5, 0.5, 4.0, -2.0, 1.0,
-        ];
-        assert!(
-            (wilcoxon_p(&x) - 0.06780732044118261).abs() < 1e-6,
-            "{}",
-            wilcoxon_p(&x)
-        );
-        assert_eq!(wilcoxon_p(&[0.0, 0.0]), 1.0);
     }
 
     #[test]
