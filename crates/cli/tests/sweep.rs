@@ -37,13 +37,10 @@ fn scratch(name: &str) -> (PathBuf, String) {
 
 /// [`scratch`] with trials of up to `timeout_s`.
 fn scratch_with(name: &str, timeout_s: f64) -> (PathBuf, String) {
-    let d = std::env::temp_dir().join(format!("ivf-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let file = d.join("small.toml");
-    std::fs::write(
-        &file,
-        format!(
+    let (d, file) = folder_with(
+        name,
+        "small.toml",
+        &format!(
             r#"base = "exp2"
 seeds = [1, 2]
 [set]
@@ -55,13 +52,22 @@ timeout_s = {timeout_s:?}
 beta.k = [0.0, 0.2]
 "#
         ),
-    )
-    .unwrap();
-    (d.clone(), file.display().to_string())
+    );
+    (d, file.display().to_string())
 }
 
 fn s(p: &Path) -> String {
     p.display().to_string()
+}
+
+/// An empty scratch folder of this test process, and a sweep file `file` in it with `text`.
+fn folder_with(name: &str, file: &str, text: &str) -> (PathBuf, PathBuf) {
+    let d = std::env::temp_dir().join(format!("ivf-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join(file);
+    std::fs::write(&f, text).unwrap();
+    (d, f)
 }
 
 #[test]
@@ -355,15 +361,11 @@ fn bad_input_is_refused_and_a_broken_cell_is_never_overwritten() {
 
 #[test]
 fn a_cell_is_the_experiment_it_resolves_to() {
-    let d = std::env::temp_dir().join(format!("ivf-sweep-same-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let file = d.join("one.toml");
-    std::fs::write(
-        &file,
+    let (d, file) = folder_with(
+        "same",
+        "one.toml",
         "base = \"exp2\"\nseeds = [7]\n[set]\nsubjects = 2\ntrials = 1\n",
-    )
-    .unwrap();
+    );
     let a = d.join("a");
     ok(&["sweep", "plan", &s(&file), "--out", &s(&a)]);
     ok(&["sweep", "run", &s(&a)]);
@@ -407,21 +409,17 @@ fn a_cell_is_the_experiment_it_resolves_to() {
 
 #[test]
 fn timing_cells_refuse_to_mix_cpu_models_and_ask_for_exclusive_nodes() {
-    let d = std::env::temp_dir().join(format!("ivf-sweep-timing-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
     let problems = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../problems/ivf_near_target"
     );
-    let file = d.join("timing.toml");
-    std::fs::write(
-        &file,
-        format!(
+    let (d, file) = folder_with(
+        "timing",
+        "timing.toml",
+        &format!(
             "seeds = [0]\n[bench]\nproblems = [{problems:?}]\nrepeat = 2\ncold_only = true\n[factors]\nsolvers = [\"goldfarb-idnani\", \"clarabel\"]\n"
         ),
-    )
-    .unwrap();
+    );
     let a = d.join("a");
     ok(&["sweep", "plan", &s(&file), "--out", &s(&a)]);
     ok(&["sweep", "run", &s(&a)]);
@@ -488,15 +486,7 @@ fn timing_cells_refuse_to_mix_cpu_models_and_ask_for_exclusive_nodes() {
 
 #[test]
 fn the_backend_is_a_factor_like_any_other() {
-    let d = std::env::temp_dir().join(format!("ivf-sweep-backend-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let file = d.join("b.toml");
-    std::fs::write(
-        &file,
-        "base = \"exp2\"\nseeds = [1]\n[set]\nsubjects = 1\ntrials = 1\ntimeout_s = 2.0\n[factors]\nbackend = [\"qp-goldfarb-idnani\", \"classical\"]\n",
-    )
-    .unwrap();
+    let (d, file) = folder_with("backend", "b.toml", "base = \"exp2\"\nseeds = [1]\n[set]\nsubjects = 1\ntrials = 1\ntimeout_s = 2.0\n[factors]\nbackend = [\"qp-goldfarb-idnani\", \"classical\"]\n");
     let a = d.join("a");
     ok(&["sweep", "plan", &s(&file), "--out", &s(&a)]);
     ok(&["sweep", "run", &s(&a)]);

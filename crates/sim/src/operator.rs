@@ -935,18 +935,15 @@ mod tests {
             translation: Vector3::zeros(),
         };
         // 12 N of push: its lever torque (<= 0.96 N m) is within the wrist's strength.
-        let target = Vector3::new(0.0, 0.1, 0.0);
-        let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        let w = run(
-            &mut op,
-            &tcp,
-            &Target {
-                position: target,
-                rotation: tcp.rotation,
-            },
-            1000,
-            |_, _| Vector3::zeros(),
-        );
+        let target = Target {
+            position: Vector3::new(0.0, 0.1, 0.0),
+            rotation: tcp.rotation,
+        };
+        let push_held = |s: Subject| {
+            let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+            run(&mut op, &tcp, &target, 1000, |_, _| Vector3::zeros())
+        };
+        let w = push_held(s);
         let (f, tau) = w[999];
         assert!(
             f.norm() > 10.0 && f.normalize().dot(&Vector3::y()) > 0.999,
@@ -964,17 +961,7 @@ mod tests {
             grip_compensation: 1.0,
             ..s
         };
-        let mut op = Operator::new(full, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        let w = run(
-            &mut op,
-            &tcp,
-            &Target {
-                position: target,
-                rotation: tcp.rotation,
-            },
-            1000,
-            |_, _| Vector3::zeros(),
-        );
+        let w = push_held(full);
         assert!(w[999].1.norm() < 1e-9, "{}", w[999].1);
     }
 
