@@ -523,44 +523,21 @@ fn the_backend_is_a_factor_like_any_other() {
     .unwrap();
     std::fs::write(&e, format!("backend = \"classical\"\n{exp2}")).unwrap();
     let out = d.join("r");
-    ok(&[
-        "experiment",
-        &s(&e),
-        "--subjects",
-        "1",
-        "--trials",
-        "1",
-        "--out",
-        &s(&out),
-        "--no-figures",
-    ]);
-    let t = std::fs::read_to_string(out.join("exp2/trials.csv")).unwrap();
-    assert!(
+    let backends = |extra: &[&str]| -> Vec<String> {
+        let (file, o) = (s(&e), s(&out));
+        let mut args = vec!["experiment", &file, "--out", &o, "--subjects", "1"];
+        args.extend(["--trials", "1", "--no-figures", "--force"]);
+        args.extend_from_slice(extra);
+        ok(&args);
+        let t = std::fs::read_to_string(out.join("exp2/trials.csv")).unwrap();
         t.lines()
             .skip(1)
-            .all(|l| l.split(',').nth(1) == Some("classical")),
-        "{t}"
-    );
-    ok(&[
-        "experiment",
-        &s(&e),
-        "--subjects",
-        "1",
-        "--trials",
-        "1",
-        "--out",
-        &s(&out),
-        "--no-figures",
-        "--force",
-        "--backend",
-        "qp-goldfarb-idnani",
-    ]);
-    let t = std::fs::read_to_string(out.join("exp2/trials.csv")).unwrap();
-    assert!(
-        t.lines()
-            .skip(1)
-            .all(|l| l.split(',').nth(1) == Some("qp-goldfarb-idnani")),
-        "{t}"
-    );
+            .map(|l| l.split(',').nth(1).unwrap().to_string())
+            .collect()
+    };
+    assert!(backends(&[]).iter().all(|b| b == "classical"));
+    assert!(backends(&["--backend", "qp-goldfarb-idnani"])
+        .iter()
+        .all(|b| b == "qp-goldfarb-idnani"));
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -972,32 +972,18 @@ mod tests {
         // subject's patience.
         let s = mean_subject();
         let tcp = Frame::identity();
-        let target = Vector3::new(0.3, 0.0, 0.0);
-        let rot = Matrix3::identity();
+        let target = Target {
+            position: Vector3::new(0.3, 0.0, 0.0),
+            rotation: Matrix3::identity(),
+        };
         let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        run(
-            &mut op,
-            &tcp,
-            &Target {
-                position: target,
-                rotation: rot,
-            },
-            6000,
-            |k, _| Vector3::y() * if k % 2 == 0 { 0.05 } else { -0.05 },
-        );
+        run(&mut op, &tcp, &target, 6000, |k, _| {
+            Vector3::y() * if k % 2 == 0 { 0.05 } else { -0.05 }
+        });
         assert!(!op.settle_timed_out, "{}", op.settle_s);
         assert!((op.settle_s - SETTLE_MIN_S).abs() < 0.01, "{}", op.settle_s);
         let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
-        run(
-            &mut op,
-            &tcp,
-            &Target {
-                position: target,
-                rotation: rot,
-            },
-            6000,
-            |_, _| Vector3::y() * 0.02,
-        );
+        run(&mut op, &tcp, &target, 6000, |_, _| Vector3::y() * 0.02);
         assert!(op.settle_timed_out && (op.settle_s - s.contact_patience).abs() < 0.01);
     }
 
