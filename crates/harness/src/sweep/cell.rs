@@ -203,9 +203,9 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
         CellKind::BenchProblems => {
             use crate::bench_problems::{bench, load, SettingsLevel, SolverName};
             let text = plan.config(k)?;
+            // Checked (solvers, levels, folders) when `config` resolved it.
             let b: BenchSpec = toml::from_str(&text)
                 .map_err(|e| Error::input(format!("cell {}: bench: {e}", cell.id)))?;
-            b.check(plan.source_dir.as_deref())?;
             let solvers = b
                 .solvers
                 .iter()

@@ -82,7 +82,7 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
     let err = csv_error(&path);
     let mut w = csv::Writer::from_path(&path).map_err(&err)?;
     let mut header: Option<csv::StringRecord> = None;
-    let (mut cells, mut rows) = (0, 0);
+    let mut rows = 0;
     let mut record = csv::StringRecord::new();
     for (n, (c, _)) in plan
         .cells
@@ -126,15 +126,10 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
             w.write_record(fields).map_err(&err)?;
             rows += 1;
         }
-        cells += 1;
     }
+    let cells = plan.cells.len() - missing.len();
     w.flush().map_err(|e| Error::io("write", &path, e))?;
     drop(w);
-    let included: Vec<bool> = plan
-        .cells
-        .iter()
-        .map(|c| !missing.contains(&c.id))
-        .collect();
     // The summary is of trial metrics; timing rows are their own table.
     let summary_rows = if timing {
         None

@@ -141,6 +141,9 @@ impl Plan {
         let bad = |what: String| Error::input(format!("{PLAN}: {what}; plan the sweep again"));
         let base: toml::Table =
             toml::from_str(&self.resolved_base).map_err(|e| bad(format!("resolved_base: {e}")))?;
+        if self.factor_levels.len() != self.factors.len() {
+            return Err(bad("factors and factor_levels differ in length".into()));
+        }
         let mut factors = Vec::with_capacity(self.factors.len());
         for (k, levels) in self.factors.iter().zip(&self.factor_levels) {
             let mut values = Vec::with_capacity(levels.len());
@@ -150,9 +153,6 @@ impl Plan {
                 values.push(t["v"].clone());
             }
             factors.push((k.clone(), values));
-        }
-        if factors.len() != self.factors.len() || self.factor_levels.len() != self.factors.len() {
-            return Err(bad("factors and factor_levels differ in length".into()));
         }
         let s = Sweep {
             kind: self.cell_kind(),

@@ -56,8 +56,9 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
     check_word("partition", &o.partition)?;
     check_word("time", &o.time)?;
     check_word("mem", &o.mem)?;
-    let status = Status::of(dir, o.tasks)?;
-    let exclusive = super::Plan::load(dir)?.cell_kind() == super::spec::CellKind::BenchProblems;
+    let plan = super::Plan::load(dir)?;
+    let status = Status::of_plan(dir, &plan, o.tasks);
+    let exclusive = plan.cell_kind() == super::spec::CellKind::BenchProblems;
     if o.tasks > status.cells {
         return Err(Error::input(format!(
             "--tasks {}: the plan has {} cells; expected at most {} tasks (a task per shard)",

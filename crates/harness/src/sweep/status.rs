@@ -50,7 +50,11 @@ pub struct Status {
 impl Status {
     /// The status of the sweep in `dir` over `shard_count` shards.
     pub fn of(dir: &Path, shard_count: usize) -> Result<Self> {
-        let plan = Plan::load(dir)?;
+        Ok(Self::of_plan(dir, &Plan::load(dir)?, shard_count))
+    }
+
+    /// [`Status::of`] with the plan read already.
+    pub fn of_plan(dir: &Path, plan: &Plan, shard_count: usize) -> Self {
         let mut s = Status {
             cells: plan.cells.len(),
             done: 0,
@@ -89,7 +93,7 @@ impl Status {
                 }
             }
         }
-        Ok(s)
+        s
     }
 
     /// The shards with cells still missing.
