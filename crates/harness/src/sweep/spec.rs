@@ -216,6 +216,10 @@ fn flatten(prefix: &str, t: &Table, out: &mut Vec<(String, Value)>) {
     }
 }
 
+/// Top-level keys of the experiment schema that are optional, so absent from a base that leaves
+/// them unset: the arm and the back-end.
+const OPTIONAL: [&str; 2] = ["robot", "backend"];
+
 /// Set the dotted `key` of the complete experiment table `root` to `value`, with the type the
 /// schema has there (an integer is accepted for a number). `what` names the key's place in the
 /// sweep file for errors. Returns the value as set.
@@ -240,27 +244,22 @@ pub fn set_key(root: &mut Table, key: &str, value: &Value, what: &str) -> Result
     for (i, p) in parts.iter().enumerate() {
         let here = parts[..=i].join(".");
         let last = i + 1 == parts.len();
-        // The arm and the back-end are optional in the schema: a sweep may name them for a
-        // base without them.
-        if i == 0 && *p == "robot" && !table.contains_key("robot") {
-            table.insert("robot".into(), Value::Table(Table::new()));
-        }
-        if i == 0 && last && *p == "backend" && !table.contains_key("backend") {
-            table.insert("backend".into(), value.clone());
-            return Ok(value.clone());
-        }
         if !table.contains_key(*p) {
-            if here.starts_with("robot.") && i == 1 {
-                // robot.{file, base, tip}: checked when the cell's experiment is parsed.
+            if !OPTIONAL.contains(&parts[0]) {
+                let mut keys: Vec<&str> = table.keys().map(String::as_str).collect();
+                keys.sort_unstable();
+                return Err(input(format!(
+                    "{what} {key}: the experiment has no key {here}; expected one of {} at that level",
+                    keys.join(", ")
+                )));
+            }
+            // A key the base left unset (an optional one is not written): given as it is, and
+            // checked when the cell's experiment is parsed.
+            if last {
                 table.insert((*p).into(), value.clone());
                 return Ok(value.clone());
             }
-            let mut keys: Vec<&str> = table.keys().map(String::as_str).collect();
-            keys.sort_unstable();
-            return Err(input(format!(
-                "{what} {key}: the experiment has no key {here}; expected one of {} at that level",
-                keys.join(", ")
-            )));
+            table.insert((*p).into(), Value::Table(Table::new()));
         }
         let slot = table.get_mut(*p).expect("checked");
         if last {
