@@ -30,6 +30,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -225,7 +226,7 @@ def main():
     md_path = os.path.splitext(a.out)[0] + ".md"
     write_atomic(md_path, "\n".join(md))
     write_atomic(os.path.splitext(a.out)[0] + ".manifest.json", json.dumps(dict(
-        command=sys.argv, commit=commit(), machine=machine(), problems=n_common, versions=ver,
+        command=sys.argv, commit=commit(), machine=machine(), unix_time_s=int(time.time()), problems=n_common, versions=ver,
         inputs=[a.qpbenchmark] + rust + daqp), indent=1) + "\n")
     print("\n".join(md))
     print(f"wrote {a.out} and {md_path}")

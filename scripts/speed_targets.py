@@ -67,7 +67,7 @@ CRITERION = {
 # Raw readings where more is better; every other raw reading is a time.
 RATES = {"sim_x"}
 
-# The targets: (name, reading, unit, comparison, bound). "le": at most, "ge": at least.
+# The speed targets: (name, reading, unit, comparison, bound). "le": at most, "ge": at least.
 TARGETS = [
     ("dense cold solve, reference set (median of best of 30)", "dense_us", "us", "le", 0.5),
     ("DAQP setup + solve / dense cold", "daqp_over_dense", "x", "ge", 2.5),

@@ -1,4 +1,4 @@
-//! `ivf latency` end to end: the JSON keys of the issue, the files it writes, and refusals.
+//! `ivf latency` end to end: the JSON keys it promises, the files it writes, and refusals.
 
 use std::process::Command;
 

@@ -138,48 +138,232 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::Hessian;
     use ivf_guidance::{beta::PoseToTarget, Guidance, GuidanceParams, GuidanceState, Target};
-    use ivf_kinematics::kuka_lbr_med7_r800;
+    use ivf_kinematics::{kuka_lbr_med7_r800, so3};
     use nalgebra::Vector3;
+    use std::f64::consts::FRAC_PI_2;
+
+    type M7 = SMatrix<f64, 7, 7>;
+
+    const Q: [f64; 7] = [0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1];
+
+    /// A target `dist` from the TCP at `q` along `dir`, turned by `rotvec` from the TCP's
+    /// orientation at `q0` (so that moving `q` does not move the target).
+    fn target_from(q0: &Q7, dir: Vector3<f64>, dist: f64, rotvec: Vector3<f64>) -> Target {
+        let robot = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(q0, &mut kin);
+        Target {
+            position: kin.tcp.translation + dir.normalize() * dist,
+            rotation: so3::exp(&rotvec) * kin.tcp.rotation,
+        }
+    }
+
+    /// The beta term at `q` toward `target`, in contact with a push along +x.
+    fn term_at(s: &BackendSettings, q: &Q7, target: &Target) -> BetaTerm {
+        let robot = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(q, &mut kin);
+        let mut scratch = kin.clone();
+        let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, *target).unwrap();
+        let (f, tau) = (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros());
+        let pose = PoseToTarget::new(q, &kin, &g.fixture.target);
+        let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
+        let input = StepInput {
+            pose: &pose,
+            guidance: &out,
+            in_contact: true,
+            beta_enabled: true,
+        };
+        evaluate(s, &robot, &input, &mut scratch)
+    }
+
+    /// beta, its gradient and Hessian at `q` by the guidance crate (the reference).
+    fn beta_at(q: &Q7, target: &Target) -> (f64, Q7, SMatrix<f64, 7, 7>) {
+        let robot = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(q, &mut kin);
+        let mut scratch = kin.clone();
+        let pose = PoseToTarget::new(q, &kin, target);
+        let (g, h) = beta::gradient_and_hessian(
+            beta::GradientMethod::Analytic,
+            beta::HessianMethod::Analytic,
+            &robot,
+            &pose,
+            &mut scratch,
+        )
+        .unwrap();
+        (g.beta, g.grad, h)
+    }
+
+    fn settings(rule: BetaRule, hessian: Hessian, k: f64) -> BackendSettings {
+        let mut s = BackendSettings::default();
+        s.beta.rule = rule;
+        s.beta.k = k;
+        s.beta.fade_radius = 0.0;
+        s.ik.hessian = hessian;
+        s
+    }
+
+    /// Targets on both sides of beta = 90 deg: the rotation's axis turned from along the push
+    /// direction (beta near 0) to against it (near 180).
+    fn both_sides() -> Vec<Target> {
+        let q = Q7::from_column_slice(&Q);
+        let dir = Vector3::new(1.0, 0.5, -0.3);
+        let targets: Vec<Target> = [0.0, 0.6, 1.2, 1.9, 2.5, 3.0]
+            .iter()
+            .map(|&a: &f64| {
+                let axis = Vector3::new(a.cos(), a.sin(), 0.3).normalize();
+                target_from(&q, dir, 0.3, axis * 0.8)
+            })
+            .collect();
+        let betas: Vec<f64> = targets.iter().map(|t| beta_at(&q, t).0).collect();
+        assert!(betas.iter().any(|&b| b < FRAC_PI_2 - 0.2), "{betas:?}");
+        assert!(betas.iter().any(|&b| b > FRAC_PI_2 + 0.2), "{betas:?}");
+        targets
+    }
 
     #[test]
-    fn the_term_fades_inside_its_radius() {
+    fn bang_bang_pushes_beta_toward_90_with_gain_k() {
+        // eq. (11): zeta = +k grad beta below 90 deg, -k grad beta above.
+        let q = Q7::from_column_slice(&Q);
+        for hessian in [Hessian::Off, Hessian::Analytic] {
+            let s = settings(BetaRule::BangBang, hessian, 0.3);
+            for t in both_sides() {
+                let (b, gb, hb) = beta_at(&q, &t);
+                let term = term_at(&s, &q, &t);
+                assert_eq!(term.state, BetaTermState::Active);
+                assert_eq!(term.beta, Some(b));
+                assert_eq!(term.weight, 1.0);
+                let sign = if b < FRAC_PI_2 { 1.0 } else { -1.0 };
+                assert!((term.grad - gb * (0.3 * sign)).amax() <= 1e-12 * gb.amax());
+                // Moving along the term's gradient moves beta toward 90 deg.
+                assert!(term.grad.dot(&gb) * (FRAC_PI_2 - b) > 0.0);
+                let want = if hessian.is_on() {
+                    hb * (0.3 * sign)
+                } else {
+                    M7::zeros()
+                };
+                assert!((term.hess - want).amax() <= 1e-12 * hb.amax());
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_rule_is_the_gradient_and_hessian_of_k_times_minus_cos_squared_beta() {
+        // phi = -cos^2 beta, checked against central differences of k phi along the path
+        // q + h d (gradient) and of the term's own gradient (Hessian).
+        let q = Q7::from_column_slice(&Q);
+        let d = Q7::from_column_slice(&[0.3, -0.5, 0.2, 0.7, -0.4, 0.1, 0.6]).normalize();
+        let h = 1e-5;
+        let k = 0.3;
+        let phi = |q: &Q7, t: &Target| -k * beta_at(q, t).0.cos().powi(2);
+        let s = settings(BetaRule::Smooth, Hessian::Analytic, k);
+        for t in both_sides() {
+            let (b, gb, _) = beta_at(&q, &t);
+            let term = term_at(&s, &q, &t);
+            assert!(term.grad.dot(&gb) * (FRAC_PI_2 - b) > 0.0);
+            let (qp, qm) = (q + d * h, q - d * h);
+            let slope = (phi(&qp, &t) - phi(&qm, &t)) / (2.0 * h);
+            assert!((term.grad.dot(&d) - slope).abs() < 1e-6 * (1.0 + slope.abs()));
+            let curve = (term_at(&s, &qp, &t).grad - term_at(&s, &qm, &t).grad) / (2.0 * h);
+            let err = (term.hess * d - curve).amax();
+            assert!(err < 1e-5 * (1.0 + curve.amax()), "{err}");
+            let off = term_at(&settings(BetaRule::Smooth, Hessian::Off, k), &q, &t);
+            assert_eq!(off.grad, term.grad);
+            assert_eq!(off.hess, M7::zeros());
+        }
+    }
+
+    #[test]
+    fn the_term_is_off_without_gain_contact_or_enable() {
         let robot = kuka_lbr_med7_r800();
-        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let q = Q7::from_column_slice(&Q);
+        let t = target_from(
+            &q,
+            Vector3::new(1.0, 0.0, 0.0),
+            0.3,
+            Vector3::new(0.0, 0.5, 0.2),
+        );
         let mut kin = KinematicsData::new(&robot);
         robot.fk_jacobian(&q, &mut kin);
         let mut scratch = kin.clone();
-        let mut at = |dist: f64, radius: f64| {
-            let s = BackendSettings {
-                beta: BetaTermSettings {
-                    fade_radius: radius,
-                    ..Default::default()
-                },
-                ..Default::default()
+        let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, t).unwrap();
+        let pose = PoseToTarget::new(&q, &kin, &g.fixture.target);
+        let (f, tau) = (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros());
+        let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
+        let b = beta_at(&q, &t).0;
+        let run =
+            |k: f64, in_contact: bool, beta_enabled: bool, scratch: &mut KinematicsData<7>| {
+                let s = settings(BetaRule::BangBang, Hessian::Off, k);
+                let input = StepInput {
+                    pose: &pose,
+                    guidance: &out,
+                    in_contact,
+                    beta_enabled,
+                };
+                evaluate(&s, &robot, &input, scratch)
             };
-            let target = Target {
-                position: kin.tcp.translation + Vector3::new(1.0, 1.0, 0.0).normalize() * dist,
-                rotation: ivf_kinematics::so3::exp(&Vector3::new(0.2, 0.1, 0.4)) * kin.tcp.rotation,
-            };
-            let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, target).unwrap();
-            let (f, tau) = (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros());
-            let pose = PoseToTarget::new(&q, &kin, &g.fixture.target);
-            let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
-            let input = StepInput {
-                pose: &pose,
-                guidance: &out,
-                in_contact: true,
-                beta_enabled: true,
-            };
-            evaluate(&s, &robot, &input, &mut scratch)
+        for (k, contact, enabled, state) in [
+            (0.0, true, true, BetaTermState::Disabled),
+            (0.2, true, false, BetaTermState::Disabled),
+            (0.2, false, true, BetaTermState::NoContact),
+            (0.2, false, false, BetaTermState::Disabled),
+        ] {
+            let term = run(k, contact, enabled, &mut scratch);
+            assert_eq!(
+                term.state, state,
+                "k {k} contact {contact} enabled {enabled}"
+            );
+            assert_eq!(term.beta, Some(b));
+            assert_eq!(
+                (term.weight, term.grad, term.hess),
+                (0.0, Q7::zeros(), M7::zeros())
+            );
+        }
+        assert_eq!(
+            run(0.2, true, true, &mut scratch).state,
+            BetaTermState::Active
+        );
+        let names: Vec<&str> = [
+            BetaTermState::Active,
+            BetaTermState::Disabled,
+            BetaTermState::NoContact,
+            BetaTermState::Undefined(BetaUndefined::AtTargetPosition { dist: 0.0 }),
+        ]
+        .iter()
+        .map(|s| s.name())
+        .collect();
+        assert_eq!(names, ["active", "disabled", "no_contact", "undefined"]);
+    }
+
+    #[test]
+    fn the_term_fades_inside_its_radius() {
+        let q = Q7::from_column_slice(&Q);
+        let at = |dist: f64, radius: f64| {
+            let mut s = settings(BetaRule::BangBang, Hessian::Analytic, 0.2);
+            s.beta.fade_radius = radius;
+            let t = target_from(
+                &q,
+                Vector3::new(1.0, 1.0, 0.0),
+                dist,
+                Vector3::new(0.2, 0.1, 0.4),
+            );
+            term_at(&s, &q, &t)
         };
         let r = 0.01;
         let (inside, unfaded) = (at(r / 4.0, r), at(r / 4.0, 0.0));
         assert_eq!(inside.state, BetaTermState::Active);
         assert!((inside.weight - 0.25).abs() < 1e-12 && unfaded.weight == 1.0);
         assert!((inside.grad - unfaded.grad * 0.25).amax() < 1e-12 * unfaded.grad.amax());
+        assert!((inside.hess - unfaded.hess * 0.25).amax() < 1e-12 * unfaded.hess.amax());
         let (outside, unfaded) = (at(2.0 * r, r), at(2.0 * r, 0.0));
         assert_eq!(outside.grad, unfaded.grad);
-        assert_eq!(fade_factor(&BetaTermSettings::default(), 0.0), 0.0);
+        assert_eq!(outside.hess, unfaded.hess);
+        let s = BetaTermSettings::default();
+        assert_eq!(fade_factor(&s, 0.0), 0.0);
+        assert!((fade_factor(&s, 0.3 * s.fade_radius) - 0.3).abs() < 1e-15);
+        assert_eq!(fade_factor(&s, 5.0 * s.fade_radius), 1.0);
     }
 }

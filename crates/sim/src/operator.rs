@@ -316,7 +316,7 @@ impl Subject {
             stop_position: pop.stop_position_mm.draw(rng, 0.05) * 1e-3,
             stop_orientation: pop.stop_orientation_deg.draw(rng, 0.05).to_radians(),
             gentle_force: pop.gentle_force.draw(rng, 0.35),
-            // Drawn after the session-2 parameters, so those keep their values per seed.
+            // Drawn after the perception and stop parameters, so those keep their values per seed.
             grip: pop.grip,
             grip_offset: Vector3::from_fn(|k, _| pop.grip_offset[k].draw(rng, -0.5).min(0.5)),
             grip_compensation: pop.grip_compensation.draw(rng, 0.0).min(1.0),
@@ -573,7 +573,7 @@ impl Operator {
         let weber_dist = 1.0 + subject.weber * n.sample(rng);
         let weber_angle = 1.0 + subject.weber * n.sample(rng);
         let tremor = Tremor::new(subject.tremor_force, dt, rng);
-        // Drawn after the session-2 state, so that state keeps its values per seed. The floor's
+        // Drawn after the perception and tremor state, so that state keeps its values per seed. The floor's
         // two components have different scales: draw unit noise and scale per component.
         let floor_err = PerceptionError::new(1.0, rng);
         let incidental_dir = loop {

@@ -1,0 +1,245 @@
+#!/usr/bin/env python3
+"""Regenerate the measured tables of README.md and docs/benchmarks.md from the files in results/.
+
+Each table stands between the markers ``<!-- doc_tables:NAME -->`` and
+``<!-- /doc_tables:NAME -->`` and names the machine, commit and date of what it shows:
+
+  headline  (README.md)          results/exp1, results/exp2 (``ivf experiment paper``),
+                                 results/latency/latency.csv (``ivf latency``),
+                                 results/solver_comparison.csv (``scripts/compare_solvers.py``)
+  solvers   (docs/benchmarks.md) results/solver_comparison.csv, the ``default`` level
+  bench     (docs/benchmarks.md) results/bench.csv (``cargo bench -p ivf-bench``)
+  latency   (docs/benchmarks.md) results/latency/latency.csv
+  speed     (docs/benchmarks.md) results/speed_targets/summary.csv (``scripts/speed_targets.py``)
+
+A table whose inputs are missing is left as it is (and said so): a partial measurement never
+erases another one. Standard library only, so it runs without the scripts' venv.
+  python3 scripts/doc_tables.py [--results DIR] [--check]
+``--check`` writes nothing and exits 1 when a file would change.
+"""
+
+import argparse
+import csv
+import datetime
+import json
+import os
+import re
+import statistics
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class Missing(Exception):
+    """An input of a table does not exist."""
+
+
+def rows(path):
+    if not os.path.exists(path):
+        raise Missing(path)
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def manifest(path):
+    if not os.path.exists(path):
+        raise Missing(path)
+    with open(path) as f:
+        return json.load(f)
+
+
+def date(unix):
+    return datetime.datetime.fromtimestamp(int(unix), datetime.timezone.utc).strftime("%Y-%m-%d")
+
+
+def short(commit):
+    """A commit's first 10 hex digits, keeping the mark of a tree with uncommitted changes."""
+    c = str(commit)
+    return c[:10] + ("-dirty" if c.endswith("-dirty") else "")
+
+
+def provenance(m):
+    """machine, short commit and date of an ivf manifest."""
+    return m.get("machine", "?"), short(m.get("commit", "?")), date(m["unix_time_s"]) if "unix_time_s" in m else "?"
+
+
+def median_iqr(values):
+    v = sorted(values)
+    if not v:
+        return "n/a"
+    if len(v) < 4:
+        return f"{statistics.median(v):.3g}"
+    q = statistics.quantiles(v, n=4, method="inclusive")
+    return f"{q[1]:.3g} ({q[0]:.3g}-{q[2]:.3g})"
+
+
+def per_scheme(trials, column, only=None):
+    out = {}
+    for r in trials:
+        if only is not None and not only(r):
+            continue
+        x = float(r[column])
+        if x == x:
+            out.setdefault(r["scheme"], []).append(x)
+    return out
+
+
+def experiment(results, name):
+    d = os.path.join(results, name)
+    return rows(os.path.join(d, "trials.csv")), manifest(os.path.join(d, "manifest.json"))
+
+
+def headline(results):
+    lines = ["| figure | value | machine | commit | date |", "| --- | --- | --- | --- | --- |"]
+    e1, m1 = experiment(results, "exp1")
+    e2, m2 = experiment(results, "exp2")
+    lat = rows(os.path.join(results, "latency", "latency.csv"))
+    lm = manifest(os.path.join(results, "latency", "manifest.json"))
+    cmp_rows = rows(os.path.join(results, "solver_comparison.csv"))
+    cm = manifest(os.path.join(results, "solver_comparison.manifest.json"))
+
+    def schemes(values, unit):
+        return "; ".join(f"{s} {median_iqr(v)}{unit}" for s, v in values.items())
+
+    subjects = f"{m1['subjects']} subjects x {m1['trials']} trials"
+    lines.append(f"| exp1 time to target, median (IQR), {subjects} | "
+                 f"{schemes(per_scheme(e1, 'time_s'), ' s')} | {' | '.join(provenance(m1))} |")
+    lines.append(f"| exp2 beta on the approach, median (IQR) | "
+                 f"{schemes(per_scheme(e2, 'beta_approach_mean_deg'), ' deg')} | {' | '.join(provenance(m2))} |")
+    ok = {}
+    for r in e2:
+        n, k = ok.get(r["scheme"], (0, 0))
+        ok[r["scheme"]] = (n + 1, k + (r["success"] == "true"))
+    lines.append("| exp2 successful trials | " + "; ".join(f"{s} {k}/{n}" for s, (n, k) in ok.items())
+                 + f" | {' | '.join(provenance(m2))} |")
+    machine, commit, day = provenance(lm)
+    machine = lat[0].get("machine", machine)
+    for r in lat:
+        if r["gradient"] == "analytic" and (r["backend"] == "classical" or r["hessian"] == "off"):
+            what = r["backend"] + (", Hessian off" if r["backend"] != "classical" else "")
+            lines.append(f"| control step ({what}), {r['workload']} workload, p50 / p99 / max | "
+                         f"{float(r['p50_us']):.3g} / {float(r['p99_us']):.3g} / {float(r['max_us']):.4g} us "
+                         f"({int(r['steps'])} steps, {r['pinned']}) | {machine} | {commit} | {day} |")
+    default = {r["solver"]: r for r in cmp_rows if r["settings"] == "default"}
+    ours, daqp = default.get("goldfarb-idnani"), default.get("daqp_own_timers")
+    if ours is not None and daqp is not None:
+        a, b = float(ours["runtime_shgeom_us"]), float(daqp["runtime_shgeom_us"])
+        lines.append(f"| QP solve on the {ours['problems']} committed problems, shifted geometric mean: "
+                     f"our Goldfarb-Idnani / DAQP (its own timers) | {a:.3g} / {b:.3g} us ({a / b:.2f}x) | "
+                     f"{cm.get('machine', '?')} | {short(cm.get('commit', '?'))} | "
+                     f"{date(cm['unix_time_s']) if 'unix_time_s' in cm else '?'} |")
+    lines += ["", "Sources: `ivf experiment paper` (default seeds), `ivf latency --steps 1000000 --pin 1`, "
+              "the solver comparison of `docs/benchmarks.md`."]
+    return lines
+
+
+def solvers(results):
+    t = rows(os.path.join(results, "solver_comparison.csv"))
+    m = manifest(os.path.join(results, "solver_comparison.manifest.json"))
+    lines = [f"Machine {m.get('machine', '?')}, commit {short(m.get('commit', '?'))}, "
+             f"{date(m['unix_time_s']) if 'unix_time_s' in m else 'date not recorded'}; "
+             f"{m.get('problems', '?')} problems, `default` level (`results/solver_comparison.md` has every level).", "",
+             "| solver | timer | success (%) | runtime (norm.) | runtime (us) |", "| --- | --- | ---: | ---: | ---: |"]
+    level = sorted((r for r in t if r["settings"] == "default"), key=lambda r: float(r["runtime_shgeom_us"]))
+    for r in level:
+        lines.append(f"| {r['solver']} | {r['timer']} | {float(r['success_rate_pct']):.1f} | "
+                     f"{float(r['runtime_shgeom']):.5f} | {float(r['runtime_shgeom_us']):.3g} |")
+    return lines
+
+
+def bench(results):
+    t = rows(os.path.join(results, "bench.csv"))
+    lines = ["| group | benchmark | median | commit | cpu | date |", "| --- | --- | ---: | --- | --- | --- |"]
+    for r in sorted(t, key=lambda r: (r["group"], r["benchmark"])):
+        ns = float(r["median_ns"])
+        value = f"{ns:.4g} ns" if ns < 1e3 else (f"{ns / 1e3:.4g} us" if ns < 1e6 else f"{ns / 1e6:.4g} ms")
+        lines.append(f"| {r['group']} | {r['benchmark']} | {value} | {short(r['commit'])} | {r['cpu']} | {r['date'][:10]} |")
+    return lines
+
+
+def latency(results):
+    t = rows(os.path.join(results, "latency", "latency.csv"))
+    m = manifest(os.path.join(results, "latency", "manifest.json"))
+    machine, commit, day = provenance(m)
+    machine = t[0].get("machine", machine) if t else machine
+    lines = [f"Machine {machine}, commit {commit}, {day}; workload `{t[0]['workload'] if t else '?'}`, "
+             f"{t[0]['steps'] if t else '?'} steps a row, {t[0]['pinned'] if t else '?'}; in us.", "",
+             "| back-end / gradient / Hessian | mean | p50 | p99 | p99.9 | p99.99 | max | > 10 us | > budget |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in t:
+        f = {k: float(r[k]) for k in ("mean_us", "p50_us", "p99_us", "p999_us", "p9999_us", "max_us")}
+        lines.append(f"| {r['backend']} / {r['gradient']} / {r['hessian']} | {f['mean_us']:.3g} | {f['p50_us']:.3g} | "
+                     f"{f['p99_us']:.3g} | {f['p999_us']:.3g} | {f['p9999_us']:.3g} | {f['max_us']:.4g} | "
+                     f"{r['over_10us']} | {r['over_budget']} |")
+    return lines
+
+
+def speed(results):
+    d = os.path.join(results, "speed_targets")
+    t = rows(os.path.join(d, "summary.csv"))
+    m = manifest(os.path.join(d, "manifest.json"))
+    if not t:
+        return ["(no rows)"]
+    cols = list(t[0])
+    lines = [f"Machine {m.get('machine', '?')}, commit {short(m.get('commit', '?'))}, {str(m.get('date', '?'))[:10]}.", "",
+             "| " + " | ".join(cols) + " |", "|" + " --- |" * len(cols)]
+    lines += ["| " + " | ".join(r[c] for c in cols) + " |" for r in t]
+    return lines
+
+
+TABLES = {"headline": ("README.md", headline), "solvers": ("docs/benchmarks.md", solvers),
+          "bench": ("docs/benchmarks.md", bench), "latency": ("docs/benchmarks.md", latency),
+          "speed": ("docs/benchmarks.md", speed)}
+
+
+def replace(text, name, body):
+    pat = re.compile(r"(<!-- doc_tables:%s -->\n).*?(<!-- /doc_tables:%s -->)" % (name, name), re.S)
+    if not pat.search(text):
+        raise ValueError(f"no markers for table {name!r}")
+    return pat.sub(lambda m: m.group(1) + "\n".join(body) + "\n" + m.group(2), text)
+
+
+def write_atomic(path, text):
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".doc_tables.")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--results", default=os.path.join(ROOT, "results"))
+    ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file would change")
+    a = ap.parse_args()
+    texts = {}
+    for name, (doc, make) in TABLES.items():
+        path = os.path.join(ROOT, doc)
+        if path not in texts:
+            with open(path) as f:
+                texts[path] = f.read()
+        try:
+            body = make(a.results)
+        except Missing as e:
+            print(f"{name}: kept ({e.args[0]} not found)")
+            continue
+        except (KeyError, ValueError) as e:
+            print(f"error: {name}: malformed input ({e})", file=sys.stderr)
+            return 2
+        texts[path] = replace(texts[path], name, body)
+        print(f"{name}: regenerated in {doc}")
+    changed = []
+    for path, text in texts.items():
+        with open(path) as f:
+            if f.read() != text:
+                changed.append(os.path.relpath(path, ROOT))
+                if not a.check:
+                    write_atomic(path, text)
+    if a.check and changed:
+        print("would change: " + ", ".join(changed))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
