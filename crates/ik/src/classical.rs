@@ -193,6 +193,187 @@ mod tests {
     }
 
     #[test]
+    fn lambda_grows_quadratically_below_the_manipulability_threshold() {
+        // Nakamura & Hanafusa: lambda^2 = lambda_0^2 (1 - w / w0)^2 for w < w0, else 0.
+        let s = IkSettings {
+            manipulability_threshold: 0.04,
+            pinv_lambda_max: 0.1,
+            ..IkSettings::default()
+        };
+        assert_eq!(pinv_lambda_sq(&s, 0.05), 0.0);
+        assert_eq!(pinv_lambda_sq(&s, 0.04), 0.0);
+        assert!((pinv_lambda_sq(&s, 0.0) - 0.01).abs() < 1e-15);
+        assert!((pinv_lambda_sq(&s, 0.01) - 0.01 * 0.75 * 0.75).abs() < 1e-15);
+        assert!((pinv_lambda_sq(&s, 0.03) - 0.01 * 0.25 * 0.25).abs() < 1e-15);
+        let off = IkSettings {
+            manipulability_threshold: 0.0,
+            ..s
+        };
+        assert_eq!(pinv_lambda_sq(&off, 0.0), 0.0);
+    }
+
+    /// The SVD pseudo-inverse (nalgebra), the reference away from singularities.
+    fn svd_pinv(j: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+        j.clone().pseudo_inverse(1e-12).unwrap()
+    }
+
+    /// A fixed-size matrix as a dynamic one (nalgebra's SVD pseudo-inverse needs one).
+    fn dynm<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> nalgebra::DMatrix<f64> {
+        nalgebra::DMatrix::from_column_slice(R, C, m.as_slice())
+    }
+
+    #[test]
+    fn damped_pinv_is_the_pseudo_inverse_away_from_singularities() {
+        let kuka = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&kuka);
+        kuka.fk_jacobian(
+            &Q7::from_column_slice(&[0.2, 0.6, -0.3, -1.3, 0.4, 0.7, 0.1]),
+            &mut kin,
+        );
+        let (jp, l2) = damped_pinv(&IkSettings::default(), &kin.jacobian).unwrap();
+        assert_eq!(l2, 0.0);
+        assert!((dynm(&jp) - svd_pinv(&dynm(&kin.jacobian))).amax() < 1e-10);
+        // Rank-deficient with no damping configured: the least damping that keeps it finite.
+        let s = IkSettings {
+            pinv_lambda_max: 0.0,
+            ..IkSettings::default()
+        };
+        let mut j = kin.jacobian;
+        let row4 = j.row(4).into_owned();
+        j.set_row(5, &row4);
+        let (jp, l2) = damped_pinv(&s, &j).unwrap();
+        assert_eq!(l2, 1e-12);
+        assert!(jp.iter().all(|v| v.is_finite()));
+        // With damping: J' (J J' + l^2 I)^-1.
+        let (jp, l2) = damped_pinv(&IkSettings::default(), &j).unwrap();
+        assert_eq!(l2, 0.05 * 0.05);
+        let want = j.transpose()
+            * (j * j.transpose() + SMatrix::<f64, 6, 6>::identity() * l2)
+                .try_inverse()
+                .unwrap();
+        assert!((jp - want).amax() < 1e-9 * want.amax());
+    }
+
+    #[test]
+    fn qdot_is_the_task_part_plus_the_null_space_projection_of_zeta() {
+        // eq. (7): qdot = J^+ xdot_vf + (I - pinv(J'_m) J'_m) zeta, against SVD pseudo-inverses.
+        let kuka = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&kuka);
+        kuka.fk_jacobian(
+            &Q7::from_column_slice(&[-0.4, 0.9, 0.5, -1.1, -0.6, 0.5, 0.3]),
+            &mut kin,
+        );
+        let r = ivf_kinematics::so3::exp(&nalgebra::Vector3::new(-0.2, 0.6, 0.1));
+        let jm = ivf_kinematics::express_in(&r, &kin.jacobian);
+        let x = SVector::<f64, 6>::from_column_slice(&[0.02, 0.01, -0.03, 0.05, -0.1, 0.2]);
+        let zeta = Q7::from_column_slice(&[0.3, -0.1, 0.2, 0.05, -0.25, 0.15, 0.1]);
+        let s = IkSettings::default();
+        let (qd, _) = classical_qdot(&s, &kin.jacobian, &jm, &x, &zeta).unwrap();
+        let jm4 = SMatrix::<f64, 4, 7>::from_rows(&[jm.row(0), jm.row(3), jm.row(4), jm.row(5)]);
+        let jm4 = dynm(&jm4);
+        let n = nalgebra::DMatrix::<f64>::identity(7, 7) - svd_pinv(&jm4) * &jm4;
+        let want = svd_pinv(&dynm(&kin.jacobian)) * dynm(&x) + n * dynm(&zeta);
+        let err = (dynm(&qd) - want).amax();
+        assert!(err < 1e-9, "{err}");
+    }
+
+    fn step_input_parts(
+        q: &Q7,
+    ) -> (
+        Robot7,
+        KinematicsData<7>,
+        ivf_guidance::Guidance,
+        ivf_guidance::Target,
+    ) {
+        let robot = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(q, &mut kin);
+        let target = ivf_guidance::Target {
+            position: kin.tcp.translation + nalgebra::Vector3::new(0.2, -0.1, -0.15),
+            rotation: ivf_kinematics::so3::exp(&nalgebra::Vector3::new(0.3, 0.4, -0.2))
+                * kin.tcp.rotation,
+        };
+        let g = ivf_guidance::Guidance::new(
+            ivf_guidance::GuidanceParams::default(),
+            &kin.tcp.translation,
+            target,
+        )
+        .unwrap();
+        (robot, kin, g, target)
+    }
+
+    #[test]
+    fn the_back_end_step_is_eq_7_with_the_beta_term_and_the_joint_bounds() {
+        use ivf_guidance::{beta::PoseToTarget, GuidanceState};
+        let q = Q7::from_column_slice(&[0.2, 0.6, -0.3, -1.3, 0.4, 0.7, 0.1]);
+        let (robot, kin, g, _) = step_input_parts(&q);
+        let pose = PoseToTarget::new(&q, &kin, &g.fixture.target);
+        let (f, tau) = (
+            nalgebra::Vector3::new(3.0, -1.0, -2.0),
+            nalgebra::Vector3::new(0.0, 0.1, 0.0),
+        );
+        let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
+        let input = StepInput {
+            pose: &pose,
+            guidance: &out,
+            in_contact: true,
+            beta_enabled: true,
+        };
+        let settings = BackendSettings::default();
+        let mut backend = Classical::new(&robot, settings.clone());
+        assert_eq!(backend.name(), "classical");
+        let o = backend.step(&input);
+        assert!(backend.last_problem().is_none());
+        assert_eq!(o.diagnostics.status, QpStatus::Solved);
+        // The same from the parts: the beta term, the task rows, eq. (7), the velocity limits.
+        let mut scratch = kin.clone();
+        let term = crate::beta_term::evaluate(&settings, &robot, &input, &mut scratch);
+        assert_eq!(term.state, BetaTermState::Active);
+        let mut rows = TaskRows::zeros();
+        rows.update(&settings.beta, &out, &kin, term.weight);
+        let (qd, _) = classical_qdot(
+            &settings.ik,
+            &kin.jacobian,
+            &rows.jm,
+            &out.xdot_vf(),
+            &term.grad,
+        )
+        .unwrap();
+        let (want, _) = safety::limit_velocity(&robot, qd);
+        assert!((o.qdot - want).amax() < 1e-15, "{}", (o.qdot - want).amax());
+        assert!(o.qdot.amax() > 0.0);
+        // Joint limits on, joint 3 just below its upper limit moving up: one period ends on it.
+        let mut q_edge = q;
+        let up = if qd[3] > 0.0 { 1.0 } else { -1.0 };
+        q_edge[3] = if up > 0.0 {
+            robot.upper()[3] - 1e-6
+        } else {
+            robot.lower()[3] + 1e-6
+        };
+        let (_, kin_e, g_e, _) = step_input_parts(&q_edge);
+        let pose_e = PoseToTarget::new(&q_edge, &kin_e, &g_e.fixture.target);
+        let out_e = g_e.evaluate_at(&mut GuidanceState::default(), &pose_e, &f, &tau);
+        let input_e = StepInput {
+            pose: &pose_e,
+            guidance: &out_e,
+            in_contact: true,
+            beta_enabled: true,
+        };
+        let mut limited = settings.clone();
+        limited.ik.joint_limits = true;
+        let free = Classical::new(&robot, settings.clone()).step(&input_e).qdot;
+        let bounded = Classical::new(&robot, limited.clone()).step(&input_e).qdot;
+        let period = limited.control_loop.period;
+        if free[3] * up > 1e-6 / period {
+            assert!(bounded.amax() < free.amax());
+            let next = q_edge[3] + bounded[3] * period;
+            assert!(next <= robot.upper()[3] + 1e-12 && next >= robot.lower()[3] - 1e-12);
+        }
+        let (lb, ub) = crate::formulation::joint_velocity_bounds(&robot, &q_edge, period);
+        assert!((0..7).all(|i| bounded[i] >= lb[i] - 1e-12 && bounded[i] <= ub[i] + 1e-12));
+    }
+
+    #[test]
     fn a_failed_factorisation_is_reported() {
         let mut j = SMatrix::<f64, 6, 7>::identity();
         j[(2, 3)] = f64::NAN;

@@ -308,6 +308,170 @@ mod tests {
         }
     }
 
+    /// A guidance output at a real state, then placed `dist_axis` from the axis of a cone of
+    /// radius `radius`, with the task velocity `[v'; omega']` in the guidance frame.
+    fn output_with(
+        radius: f64,
+        dist_axis: f64,
+        v: [f64; 3],
+        w: [f64; 3],
+    ) -> (GuidanceOutput, KinematicsData<7>) {
+        use ivf_guidance::{beta::PoseToTarget, Guidance, GuidanceParams, GuidanceState, Target};
+        use nalgebra::Vector3;
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
+        let q = Q7::from_column_slice(&[0.2, 0.6, -0.3, -1.3, 0.4, 0.7, 0.1]);
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(&q, &mut kin);
+        let target = Target {
+            position: kin.tcp.translation + Vector3::new(0.2, 0.1, -0.2),
+            rotation: ivf_kinematics::so3::exp(&Vector3::new(0.1, 0.3, 0.2)) * kin.tcp.rotation,
+        };
+        let start = kin.tcp.translation + Vector3::new(-0.01, 0.02, 0.0);
+        let g = Guidance::new(GuidanceParams::default(), &start, target).unwrap();
+        let pose = PoseToTarget::new(&q, &kin, &g.fixture.target);
+        let f = Vector3::new(2.0, 1.0, -1.0);
+        let mut out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &Vector3::zeros());
+        out.frame.radius = radius;
+        out.frame.dist_axis = dist_axis;
+        let r = out.frame.rotation();
+        out.v = r * Vector3::from(v);
+        out.omega = r * Vector3::from(w);
+        (out, kin)
+    }
+
+    #[test]
+    fn task_rows_are_the_fixture_velocity_in_the_guidance_frame_with_mu_intervals() {
+        // eq. (10), (12)-(13): J_m = blkdiag(R', R') J; equality rows at xdot'; delta/h rows
+        // within mu B xdot_dmax (times the beta term's weight), by the mu rule.
+        let (w, eps) = (0.5, 0.01);
+        // Radius 50 mm, |e| = 45 mm, a 10 mm boundary layer: the boundary gain is
+        // ((50 - 45) / 10)^2 = 0.25 when moving outward.
+        let (out, kin) = output_with(0.05, 0.045, [0.03, -0.02, 0.01], [0.1, -0.2, 0.05]);
+        let mut s = BetaTermSettings {
+            mu_eps: eps,
+            ..BetaTermSettings::default()
+        };
+        let width = s.xdot_dmax * w;
+        let rows = TaskRows::new(&s, &out, &kin, w);
+        let r = out.frame.rotation();
+        assert!((rows.jm - ivf_kinematics::express_in(&r, &kin.jacobian)).amax() < 1e-15);
+        let x = [0.03, -0.02, 0.01, 0.1, -0.2, 0.05];
+        for i in 0..6 {
+            assert!((rows.xdot[i] - x[i]).abs() < 1e-15, "row {i}");
+        }
+        for i in EQUALITY_ROWS {
+            assert_eq!((rows.lower[i], rows.upper[i]), (rows.xdot[i], rows.xdot[i]));
+        }
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-15;
+        // Symmetric (the paper's): both rows, both sides, mu = 0.25 (moving outward).
+        s.mu_rule = MuRule::Symmetric;
+        let rows = TaskRows::new(&s, &out, &kin, w);
+        assert!(near(rows.mu, 0.25));
+        for i in INTERVAL_ROWS {
+            assert!(near(rows.lower[i], rows.xdot[i] - 0.25 * width), "row {i}");
+            assert!(near(rows.upper[i], rows.xdot[i] + 0.25 * width), "row {i}");
+        }
+        // One-sided: the delta row narrows only toward the boundary (its negative side).
+        s.mu_rule = MuRule::OneSided;
+        let rows = TaskRows::new(&s, &out, &kin, w);
+        assert!(near(rows.lower[1], rows.xdot[1] - 0.25 * width));
+        assert!(near(rows.upper[1], rows.xdot[1] + width));
+        assert!(near(rows.lower[2], rows.xdot[2] - 0.25 * width));
+        assert!(near(rows.upper[2], rows.xdot[2] + 0.25 * width));
+        // Moving inward (v_delta > 0): the symmetric mu is 1, the one-sided rule still narrows.
+        let (out_in, _) = output_with(0.05, 0.045, [0.03, 0.02, 0.01], [0.1, -0.2, 0.05]);
+        s.mu_rule = MuRule::Symmetric;
+        let rows = TaskRows::new(&s, &out_in, &kin, w);
+        assert_eq!(rows.mu, 1.0);
+        assert!(near(rows.upper[1], rows.xdot[1] + width));
+        s.mu_rule = MuRule::OneSided;
+        let rows = TaskRows::new(&s, &out_in, &kin, w);
+        assert!(near(rows.lower[1], rows.xdot[1] - 0.25 * width));
+        // The beta term off (weight 0): the intervals close.
+        let rows = TaskRows::new(&s, &out, &kin, 0.0);
+        assert_eq!(rows.lower, rows.xdot);
+        assert_eq!(rows.upper, rows.xdot);
+    }
+
+    #[test]
+    fn residual_and_margin_measure_the_rows_at_qdot() {
+        let mut rows = TaskRows::zeros();
+        for i in 0..6 {
+            rows.jm[(i, i)] = 1.0;
+        }
+        rows.xdot = Vector6::new(0.1, 0.2, -0.3, 0.4, 0.5, -0.6);
+        rows.lower = rows.xdot - Vector6::new(0.0, 0.05, 0.02, 0.0, 0.0, 0.0);
+        rows.upper = rows.xdot + Vector6::new(0.0, 0.01, 0.04, 0.0, 0.0, 0.0);
+        let mut qdot = Q7::zeros();
+        qdot.fixed_rows_mut::<6>(0).copy_from(&rows.xdot);
+        qdot[6] = 9.0; // no row reads joint 7
+        assert_eq!(rows.equality_residual(&qdot), 0.0);
+        assert!((rows.bound_margin(&qdot) - 0.01).abs() < 1e-15);
+        qdot[3] += 0.07;
+        qdot[5] -= 0.02;
+        assert!((rows.equality_residual(&qdot) - 0.07).abs() < 1e-15);
+        qdot[1] += 0.03; // 0.02 beyond the upper bound of the delta row
+        assert!((rows.bound_margin(&qdot) + 0.02).abs() < 1e-15);
+        qdot[1] = rows.xdot[1];
+        qdot[2] -= 0.015; // 0.005 inside the h row's lower bound
+        assert!((rows.bound_margin(&qdot) - 0.005).abs() < 1e-15);
+    }
+
+    #[test]
+    fn build_qp_is_eq_14_to_16() {
+        use crate::beta_term::BetaTermState;
+        use crate::settings::Hessian;
+        let robot = ivf_kinematics::kuka_lbr_med7_r800();
+        let (out, kin) = output_with(0.05, 0.01, [0.03, -0.02, 0.01], [0.1, -0.2, 0.05]);
+        let mut settings = BackendSettings::default();
+        let rows = TaskRows::new(&settings.beta, &out, &kin, 1.0);
+        let grad = Q7::from_column_slice(&[0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7]);
+        // A small symmetric k H phi: Q~ = Q - T k H stays positive definite (no clipping).
+        let hess = SMatrix::<f64, 7, 7>::from_fn(|r, c| 10.0 / (1.0 + r as f64 + c as f64));
+        let term = BetaTerm {
+            state: BetaTermState::Active,
+            beta: Some(1.0),
+            grad,
+            hess,
+            weight: 1.0,
+        };
+        let q = Q7::from_column_slice(&[0.2, 0.6, -0.3, -1.3, 0.4, 0.7, 0.1]);
+        let mut qp = QpProblem::new(
+            SMatrix::zeros(),
+            Q7::zeros(),
+            SMatrix::zeros(),
+            Vector6::zeros(),
+            Vector6::zeros(),
+        );
+        (qp.lb, qp.ub) = (Q7::zeros(), Q7::zeros());
+        let conv = build_qp(&settings, &robot, &q, &rows, &term, &mut qp);
+        let w = SMatrix::<f64, 7, 7>::from_diagonal(&Q7::from(settings.ik.q_weight));
+        assert_eq!(conv, Convexification::default());
+        assert_eq!(qp.p, w);
+        assert_eq!(qp.q, -grad);
+        assert_eq!((qp.a, qp.l, qp.u), (rows.jm, rows.lower, rows.upper));
+        assert!(qp.lb.iter().all(|&v| v == f64::NEG_INFINITY));
+        assert!(qp.ub.iter().all(|&v| v == f64::INFINITY));
+        settings.ik.hessian = Hessian::Analytic;
+        settings.ik.joint_limits = true;
+        let period = settings.control_loop.period;
+        let conv = build_qp(&settings, &robot, &q, &rows, &term, &mut qp);
+        assert!(!conv.clipped);
+        assert!((qp.p - (w - hess * period)).amax() < 1e-15);
+        let (lb, ub) = joint_velocity_bounds(&robot, &q, period);
+        assert_eq!((qp.lb, qp.ub), (lb, ub));
+        // A large one is clipped to the floor.
+        let big = BetaTerm {
+            hess: hess * 1e4,
+            ..term
+        };
+        let conv = build_qp(&settings, &robot, &q, &rows, &big, &mut qp);
+        assert!(conv.clipped);
+        let floor = settings.ik.eigenvalue_floor();
+        let min = qp.p.symmetric_eigenvalues().min();
+        assert!(min >= floor * (1.0 - 1e-9), "{min} < {floor}");
+    }
+
     #[test]
     fn joint_bounds_respect_position_and_velocity_limits() {
         let robot = ivf_kinematics::kuka_lbr_med7_r800();
