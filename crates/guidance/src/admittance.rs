@@ -64,6 +64,33 @@ mod tests {
     }
 
     #[test]
+    fn g_is_the_rotation_vector_from_the_tcp_to_the_target() {
+        let phi = Vector3::new(0.3, -0.5, 0.2);
+        let r_e = so3::exp(&Vector3::new(-0.4, 0.1, 0.7));
+        let r_d = so3::exp(&phi) * r_e;
+        assert!((preferred_direction(&r_e, &r_d) - phi).amax() < 1e-12);
+        let log = orientation_log(&r_e, &r_d);
+        assert!((log.phi - phi).amax() < 1e-12);
+        assert!((log.theta - phi.norm()).abs() < 1e-12);
+        // Target and TCP swapped: the opposite rotation.
+        assert!((preferred_direction(&r_d, &r_e) + phi).amax() < 1e-12);
+    }
+
+    #[test]
+    fn the_parts_of_fig_4b_add_up_to_eq_4() {
+        let (c, c_tau, reg) = (0.5, 0.2, 1e-3);
+        let g = Vector3::new(0.1, -0.4, 0.3);
+        let tau = Vector3::new(0.7, 0.2, -0.5);
+        let gg = g * g.transpose() / (g.norm_squared() + reg * reg);
+        let (d, nd) = split(&g, &tau, c, c_tau, reg);
+        assert!((d - gg * tau * c).amax() < 1e-15);
+        assert!((nd - (Matrix3::identity() - gg) * tau * (c * c_tau)).amax() < 1e-15);
+        let omega = rotational_admittance(&g, &tau, c, c_tau, reg);
+        assert!((omega - (d + nd)).amax() < 1e-15);
+        assert!((omega - (gg + (Matrix3::identity() - gg) * c_tau) * tau * c).amax() < 1e-15);
+    }
+
+    #[test]
     fn torque_along_g_gets_full_compliance() {
         let g = Vector3::new(0.0, 0.0, 0.5);
         let w = rotational_admittance(&g, &Vector3::new(0.0, 0.0, 2.0), 0.5, 0.2, 1e-3);

@@ -210,6 +210,80 @@ mod tests {
     }
 
     #[test]
+    fn eq_1_values_at_a_point_inside_the_cone() {
+        let c = cone();
+        assert!((c.axis - Vector3::new(0.0, 0.3, -0.2) / 0.13f64.sqrt()).amax() < 1e-15);
+        assert!((c.tan_half_angle - 15f64.to_radians().tan()).abs() < 1e-15);
+        let p = Vector3::new(0.52, 0.1, 0.5);
+        let f = GuidanceFrame::evaluate(&c, &p, None, 1e-4);
+        let to_target = c.apex - p;
+        let s = c.axis.dot(&to_target);
+        let e = to_target - c.axis * s;
+        assert!((f.dist_target - to_target.norm()).abs() < 1e-15);
+        assert!((f.eta - to_target / to_target.norm()).amax() < 1e-15);
+        assert!((f.e - e).amax() < 1e-15 && (f.dist_axis - e.norm()).abs() < 1e-15);
+        assert!((f.radius - s * c.tan_half_angle).abs() < 1e-15);
+        // delta: e/|e| without its eta component, normalised; h = eta x delta.
+        let w = e / e.norm() - f.eta * f.eta.dot(&(e / e.norm()));
+        assert!((f.delta - w / w.norm()).amax() < 1e-12);
+        assert!((f.h - f.eta.cross(&f.delta)).amax() < 1e-15);
+        // Beyond the apex the radius is zero.
+        let past = GuidanceFrame::evaluate(&c, &(c.apex + c.axis * 0.05), None, 1e-4);
+        assert_eq!(past.radius, 0.0);
+        assert!((past.eta + c.axis).amax() < 1e-12);
+    }
+
+    #[test]
+    fn held_directions_at_the_target_and_on_the_axis() {
+        let c = cone();
+        let off = GuidanceFrame::evaluate(&c, &Vector3::new(0.52, 0.1, 0.5), None, 1e-4);
+        // At the target: eta is the previous one, or the axis without one.
+        let at = GuidanceFrame::evaluate(&c, &c.apex, Some(&off), 1e-4);
+        assert_eq!(at.eta, off.eta);
+        assert!((at.delta - off.delta).amax() < 1e-12);
+        assert_eq!(GuidanceFrame::evaluate(&c, &c.apex, None, 1e-4).eta, c.axis);
+        // Within the hold radius of the axis: the previous delta, made orthogonal to eta.
+        let side = c.axis.cross(&Vector3::x()).normalize();
+        let p = c.apex - c.axis * 0.2 + side * 5e-5;
+        let held = GuidanceFrame::evaluate(&c, &p, Some(&off), 1e-4);
+        let w = off.delta - held.eta * held.eta.dot(&off.delta);
+        assert!((held.delta - w / w.norm()).amax() < 1e-12);
+        // Outside the hold radius, e decides even with a previous frame.
+        let own = GuidanceFrame::evaluate(&c, &p, Some(&off), 1e-5);
+        assert!(own.delta.dot(&side) < -0.999, "delta points to the axis");
+        // On the axis without a previous frame: the base axis least aligned with eta.
+        let on = GuidanceFrame::evaluate(&c, &(c.apex - c.axis * 0.2), None, 1e-4);
+        assert!((on.delta - Vector3::x()).amax() < 1e-12, "{}", on.delta);
+    }
+
+    #[test]
+    fn the_fallback_is_the_least_aligned_base_axis() {
+        let cases = [
+            (Vector3::new(1.0, 0.0, 0.0), Vector3::y()),
+            (Vector3::new(0.0, 1.0, 0.0), Vector3::x()),
+            (Vector3::new(0.0, 0.0, 1.0), Vector3::x()),
+            (Vector3::new(0.9, 0.1, 0.3), Vector3::y()),
+            (Vector3::new(0.2, 0.9, 0.1), Vector3::z()),
+            (Vector3::new(0.1, 0.2, 0.9), Vector3::x()),
+        ];
+        for (n, pick) in cases {
+            let n = n.normalize();
+            let got = fallback_orthogonal(&n);
+            let w = pick - n * n.dot(&pick);
+            assert!((got - w / w.norm()).amax() < 1e-15, "{n}: {got}");
+        }
+        assert_eq!(orthonormal_part(&Vector3::x(), &Vector3::x()), None);
+        let v = orthonormal_part(&Vector3::new(1.0, 1.0, 0.0), &Vector3::x()).unwrap();
+        assert!((v - Vector3::y()).amax() < 1e-15);
+    }
+
+    #[test]
+    fn a_nan_start_is_an_error() {
+        let p = Vector3::new(0.1, 0.2, 0.3);
+        assert!(Cone::new(&Vector3::new(f64::NAN, 0.0, 0.0), &p, 0.2).is_err());
+    }
+
+    #[test]
     fn start_at_target_is_an_error() {
         let p = Vector3::new(0.1, 0.2, 0.3);
         let e = Cone::new(&p, &p, 0.2).unwrap_err();

@@ -56,6 +56,57 @@ mod tests {
     use super::*;
 
     #[test]
+    fn gain_values_outside_in_the_layer_and_inside() {
+        let (r, eps) = (0.05, 0.01);
+        assert_eq!(boundary_gain(r, 0.07, eps, true), 0.0);
+        assert_eq!(boundary_gain(r, r, eps, true), 0.0);
+        assert!((boundary_gain(r, 0.048, eps, true) - 0.04).abs() < 1e-12);
+        assert!((boundary_gain(r, 0.042, eps, true) - 0.64).abs() < 1e-12);
+        assert_eq!(boundary_gain(r, 0.03, eps, true), 1.0);
+        for d in [0.0, 0.045, 0.05, 0.07] {
+            assert_eq!(boundary_gain(r, d, eps, false), 1.0);
+        }
+    }
+
+    /// A guidance frame with axes x, y, z, `dist_axis` from the axis of a cone of radius 0.05.
+    fn frame(dist_axis: f64) -> GuidanceFrame {
+        GuidanceFrame {
+            eta: Vector3::x(),
+            delta: Vector3::y(),
+            h: Vector3::z(),
+            radius: 0.05,
+            e: Vector3::y() * dist_axis,
+            dist_axis,
+            dist_target: 0.3,
+        }
+    }
+
+    #[test]
+    fn regulation_scales_the_cross_components_outward_and_the_axial_one_by_rule() {
+        // eq. (2)-(3): f_r = c_p (eta eta') f_u + c_a (delta delta' + h h') f_u.
+        let eps = 0.01;
+        let f = frame(0.045); // gain 0.25 when moving outward
+        let outward = Vector3::new(2.0, -3.0, 4.0); // f . delta < 0: away from the axis
+        let r = regulate(&f, &outward, eps, CpRule::Paper);
+        assert!((r.c_a - 0.25).abs() < 1e-12 && (r.c_p - 0.25).abs() < 1e-12);
+        assert!((r.f_r - Vector3::new(0.5, -0.75, 1.0)).amax() < 1e-12);
+        let r = regulate(&f, &outward, eps, CpRule::Ungated);
+        assert!((r.c_a - 0.25).abs() < 1e-12 && r.c_p == 1.0);
+        assert!((r.f_r - Vector3::new(2.0, -0.75, 1.0)).amax() < 1e-12);
+        let inward = Vector3::new(2.0, 3.0, 4.0);
+        let r = regulate(&f, &inward, eps, CpRule::Ungated);
+        assert_eq!((r.c_a, r.c_p), (1.0, 1.0));
+        assert!((r.f_r - inward).amax() < 1e-15);
+        // Paper's c_p is gated regardless of the direction; outside the cone it is 0.
+        let r = regulate(&frame(0.06), &inward, eps, CpRule::Paper);
+        assert_eq!((r.c_a, r.c_p), (1.0, 0.0));
+        assert!((r.f_r - Vector3::new(0.0, 3.0, 4.0)).amax() < 1e-15);
+        let r = regulate(&frame(0.06), &outward, eps, CpRule::Paper);
+        assert_eq!((r.c_a, r.c_p), (0.0, 0.0));
+        assert_eq!(r.f_r, Vector3::zeros());
+    }
+
+    #[test]
     fn gain_is_continuous_across_the_boundary_layer() {
         let (r, eps) = (0.05, 0.01);
         for &outward in &[true, false] {
