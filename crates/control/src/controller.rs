@@ -455,7 +455,7 @@ mod tests {
             ..Default::default()
         };
         let base = controller(Backend::QP_GOLDFARB_IDNANI);
-        let limited = with_settings(&base, slow);
+        let limited = with_settings(&base, slow.clone());
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let (f, tau) = (Vector3::new(15.0, 5.0, -4.0), Vector3::new(0.5, 0.0, 0.8));
         let free = base
@@ -485,6 +485,29 @@ mod tests {
             "the defaults leave a 20 N push alone"
         );
         assert!(!lim.safety.held && lim.safety.compute_us > 0.0);
+        // Each limit alone: the scale brings that speed onto its limit.
+        let free_twist = ws.kin.jacobian * free.qdot;
+        let (v0, w0) = (
+            free_twist.fixed_rows::<3>(0).norm(),
+            free_twist.fixed_rows::<3>(3).norm(),
+        );
+        for (lin, ang, want) in [(10.0, w0 / 2.0, 0.5), (v0 / 4.0, 10.0, 0.25)] {
+            let one = with_settings(
+                &base,
+                crate::SafetySettings {
+                    tcp_speed_limit: lin,
+                    tcp_angular_speed_limit: ang,
+                    ..Default::default()
+                },
+            );
+            let o = one
+                .step(&mut one.workspace(), &q, &f, &tau, SvfMode::Translate)
+                .unwrap();
+            let scale = o.safety.tcp_speed_scale;
+            assert!((scale - want).abs() < 1e-12, "{lin} {ang}: {scale}");
+            assert!((o.qdot - free.qdot * want).amax() < 1e-12);
+        }
+        assert_eq!(limited.settings().safety, slow);
     }
 
     #[test]
@@ -506,10 +529,56 @@ mod tests {
                 .safety
                 .over_deadline
         );
-        let o = c
-            .step(&mut c.workspace(), &q, &f, &tau, SvfMode::Translate)
-            .unwrap();
-        assert!(o.safety.compute_us > 0.0 && o.safety.compute_us < 1e6);
+        // compute_us is in microseconds: the step's own interval lies inside one measured
+        // around it (the slack covers the two clocks' calibration, not the step's speed).
+        let mut ws = c.workspace();
+        let outer = std::time::Instant::now();
+        let o = c.step(&mut ws, &q, &f, &tau, SvfMode::Translate).unwrap();
+        let outer_us = outer.elapsed().as_secs_f64() * 1e6;
+        assert!(o.safety.compute_us > 0.0, "{}", o.safety.compute_us);
+        assert!(
+            o.safety.compute_us <= outer_us * 1.05 + 0.5,
+            "compute_us {} outside the {outer_us} us around the step",
+            o.safety.compute_us
+        );
+        assert!(!o.safety.over_deadline);
+    }
+
+    #[test]
+    fn the_workspace_shows_the_last_qp_and_the_solver() {
+        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let (f, tau) = (Vector3::new(5.0, 2.0, -1.0), Vector3::new(0.1, 0.0, 0.2));
+        let c = controller(Backend::QP_GOLDFARB_IDNANI);
+        let mut ws = c.workspace();
+        assert_eq!(ws.solver_name(), "goldfarb-idnani");
+        let o = c.step(&mut ws, &q, &f, &tau, SvfMode::Translate).unwrap();
+        let qp = ws.last_problem().expect("a QP back-end keeps its problem");
+        // The problem the step solved: its rows at the step's qdot (before the safety layer,
+        // which left this qdot untouched) meet the equality rows.
+        assert_eq!(o.safety.tcp_speed_scale, 1.0);
+        let t = qp.a * o.qdot;
+        for i in [0, 3, 4, 5] {
+            assert!(
+                (t[i] - qp.l[i]).abs() < 1e-9 && qp.l[i] == qp.u[i],
+                "row {i}"
+            );
+        }
+        let c = controller(Backend::CLASSICAL);
+        let mut ws = c.workspace();
+        assert_eq!(ws.solver_name(), "classical");
+        c.step(&mut ws, &q, &f, &tau, SvfMode::Translate).unwrap();
+        assert!(ws.last_problem().is_none());
+    }
+
+    #[test]
+    fn the_start_pose_is_the_fk_of_q0() {
+        let robot = kuka_lbr_med7_r800();
+        let q0 = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        let mut kin = KinematicsData::new(&robot);
+        robot.forward_kinematics(&q0, &mut kin);
+        let p = start_pose(&robot, &q0);
+        assert_eq!(p, kin.tcp);
+        assert!(p.translation.norm() > 0.1);
     }
 
     #[test]
@@ -543,6 +612,10 @@ mod tests {
         let q1 = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let q2 = q1 + Q7::from_element(0.01);
         let tcp1 = c.kinematics(&mut ws, &q1).tcp;
+        let mut at_q1 = KinematicsData::new(&robot);
+        robot.fk_jacobian(&q1, &mut at_q1);
+        assert_eq!(tcp1, at_q1.tcp);
+        assert_eq!(c.kinematics(&mut ws, &q1).jacobian, at_q1.jacobian);
         // A step at another q must not reuse the pose of q1.
         c.step(
             &mut ws,

@@ -282,6 +282,46 @@ mod tests {
 
     /// A non-finite `Q~` is passed on unchanged (the solver rejects it as invalid input).
     #[test]
+    fn convexify_clips_what_each_of_its_tests_lets_through() {
+        let floor = 0.1;
+        let min_eig = |p: &SMatrix<f64, 7, 7>| SymmetricEigen::new(*p).eigenvalues.min();
+        // Diagonal with one entry below the floor: Gershgorin's bound is that entry.
+        let mut p = SMatrix::<f64, 7, 7>::identity();
+        p[(2, 2)] = 0.01;
+        let c = convexify(&mut p, floor);
+        assert!(c.clipped && (c.min_eigenvalue.unwrap() - 0.01).abs() < 1e-12);
+        assert!((min_eig(&p) - floor).abs() < 1e-12 && (p[(2, 2)] - floor).abs() < 1e-12);
+        // A large diagonal with a nearly equal coupling: eigenvalues 0.05 and 19.95 in the
+        // block. Every diagonal entry is far above the floor, so only the eigenvalues show it.
+        let mut p = SMatrix::<f64, 7, 7>::identity();
+        (p[(0, 0)], p[(1, 1)], p[(0, 1)], p[(1, 0)]) = (10.0, 10.0, 9.95, 9.95);
+        let before = p;
+        let c = convexify(&mut p, floor);
+        assert!(c.clipped && (c.min_eigenvalue.unwrap() - 0.05).abs() < 1e-12);
+        assert!((min_eig(&p) - floor).abs() < 1e-12);
+        // Only the clipped eigenvalue moved: p + (floor - 0.05) v v', v = (1, -1)/sqrt 2.
+        let mut want = before;
+        let d = (floor - 0.05) / 2.0;
+        want[(0, 0)] += d;
+        want[(1, 1)] += d;
+        want[(0, 1)] -= d;
+        want[(1, 0)] -= d;
+        assert!((p - want).amax() < 1e-12, "{}", (p - want).amax());
+    }
+
+    #[test]
+    fn the_fallback_clipping_agrees_with_the_fast_one() {
+        let mut a = SMatrix::<f64, 7, 7>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        a = (a + a.transpose()) * 0.5;
+        let (mut fast, mut slow) = (a, a);
+        let c_fast = convexify(&mut fast, 0.1);
+        let c_slow = clip_by_nalgebra(&mut slow, 0.1);
+        assert!(c_fast.clipped && c_slow.clipped);
+        assert!((c_fast.min_eigenvalue.unwrap() - c_slow.min_eigenvalue.unwrap()).abs() < 1e-9);
+        assert!((fast - slow).amax() < 1e-9, "{}", (fast - slow).amax());
+    }
+
+    #[test]
     fn convexify_leaves_a_non_finite_matrix_to_the_solver() {
         let mut p = SMatrix::<f64, 7, 7>::identity() * -1.0;
         p[(2, 4)] = f64::NAN;
@@ -391,6 +431,22 @@ mod tests {
         let rows = TaskRows::new(&s, &out, &kin, 0.0);
         assert_eq!(rows.lower, rows.xdot);
         assert_eq!(rows.upper, rows.xdot);
+    }
+
+    #[test]
+    fn no_velocity_across_the_axis_is_not_outward() {
+        use nalgebra::Vector3;
+        let (mut out, kin) = output_with(0.05, 0.045, [0.0; 3], [0.0; 3]);
+        (out.frame.eta, out.frame.delta, out.frame.h) = (Vector3::x(), Vector3::y(), Vector3::z());
+        out.v = Vector3::new(0.03, 0.0, 0.01);
+        let s = BetaTermSettings {
+            mu_rule: MuRule::Symmetric,
+            mu_eps: 0.01,
+            ..BetaTermSettings::default()
+        };
+        assert_eq!(TaskRows::new(&s, &out, &kin, 1.0).mu, 1.0);
+        out.v.y = -1e-12;
+        assert!((TaskRows::new(&s, &out, &kin, 1.0).mu - 0.25).abs() < 1e-9);
     }
 
     #[test]

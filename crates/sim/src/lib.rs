@@ -17,6 +17,7 @@ pub mod recording;
 pub mod report;
 pub mod runner;
 pub mod stats;
+pub mod survival;
 pub mod trial;
 
 pub use experiment::{Experiment, ExperimentError, Invalid};

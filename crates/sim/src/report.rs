@@ -83,17 +83,36 @@ pub struct Paired {
     pub trial_wilcoxon_p: f64,
     /// ICC(1) of the pairs' differences by subject (NaN with one trial per subject).
     pub icc: f64,
+    /// Pairs left out because a trial of either scheme was not kept (for times: it timed out,
+    /// so its time is censored and the difference unknown).
+    pub dropped: usize,
 }
 
 /// Pair the trials of `a` and `b` by (subject, trial) and compare `metric`.
 pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
+    paired_where(rows, a, b, metric, |_| true)
+}
+
+/// [`paired`] over the pairs whose trials both satisfy `keep` (the rest counted as dropped).
+pub fn paired_where(
+    rows: &[TrialMetrics],
+    a: Scheme,
+    b: Scheme,
+    metric: Metric,
+    keep: fn(&TrialMetrics) -> bool,
+) -> Option<Paired> {
     use std::collections::BTreeMap;
     let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+    let mut dropped = 0;
     for ra in rows.iter().filter(|m| m.scheme == a) {
         if let Some(rb) = rows
             .iter()
             .find(|m| m.scheme == b && (m.subject, m.trial) == (ra.subject, ra.trial))
         {
+            if !(keep(ra) && keep(rb)) {
+                dropped += 1;
+                continue;
+            }
             let (x, y) = (metric(ra), metric(rb));
             if x.is_finite() && y.is_finite() {
                 by_subject.entry(ra.subject).or_default().push(y - x);
@@ -123,7 +142,24 @@ pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Op
         trial_median_diff: median(&d),
         trial_wilcoxon_p: crate::stats::wilcoxon_p(&d),
         icc: crate::stats::icc1(&groups),
+        dropped,
     })
+}
+
+/// Whether a metric is a time that a time-out censors.
+fn is_time(label: &str) -> bool {
+    label == "time (s)"
+}
+
+/// A scheme's times as censored observations: a timed-out trial is censored at its time.
+pub fn timed(rows: &[TrialMetrics], scheme: Scheme) -> Vec<crate::survival::Timed> {
+    of_scheme(rows, scheme)
+        .into_iter()
+        .map(|m| crate::survival::Timed {
+            time: m.time_s,
+            arrived: !m.timed_out,
+        })
+        .collect()
 }
 
 fn show_p(p: f64) -> String {
@@ -143,9 +179,19 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
     for &other in e.schemes.iter().filter(|&&x| x != Scheme::Ivf) {
         s += &format!("paired {other} - ivf (same subject, trial and noise):\n");
         for (name, f) in PAIRED_METRICS.iter().filter_map(|l| summary_metric(l)) {
-            if let Some(p) = paired(rows, Scheme::Ivf, other, f) {
+            let keep: fn(&TrialMetrics) -> bool = if is_time(name) {
+                |m| !m.timed_out
+            } else {
+                |_| true
+            };
+            if let Some(p) = paired_where(rows, Scheme::Ivf, other, f, keep) {
+                let dropped = if p.dropped > 0 {
+                    format!(" ({} pairs with a time-out dropped)", p.dropped)
+                } else {
+                    String::new()
+                };
                 s += &format!(
-                    "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}] over {} subjects, exact p {}, ivf lower in {:.0}% of {} pairs; trials: median {:+.3}, p {}, ICC {:.2}\n",
+                    "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}] over {} subjects, exact p {}, ivf lower in {:.0}% of {} pairs{dropped}; trials: median {:+.3}, p {}, ICC {:.2}\n",
                     p.median_diff,
                     p.ci.0,
                     p.ci.1,
@@ -210,6 +256,17 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
     for b in &by {
         let ok = b.iter().filter(|m| m.success).count();
         s += &format!(" {:>24}", format!("{ok}/{}", b.len()));
+    }
+    s += "\n";
+    // Time-outs are censored times: the Kaplan-Meier median and the mean capped at the limit.
+    s += &format!("{:<26}", "time, censored (s)");
+    for &sc in &e.schemes {
+        let km = crate::survival::kaplan_meier(&timed(rows, sc));
+        let median = km.median().map_or("-".to_string(), |m| format!("{m:.3}"));
+        s += &format!(
+            " {:>24}",
+            format!("KM {median}, RM {:.3}", km.restricted_mean(e.timeout_s))
+        );
     }
     s += "\n";
     for (name, f) in SUMMARY_METRICS {
@@ -440,6 +497,50 @@ mod tests {
         assert_eq!(p.median_diff, -1.0); // diffs 25, -1, -18
         assert!((p.a_lower - 1.0 / 3.0).abs() < 1e-12);
         assert!(p.ci.0 <= p.median_diff && p.median_diff <= p.ci.1);
+    }
+
+    #[test]
+    fn a_time_out_drops_its_pair_from_the_time_comparison_and_is_censored() {
+        let mut rows = Vec::new();
+        for (s, (a, b, out)) in [(10.0, 12.0, false), (20.0, 60.0, true), (30.0, 33.0, false)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut x = metrics(Scheme::Ivf, a);
+            let mut y = metrics(Scheme::Svf, b);
+            (x.subject, y.subject) = (s, s);
+            y.timed_out = out;
+            rows.push(x);
+            rows.push(y);
+        }
+        let all = paired(&rows, Scheme::Ivf, Scheme::Svf, |m| m.time_s).unwrap();
+        assert_eq!((all.n, all.dropped), (3, 0));
+        let finished = paired_where(
+            &rows,
+            Scheme::Ivf,
+            Scheme::Svf,
+            |m| m.time_s,
+            |m| !m.timed_out,
+        )
+        .unwrap();
+        assert_eq!((finished.n, finished.dropped, finished.subjects), (2, 1, 2));
+        assert_eq!(finished.median_diff, 2.5); // 2 and 3
+        let t = timed(&rows, Scheme::Svf);
+        assert_eq!(t.iter().filter(|o| !o.arrived).count(), 1);
+        let km = crate::survival::kaplan_meier(&t);
+        assert_eq!(km.median(), Some(33.0));
+        // The summary prints the censored times and says what was dropped.
+        let e = crate::Experiment::load_with_robot("exp1").unwrap().0;
+        let table = paired_table(&e, &rows);
+        assert!(
+            table.contains("(1 pairs with a time-out dropped)"),
+            "{table}"
+        );
+        let sum = summary(&e, &rows);
+        assert!(
+            sum.contains("time, censored (s)") && sum.contains("KM 33.000"),
+            "{sum}"
+        );
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! subject and trial of the same cell, other scheme minus I-VF) the median, IQR and the share
 //! above zero, in long form: one row per factor, level, scheme and metric. Booleans count as
 //! 0/1 (the mean is the share of true); undefined values (empty, NaN) are left out and `n`
-//! counts the rest (NaN statistics when none is left).
+//! counts the rest (NaN statistics when none is left). A time-out censors a trial's time: a
+//! pair with a time-out on either side has no known `time_s` difference and is left out of it.
 //!
 //! Memory: the groups are summarised one factor level at a time, each from its cells' files, so
 //! what is held is one level's values, not the sweep's.
@@ -64,16 +65,25 @@ impl Level {
         }
         let col = |name: &str| header.iter().position(|h| h == name).expect("checked");
         let (sc, su, tr) = (col("scheme"), col("subject"), col("trial"));
+        let censored = header.iter().position(|h| h == "timed_out");
+        let time = metrics.iter().position(|(_, m)| m == "time_s");
         let mut ivf: HashMap<(String, String), Vec<f64>> = HashMap::new();
         let mut others = Vec::new();
         for rec in r.records() {
             let rec = rec.map_err(&err)?;
-            let v: Vec<f64> = metrics.iter().map(|(i, _)| value(&rec[*i])).collect();
+            let mut v: Vec<f64> = metrics.iter().map(|(i, _)| value(&rec[*i])).collect();
             let s = self.scheme(&rec[sc], metrics.len());
             for (m, x) in v.iter().enumerate() {
                 self.values[s][m].push(*x);
             }
             let key = (rec[su].to_string(), rec[tr].to_string());
+            // Kept for the trial's own statistics above; the difference of a censored time is
+            // unknown (NaN, which the paired statistics leave out).
+            if let (Some(c), Some(t)) = (censored, time) {
+                if &rec[c] == "true" {
+                    v[t] = f64::NAN;
+                }
+            }
             if &rec[sc] == "ivf" {
                 ivf.insert(key, v);
             } else {
