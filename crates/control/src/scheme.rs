@@ -1,5 +1,6 @@
-//! The four guidance schemes compared in the paper (Sec. IV): what acts between the guidance
-//! layer and the IK back-end.
+//! The four guidance schemes compared in the paper (Sec. IV), and I-VF with its beta term off
+//! (the control arm that separates what the beta term does from what moving and turning at
+//! once does): what acts between the guidance layer and the IK back-end.
 
 use ivf_guidance::{GuidanceOutput, GuidanceParams};
 use nalgebra::Vector3;
@@ -16,6 +17,9 @@ ivf_guidance::option_enum! {
         Vf,
         /// Adm: isotropic admittance, constant damping `d_min`, no cone.
         Adm,
+        /// I-VF with the beta term off (ours): the command of VF, met by the operator strategy
+        /// of I-VF, so that a difference to I-VF is the beta term's.
+        IvfNobeta,
     }
 }
 
@@ -35,6 +39,11 @@ impl Scheme {
         *self == Scheme::Ivf
     }
 
+    /// Whether the operator uses I-VF's strategy (a gentle contact phase first, then the push).
+    pub fn ivf_strategy(&self) -> bool {
+        matches!(self, Scheme::Ivf | Scheme::IvfNobeta)
+    }
+
     /// Whether the cone constrains the motion.
     pub fn has_cone(&self) -> bool {
         *self != Scheme::Adm
@@ -50,7 +59,7 @@ impl Scheme {
         torque: &Vector3<f64>,
     ) {
         match self {
-            Scheme::Ivf | Scheme::Vf => {}
+            Scheme::Ivf | Scheme::Vf | Scheme::IvfNobeta => {}
             Scheme::Svf => match mode {
                 SvfMode::Translate => out.omega = Vector3::zeros(),
                 SvfMode::Rotate => {
@@ -76,7 +85,7 @@ mod tests {
     fn names_agree_on_the_command_line_and_in_files() {
         ivf_guidance::options::assert_serde_names::<Scheme>();
         let names: Vec<&str> = Scheme::VARIANTS.iter().map(Scheme::name).collect();
-        assert_eq!(names, ["ivf", "svf", "vf", "adm"]);
+        assert_eq!(names, ["ivf", "svf", "vf", "adm", "ivf-nobeta"]);
     }
 
     #[test]
@@ -96,7 +105,7 @@ mod tests {
             s.apply(&mut out, &params, mode, &f, &tau);
             out
         };
-        for s in [Scheme::Ivf, Scheme::Vf] {
+        for s in [Scheme::Ivf, Scheme::Vf, Scheme::IvfNobeta] {
             assert_eq!(
                 run(s, SvfMode::Rotate),
                 base,
@@ -120,6 +129,9 @@ mod tests {
         assert!((a.v - f / params.d_min).amax() < 1e-15);
         assert!((a.omega - tau * params.c).amax() < 1e-15);
         assert!(Scheme::Ivf.beta_enabled() && !Scheme::Vf.beta_enabled());
+        assert!(!Scheme::IvfNobeta.beta_enabled() && Scheme::IvfNobeta.has_cone());
+        assert!(Scheme::Ivf.ivf_strategy() && Scheme::IvfNobeta.ivf_strategy());
+        assert!(!Scheme::Vf.ivf_strategy() && !Scheme::Svf.ivf_strategy());
         assert!(!Scheme::Adm.has_cone() && Scheme::Svf.has_cone());
     }
 }

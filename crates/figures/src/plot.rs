@@ -97,6 +97,7 @@ pub fn scheme_color(scheme: &str) -> RGBColor {
         "svf" => RGBColor(255, 127, 14),
         "vf" => RGBColor(44, 160, 44),
         "adm" => RGBColor(214, 39, 40),
+        "ivf-nobeta" => RGBColor(148, 103, 189),
         _ => RGBColor(110, 110, 110),
     }
 }
@@ -136,6 +137,7 @@ pub fn scheme_label(scheme: &str) -> String {
         "svf" => "S-VF".into(),
         "vf" => "VF".into(),
         "adm" => "Adm".into(),
+        "ivf-nobeta" => "I-VF, no beta".into(),
         other => other.into(),
     }
 }

@@ -921,4 +921,75 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn near_a_half_turn_the_derivative_keeps_its_accuracy() {
+        // Reference: the closed form with 1 - cos theta = 2 sin^2(theta / 2), free of the
+        // cancellation that 1 + cos (near pi) or 1 - cos (near 0) would bring.
+        for t in [0.25f64, 1.0, 2.0, 3.0, PI - 1e-3, PI - 1e-4] {
+            let (st, ct) = (t.sin(), t.cos());
+            let one_minus_cos = 2.0 * (t / 2.0).sin().powi(2);
+            let reference = -2.0 / (t * t * t)
+                + 1.0 / (2.0 * t * one_minus_cos)
+                + (1.0 + ct) / (2.0 * t * t * st);
+            let dk = jr_inv_coefficient_derivative(t, st, ct);
+            assert!(
+                (dk - reference).abs() < 1e-12 * reference.abs(),
+                "theta {t}: {dk} vs {reference}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_pose_to_target_gives_back_what_it_was_built_from() {
+        let robot = kuka_lbr_med7_r800();
+        let q = Q7::from_column_slice(&[0.3, -0.5, 0.2, -1.1, 0.4, 0.9, -0.2]);
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(&q, &mut kin);
+        let target = Target::from_rotation_vector(
+            nalgebra::Vector3::new(0.4, 0.1, 0.5),
+            nalgebra::Vector3::new(0.2, -0.3, 0.6),
+        );
+        let pose = PoseToTarget::new(&q, &kin, &target);
+        assert_eq!(*pose.q(), q);
+        assert_eq!(pose.kin().jacobian, kin.jacobian);
+        assert_eq!(*pose.tcp(), kin.tcp);
+        assert_eq!(*pose.target(), target);
+        assert_eq!(pose.log().phi, orientation_log(&kin.tcp, &target).phi);
+        // The numeric methods evaluate FK around the pose's q: at another q they differ.
+        let mut scratch = kin.clone();
+        let g = gradient(GradientMethod::Numeric, &robot, &pose, &mut scratch).unwrap();
+        let direct = gradient_numeric(&robot, &q, &target, &mut scratch).unwrap();
+        assert_eq!(g, direct);
+    }
+
+    #[test]
+    fn gradient_and_hessian_are_the_two_calls_for_every_method_pair() {
+        let robot = kuka_lbr_med7_r800();
+        let q = Q7::from_column_slice(&[0.3, -0.5, 0.2, -1.1, 0.4, 0.9, -0.2]);
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(&q, &mut kin);
+        let target = Target::from_rotation_vector(
+            nalgebra::Vector3::new(0.4, 0.1, 0.5),
+            nalgebra::Vector3::new(0.2, -0.3, 0.6),
+        );
+        let pose = PoseToTarget::new(&q, &kin, &target);
+        let mut scratch = kin.clone();
+        for gm in [GradientMethod::Analytic, GradientMethod::Numeric] {
+            for hm in [HessianMethod::Analytic, HessianMethod::Numeric] {
+                let (g, h) = gradient_and_hessian(gm, hm, &robot, &pose, &mut scratch).unwrap();
+                let g1 = gradient(gm, &robot, &pose, &mut scratch).unwrap();
+                let h1 = hessian(hm, &robot, &pose, &mut scratch).unwrap();
+                // The analytic pair shares its intermediate values: equal to rounding.
+                assert!(
+                    (g.grad - g1.grad).amax() <= 1e-14 * g1.grad.amax(),
+                    "{gm} {hm}"
+                );
+                assert!((h - h1).amax() <= 1e-13 * h1.amax(), "{gm} {hm}");
+                if (gm, hm) != (GradientMethod::Analytic, HessianMethod::Analytic) {
+                    assert_eq!((g, h), (g1, h1), "{gm} {hm}: the two calls themselves");
+                }
+            }
+        }
+    }
 }

@@ -301,7 +301,7 @@ impl Experiment {
         }
         if self.schemes.is_empty() {
             return Err(Invalid(
-                "schemes = []: expected at least one of ivf, svf, vf, adm".into(),
+                "schemes = []: expected at least one of ivf, svf, vf, adm, ivf-nobeta".into(),
             ));
         }
         for (i, sc) in self.schemes.iter().enumerate() {
@@ -487,7 +487,7 @@ mod tests {
             ),
             ("timeout_s = 60.0", "timeout_s = 60.0\nbogus = 1", "bogus"),
             (
-                "schemes = [\"ivf\", \"vf\", \"adm\"]",
+                "schemes = [\"ivf\", \"vf\", \"adm\", \"ivf-nobeta\"]",
                 "schemes = [\"ivf\", \"magic\"]",
                 "magic",
             ),
@@ -501,7 +501,7 @@ mod tests {
             ("name = \"exp2\"", "name = \"\"", "name = \"\""),
             ("name = \"exp2\"", "name = \"a/b\"", "name = \"a/b\""),
             (
-                "schemes = [\"ivf\", \"vf\", \"adm\"]",
+                "schemes = [\"ivf\", \"vf\", \"adm\", \"ivf-nobeta\"]",
                 "schemes = [\"ivf\", \"ivf\"]",
                 "ivf is listed twice",
             ),
@@ -518,7 +518,7 @@ mod tests {
                 "subjects = 1000000000000",
                 "subjects = 1000000000000",
             ),
-            ("trials = 3", "trials = 10000", "trials = 300000 trials"),
+            ("trials = 3", "trials = 10000", "trials = 400000 trials"),
         ];
         for (from, to, needle) in cases {
             assert!(base.contains(from), "{from}");

@@ -582,7 +582,7 @@ impl Operator {
                 break v.normalize();
             }
         };
-        let phase = if scheme == Scheme::Ivf {
+        let phase = if scheme.ivf_strategy() {
             Phase::Settle
         } else {
             Phase::Push

@@ -170,6 +170,22 @@ fn show_p(p: f64) -> String {
     }
 }
 
+/// What a paired comparison of `other` against I-VF can support: only the beta-off arm
+/// isolates the beta term; the others compare whole schemes.
+pub fn what_it_tests(other: Scheme) -> &'static str {
+    match other {
+        Scheme::IvfNobeta => "the beta term alone (the same strategy and command, the term off)",
+        Scheme::Svf => {
+            "moving and turning at once against one at a time, the beta term included (its share: ivf-nobeta - ivf)"
+        }
+        Scheme::Vf => {
+            "the beta term with I-VF's contact phase (its share alone: ivf-nobeta - ivf)"
+        }
+        Scheme::Adm => "the fixture as a whole against free admittance",
+        Scheme::Ivf => "nothing (the same scheme)",
+    }
+}
+
 /// The paired comparisons the summary prints: I-VF against every other scheme of the experiment.
 pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
     let mut s = String::new();
@@ -177,7 +193,10 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
         return s;
     }
     for &other in e.schemes.iter().filter(|&&x| x != Scheme::Ivf) {
-        s += &format!("paired {other} - ivf (same subject, trial and noise):\n");
+        s += &format!(
+            "paired {other} - ivf (same subject, trial and noise): {}\n",
+            what_it_tests(other)
+        );
         for (name, f) in PAIRED_METRICS.iter().filter_map(|l| summary_metric(l)) {
             let keep: fn(&TrialMetrics) -> bool = if is_time(name) {
                 |m| !m.timed_out

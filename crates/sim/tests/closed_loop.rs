@@ -153,7 +153,7 @@ fn same_seed_same_rows_whatever_the_thread_count() {
             .collect::<Vec<_>>()
     };
     let (one, two) = (untimed(run(1)), untimed(run(2)));
-    assert_eq!(one.len(), 12);
+    assert_eq!(one.len(), 18);
     assert_eq!(one, two);
     // And the subjects differ from each other (the seed is used).
     assert_ne!(one[0].time_s, one[2].time_s);
