@@ -8,6 +8,9 @@
 #   bash scripts/mutants.sh --in-diff REV       only mutants on lines changed since REV
 #   bash scripts/mutants.sh --iterate           skip the mutants a previous run caught
 #   bash scripts/mutants.sh --shard K/N         one shard of the mutants (e.g. a SLURM array task)
+#   bash scripts/mutants.sh --ci                the lines the last commit changed, when at most
+#       MAX_CI_MUTANTS (15) mutants: in place (reusing target/, so only in a throwaway clone),
+#       exit 1 on a survivor scripts/mutants-equivalent.txt does not explain
 # Further arguments go to cargo mutants. Installs the pinned cargo-mutants when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,6 +27,38 @@ if [ "$(cargo mutants --version 2>/dev/null | awk '{print $2}')" != "$version" ]
 fi
 args=()
 whole=1
+file_args=()
+for f in "${files[@]}"; do file_args+=(--file "$f"); done
+if [ "${1:-}" = "--ci" ]; then
+    max=${MAX_CI_MUTANTS:-15}
+    if ! git rev-parse -q --verify HEAD~1 >/dev/null; then
+        echo "mutants.sh --ci: no parent commit to compare with; skipped"
+        exit 0
+    fi
+    diff=$(mktemp)
+    trap 'rm -f "$diff"' EXIT
+    git diff HEAD~1 HEAD -- "${files[@]}" >"$diff"
+    if [ ! -s "$diff" ]; then
+        echo "mutants.sh --ci: the last commit changes none of the mutated files"
+        exit 0
+    fi
+    n=$(cargo mutants --list --in-diff "$diff" "${file_args[@]}" 2>/dev/null | wc -l)
+    if [ "$n" -eq 0 ]; then
+        echo "mutants.sh --ci: no mutant on the lines the last commit changed"
+        exit 0
+    fi
+    if [ "$n" -gt "$max" ]; then
+        echo "mutants.sh --ci: $n mutants on the changed lines (more than $max, over 10 minutes here): skipped; run bash scripts/mutants.sh --in-diff HEAD~1"
+        exit 0
+    fi
+    echo "== $n mutants on the lines the last commit changed"
+    out=target/mutants-ci
+    rm -rf "$out/mutants.out"
+    mkdir -p "$out"
+    cargo mutants --in-place --baseline skip --no-shuffle --in-diff "$diff" --output "$out" "${file_args[@]}" || true
+    python3 scripts/mutants_summary.py "$out/mutants.out" --out "$out/summary.md" --partial
+    exit $?
+fi
 while [ $# -gt 0 ]; do
     case "$1" in
         --in-diff)
@@ -42,13 +77,16 @@ while [ $# -gt 0 ]; do
         *) args+=("$1"); shift;;
     esac
 done
-file_args=()
-for f in "${files[@]}"; do file_args+=(--file "$f"); done
 mkdir -p results/mutants
 status=0
 cargo mutants --no-shuffle --output results/mutants "${file_args[@]}" "${args[@]}" || status=$?
 # cargo-mutants exits 2 when mutants were missed, 3 on timeouts; other codes are its own failures.
+# An --iterate run tests only what the previous one did not catch: the summary reads both.
 if [ "$whole" = 1 ] && [ -f results/mutants/mutants.out/outcomes.json ]; then
-    python3 scripts/mutants_summary.py results/mutants/mutants.out --out docs/mutants.md
+    prev=()
+    if [[ " ${args[*]} " == *" --iterate "* ]] && [ -f results/mutants/mutants.out.old/outcomes.json ]; then
+        prev=(results/mutants/mutants.out.old)
+    fi
+    python3 scripts/mutants_summary.py "${prev[@]}" results/mutants/mutants.out --out docs/mutants.md
 fi
 exit "$status"

@@ -8,8 +8,10 @@ ones mutant by mutant, so shards and ``--iterate`` runs combine) and
 missed, timed out and unviable, and the catch rate (caught + timeouts over the viable mutants,
 equivalent ones left out), then every survivor with its reason when it is judged equivalent.
   python3 scripts/mutants_summary.py results/mutants/mutants.out [MORE...] [--out docs/mutants.md]
-Exit 2 on a missing or malformed outcomes file; an entry of the equivalence list that matches
-no surviving mutant is reported as stale (exit 1), so the list cannot drift from the code.
+Exit 2 on a missing or malformed outcomes file. For a run over whole files, an entry of the
+equivalence list that matches no surviving mutant is reported as stale (exit 1), so the list
+cannot drift from the code; ``--partial`` (a run over changed lines) skips that check and
+exits 1 when a mutant was missed that the list does not explain.
 """
 
 import argparse
@@ -58,6 +60,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("folders", nargs="+")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "mutants.md"))
+    ap.add_argument("--partial", action="store_true",
+                    help="a run over changed lines: fail on an unexplained survivor, no stale check")
     a = ap.parse_args()
     allm, version, start = {}, "?", "?"
     for folder in a.folders:
@@ -99,6 +103,13 @@ def main():
         f.write(text)
     os.replace(tmp, a.out)
     print(text)
+    if a.partial:
+        missed = [m["name"] for m, reason in survivors if reason is None]
+        if missed:
+            print("missed mutants (add a test, or list an equivalent one in scripts/mutants-equivalent.txt):\n  "
+                  + "\n  ".join(missed))
+            return 1
+        return 0
     if stale:
         print("stale entries in scripts/mutants-equivalent.txt (no such survivor):\n  " + "\n  ".join(stale))
         return 1

@@ -992,4 +992,29 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn beta_is_defined_at_its_tolerances_and_undefined_beyond() {
+        // The undefined sets are open at their tolerances: exactly at a tolerance beta exists.
+        let log = |theta: f64| ivf_kinematics::so3::LogResult {
+            phi: nalgebra::Vector3::new(0.0, 0.0, theta),
+            theta,
+            sin_theta: theta.sin(),
+            cos_theta: theta.cos(),
+        };
+        let tcp = Frame::identity();
+        let at = |x: f64| {
+            Target::from_rotation_vector(
+                nalgebra::Vector3::new(x, 0.0, 0.0),
+                nalgebra::Vector3::zeros(),
+            )
+        };
+        let far = at(0.3);
+        assert!(beta_parts(&log(THETA_TOL), &tcp, &far).is_ok());
+        assert!(beta_parts(&log(THETA_TOL * 0.5), &tcp, &far).is_err());
+        assert!(beta_parts(&log(PI - THETA_TOL), &tcp, &far).is_ok());
+        assert!(beta_parts(&log(PI - THETA_TOL * 0.5), &tcp, &far).is_err());
+        assert!(beta_parts(&log(0.5), &tcp, &at(AT_TARGET)).is_ok());
+        assert!(beta_parts(&log(0.5), &tcp, &at(AT_TARGET * 0.5)).is_err());
+    }
 }

@@ -104,6 +104,11 @@ mod tests {
         let r = regulate(&frame(0.06), &outward, eps, CpRule::Paper);
         assert_eq!((r.c_a, r.c_p), (0.0, 0.0));
         assert_eq!(r.f_r, Vector3::zeros());
+        // No component toward or away from the axis is not outward: c_a stays 1.
+        let along = Vector3::new(2.0, 0.0, 4.0);
+        let r = regulate(&f, &along, eps, CpRule::Ungated);
+        assert_eq!(r.c_a, 1.0);
+        assert_eq!(r.f_r, along);
     }
 
     #[test]
