@@ -293,8 +293,8 @@ mod tests {
         assert!((min_eig(&p) - floor).abs() < 1e-12 && (p[(2, 2)] - floor).abs() < 1e-12);
         // A large diagonal with a nearly equal coupling: eigenvalues 0.05 and 19.95 in the
         // block. Every diagonal entry is far above the floor, so only the eigenvalues show it.
-        let mut p = SMatrix::<f64, 7, 7>::identity();
-        (p[(0, 0)], p[(1, 1)], p[(0, 1)], p[(1, 0)]) = (10.0, 10.0, 9.95, 9.95);
+        let mut p = SMatrix::<f64, 7, 7>::identity() * 10.0;
+        (p[(0, 1)], p[(1, 0)]) = (9.95, 9.95);
         let before = p;
         let c = convexify(&mut p, floor);
         assert!(c.clipped && (c.min_eigenvalue.unwrap() - 0.05).abs() < 1e-12);
