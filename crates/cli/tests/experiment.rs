@@ -35,11 +35,11 @@ fn reruns_replace_their_own_files() {
     let exp = out.join("exp1");
     assert_eq!(
         std::fs::read_dir(exp.join("trajectories")).unwrap().count(),
-        2
+        3
     );
     let m = std::fs::read_to_string(exp.join("manifest.json")).unwrap();
     assert!(
-        m.contains("\"seed\": 6") && m.contains("\"rows\": 2"),
+        m.contains("\"seed\": 6") && m.contains("\"rows\": 3"),
         "{m}"
     );
     // A rerun is refused without --force, before any trial runs.
@@ -53,7 +53,7 @@ fn reruns_replace_their_own_files() {
     let m = std::fs::read_to_string(exp.join("manifest.json")).unwrap();
     assert!(m.contains("\"seed\": 7"), "{m}");
     let csv = std::fs::read_to_string(exp.join("trials.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 3, "header + ivf + svf");
+    assert_eq!(csv.lines().count(), 4, "header + ivf + svf + ivf-nobeta");
     // No staging folder or lock is left behind.
     let hidden = std::fs::read_dir(&out)
         .unwrap()

@@ -940,8 +940,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_pose_to_target_gives_back_what_it_was_built_from() {
+    /// A pose away from the undefined sets, and its target.
+    fn a_pose() -> (Robot7, Q7, KinematicsData<7>, Target) {
         let robot = kuka_lbr_med7_r800();
         let q = Q7::from_column_slice(&[0.3, -0.5, 0.2, -1.1, 0.4, 0.9, -0.2]);
         let mut kin = KinematicsData::new(&robot);
@@ -950,13 +950,19 @@ mod tests {
             nalgebra::Vector3::new(0.4, 0.1, 0.5),
             nalgebra::Vector3::new(0.2, -0.3, 0.6),
         );
+        (robot, q, kin, target)
+    }
+
+    #[test]
+    fn the_pose_to_target_gives_back_what_it_was_built_from() {
+        let (robot, q, kin, target) = a_pose();
         let pose = PoseToTarget::new(&q, &kin, &target);
         assert_eq!(*pose.q(), q);
         assert_eq!(pose.kin().jacobian, kin.jacobian);
         assert_eq!(*pose.tcp(), kin.tcp);
         assert_eq!(*pose.target(), target);
         assert_eq!(pose.log().phi, orientation_log(&kin.tcp, &target).phi);
-        // The numeric methods evaluate FK around the pose's q: at another q they differ.
+        // The numeric gradient through the pose is the one at the pose's q.
         let mut scratch = kin.clone();
         let g = gradient(GradientMethod::Numeric, &robot, &pose, &mut scratch).unwrap();
         let direct = gradient_numeric(&robot, &q, &target, &mut scratch).unwrap();
@@ -965,14 +971,7 @@ mod tests {
 
     #[test]
     fn gradient_and_hessian_are_the_two_calls_for_every_method_pair() {
-        let robot = kuka_lbr_med7_r800();
-        let q = Q7::from_column_slice(&[0.3, -0.5, 0.2, -1.1, 0.4, 0.9, -0.2]);
-        let mut kin = KinematicsData::new(&robot);
-        robot.fk_jacobian(&q, &mut kin);
-        let target = Target::from_rotation_vector(
-            nalgebra::Vector3::new(0.4, 0.1, 0.5),
-            nalgebra::Vector3::new(0.2, -0.3, 0.6),
-        );
+        let (robot, q, kin, target) = a_pose();
         let pose = PoseToTarget::new(&q, &kin, &target);
         let mut scratch = kin.clone();
         for gm in [GradientMethod::Analytic, GradientMethod::Numeric] {
