@@ -153,16 +153,18 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
             (v[n / 2 - 1] + v[n / 2]) / 2.0
         }
     };
+    // A row's I-VF partner: the same cell and subject.
+    let partner = |r: &Vec<&str>| {
+        at("ivf")
+            .into_iter()
+            .find(|x| x[cell] == r[cell] && x[sub] == r[sub])
+            .unwrap()
+            .clone()
+    };
     let vf_times: Vec<f64> = at("vf").iter().map(|r| r[t].parse().unwrap()).collect();
     let diffs: Vec<f64> = at("vf")
         .iter()
-        .map(|r| {
-            let i = at("ivf")
-                .into_iter()
-                .find(|x| x[cell] == r[cell] && x[sub] == r[sub])
-                .unwrap();
-            r[t].parse::<f64>().unwrap() - i[t].parse::<f64>().unwrap()
-        })
+        .map(|r| r[t].parse::<f64>().unwrap() - partner(r)[t].parse::<f64>().unwrap())
         .collect();
     let summary = std::fs::read_to_string(a.join("merged/summary.csv")).unwrap();
     let line = summary
@@ -192,13 +194,7 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
     for scheme in ["vf", "adm"] {
         let kept = at(scheme)
             .iter()
-            .filter(|r| {
-                let i = at("ivf")
-                    .into_iter()
-                    .find(|x| x[cell] == r[cell] && x[sub] == r[sub])
-                    .unwrap();
-                r[out] == "false" && i[out] == "false"
-            })
+            .filter(|r| r[out] == "false" && partner(r)[out] == "false")
             .count();
         let prefix = format!("beta.k,0.2,{scheme},time_s,");
         let line = summary.lines().find(|l| l.starts_with(&prefix)).unwrap();

@@ -162,21 +162,10 @@ mod tests {
 
     /// The beta term at `q` toward `target`, in contact with a push along +x.
     fn term_at(s: &BackendSettings, q: &Q7, target: &Target) -> BetaTerm {
-        let robot = kuka_lbr_med7_r800();
-        let mut kin = KinematicsData::new(&robot);
-        robot.fk_jacobian(q, &mut kin);
-        let mut scratch = kin.clone();
-        let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, *target).unwrap();
         let (f, tau) = (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros());
-        let pose = PoseToTarget::new(q, &kin, &g.fixture.target);
-        let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
-        let input = StepInput {
-            pose: &pose,
-            guidance: &out,
-            in_contact: true,
-            beta_enabled: true,
-        };
-        evaluate(s, &robot, &input, &mut scratch)
+        crate::test_state::with_step_input(q, *target, f, tau, |robot, kin, input| {
+            evaluate(s, robot, input, &mut kin.clone())
+        })
     }
 
     /// beta, its gradient and Hessian at `q` by the guidance crate (the reference).

@@ -277,72 +277,53 @@ mod tests {
         assert!(err < 1e-9, "{err}");
     }
 
-    fn step_input_parts(
-        q: &Q7,
-    ) -> (
-        Robot7,
-        KinematicsData<7>,
-        ivf_guidance::Guidance,
-        ivf_guidance::Target,
-    ) {
+    /// A target 0.27 m from the TCP at `q` and turned 0.54 rad from its orientation.
+    fn target_near(q: &Q7) -> ivf_guidance::Target {
         let robot = kuka_lbr_med7_r800();
         let mut kin = KinematicsData::new(&robot);
         robot.fk_jacobian(q, &mut kin);
-        let target = ivf_guidance::Target {
+        ivf_guidance::Target {
             position: kin.tcp.translation + nalgebra::Vector3::new(0.2, -0.1, -0.15),
             rotation: ivf_kinematics::so3::exp(&nalgebra::Vector3::new(0.3, 0.4, -0.2))
                 * kin.tcp.rotation,
-        };
-        let g = ivf_guidance::Guidance::new(
-            ivf_guidance::GuidanceParams::default(),
-            &kin.tcp.translation,
-            target,
-        )
-        .unwrap();
-        (robot, kin, g, target)
+        }
     }
 
     #[test]
     fn the_back_end_step_is_eq_7_with_the_beta_term_and_the_joint_bounds() {
-        use ivf_guidance::{beta::PoseToTarget, GuidanceState};
+        use crate::test_state::with_step_input;
         let q = Q7::from_column_slice(&[0.2, 0.6, -0.3, -1.3, 0.4, 0.7, 0.1]);
-        let (robot, kin, g, _) = step_input_parts(&q);
-        let pose = PoseToTarget::new(&q, &kin, &g.fixture.target);
         let (f, tau) = (
             nalgebra::Vector3::new(3.0, -1.0, -2.0),
             nalgebra::Vector3::new(0.0, 0.1, 0.0),
         );
-        let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
-        let input = StepInput {
-            pose: &pose,
-            guidance: &out,
-            in_contact: true,
-            beta_enabled: true,
-        };
         let settings = BackendSettings::default();
-        let mut backend = Classical::new(&robot, settings.clone());
-        assert_eq!(backend.name(), "classical");
-        let o = backend.step(&input);
-        assert!(backend.last_problem().is_none());
-        assert_eq!(o.diagnostics.status, QpStatus::Solved);
-        // The same from the parts: the beta term, the task rows, eq. (7), the velocity limits.
-        let mut scratch = kin.clone();
-        let term = crate::beta_term::evaluate(&settings, &robot, &input, &mut scratch);
-        assert_eq!(term.state, BetaTermState::Active);
-        let mut rows = TaskRows::zeros();
-        rows.update(&settings.beta, &out, &kin, term.weight);
-        let (qd, _) = classical_qdot(
-            &settings.ik,
-            &kin.jacobian,
-            &rows.jm,
-            &out.xdot_vf(),
-            &term.grad,
-        )
-        .unwrap();
-        let (want, _) = safety::limit_velocity(&robot, qd);
-        assert!((o.qdot - want).amax() < 1e-15, "{}", (o.qdot - want).amax());
-        assert!(o.qdot.amax() > 0.0);
+        let qd = with_step_input(&q, target_near(&q), f, tau, |robot, kin, input| {
+            let mut backend = Classical::new(robot, settings.clone());
+            assert_eq!(backend.name(), "classical");
+            let o = backend.step(input);
+            assert!(backend.last_problem().is_none());
+            assert_eq!(o.diagnostics.status, QpStatus::Solved);
+            // The same from the parts: the beta term, the task rows, eq. (7), the limits.
+            let term = crate::beta_term::evaluate(&settings, robot, input, &mut kin.clone());
+            assert_eq!(term.state, BetaTermState::Active);
+            let mut rows = TaskRows::zeros();
+            rows.update(&settings.beta, input.guidance, kin, term.weight);
+            let (qd, _) = classical_qdot(
+                &settings.ik,
+                &kin.jacobian,
+                &rows.jm,
+                &input.guidance.xdot_vf(),
+                &term.grad,
+            )
+            .unwrap();
+            let (want, _) = safety::limit_velocity(robot, qd);
+            assert!((o.qdot - want).amax() < 1e-15, "{}", (o.qdot - want).amax());
+            assert!(o.qdot.amax() > 0.0);
+            qd
+        });
         // Joint limits on, joint 3 just below its upper limit moving up: one period ends on it.
+        let robot = kuka_lbr_med7_r800();
         let mut q_edge = q;
         let up = if qd[3] > 0.0 { 1.0 } else { -1.0 };
         q_edge[3] = if up > 0.0 {
@@ -350,19 +331,15 @@ mod tests {
         } else {
             robot.lower()[3] + 1e-6
         };
-        let (_, kin_e, g_e, _) = step_input_parts(&q_edge);
-        let pose_e = PoseToTarget::new(&q_edge, &kin_e, &g_e.fixture.target);
-        let out_e = g_e.evaluate_at(&mut GuidanceState::default(), &pose_e, &f, &tau);
-        let input_e = StepInput {
-            pose: &pose_e,
-            guidance: &out_e,
-            in_contact: true,
-            beta_enabled: true,
-        };
         let mut limited = settings.clone();
         limited.ik.joint_limits = true;
-        let free = Classical::new(&robot, settings.clone()).step(&input_e).qdot;
-        let bounded = Classical::new(&robot, limited.clone()).step(&input_e).qdot;
+        let (free, bounded) =
+            with_step_input(&q_edge, target_near(&q_edge), f, tau, |r, _, input| {
+                (
+                    Classical::new(r, settings.clone()).step(input).qdot,
+                    Classical::new(r, limited.clone()).step(input).qdot,
+                )
+            });
         let period = limited.control_loop.period;
         if free[3] * up > 1e-6 / period {
             assert!(bounded.amax() < free.amax());

@@ -168,6 +168,40 @@ fn prepare(
     );
 }
 
+/// Test support: the step input at a state.
+#[cfg(test)]
+pub(crate) mod test_state {
+    use super::StepInput;
+    use ivf_guidance::{beta::PoseToTarget, Guidance, GuidanceParams, GuidanceState, Target};
+    use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData, Robot7, Q7};
+    use nalgebra::Vector3;
+
+    /// The KUKA arm at `q`, a fixture created at its TCP toward `target`, and the step input
+    /// under the wrench `(f, tau)`, in contact and with the beta term enabled: `run` gets the
+    /// robot, the kinematics at `q` and the input.
+    pub fn with_step_input<R>(
+        q: &Q7,
+        target: Target,
+        f: Vector3<f64>,
+        tau: Vector3<f64>,
+        run: impl FnOnce(&Robot7, &KinematicsData<7>, &StepInput<'_>) -> R,
+    ) -> R {
+        let robot = kuka_lbr_med7_r800();
+        let mut kin = KinematicsData::new(&robot);
+        robot.fk_jacobian(q, &mut kin);
+        let g = Guidance::new(GuidanceParams::default(), &kin.tcp.translation, target).unwrap();
+        let pose = PoseToTarget::new(q, &kin, &g.fixture.target);
+        let out = g.evaluate_at(&mut GuidanceState::default(), &pose, &f, &tau);
+        let input = StepInput {
+            pose: &pose,
+            guidance: &out,
+            in_contact: true,
+            beta_enabled: true,
+        };
+        run(&robot, &kin, &input)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
