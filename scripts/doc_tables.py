@@ -114,7 +114,6 @@ def headline(results):
     lines.append("| exp2 successful trials | " + "; ".join(f"{s} {k}/{n}" for s, (n, k) in ok.items())
                  + f" | {' | '.join(provenance(m2))} |")
     machine, commit, day = provenance(lm)
-    machine = lat[0].get("machine", machine)
     for r in lat:
         if r["gradient"] == "analytic" and (r["backend"] == "classical" or r["hessian"] == "off"):
             what = r["backend"] + (", Hessian off" if r["backend"] != "classical" else "")
@@ -162,7 +161,6 @@ def latency(results):
     t = rows(os.path.join(results, "latency", "latency.csv"))
     m = manifest(os.path.join(results, "latency", "manifest.json"))
     machine, commit, day = provenance(m)
-    machine = t[0].get("machine", machine) if t else machine
     lines = [f"Machine {machine}, commit {commit}, {day}; workload `{t[0]['workload'] if t else '?'}`, "
              f"{t[0]['steps'] if t else '?'} steps a row, {t[0]['pinned'] if t else '?'}; in us.", "",
              "| back-end / gradient / Hessian | mean | p50 | p99 | p99.9 | p99.99 | max | > 10 us | > budget |",

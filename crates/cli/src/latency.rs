@@ -11,7 +11,7 @@ use ivf_harness::latency::{
     measure, new_histogram, percentile_distribution, LatencyConfig, Variant, Workload,
 };
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
-use ivf_harness::provenance::{machine, COMMIT};
+use ivf_harness::provenance::COMMIT;
 use ivf_harness::Error;
 use ivf_ik::Hessian;
 use ivf_kinematics::kuka_lbr_med7_r800;
@@ -99,8 +99,10 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
         crate::input::require_available(b)?;
     }
     let out = OutputDir::create(&args.out, &OutputOptions::new("latency", args.force))?;
-    // Read before pinning: pinning narrows what the thread sees as available cores.
-    let machine = machine();
+    // Read before pinning: pinning narrows what the thread sees as available cores. The rows
+    // and the manifest name the same machine.
+    let provenance = ivf_harness::output::Provenance::of_this_process();
+    let machine = provenance.machine.clone();
     let pinned = pin(args.pin)?;
     let w = Workload::parse(&args.workload)?;
     let robot = kuka_lbr_med7_r800();
@@ -161,13 +163,16 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
     }
     bar.finish_and_clear();
     out.write_with("latency.csv", |p| write_csv(p, &rows))?;
-    out.finish_with(json!({
-        "workload": w.name,
-        "steps": args.steps,
-        "warmup": args.warmup,
-        "budget_us": args.budget_us,
-        "pinned": pinned,
-    }))?;
+    out.finish(
+        &provenance,
+        json!({
+            "workload": w.name,
+            "steps": args.steps,
+            "warmup": args.warmup,
+            "budget_us": args.budget_us,
+            "pinned": pinned,
+        }),
+    )?;
     if args.json {
         let v: Vec<_> = rows
             .iter()

@@ -77,6 +77,34 @@ fn json_rows_and_files() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
     let _ = std::fs::remove_dir_all(&out);
+    // Pinned to one core, the rows and the manifest still name the machine alike (read before
+    // pinning narrows the cores the process sees).
+    let pinned = out.with_extension("pinned");
+    let _ = std::fs::remove_dir_all(&pinned);
+    let o = ivf(&[
+        "latency",
+        "--steps",
+        "10",
+        "--pin",
+        "0",
+        "--out",
+        pinned.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(pinned.join("latency.csv")).unwrap();
+    let row_machine = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .rsplit(',')
+        .next()
+        .unwrap()
+        .to_string();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(pinned.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["machine"], row_machine.as_str());
+    let _ = std::fs::remove_dir_all(&pinned);
 }
 
 #[test]
