@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerate the measured tables of README.md and docs/benchmarks.md from the files in results/.
+"""Regenerate the measured tables of README.md, docs/benchmarks.md and experiments/README.md from results/.
 
 Each table stands between the markers ``<!-- doc_tables:NAME -->`` and
 ``<!-- /doc_tables:NAME -->`` and names the machine, commit and date of what it shows:
@@ -11,10 +11,11 @@ Each table stands between the markers ``<!-- doc_tables:NAME -->`` and
   bench     (docs/benchmarks.md) results/bench.csv (``cargo bench -p ivf-bench``)
   latency   (docs/benchmarks.md) results/latency/latency.csv
   speed     (docs/benchmarks.md) results/speed_targets/summary.csv (``scripts/speed_targets.py``)
+  verdicts  (experiments/README.md) results/verdicts/tables (``scripts/verdicts.sh``)
 
 A table whose inputs are missing is left as it is (and said so): a partial measurement never
 erases another one. Standard library only, so it runs without the scripts' venv.
-  python3 scripts/doc_tables.py [--results DIR] [--check]
+  python3 scripts/doc_tables.py [--results DIR] [--only NAME ...] [--check]
 ``--check`` writes nothing and exits 1 when a file would change.
 """
 
@@ -186,9 +187,24 @@ def speed(results):
     return lines
 
 
+def verdicts(results):
+    d = os.path.join(results, "verdicts", "tables")
+    m = manifest(os.path.join(d, "manifest.json"))
+    path = os.path.join(d, "verdicts.md")
+    if not os.path.exists(path):
+        raise Missing(path)
+    with open(path) as f:
+        text = f.read()
+    body = text.split("# Verdicts\n", 1)[-1].split("## Per level and seed", 1)[0].strip("\n")
+    machine, commit, day = provenance(m)
+    return [f"Cells run by commit {short(m.get('cells_commit', '?'))}; judged on machine {machine}, {day}, "
+            f"by `bash scripts/verdicts.sh`. Every cell per level and seed, with its CI and p: "
+            f"[results/verdicts/tables/verdicts.md](../results/verdicts/tables/verdicts.md).", ""] + body.split("\n")
+
+
 TABLES = {"headline": ("README.md", headline), "solvers": ("docs/benchmarks.md", solvers),
           "bench": ("docs/benchmarks.md", bench), "latency": ("docs/benchmarks.md", latency),
-          "speed": ("docs/benchmarks.md", speed)}
+          "speed": ("docs/benchmarks.md", speed), "verdicts": ("experiments/README.md", verdicts)}
 
 
 def replace(text, name, body):
@@ -209,9 +225,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--results", default=os.path.join(ROOT, "results"))
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file would change")
+    ap.add_argument("--only", nargs="+", choices=sorted(TABLES), help="regenerate these tables only")
     a = ap.parse_args()
     texts = {}
     for name, (doc, make) in TABLES.items():
+        if a.only and name not in a.only:
+            continue
         path = os.path.join(ROOT, doc)
         if path not in texts:
             with open(path) as f:

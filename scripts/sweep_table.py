@@ -5,9 +5,9 @@ statistic is recomputed here).
     python3 scripts/sweep_table.py MERGED_DIR [MERGED_DIR ...]
 
 One row per sweep, factor level and scheme: success share, medians of time, final position
-error, orientation error on arrival, beta on the approach, effort and work, and for the other
-schemes the median paired difference of the arrival error (other - I-VF) with the share of pairs
-in which I-VF arrived closer. Under the table: each sweep's file, cells and commit (from the
+error, rotation still to do at progress 0.9, beta on the approach, effort and work, and for the other
+schemes the median paired difference of that rotation (other - I-VF) with the share of pairs in
+which I-VF had less to do. Under the table: each sweep's file, cells and commit (from the
 merge's manifest). Standard library only.
 """
 import csv
@@ -18,7 +18,7 @@ import sys
 COLUMNS = [
     ("time (s)", "time_s", 1),
     ("position error (mm)", "position_error_mm", 3),
-    ("arrival error (deg)", "orientation_error_on_arrival_deg", 1),
+    ("rotation to do @0.9 (deg)", "rotation_to_do_at_90_deg", 1),
     ("beta approach (deg)", "beta_approach_mean_deg", 1),
     ("effort (N s)", "effort_force_ns", 1),
     ("work (J)", "energy_j", 2),
@@ -60,7 +60,7 @@ def level_text(factor, level):
 
 def table(folders):
     head = ["sweep", "level", "scheme", "success"] + [c[0] for c in COLUMNS]
-    head += ["paired arrival, other - I-VF (deg)", "I-VF lower"]
+    head += ["paired rotation to do @0.9, other - I-VF (deg)", "I-VF lower"]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     notes = []
     for folder in folders:
@@ -71,7 +71,7 @@ def table(folders):
             s = m.get("success")
             row.append("-" if s is None else f"{num(s['mean']) * 100:.0f} % of {s['n']}")
             row += [fmt(num(m[c]["median"]), d) if c in m else "-" for _, c, d in COLUMNS]
-            a = m.get("orientation_error_on_arrival_deg")
+            a = m.get("rotation_to_do_at_90_deg")
             if scheme == "ivf" or a is None or not a["paired_n"]:
                 row += ["", ""]
             else:

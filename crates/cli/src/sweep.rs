@@ -1,5 +1,5 @@
 //! `ivf sweep`: plan a grid of experiment runs, run it by shards (here or as a SLURM job array),
-//! follow it, merge it.
+//! follow it, merge it, judge the paper's claims on it.
 
 use clap::{Args, Subcommand};
 use ivf_harness::sweep::{self, merge, run, slurm, Plan, Shard, Status, Sweep};
@@ -61,6 +61,26 @@ enum SweepCommand {
         /// Merge timing cells measured on different CPU models into one table.
         #[arg(long)]
         mix_hosts: bool,
+    },
+    /// The paper's claims (the base experiment's `[[claims]]`) judged on every cell of the
+    /// sweeps, subjects as the unit: supported or contradicted only when every cell says so,
+    /// else not robust. Writes OUT/verdicts.csv and OUT/verdicts.md (whole); prints the summary.
+    Verdicts {
+        /// The sweep folders (run, complete).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Significance level of each cell's test.
+        #[arg(long, default_value_t = ivf_sim::report::CLAIM_ALPHA)]
+        alpha: f64,
+        /// Judge the complete cells of a sweep that has missing ones.
+        #[arg(long)]
+        partial: bool,
+        /// Replace an earlier verdicts output of ours in OUT.
+        #[arg(long)]
+        force: bool,
     },
     /// Write DIR/sweep.sbatch, a job array of one task per shard (and submit it).
     Slurm {
@@ -203,6 +223,24 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
                 );
             }
             Ok((text, true))
+        }
+        SweepCommand::Verdicts {
+            dirs,
+            out,
+            alpha,
+            partial,
+            force,
+        } => {
+            let w = sweep::verdict::write(dirs, out, *alpha, *partial, *force)?;
+            Ok((
+                format!(
+                    "{}verdicts: {} claim judgements in {} (verdicts.csv, verdicts.md)",
+                    w.markdown,
+                    w.rows.len(),
+                    out.display()
+                ),
+                true,
+            ))
         }
         SweepCommand::Slurm {
             dir,

@@ -554,3 +554,109 @@ fn the_backend_is_a_factor_like_any_other() {
         .all(|b| b == "qp-goldfarb-idnani"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn verdicts_judge_every_claim_on_every_cell_of_one_build() {
+    let (d, f) = folder_with(
+        "verdicts",
+        "claims.toml",
+        r#"base = "exp1"
+seeds = [1, 2]
+[set]
+subjects = 3
+trials = 1
+timeout_s = 30.0
+[factors]
+"operator.mode_switch_s.mean" = [0.0, 1.5]
+"#,
+    );
+    let (a, out) = (d.join("a"), d.join("v"));
+    ok(&["sweep", "plan", &s(&f), "--out", &s(&a)]);
+    ok(&["sweep", "run", &s(&a), "--shard", "0/2"]);
+    refused(
+        &["sweep", "verdicts", &s(&a), "--out", &s(&out)],
+        2,
+        "2 of 4 cells are missing",
+    );
+    ok(&["sweep", "run", &s(&a), "--shard", "1/2"]);
+    let text = ok(&["sweep", "verdicts", &s(&a), "--out", &s(&out)]);
+    assert!(text.contains("**exp1**: 4 cells (seeds 1, 2;"), "{text}");
+    assert!(
+        text.contains("| S-VF takes longer than I-VF (about 1.5x) | `time_s` | svf - ivf > 0 |"),
+        "{text}"
+    );
+    // One row per claim (exp1 has four) and cell, each traced to its cell and commit.
+    let csv = std::fs::read_to_string(out.join("verdicts.csv")).unwrap();
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    let h = r.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 16, "{csv}");
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    for row in &rows {
+        assert!(["supported", "contradicted", "inconclusive"].contains(&&row[col("verdict")]));
+        assert_eq!(&row[col("subjects")], "3", "{row:?}");
+        assert!(row[col("level")].starts_with("operator.mode_switch_s.mean = "));
+    }
+    let md = std::fs::read_to_string(out.join("verdicts.md")).unwrap();
+    assert!(
+        md.contains("## Per level and seed") && md.contains("| seed 1 | seed 2 |"),
+        "{md}"
+    );
+    // Written whole, replaced only when asked.
+    refused(
+        &["sweep", "verdicts", &s(&a), "--out", &s(&out)],
+        2,
+        "pass --force",
+    );
+    ok(&["sweep", "verdicts", &s(&a), "--out", &s(&out), "--force"]);
+    refused(
+        &[
+            "sweep",
+            "verdicts",
+            &s(&a),
+            "--out",
+            &s(&d.join("w")),
+            "--alpha",
+            "1.5",
+        ],
+        2,
+        "--alpha 1.5",
+    );
+    // Cells run by another build do not mix with these.
+    let cell = std::fs::read_dir(a.join("cells"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let m = cell.join("manifest.json");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["commit"] = "0123456789abcdef".into();
+    std::fs::write(&m, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    refused(
+        &["sweep", "verdicts", &s(&a), "--out", &s(&d.join("w"))],
+        2,
+        "run by 2 builds of ivf",
+    );
+    // A base without claims has nothing to judge.
+    let (e, g) = folder_with(
+        "verdicts-none",
+        "none.toml",
+        "base = \"exp1\"\nseeds = [1]\n[set]\nsubjects = 1\ntrials = 1\ntimeout_s = 1.0\nclaims = []\n",
+    );
+    ok(&["sweep", "plan", &s(&g), "--out", &s(&e.join("a"))]);
+    refused(
+        &[
+            "sweep",
+            "verdicts",
+            &s(&e.join("a")),
+            "--out",
+            &s(&e.join("v")),
+        ],
+        2,
+        "has no [[claims]]",
+    );
+    let _ = std::fs::remove_dir_all(&d);
+    let _ = std::fs::remove_dir_all(&e);
+}

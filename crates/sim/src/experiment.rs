@@ -91,6 +91,10 @@ pub struct Experiment {
     /// The paper's reported figures for this experiment, printed beside ours.
     #[serde(default)]
     pub paper: Vec<String>,
+    /// The paper's claims as tests on the rows (`ivf sweep verdicts` judges them over seeds
+    /// and parameter levels).
+    #[serde(default)]
+    pub claims: Vec<crate::claim::Claim>,
     /// Operator population (defaults: `docs/operator-model.md`).
     #[serde(default)]
     pub operator: Population,
@@ -311,6 +315,9 @@ impl Experiment {
                 )));
             }
         }
+        for (k, c) in self.claims.iter().enumerate() {
+            c.validate(k, &self.schemes)?;
+        }
         for (field, v) in [("subjects", self.subjects), ("trials", self.trials)] {
             if !(1..=MAX_COUNT).contains(&v) {
                 return Err(Invalid(format!("{field} = {v}: expected 1 to {MAX_COUNT}")));
@@ -519,6 +526,16 @@ mod tests {
                 "subjects = 1000000000000",
             ),
             ("trials = 3", "trials = 10000", "trials = 400000 trials"),
+            (
+                "scheme = \"adm\"\nagainst = \"ivf\"\nexpect = \"higher\"",
+                "scheme = \"svf\"\nagainst = \"ivf\"\nexpect = \"higher\"",
+                "claims[1] (\"time: Adm longer than I-VF\"): scheme svf is not among",
+            ),
+            (
+                "range = [85.14, 91.06]",
+                "range = [91.0, 85.0]",
+                "range = Some([91.0, 85.0])",
+            ),
         ];
         for (from, to, needle) in cases {
             assert!(base.contains(from), "{from}");

@@ -1,12 +1,13 @@
 //! Closed-loop I-VF simulation on the KUKA model: a kinematic robot at `T = 1 ms` ([`plant`])
 //! driven by the controller of `ivf-control`, simulated operators ([`operator`], documented in
 //! `docs/operator-model.md`), trials ([`trial`]) with their [`metrics`] and [`recording`],
-//! experiments as data ([`experiment`]), a deterministic parallel runner ([`runner`]), the
+//! experiments as data ([`experiment`]) with the paper's [`claim`]s as tests, a deterministic parallel runner ([`runner`]), the
 //! statistics at the bottom ([`stats`]) and the tables of the results ([`report`]).
 //!
 //! The paper ran human subjects on a real robot; this runs simulated operators, and its figures
 //! are those of the model, not of people.
 
+pub mod claim;
 pub mod experiment;
 pub mod invalid;
 pub mod metrics;

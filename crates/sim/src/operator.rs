@@ -115,6 +115,9 @@ pub struct Population {
     pub angle_floor_deg: Spread,
     /// I-VF: the longest the subject keeps the gentle contact waiting for the robot to stop (s).
     pub contact_patience_s: Spread,
+    /// How long the subject goes on without perceived progress before it accepts a pose that
+    /// the task's tolerance admits (s). (ours)
+    pub progress_patience_s: Spread,
     /// How the size of the push is chosen.
     pub push: PushStrategy,
     /// [`PushStrategy::ComfortableSpeed`]: the speed sought (m/s).
@@ -156,6 +159,7 @@ impl Default for Population {
             position_floor_mm: Spread::new(0.2, 0.05),
             angle_floor_deg: Spread::new(0.5, 0.15),
             contact_patience_s: Spread::new(5.0, 1.0),
+            progress_patience_s: Spread::new(2.0, 0.5),
             push: PushStrategy::Distance,
             comfortable_speed: Spread::new(0.06, 0.015),
             braking_time: Spread::new(0.6, 0.15),
@@ -203,6 +207,7 @@ impl Population {
             ("position_floor_mm", self.position_floor_mm),
             ("angle_floor_deg", self.angle_floor_deg),
             ("contact_patience_s", self.contact_patience_s),
+            ("progress_patience_s", self.progress_patience_s),
             ("comfortable_speed", self.comfortable_speed),
             ("braking_time", self.braking_time),
             ("speed_adaptation", self.speed_adaptation),
@@ -277,6 +282,8 @@ pub struct Subject {
     pub angle_floor: f64,
     /// s.
     pub contact_patience: f64,
+    /// s.
+    pub progress_patience: f64,
     /// Push strategy (from the population).
     pub push: PushStrategy,
     /// m/s.
@@ -329,6 +336,8 @@ impl Subject {
             comfortable_speed: pop.comfortable_speed.draw(rng, 0.005),
             braking_time: pop.braking_time.draw(rng, 0.05),
             speed_adaptation: pop.speed_adaptation.draw(rng, 10.0),
+            // Drawn last, so the parameters before keep their values per seed.
+            progress_patience: pop.progress_patience_s.draw(rng, 0.2),
         }
     }
 }
@@ -350,16 +359,33 @@ pub enum Phase {
 
 /// Correlation time (s) of the slowly varying perception errors. (ours)
 const PERCEPTION_TAU_S: f64 = 0.5;
-/// Time constant (s) of the operator's sense of the robot's net motion: the averaged velocity,
+/// Time constant (s) of the operator's sense of the robot's own motion: the averaged velocity,
 /// in which the bang-bang rule's +-50 mm/s chatter at 1 kHz cancels. (ours)
 pub const MOTION_SENSE_S: f64 = 0.1;
-/// The contact phase ends when the sensed net motion stays below this speed (m/s)... (ours)
+/// The contact phase ends when the sensed own motion of the robot (the TCP velocity less the
+/// fixture's response to the push, [`Felt::own_velocity`]) stays below this speed (m/s)... (ours)
 pub const SETTLE_SPEED: f64 = 0.01;
 /// ...for this long (s), after at least [`SETTLE_MIN_S`]...
 pub const SETTLE_HOLD_S: f64 = 0.2;
 /// ...(s); or at the latest after the subject's `contact_patience`, counted as a time-out of the
 /// phase.
 pub const SETTLE_MIN_S: f64 = 0.3;
+
+/// A perceived error counts as progress when it falls below this fraction of the smallest one
+/// perceived so far: smaller changes are the perception's own noise. (ours)
+pub const PROGRESS_FRACTION: f64 = 0.9;
+
+/// What the hand feels of the robot's motion (one control period late).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Felt {
+    /// The TCP's linear velocity (m/s, base frame).
+    pub tcp_velocity: Vector3<f64>,
+    /// The robot's own motion: the TCP's linear velocity less the fixture's response to the
+    /// sensed wrench (`v = f_r / d`, eq. 5), that is, what the beta term adds. The gentle push of
+    /// the contact phase moves the TCP too; a person tells the two apart because only the
+    /// robot's own motion goes where the hand does not push.
+    pub own_velocity: Vector3<f64>,
+}
 
 /// A slowly varying perception error: each component follows an Ornstein-Uhlenbeck process with
 /// stationary RMS `sd` and correlation time [`PERCEPTION_TAU_S`].
@@ -536,9 +562,15 @@ pub struct Operator {
     incidental_dir: Vector3<f64>,
     /// Size of the push under [`PushStrategy::ComfortableSpeed`] (N).
     push_size: f64,
-    /// The sensed net motion: the TCP velocity averaged over [`MOTION_SENSE_S`].
+    /// The sensed own motion: [`Felt::own_velocity`] averaged over [`MOTION_SENSE_S`].
     motion: Vector3<f64>,
     still_time: f64,
+    /// The task's tolerance the subject knows: position (m), orientation (rad).
+    tolerance: (f64, f64),
+    /// The smallest perceived error (relative to the tolerance) of the current phase...
+    best_error: f64,
+    /// ...and the time since it was perceived (s).
+    since_progress: f64,
     settle_time: f64,
     switch_left: f64,
     reached_time: f64,
@@ -608,6 +640,9 @@ impl Operator {
             push_size: subject.gentle_force,
             motion: Vector3::zeros(),
             still_time: 0.0,
+            tolerance: (subject.stop_position, subject.stop_orientation),
+            best_error: f64::INFINITY,
+            since_progress: 0.0,
             settle_time: 0.0,
             switch_left: 0.0,
             reached_time: 0.0,
@@ -615,6 +650,14 @@ impl Operator {
             settle_timed_out: false,
             mode_switches: 0,
         }
+    }
+
+    /// The task's tolerance, position (m) and orientation (rad), which the subject accepts a
+    /// pose within once it perceives no further progress for its `progress_patience`. Without
+    /// it the subject stops only within its own `stop_position` and `stop_orientation`.
+    pub fn with_tolerance(mut self, position: f64, orientation: f64) -> Self {
+        self.tolerance = (position, orientation);
+        self
     }
 
     /// S-VF mode selected by the operator's phase (during a switch, the mode switched to).
@@ -668,6 +711,37 @@ impl Operator {
         }
     }
 
+    /// The perceived error of the current phase relative to the task's tolerance (1 at its edge;
+    /// NaN in phases without one): position and orientation for simultaneous schemes, only the
+    /// one an S-VF mode moves.
+    fn relative_error(&self, p: &Perceived) -> f64 {
+        let (ep, eo) = (p.distance / self.tolerance.0, p.angle / self.tolerance.1);
+        match self.phase {
+            Phase::Push if self.scheme == Scheme::Svf => ep,
+            Phase::Push => ep.max(eo),
+            Phase::Rotate => eo,
+            _ => f64::NAN,
+        }
+    }
+
+    /// A person's stop rule: within the task's tolerance, and no progress perceived for the
+    /// subject's `progress_patience` (a smaller error than [`PROGRESS_FRACTION`] of the best).
+    fn accepts(&mut self, p: &Perceived, dt: f64) -> bool {
+        let e = self.relative_error(p);
+        if e.is_nan() {
+            self.best_error = f64::INFINITY;
+            self.since_progress = 0.0;
+            return false;
+        }
+        if e < PROGRESS_FRACTION * self.best_error {
+            self.best_error = e;
+            self.since_progress = 0.0;
+        } else {
+            self.since_progress += dt;
+        }
+        e <= 1.0 && self.since_progress > self.subject.progress_patience
+    }
+
     /// Begin an S-VF mode switch to `next`: the hand leaves the handle.
     fn switch_to(&mut self, next: Phase) {
         self.phase = Phase::Switch;
@@ -683,10 +757,11 @@ impl Operator {
         t: f64,
         dt: f64,
         tcp: &Frame,
-        tcp_velocity: &Vector3<f64>,
+        felt: &Felt,
         target: &Target,
         rng: &mut R,
     ) -> (Vector3<f64>, Vector3<f64>) {
+        let tcp_velocity = &felt.tcp_velocity;
         // Delay line of observed poses.
         self.head = (self.head + 1) % self.history.len();
         self.history[self.head] = *tcp;
@@ -702,7 +777,8 @@ impl Operator {
         let s = self.subject;
         let reached_p = p.distance < s.stop_position;
         let reached_o = p.angle < s.stop_orientation;
-        self.motion += (tcp_velocity - self.motion) * (dt / MOTION_SENSE_S).min(1.0);
+        self.motion += (felt.own_velocity - self.motion) * (dt / MOTION_SENSE_S).min(1.0);
+        let accepted = self.accepts(&p, dt);
 
         // Strategy.
         self.still_time = if self.motion.norm() < SETTLE_SPEED {
@@ -713,7 +789,8 @@ impl Operator {
         match self.phase {
             Phase::Settle => {
                 self.settle_time += dt;
-                // The robot stops moving by itself once beta has settled.
+                // The robot stops moving by itself once beta has settled (with the beta term
+                // off, at once).
                 let settled = self.settle_time > SETTLE_MIN_S && self.still_time > SETTLE_HOLD_S;
                 if settled || self.settle_time > s.contact_patience {
                     self.settle_s = self.settle_time;
@@ -721,8 +798,13 @@ impl Operator {
                     self.phase = Phase::Push;
                 }
             }
-            Phase::Push if self.scheme == Scheme::Svf && reached_p => self.switch_to(Phase::Rotate),
-            Phase::Rotate if !reached_p && p.distance > 3.0 * s.stop_position => {
+            Phase::Push if self.scheme == Scheme::Svf && (reached_p || accepted) => {
+                self.switch_to(Phase::Rotate)
+            }
+            // Back to translation when the position drifts beyond what was accepted.
+            Phase::Rotate
+                if !reached_p && p.distance > (3.0 * s.stop_position).max(self.tolerance.0) =>
+            {
                 self.switch_to(Phase::Push)
             }
             Phase::Switch => {
@@ -738,7 +820,9 @@ impl Operator {
             _ => self.phase == Phase::Push && reached_p && reached_o,
         };
         self.reached_time = if done { self.reached_time + dt } else { 0.0 };
-        if self.reached_time > 0.2 {
+        // (An S-VF translation it accepts has become a switch to rotation above.)
+        let accepts_pose = accepted && matches!(self.phase, Phase::Push | Phase::Rotate);
+        if self.reached_time > 0.2 || accepts_pose {
             self.phase = Phase::Done;
         }
         if matches!(self.phase, Phase::Done | Phase::Switch) {
@@ -883,6 +967,7 @@ mod tests {
             incidental_force: zero_sd(pop.incidental_force),
             mode_switch_s: zero_sd(pop.mode_switch_s),
             contact_patience_s: zero_sd(pop.contact_patience_s),
+            progress_patience_s: zero_sd(pop.progress_patience_s),
             comfortable_speed: zero_sd(pop.comfortable_speed),
             braking_time: zero_sd(pop.braking_time),
             speed_adaptation: zero_sd(pop.speed_adaptation),
@@ -894,6 +979,27 @@ mod tests {
         }
     }
 
+    /// `steps` operator steps at the pose `tcp`, the robot's motion `felt(k, wrench)` felt a
+    /// step later.
+    fn run_felt<F: FnMut(usize, &(Vector3<f64>, Vector3<f64>)) -> Felt>(
+        op: &mut Operator,
+        tcp: &Frame,
+        target: &Target,
+        steps: usize,
+        mut felt: F,
+    ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut now = Felt::default();
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let w = op.step(k as f64 * 1e-3, 1e-3, tcp, &now, target, &mut rng);
+            now = felt(k, &w);
+            out.push(w);
+        }
+        out
+    }
+
+    /// [`run_felt`] where all of the TCP velocity `velocity(k, wrench)` is the robot's own.
     fn run<F: FnMut(usize, &(Vector3<f64>, Vector3<f64>)) -> Vector3<f64>>(
         op: &mut Operator,
         tcp: &Frame,
@@ -901,15 +1007,13 @@ mod tests {
         steps: usize,
         mut velocity: F,
     ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let mut v = Vector3::zeros();
-        let mut out = Vec::with_capacity(steps);
-        for k in 0..steps {
-            let w = op.step(k as f64 * 1e-3, 1e-3, tcp, &v, target, &mut rng);
-            v = velocity(k, &w);
-            out.push(w);
-        }
-        out
+        run_felt(op, tcp, target, steps, |k, w| {
+            let v = velocity(k, w);
+            Felt {
+                tcp_velocity: v,
+                own_velocity: v,
+            }
+        })
     }
 
     #[test]
@@ -985,6 +1089,64 @@ mod tests {
         let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
         run(&mut op, &tcp, &target, 6000, |_, _| Vector3::y() * 0.02);
         assert!(op.settle_timed_out && (op.settle_s - s.contact_patience).abs() < 0.01);
+    }
+
+    #[test]
+    fn the_contact_phase_ignores_the_motion_the_push_causes() {
+        // The gentle push moves the TCP at 20 mm/s toward the target (the fixture's response,
+        // none of it the robot's own): the phase ends by its criterion at SETTLE_MIN_S; the same
+        // TCP speed made by the robot itself, across the push, runs to the patience.
+        let s = mean_subject();
+        let target = Target {
+            position: Vector3::new(0.3, 0.0, 0.0),
+            rotation: Matrix3::identity(),
+        };
+        let settle = |own: Vector3<f64>| {
+            let mut op = Operator::new(s, Scheme::Ivf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+            run_felt(&mut op, &Frame::identity(), &target, 6000, |_, _| Felt {
+                tcp_velocity: Vector3::x() * 0.02 + own,
+                own_velocity: own,
+            });
+            (op.settle_s, op.settle_timed_out)
+        };
+        let (t, out) = settle(Vector3::zeros());
+        assert!(!out && (t - SETTLE_MIN_S).abs() < 0.01, "{t}");
+        let (t, out) = settle(Vector3::y() * 0.02);
+        assert!(out && (t - s.contact_patience).abs() < 0.01, "{t}");
+    }
+
+    #[test]
+    fn a_subject_accepts_a_pose_within_tolerance_once_progress_stops() {
+        // The perceived pose hunts 2 mm from the target (no progress): with the task's 5 mm
+        // tolerance the subject stops after its progress patience; with only its own 1 mm stop
+        // rule it never does; outside the tolerance (8 mm) it goes on.
+        let s = Subject {
+            weber: 0.0,
+            position_floor: 0.0,
+            angle_floor: 0.0,
+            ..mean_subject()
+        };
+        let at = |x: f64| Target {
+            position: Vector3::new(x, 0.0, 0.0),
+            rotation: Matrix3::identity(),
+        };
+        let stops_after = |op: Operator, x: f64| {
+            let mut op = op;
+            let w = run(&mut op, &Frame::identity(), &at(x), 6000, |_, _| {
+                Vector3::zeros()
+            });
+            (op.phase == Phase::Done)
+                .then(|| w.iter().position(|(f, _)| f.norm() == 0.0).unwrap() as f64 * 1e-3)
+        };
+        let op = || Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        let t = stops_after(op().with_tolerance(0.005, 5f64.to_radians()), 0.002).unwrap();
+        assert!(
+            (t - s.progress_patience).abs() < 0.01,
+            "{t} vs {}",
+            s.progress_patience
+        );
+        assert_eq!(stops_after(op(), 0.002), None);
+        assert_eq!(stops_after(op().with_tolerance(0.005, 0.1), 0.008), None);
     }
 
     #[test]
@@ -1092,7 +1254,7 @@ mod tests {
                     k as f64 * 1e-3,
                     1e-3,
                     &Frame::identity(),
-                    &Vector3::zeros(),
+                    &Felt::default(),
                     &Target {
                         position: Vector3::new(0.0, 0.001, 0.0),
                         rotation: rot,

@@ -12,16 +12,18 @@ pub use crate::stats::{mean_sd, median_iqr};
 pub type Metric = fn(&TrialMetrics) -> f64;
 
 /// The metrics of the summary table, with their labels.
-pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
+pub const SUMMARY_METRICS: [(&str, Metric); 16] = [
     ("time (s)", |m| m.time_s),
     ("position error (mm)", |m| m.position_error_mm),
     ("orientation error (deg)", |m| m.orientation_error_deg),
     ("path length (m)", |m| m.path_length_m),
     ("energy (J)", |m| m.energy_j),
+    ("energy: approach (J)", |m| m.energy_approach_j),
+    ("energy: contact (J)", |m| m.energy_contact_j),
+    ("energy: in place (J)", |m| m.energy_in_place_j),
     ("effort |f| dt (N s)", |m| m.effort_force_ns),
-    ("orient. err. arrival (deg)", |m| {
-        m.orientation_error_on_arrival_deg
-    }),
+    ("rotation to do @0.5 (deg)", |m| m.rotation_to_do_at_50_deg),
+    ("rotation to do @0.9 (deg)", |m| m.rotation_to_do_at_90_deg),
     ("beta approach mean (deg)", |m| m.beta_approach_mean_deg),
     ("beta approach |90-b| (deg)", |m| {
         m.beta_approach_abs_dev_deg
@@ -32,11 +34,16 @@ pub const SUMMARY_METRICS: [(&str, Metric); 12] = [
 ];
 
 /// The metrics the paired table compares, by their labels in [`SUMMARY_METRICS`].
-pub const PAIRED_METRICS: [&str; 5] = [
+pub const PAIRED_METRICS: [&str; 10] = [
     "time (s)",
     "position error (mm)",
     "orientation error (deg)",
-    "orient. err. arrival (deg)",
+    "rotation to do @0.5 (deg)",
+    "rotation to do @0.9 (deg)",
+    "energy (J)",
+    "energy: approach (J)",
+    "energy: contact (J)",
+    "energy: in place (J)",
     "effort |f| dt (N s)",
 ];
 
@@ -119,6 +126,15 @@ pub fn paired_where(
             }
         }
     }
+    paired_of(by_subject, dropped)
+}
+
+/// The subject-level comparison of differences grouped by subject (`dropped`: the pairs left
+/// out before); `None` without any.
+pub fn paired_of(
+    by_subject: std::collections::BTreeMap<usize, Vec<f64>>,
+    dropped: usize,
+) -> Option<Paired> {
     if by_subject.is_empty() {
         return None;
     }
@@ -224,6 +240,53 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
                 );
             }
         }
+    }
+    s
+}
+
+/// Significance level of the claims' verdicts. (ours)
+pub const CLAIM_ALPHA: f64 = 0.05;
+
+/// The experiment's claims judged on this run alone (subject level); whether a verdict holds
+/// across seeds and parameters is `ivf sweep verdicts`' question.
+pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
+    if e.claims.is_empty() {
+        return String::new();
+    }
+    let mut s = format!(
+        "claims on this run (subject level, alpha {CLAIM_ALPHA}; across seeds and parameters: ivf sweep verdicts):\n"
+    );
+    for c in &e.claims {
+        let outcome = crate::claim::rows_of(rows, &c.metric).map(|r| c.evaluate(&r, CLAIM_ALPHA));
+        let shown = match outcome {
+            Ok(Some(o)) => format!(
+                "{:+.3} [{:+.3}, {:+.3}], p {}, {} subjects{}: {}",
+                o.effect,
+                o.ci.0,
+                o.ci.1,
+                if o.p.is_nan() {
+                    "-".into()
+                } else {
+                    show_p(o.p)
+                },
+                o.subjects,
+                if o.dropped > 0 {
+                    format!(" ({} pairs with a time-out dropped)", o.dropped)
+                } else {
+                    String::new()
+                },
+                o.verdict
+            ),
+            Ok(None) => "no usable trials".into(),
+            Err(err) => format!("not judged: {}", err.0),
+        };
+        s += &format!(
+            "  {}: {} {} {}: {shown}\n",
+            c.paper,
+            c.metric,
+            c.comparison(),
+            c.expectation()
+        );
     }
     s
 }
@@ -336,6 +399,7 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         );
     }
     s += &paired_table(e, rows);
+    s += &claims_table(e, rows);
     s += "paper (human subjects, real robot):\n";
     for p in &e.paper {
         s += &format!("  - {p}\n");
@@ -470,7 +534,11 @@ mod tests {
             energy_j: 1.0,
             effort_force_ns: 10.0,
             effort_torque_nms: 1.0,
-            orientation_error_on_arrival_deg: 5.0,
+            energy_approach_j: 1.0,
+            energy_contact_j: 0.0,
+            energy_in_place_j: 0.0,
+            rotation_to_do_at_50_deg: 30.0,
+            rotation_to_do_at_90_deg: 5.0,
             infeasible_steps: 0,
             settle_s: 0.0,
             settle_timed_out: false,

@@ -3,14 +3,15 @@
 //! and the [`recording`](crate::recording) kept beside them. Everything is allocated at set-up;
 //! the step loop does not allocate.
 
-use crate::metrics::{Arrival, BetaTrack, ConeViolation, StepCounts, StepTimes, Work};
-use crate::operator::{Operator, Phase, Subject};
+use crate::metrics::{
+    BetaTrack, ConeViolation, RotationToDo, StepCounts, StepTimes, TaskPhase, Work,
+};
+use crate::operator::{Felt, Operator, Phase, Subject};
 use crate::plant;
 use crate::recording::Recorder;
-use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme};
+use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme, SvfMode};
 use ivf_guidance::{beta, GuidanceParams, Target};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
-use nalgebra::Vector3;
 use rand::Rng;
 use serde::Serialize;
 
@@ -69,14 +70,23 @@ pub struct TrialMetrics {
     pub path_length_m: f64,
     /// Work done by the operator's wrench on the robot (J).
     pub energy_j: f64,
+    /// The part of `energy_j` done on the approach (J): neither of the two below.
+    pub energy_approach_j: f64,
+    /// The part of `energy_j` done in the contact phase (J).
+    pub energy_contact_j: f64,
+    /// The part of `energy_j` done turning in place (J): within [`APPROACH_EXCLUDE_M`] of the
+    /// target, or in an S-VF rotation.
+    pub energy_in_place_j: f64,
     /// Effort: the integral of the operator's force magnitude over time (N s). (ours)
     pub effort_force_ns: f64,
     /// Effort: the integral of the operator's torque magnitude over time (N m s). (ours)
     pub effort_torque_nms: f64,
-    /// True orientation error when the TCP first came within [`APPROACH_EXCLUDE_M`] of the target
-    /// (deg; NaN if it never did): the rotation still to do on arrival, which the final error
-    /// (set by the operator's stopping threshold) hides.
-    pub orientation_error_on_arrival_deg: f64,
+    /// True orientation error when the TCP first reached normalised progress `1 - dist/dist0`
+    /// of 0.5 (deg; NaN if it never did): the rotation still to do half-way, which the final
+    /// error (set by the operator's stop rule) hides. S-VF's is its initial rotation.
+    pub rotation_to_do_at_50_deg: f64,
+    /// The same at progress 0.9 (deg).
+    pub rotation_to_do_at_90_deg: f64,
     /// Control steps whose QP was infeasible (the arm was held).
     pub infeasible_steps: u64,
     /// I-VF: how long the operator's contact phase lasted (s; 0 without one).
@@ -156,7 +166,8 @@ pub fn run_trial<R: Rng>(
     let mut ws = controller.workspace();
     // For the final pose (allocated here: the loop does not allocate).
     let mut kin = KinematicsData::new(robot);
-    let mut op = Operator::new(subject, setup.scheme, dt, rng);
+    let mut op = Operator::new(subject, setup.scheme, dt, rng)
+        .with_tolerance(setup.success.0, setup.success.1);
     let max_steps = (setup.timeout_s / dt).ceil() as usize;
     let target = &setup.target;
     let beta_initial = beta::beta(&start, target).map_or(f64::NAN, |b| b.beta.to_degrees());
@@ -164,10 +175,10 @@ pub fn run_trial<R: Rng>(
     let mut betas = BetaTrack::new(beta_initial, dist0, max_steps + 1);
     let (mut work, mut counts, mut times) =
         (Work::default(), StepCounts::default(), StepTimes::default());
-    let (mut cone, mut arrival) = (ConeViolation::default(), Arrival::default());
+    let (mut cone, mut to_do) = (ConeViolation::default(), RotationToDo::new(dist0));
     let mut recorder = Recorder::new(setup.record, max_steps, dt);
     let mut q = setup.q0;
-    let mut velocity = Vector3::zeros();
+    let mut felt = Felt::default();
     let mut steps = 0usize;
     let mut timed_out = true;
     while steps < max_steps {
@@ -178,7 +189,7 @@ pub fn run_trial<R: Rng>(
         let t0 = controller.clock().now();
         let tcp = controller.kinematics(&mut ws, &q).tcp;
         let fk_ns = controller.clock().nanos_since(t0);
-        let (f, tau) = op.step(t, dt, &tcp, &velocity, target, rng);
+        let (f, tau) = op.step(t, dt, &tcp, &felt, target, rng);
         if op.phase == Phase::Done {
             timed_out = false;
             break;
@@ -193,20 +204,29 @@ pub fn run_trial<R: Rng>(
         times.push(fk_ns + (step.safety.compute_us * 1e3).round() as u64);
         counts.push_step(&step);
         work.push_wrench(&f, &tau, dt);
-        arrival.push(&ws.kin.tcp, target);
+        to_do.push(&ws.kin.tcp, target);
         let motion = plant::integrate(robot, &ws.kin, &q, &step.qdot, dt);
         counts.push_clipping(motion.clipped);
-        velocity = motion.v;
-        work.push_motion((&f, &tau), (&motion.v, &motion.w), dt);
+        felt = Felt {
+            tcp_velocity: motion.v,
+            own_velocity: motion.v - step.guidance.v,
+        };
+        let dist = (target.position - ws.kin.tcp.translation).norm();
+        let phase = if op.phase == Phase::Settle {
+            TaskPhase::Contact
+        } else if dist < APPROACH_EXCLUDE_M
+            || (setup.scheme == Scheme::Svf && op.svf_mode() == SvfMode::Rotate)
+        {
+            TaskPhase::InPlace
+        } else {
+            TaskPhase::Approach
+        };
+        work.push_motion((&f, &tau), (&motion.v, &motion.w), dt, phase);
         let b = step
             .diagnostics
             .beta_before
             .map_or(f64::NAN, f64::to_degrees);
-        betas.push(
-            work.path_m,
-            (target.position - ws.kin.tcp.translation).norm(),
-            b,
-        );
+        betas.push(work.path_m, dist, b);
         let out = &step.guidance;
         if setup.scheme.has_cone() {
             cone.push(&out.frame);
@@ -234,9 +254,13 @@ pub fn run_trial<R: Rng>(
         orientation_error_deg: ori_err.to_degrees(),
         path_length_m: work.path_m,
         energy_j: work.energy_j,
+        energy_approach_j: work.energy_by_phase_j[TaskPhase::Approach as usize],
+        energy_contact_j: work.energy_by_phase_j[TaskPhase::Contact as usize],
+        energy_in_place_j: work.energy_by_phase_j[TaskPhase::InPlace as usize],
         effort_force_ns: work.effort_force_ns,
         effort_torque_nms: work.effort_torque_nms,
-        orientation_error_on_arrival_deg: arrival.orientation_error_deg,
+        rotation_to_do_at_50_deg: to_do.at_deg[0],
+        rotation_to_do_at_90_deg: to_do.at_deg[1],
         infeasible_steps: counts.infeasible,
         settle_s: op.settle_s,
         settle_timed_out: op.settle_timed_out,

@@ -232,7 +232,7 @@ fn reordering_the_schemes_leaves_every_schemes_rows_unchanged() {
 
 #[test]
 fn svf_arrives_with_the_whole_rotation_still_to_do() {
-    // S-VF translates first, with rotation off: on arrival the orientation error is the
+    // S-VF translates first, with rotation off: at progress 0.9 the rotation still to do is the
     // experiment's whole rotation, whatever the operator did (up to the drift of integrating
     // q += qdot T at first order: 2e-4 deg over the path). I-VF has rotated on the way.
     let robot = kuka_lbr_med7_r800();
@@ -252,15 +252,50 @@ fn svf_arrives_with_the_whole_rotation_still_to_do() {
     };
     let svf = run(Scheme::Svf);
     assert!(
-        (svf.orientation_error_on_arrival_deg - e.target.rotation_deg).abs() < 1e-2,
+        (svf.rotation_to_do_at_90_deg - e.target.rotation_deg).abs() < 1e-2,
         "{}",
-        svf.orientation_error_on_arrival_deg
+        svf.rotation_to_do_at_90_deg
     );
     let ivf = run(Scheme::Ivf);
     assert!(
-        ivf.orientation_error_on_arrival_deg < e.target.rotation_deg - 10.0,
+        ivf.rotation_to_do_at_90_deg < e.target.rotation_deg - 10.0,
         "{ivf:?}"
     );
     assert!(svf.effort_force_ns > 0.0 && ivf.effort_torque_nms > 0.0);
     assert_eq!((svf.infeasible_steps, ivf.infeasible_steps), (0, 0));
+}
+
+#[test]
+fn without_the_beta_term_the_contact_phase_ends_by_its_criterion_at_once() {
+    // The contact phase ends on the robot's own motion, not on the TCP motion the gentle push
+    // causes: with the beta term off the robot makes none, so every trial ends the phase by its
+    // criterion within 0.5 s, for gentle forces up to the population's mean + 3 sd.
+    let robot = kuka_lbr_med7_r800();
+    for name in ["exp1", "exp2"] {
+        let mut e = Experiment::load(name, &robot).unwrap();
+        e.subjects = 4;
+        let g = e.operator.gentle_force;
+        for level in [g.mean, g.mean + 1.5 * g.sd, g.mean + 3.0 * g.sd] {
+            e.operator.gentle_force = ivf_sim::operator::Spread {
+                mean: level,
+                sd: 0.0,
+            };
+            let mut s = setup(&e, Scheme::IvfNobeta, Backend::QP_GOLDFARB_IDNANI);
+            // Only the contact phase matters here.
+            s.timeout_s = 1.0;
+            for (k, subject) in ivf_sim::runner::subjects(&e).into_iter().enumerate() {
+                assert_eq!(subject.gentle_force, level.min(subject.max_force));
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(k as u64);
+                let m = run_trial(&robot, &s, subject, (k, 0), &mut rng)
+                    .unwrap()
+                    .metrics;
+                assert!(
+                    m.settle_s > 0.0 && m.settle_s <= 0.5 && !m.settle_timed_out,
+                    "{name}, gentle force {level} N, subject {k}: contact phase {} s (timed out: {})",
+                    m.settle_s,
+                    m.settle_timed_out
+                );
+            }
+        }
+    }
 }

@@ -6,7 +6,8 @@
 //! - [`shard`]: which cells a shard runs (cell `k` in shard `k mod N`);
 //! - [`cell`]: one cell on disk, written whole;
 //! - [`run`], [`status`], [`merge`] (with its [`summary`]): the commands' work;
-//! - [`slurm`]: the job array.
+//! - [`slurm`]: the job array;
+//! - [`verdict`]: the paper's claims judged on every cell, and their robustness.
 //!
 //! Every cell is deterministic (its rows depend on its experiment and seed only), idempotent (a
 //! complete cell is skipped) and mergeable (the merge reads cells in plan order), so shards may
@@ -21,6 +22,7 @@ pub mod slurm;
 pub mod spec;
 pub mod status;
 pub mod summary;
+pub mod verdict;
 
 pub use plan::Plan;
 pub use shard::Shard;

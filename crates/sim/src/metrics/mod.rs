@@ -1,6 +1,6 @@
 //! The metrics of a trial, one accumulator per family: [`beta`] (eq. 8 along the trial),
 //! [`work`] (path, energy, effort), [`counts`] (steps shaped by failures and limits),
-//! [`geometry`] (cone violation, arrival) and [`timing`] (compute time). Each is allocated at
+//! [`geometry`] (cone violation, rotation still to do) and [`timing`] (compute time). Each is allocated at
 //! set-up and updated per step without allocating.
 
 pub mod beta;
@@ -12,6 +12,6 @@ pub mod work;
 pub use beta::{approach_beta, beta_profile, ApproachBeta, BetaSummary, BetaTrack};
 pub use beta::{APPROACH_EXCLUDE_M, PROFILE_BINS};
 pub use counts::StepCounts;
-pub use geometry::{Arrival, ConeViolation};
+pub use geometry::{ConeViolation, RotationToDo, PROGRESS_MARKS};
 pub use timing::{StepTimes, StepTiming};
-pub use work::Work;
+pub use work::{TaskPhase, Work};

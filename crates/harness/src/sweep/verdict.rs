@@ -1,0 +1,577 @@
+//! `ivf sweep verdicts`: the paper's claims (the base experiment's `[[claims]]`) judged on every
+//! cell of one or more sweeps, each cell a seed and a parameter level, at the subject level
+//! ([`ivf_sim::claim`]). A claim is `supported` or `contradicted` only when every cell says so,
+//! otherwise `not robust`; the tables say at which levels and seeds it fails to hold.
+//!
+//! Output (written whole): `verdicts.csv`, one row per claim and cell, and `verdicts.md`, the
+//! summary table per experiment and the effect with its CI per seed and parameter level.
+
+use super::cell::{self, CellState, ROWS};
+use super::plan::Plan;
+use crate::output::{OutputDir, OutputOptions};
+use crate::{Error, Result};
+use ivf_sim::claim::{robustness, rows_from_csv, Claim, Robustness, Verdict};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The kind of a verdicts output folder.
+pub const VERDICTS_KIND: &str = "sweep verdicts";
+
+/// One claim judged on one cell (a row of `verdicts.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VerdictRow {
+    /// The base experiment's name.
+    pub experiment: String,
+    /// The sweep file's stem.
+    pub sweep: String,
+    /// The cell's factor levels, `key = level` joined by `; ` (empty without factors).
+    pub level: String,
+    /// The experiment's seed.
+    pub seed: u64,
+    /// The cell's id.
+    pub cell: String,
+    /// The commit of the `ivf` that ran the cell.
+    pub commit: String,
+    /// The claim's place in the experiment's `[[claims]]`.
+    pub claim: usize,
+    /// The paper's statement.
+    pub paper: String,
+    /// The metric (a column of `trials.csv`).
+    pub metric: String,
+    /// `scheme - against`, or the scheme alone.
+    pub comparison: String,
+    /// What the paper says of it.
+    pub expect: String,
+    /// Subjects with a usable trial or pair.
+    pub subjects: usize,
+    /// Trials or pairs kept.
+    pub n: usize,
+    /// Pairs dropped because a trial timed out (time claims).
+    pub dropped: usize,
+    /// The effect: median over subjects (of the paired difference, or of the value).
+    pub effect: f64,
+    /// Subject bootstrap 95 % interval of the effect.
+    pub ci_lo: f64,
+    /// Upper end of that interval.
+    pub ci_hi: f64,
+    /// Exact signed-rank p over subjects (empty for a level claim).
+    pub p: f64,
+    /// The cell's verdict.
+    pub verdict: Verdict,
+}
+
+/// One claim over all the cells that judged it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClaimSummary {
+    /// The base experiment's name.
+    pub experiment: String,
+    /// The claim's place in the experiment's `[[claims]]`.
+    pub claim: usize,
+    /// The paper's statement, metric, comparison and expectation.
+    pub paper: String,
+    /// The metric.
+    pub metric: String,
+    /// `scheme - against`, or the scheme alone.
+    pub comparison: String,
+    /// What the paper says of it.
+    pub expect: String,
+    /// Supported, contradicted, inconclusive cells.
+    pub counts: [usize; 3],
+    /// The smallest, median and largest effect over the cells.
+    pub effect: (f64, f64, f64),
+    /// The seeds judged.
+    pub seeds: Vec<u64>,
+    /// Every cell supported (or contradicted), or not.
+    pub robustness: Robustness,
+    /// The levels (over their seeds) whose verdicts are not all the claim's most common one,
+    /// with their counts: where it fails to hold.
+    pub exceptions: Vec<String>,
+}
+
+/// A long factor level made short for tables: a list of spreads (the grip offset) by its means.
+pub fn short_level(level: &str) -> String {
+    let level = level.split_whitespace().collect::<Vec<_>>().join(" ");
+    if level.starts_with("[{") && level.contains("mean =") {
+        let means: Vec<&str> = level
+            .split("mean =")
+            .skip(1)
+            .map(|p| p.split(',').next().unwrap_or("").trim())
+            .collect();
+        return format!("means [{}]", means.join(", "));
+    }
+    level
+}
+
+/// The claims of a plan's base experiment.
+fn claims_of(plan: &Plan, dir: &Path) -> Result<(String, Vec<Claim>)> {
+    let bad = |what: String| Error::input(format!("{}: {what}", dir.display()));
+    let base: toml::Table = toml::from_str(&plan.resolved_base).map_err(|e| {
+        bad(format!(
+            "plan.json resolved_base: {e}; plan the sweep again"
+        ))
+    })?;
+    let name = base
+        .get("name")
+        .and_then(|v| v.as_str())
+        .unwrap_or(&plan.base)
+        .to_string();
+    let claims: Vec<Claim> = match base.get("claims") {
+        Some(v) => v
+            .clone()
+            .try_into()
+            .map_err(|e| bad(format!("claims of {}: {e}", plan.base)))?,
+        None => Vec::new(),
+    };
+    if claims.is_empty() {
+        return Err(bad(format!(
+            "its base experiment {} has no [[claims]]; expected claims to judge (see experiments/exp1.toml)",
+            plan.base
+        )));
+    }
+    if plan.cell_kind() != super::spec::CellKind::Experiment {
+        return Err(bad(
+            "a timing sweep; verdicts are judged on experiment sweeps".to_string(),
+        ));
+    }
+    Ok((name, claims))
+}
+
+/// Judge the claims on every cell of the sweeps in `dirs` at significance `alpha`. Missing
+/// cells are refused unless `partial` (they are then left out).
+pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictRow>> {
+    if !(alpha > 0.0 && alpha < 1.0) {
+        return Err(Error::input(format!(
+            "--alpha {alpha}: expected a significance level in (0, 1)"
+        )));
+    }
+    let mut out = Vec::new();
+    for dir in dirs {
+        let plan = Plan::load(dir)?;
+        let (experiment, claims) = claims_of(&plan, dir)?;
+        let sweep = Path::new(&plan.sweep_file)
+            .file_stem()
+            .map_or_else(|| plan.sweep_file.clone(), |s| s.to_string_lossy().into());
+        let mut missing = 0;
+        for c in &plan.cells {
+            match cell::state(dir, plan.cell_kind(), c, false) {
+                CellState::Done => {}
+                CellState::Missing(_) => {
+                    missing += 1;
+                    continue;
+                }
+                CellState::Broken(why) => {
+                    return Err(Error::input(format!("{}: {why}", dir.display())))
+                }
+            }
+            let commit = commit_of(&cell::cell_dir(dir, &c.id))?;
+            let path = cell::cell_dir(dir, &c.id).join(ROWS);
+            let text = std::fs::read(&path).map_err(|e| Error::io("read", &path, e))?;
+            let level = plan
+                .factors
+                .iter()
+                .zip(&c.levels)
+                .map(|(k, l)| format!("{k} = {}", short_level(l)))
+                .collect::<Vec<_>>()
+                .join("; ");
+            for (k, claim) in claims.iter().enumerate() {
+                let rows = rows_from_csv(&text[..], &claim.metric)
+                    .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
+                let Some(o) = claim.evaluate(&rows, alpha) else {
+                    continue;
+                };
+                out.push(VerdictRow {
+                    experiment: experiment.clone(),
+                    sweep: sweep.clone(),
+                    level: level.clone(),
+                    seed: c.seed,
+                    cell: c.id.clone(),
+                    commit: commit.clone(),
+                    claim: k,
+                    paper: claim.paper.clone(),
+                    metric: claim.metric.clone(),
+                    comparison: claim.comparison(),
+                    expect: claim.expectation(),
+                    subjects: o.subjects,
+                    n: o.n,
+                    dropped: o.dropped,
+                    effect: o.effect,
+                    ci_lo: o.ci.0,
+                    ci_hi: o.ci.1,
+                    p: o.p,
+                    verdict: o.verdict,
+                });
+            }
+        }
+        if missing > 0 && !partial {
+            return Err(Error::input(format!(
+                "{}: {missing} of {} cells are missing; run them (`ivf sweep run`), or pass --partial to judge the others",
+                dir.display(),
+                plan.cells.len()
+            )));
+        }
+    }
+    let mut commits: Vec<&str> = out.iter().map(|r| r.commit.as_str()).collect();
+    commits.sort_unstable();
+    commits.dedup();
+    if commits.len() > 1 {
+        return Err(Error::input(format!(
+            "the cells were run by {} builds of ivf (commits {}): verdicts judge one build's cells; plan the sweeps into new folders and run them with one ivf",
+            commits.len(),
+            commits.join(", ")
+        )));
+    }
+    Ok(out)
+}
+
+/// The commit in a cell's manifest.
+fn commit_of(cell_dir: &Path) -> Result<String> {
+    let p = cell_dir.join(crate::output::MANIFEST);
+    let text = std::fs::read_to_string(&p).map_err(|e| Error::io("read", &p, e))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::input(format!("{}: not a manifest ({e})", p.display())))?;
+    Ok(v.get("commit")
+        .and_then(|c| c.as_str())
+        .unwrap_or("unknown")
+        .to_string())
+}
+
+fn verdict_index(v: Verdict) -> usize {
+    match v {
+        Verdict::Supported => 0,
+        Verdict::Contradicted => 1,
+        Verdict::Inconclusive => 2,
+    }
+}
+
+fn counts_text(c: [usize; 3]) -> String {
+    let mut parts = Vec::new();
+    for (n, what) in c.iter().zip(["supported", "contradicted", "inconclusive"]) {
+        if *n > 0 {
+            parts.push(format!("{n} {what}"));
+        }
+    }
+    parts.join(", ")
+}
+
+/// Each claim over its cells, in order of first appearance.
+pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
+    let mut keys: Vec<(String, usize)> = Vec::new();
+    for r in rows {
+        let k = (r.experiment.clone(), r.claim);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.into_iter()
+        .map(|(experiment, claim)| {
+            let of: Vec<&VerdictRow> = rows
+                .iter()
+                .filter(|r| r.experiment == experiment && r.claim == claim)
+                .collect();
+            let mut counts = [0; 3];
+            for r in &of {
+                counts[verdict_index(r.verdict)] += 1;
+            }
+            let common = (0..3).max_by_key(|&i| (counts[i], 3 - i)).unwrap_or(0);
+            let mut effects: Vec<f64> = of.iter().map(|r| r.effect).collect();
+            effects.sort_by(f64::total_cmp);
+            let mid = ivf_sim::stats::median_iqr(&effects).0;
+            let mut seeds: Vec<u64> = of.iter().map(|r| r.seed).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            // Levels (over their seeds) that do not all say the most common verdict.
+            let mut levels: Vec<(String, String)> = Vec::new();
+            for r in &of {
+                let k = (r.sweep.clone(), r.level.clone());
+                if !levels.contains(&k) {
+                    levels.push(k);
+                }
+            }
+            let exceptions = levels
+                .into_iter()
+                .filter_map(|(sweep, level)| {
+                    let mut c = [0; 3];
+                    for r in of.iter().filter(|r| r.sweep == sweep && r.level == level) {
+                        c[verdict_index(r.verdict)] += 1;
+                    }
+                    (c[common] != c.iter().sum::<usize>()).then(|| {
+                        let at = if level.is_empty() { sweep } else { level };
+                        format!("{at}: {}", counts_text(c))
+                    })
+                })
+                .collect();
+            let first = of[0];
+            ClaimSummary {
+                experiment,
+                claim,
+                paper: first.paper.clone(),
+                metric: first.metric.clone(),
+                comparison: first.comparison.clone(),
+                expect: first.expect.clone(),
+                counts,
+                effect: (effects[0], mid, effects[effects.len() - 1]),
+                seeds,
+                robustness: robustness(of.iter().map(|r| r.verdict)),
+                exceptions,
+            }
+        })
+        .collect()
+}
+
+fn signed(x: f64) -> String {
+    if x.is_nan() {
+        "-".into()
+    } else if x.abs() >= 100.0 {
+        format!("{x:+.1}")
+    } else {
+        format!("{x:+.3}")
+    }
+}
+
+fn letter(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Supported => "S",
+        Verdict::Contradicted => "C",
+        Verdict::Inconclusive => "I",
+    }
+}
+
+/// The markdown tables: per experiment the summary (one row per claim), then the effect with
+/// its CI and verdict per parameter level (rows) and seed (columns).
+pub fn markdown(rows: &[VerdictRow], alpha: f64) -> String {
+    let summaries = summarise(rows);
+    let mut s = String::new();
+    let mut experiments: Vec<&str> = Vec::new();
+    for c in &summaries {
+        if !experiments.contains(&c.experiment.as_str()) {
+            experiments.push(&c.experiment);
+        }
+    }
+    for e in experiments {
+        let of: Vec<&ClaimSummary> = summaries.iter().filter(|c| c.experiment == e).collect();
+        let seeds = &of[0].seeds;
+        let cells = of[0].counts.iter().sum::<usize>();
+        let _ = writeln!(
+            s,
+            "**{e}**: {cells} cells (seeds {}; every level of every sweep), alpha {alpha}, subjects as the unit.\n",
+            seeds
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        s += "| claim | metric | test | verdict | cells | effect over cells: min, median, max | where it does not hold |\n";
+        s += "| --- | --- | --- | --- | --- | --- | --- |\n";
+        for c in &of {
+            let exceptions = if c.exceptions.is_empty() {
+                "-".to_string()
+            } else {
+                c.exceptions.join("; ")
+            };
+            let _ = writeln!(
+                s,
+                "| {} | `{}` | {} {} | **{}** | {} | {}, {}, {} | {} |",
+                c.paper,
+                c.metric,
+                c.comparison,
+                c.expect,
+                c.robustness,
+                counts_text(c.counts),
+                signed(c.effect.0),
+                signed(c.effect.1),
+                signed(c.effect.2),
+                exceptions
+            );
+        }
+        s += "\n";
+    }
+    s
+}
+
+/// The effect with its CI and verdict per level and seed, one table per experiment (long:
+/// `verdicts.md` carries it, the README the summary).
+pub fn detail_markdown(rows: &[VerdictRow]) -> String {
+    let mut s = String::new();
+    for c in summarise(rows) {
+        let of: Vec<&VerdictRow> = rows
+            .iter()
+            .filter(|r| r.experiment == c.experiment && r.claim == c.claim)
+            .collect();
+        let _ = writeln!(
+            s,
+            "**{}, claim {}**: {} (`{}`, {} {}): **{}**\n",
+            c.experiment,
+            c.claim + 1,
+            c.paper,
+            c.metric,
+            c.comparison,
+            c.expect,
+            c.robustness
+        );
+        s += "| level |";
+        for seed in &c.seeds {
+            let _ = write!(s, " seed {seed} |");
+        }
+        s += "\n| --- |";
+        s += &" --- |".repeat(c.seeds.len());
+        s += "\n";
+        let mut levels: Vec<(String, String)> = Vec::new();
+        for r in &of {
+            let k = (r.sweep.clone(), r.level.clone());
+            if !levels.contains(&k) {
+                levels.push(k);
+            }
+        }
+        for (sweep, level) in levels {
+            let _ = write!(s, "| {} |", if level.is_empty() { &sweep } else { &level });
+            for seed in &c.seeds {
+                let cell = of
+                    .iter()
+                    .find(|r| r.sweep == sweep && r.level == level && r.seed == *seed);
+                match cell {
+                    Some(r) => {
+                        let p = if r.p.is_nan() {
+                            String::new()
+                        } else {
+                            format!(" p {:.3}", r.p)
+                        };
+                        let _ = write!(
+                            s,
+                            " {} [{}, {}]{p} {} |",
+                            signed(r.effect),
+                            signed(r.ci_lo),
+                            signed(r.ci_hi),
+                            letter(r.verdict)
+                        );
+                    }
+                    None => s += " |",
+                }
+            }
+            s += "\n";
+        }
+        s += "\n";
+    }
+    s
+}
+
+/// What [`write()`] wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Written {
+    /// The verdict rows.
+    pub rows: Vec<VerdictRow>,
+    /// The summary tables (also at the top of `verdicts.md`).
+    pub markdown: String,
+}
+
+/// Judge the sweeps in `dirs` and write `verdicts.csv` and `verdicts.md` into `out`, whole (an
+/// earlier verdicts output of ours there is replaced only with `force`).
+pub fn write(
+    dirs: &[PathBuf],
+    out: &Path,
+    alpha: f64,
+    partial: bool,
+    force: bool,
+) -> Result<Written> {
+    let rows = judge(dirs, alpha, partial)?;
+    if rows.is_empty() {
+        return Err(Error::input(
+            "no claim could be judged: the sweeps have no complete cell with usable trials",
+        ));
+    }
+    let mut options = OutputOptions::new(VERDICTS_KIND, force);
+    for d in dirs {
+        options = options.protecting(&d.join(cell::CELLS));
+    }
+    let target = OutputDir::create(out, &options)?;
+    target.write_with("verdicts.csv", |p| crate::output::write_csv(p, &rows))?;
+    let md = markdown(&rows, alpha);
+    target.write(
+        "verdicts.md",
+        format!(
+            "# Verdicts\n\n{md}## Per level and seed\n\nEach cell: the effect [95 % CI] p, and S(upported), C(ontradicted) or I(nconclusive).\n\n{}",
+            detail_markdown(&rows)
+        ),
+    )?;
+    target.finish_with(serde_json::json!({
+        "sweeps": dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
+        "alpha": alpha,
+        "cells_commit": rows[0].commit,
+        "rows": rows.len(),
+        "files": [{"file": "verdicts.csv", "rows": rows.len()}, {"file": "verdicts.md"}],
+    }))?;
+    Ok(Written { rows, markdown: md })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(level: &str, seed: u64, claim: usize, verdict: Verdict, effect: f64) -> VerdictRow {
+        VerdictRow {
+            experiment: "exp1".into(),
+            sweep: "exp1-patience".into(),
+            level: level.into(),
+            seed,
+            cell: format!("c{seed}{level}"),
+            commit: "abc".into(),
+            claim,
+            paper: format!("claim {claim}"),
+            metric: "time_s".into(),
+            comparison: "svf - ivf".into(),
+            expect: "> 0".into(),
+            subjects: 10,
+            n: 30,
+            dropped: 0,
+            effect,
+            ci_lo: effect - 0.5,
+            ci_hi: effect + 0.5,
+            p: 0.002,
+            verdict,
+        }
+    }
+
+    #[test]
+    fn a_claim_is_robust_only_when_every_cell_agrees_and_the_exceptions_say_where() {
+        use Verdict::*;
+        let mut rows = Vec::new();
+        for seed in 1..=5 {
+            for (level, v) in [("p = 1", Supported), ("p = 30", Supported)] {
+                rows.push(row(level, seed, 0, v, 1.0 + seed as f64));
+            }
+            // Claim 1 fails at one level for two seeds.
+            let v = if seed <= 2 { Inconclusive } else { Supported };
+            rows.push(row("p = 1", seed, 1, Supported, 1.0));
+            rows.push(row("p = 30", seed, 1, v, -1.0));
+        }
+        let s = summarise(&rows);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[0].robustness, Robustness::Supported);
+        assert_eq!(s[0].counts, [10, 0, 0]);
+        assert_eq!(s[0].effect, (2.0, 4.0, 6.0));
+        assert_eq!(s[0].seeds, vec![1, 2, 3, 4, 5]);
+        assert!(s[0].exceptions.is_empty());
+        assert_eq!(s[1].robustness, Robustness::NotRobust);
+        assert_eq!(s[1].counts, [8, 0, 2]);
+        assert_eq!(
+            s[1].exceptions,
+            vec!["p = 30: 3 supported, 2 inconclusive".to_string()]
+        );
+        let md = markdown(&rows, 0.05);
+        assert!(md.contains("| claim 1 | `time_s` | svf - ivf > 0 | **not robust** | 8 supported, 2 inconclusive |"), "{md}");
+        let detail = detail_markdown(&rows);
+        assert!(
+            detail.contains("| p = 30 | -1.000 [-1.500, -0.500] p 0.002 I |"),
+            "{detail}"
+        );
+    }
+
+    #[test]
+    fn grip_offsets_are_shown_by_their_means() {
+        assert_eq!(
+            short_level("[{ mean = 0.0, sd = 0.01 }, { mean = 0.0, sd = 0.01 }, { mean = -0.08, sd = 0.015 }]"),
+            "means [0.0, 0.0, -0.08]"
+        );
+        assert_eq!(short_level("1.5"), "1.5");
+    }
+}

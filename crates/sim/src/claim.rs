@@ -1,0 +1,586 @@
+//! The paper's claims as tests: each claim of an experiment file (`[[claims]]`) names a metric
+//! (a column of `trials.csv`), the schemes it compares and what the paper says of them. On one
+//! run's rows it gives an [`Outcome`] at the subject level (each subject's mean over its paired
+//! trials, the exact signed-rank p and a subject bootstrap CI); over many runs (seeds and
+//! parameter levels, `ivf sweep verdicts`) the outcomes combine into a [`Robustness`].
+
+use crate::invalid::Invalid;
+use crate::report::{paired_of, Paired};
+use ivf_control::Scheme;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// What a claim says of `scheme` (against `against`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Expect {
+    /// `scheme`'s metric above `against`'s, per subject.
+    Higher,
+    /// `scheme`'s metric below `against`'s, per subject.
+    Lower,
+    /// The two within `margin` of each other (a fraction of `against`'s median).
+    Equivalent,
+    /// `scheme`'s metric (its median over subjects) within `range`.
+    Within,
+}
+
+/// One claim of the paper about an experiment, as a test on its rows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Claim {
+    /// The paper's statement (from the experiment's `paper` list).
+    pub paper: String,
+    /// The column of `trials.csv` it is judged on.
+    pub metric: String,
+    /// The scheme the claim is about.
+    pub scheme: Scheme,
+    /// What it is compared with (none for [`Expect::Within`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub against: Option<Scheme>,
+    /// What the paper says.
+    pub expect: Expect,
+    /// [`Expect::Equivalent`]: the largest difference that counts as equal, as a fraction of
+    /// `against`'s median. (ours)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+    /// [`Expect::Within`]: the paper's interval.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<[f64; 2]>,
+}
+
+/// The verdict of one claim on one run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// The rows bear it out at the significance level (or the CI lies where the claim says).
+    Supported,
+    /// The rows say the opposite at that level (or the CI lies outside the claim's interval).
+    Contradicted,
+    /// Neither.
+    Inconclusive,
+}
+
+/// A claim over many runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Robustness {
+    /// Supported in every run.
+    Supported,
+    /// Contradicted in every run.
+    Contradicted,
+    /// Anything else: what holds depends on the seed or a parameter.
+    NotRobust,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Verdict::Supported => "supported",
+            Verdict::Contradicted => "contradicted",
+            Verdict::Inconclusive => "inconclusive",
+        })
+    }
+}
+
+impl std::fmt::Display for Robustness {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Robustness::Supported => "supported",
+            Robustness::Contradicted => "contradicted",
+            Robustness::NotRobust => "not robust",
+        })
+    }
+}
+
+/// One trial's share of a claim: its ids and the claim's metric.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClaimRow {
+    /// Scheme.
+    pub scheme: Scheme,
+    /// Subject.
+    pub subject: usize,
+    /// Trial.
+    pub trial: usize,
+    /// The trial timed out (its time is censored).
+    pub timed_out: bool,
+    /// The claim's metric (NaN when undefined).
+    pub value: f64,
+}
+
+/// The rows of a `trials.csv` for the claim metric `metric`; errors name the column or line.
+pub fn rows_from_csv<R: std::io::Read>(reader: R, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
+    let mut r = csv::Reader::from_reader(reader);
+    let header = r
+        .headers()
+        .map_err(|e| Invalid(format!("reading the header: {e}")))?
+        .clone();
+    let col = |name: &str| {
+        header.iter().position(|h| h == name).ok_or_else(|| {
+            Invalid(format!(
+                "no column {name:?}; expected one of the trial rows' columns ({})",
+                header.iter().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    };
+    let (sc, su, tr, to, m) = (
+        col("scheme")?,
+        col("subject")?,
+        col("trial")?,
+        col("timed_out")?,
+        col(metric)?,
+    );
+    let mut out = Vec::new();
+    for (line, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| Invalid(format!("row {}: {e}", line + 1)))?;
+        let bad = |what: &str, v: &str| Invalid(format!("row {}: {what} = {v:?}", line + 1));
+        let scheme = rec[sc].parse().map_err(|_| bad("scheme", &rec[sc]))?;
+        let subject = rec[su].parse().map_err(|_| bad("subject", &rec[su]))?;
+        let trial = rec[tr].parse().map_err(|_| bad("trial", &rec[tr]))?;
+        let value = match &rec[m] {
+            "true" => 1.0,
+            "false" => 0.0,
+            v => v.parse().unwrap_or(f64::NAN),
+        };
+        out.push(ClaimRow {
+            scheme,
+            subject,
+            trial,
+            timed_out: &rec[to] == "true",
+            value,
+        });
+    }
+    Ok(out)
+}
+
+/// [`rows_from_csv`] of trials in memory (written as `trials.csv` would hold them).
+pub fn rows_of(trials: &[crate::TrialMetrics], metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for t in trials {
+        w.serialize(t)
+            .map_err(|e| Invalid(format!("writing a row: {e}")))?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Invalid(format!("writing the rows: {e}")))?;
+    rows_from_csv(&bytes[..], metric)
+}
+
+/// A claim's outcome on one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Subjects with at least one kept trial (or pair).
+    pub subjects: usize,
+    /// Trials (or pairs) kept.
+    pub n: usize,
+    /// Pairs left out because a trial timed out (time metrics only).
+    pub dropped: usize,
+    /// The effect: the median over subjects of each subject's mean `scheme - against`
+    /// ([`Expect::Within`]: of `scheme`'s value).
+    pub effect: f64,
+    /// Subject bootstrap 95 % interval of the effect.
+    pub ci: (f64, f64),
+    /// Exact two-sided signed-rank p of the subjects' differences (NaN for [`Expect::Within`]).
+    pub p: f64,
+    /// [`Expect::Equivalent`]: the margin in the metric's unit.
+    pub margin: f64,
+    /// What the run says.
+    pub verdict: Verdict,
+}
+
+impl Claim {
+    /// The comparison as text, e.g. `svf - ivf` or `ivf`.
+    pub fn comparison(&self) -> String {
+        match self.against {
+            Some(a) => format!("{} - {}", self.scheme.name(), a.name()),
+            None => self.scheme.name().to_string(),
+        }
+    }
+
+    /// What the paper expects, as text.
+    pub fn expectation(&self) -> String {
+        match self.expect {
+            Expect::Higher => "> 0".into(),
+            Expect::Lower => "< 0".into(),
+            Expect::Equivalent => format!(
+                "within +-{} % of {}'s median",
+                self.margin.unwrap_or(f64::NAN) * 100.0,
+                self.against.map_or("", |a| a.name())
+            ),
+            Expect::Within => {
+                let r = self.range.unwrap_or([f64::NAN; 2]);
+                format!("in [{}, {}]", r[0], r[1])
+            }
+        }
+    }
+
+    /// Check the claim against the experiment's schemes; the error names the field.
+    pub fn validate(&self, k: usize, schemes: &[Scheme]) -> Result<(), Invalid> {
+        let at = |what: String| Invalid(format!("claims[{k}] ({:?}): {what}", self.paper));
+        if self.metric.is_empty() {
+            return Err(at("metric = \"\": expected a column of trials.csv".into()));
+        }
+        for s in std::iter::once(self.scheme).chain(self.against) {
+            if !schemes.contains(&s) {
+                return Err(at(format!(
+                    "scheme {s} is not among the experiment's schemes ({})",
+                    schemes
+                        .iter()
+                        .map(|s| s.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+        }
+        match (self.expect, self.against) {
+            (Expect::Within, Some(a)) => {
+                return Err(at(format!(
+                    "against = {a} with expect = \"within\": expected no comparison scheme"
+                )))
+            }
+            (Expect::Within, None) => {}
+            (_, None) => {
+                return Err(at(format!(
+                    "expect = {:?} needs `against`, the scheme compared with",
+                    self.expect
+                )))
+            }
+            (_, Some(a)) if a == self.scheme => {
+                return Err(at(format!(
+                    "against = {a}: expected a scheme other than `scheme`"
+                )))
+            }
+            _ => {}
+        }
+        if self.expect == Expect::Equivalent {
+            match self.margin {
+                Some(m) if m.is_finite() && m > 0.0 => {}
+                m => {
+                    return Err(at(format!(
+                        "margin = {m:?}: expect = \"equivalent\" needs a finite margin > 0 (a fraction of against's median)"
+                    )))
+                }
+            }
+        }
+        if self.expect == Expect::Within {
+            match self.range {
+                Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi => {}
+                r => {
+                    return Err(at(format!(
+                    "range = {r:?}: expect = \"within\" needs range = [lo, hi], finite, lo <= hi"
+                )))
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The claim's outcome on one run's rows at significance `alpha`; `None` when no subject
+    /// has a usable trial (or pair).
+    pub fn evaluate(&self, rows: &[ClaimRow], alpha: f64) -> Option<Outcome> {
+        let time = self.metric == "time_s";
+        let Some(against) = self.against else {
+            return self.evaluate_within(rows);
+        };
+        let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        let mut dropped = 0;
+        for b in rows.iter().filter(|r| r.scheme == against) {
+            let Some(a) = rows
+                .iter()
+                .find(|r| r.scheme == self.scheme && (r.subject, r.trial) == (b.subject, b.trial))
+            else {
+                continue;
+            };
+            // A time-out censors the time: that pair's difference is unknown.
+            if time && (a.timed_out || b.timed_out) {
+                dropped += 1;
+                continue;
+            }
+            if a.value.is_finite() && b.value.is_finite() {
+                by_subject
+                    .entry(a.subject)
+                    .or_default()
+                    .push(a.value - b.value);
+            }
+        }
+        let p: Paired = paired_of(by_subject, dropped)?;
+        let base: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.scheme == against && !(time && r.timed_out))
+            .map(|r| r.value)
+            .collect();
+        let margin = self.margin.unwrap_or(f64::NAN) * crate::stats::median_iqr(&base).0.abs();
+        let significant = p.wilcoxon_p < alpha;
+        let verdict = match self.expect {
+            Expect::Higher | Expect::Lower => {
+                let sign = if self.expect == Expect::Higher {
+                    1.0
+                } else {
+                    -1.0
+                };
+                match (significant, p.median_diff * sign) {
+                    (true, e) if e > 0.0 => Verdict::Supported,
+                    (true, e) if e < 0.0 => Verdict::Contradicted,
+                    _ => Verdict::Inconclusive,
+                }
+            }
+            Expect::Equivalent => {
+                if p.ci.0 > -margin && p.ci.1 < margin {
+                    Verdict::Supported
+                } else if p.ci.0 > margin || p.ci.1 < -margin {
+                    Verdict::Contradicted
+                } else {
+                    Verdict::Inconclusive
+                }
+            }
+            Expect::Within => unreachable!("within has no comparison scheme (validated)"),
+        };
+        Some(Outcome {
+            subjects: p.subjects,
+            n: p.n,
+            dropped,
+            effect: p.median_diff,
+            ci: p.ci,
+            p: p.wilcoxon_p,
+            margin,
+            verdict,
+        })
+    }
+
+    fn evaluate_within(&self, rows: &[ClaimRow]) -> Option<Outcome> {
+        let time = self.metric == "time_s";
+        let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        let mut dropped = 0;
+        for r in rows.iter().filter(|r| r.scheme == self.scheme) {
+            if time && r.timed_out {
+                dropped += 1;
+            } else if r.value.is_finite() {
+                by_subject.entry(r.subject).or_default().push(r.value);
+            }
+        }
+        let p = paired_of(by_subject, dropped)?;
+        let [lo, hi] = self.range.unwrap_or([f64::NAN; 2]);
+        let verdict = if p.ci.0 >= lo && p.ci.1 <= hi {
+            Verdict::Supported
+        } else if p.ci.1 < lo || p.ci.0 > hi {
+            Verdict::Contradicted
+        } else {
+            Verdict::Inconclusive
+        };
+        Some(Outcome {
+            subjects: p.subjects,
+            n: p.n,
+            dropped,
+            effect: p.median_diff,
+            ci: p.ci,
+            p: f64::NAN,
+            margin: f64::NAN,
+            verdict,
+        })
+    }
+}
+
+/// The verdicts of many runs combined: supported or contradicted only when every run says so.
+pub fn robustness(verdicts: impl IntoIterator<Item = Verdict>) -> Robustness {
+    let (mut all_s, mut all_c, mut any) = (true, true, false);
+    for v in verdicts {
+        any = true;
+        all_s &= v == Verdict::Supported;
+        all_c &= v == Verdict::Contradicted;
+    }
+    match (any, all_s, all_c) {
+        (true, true, _) => Robustness::Supported,
+        (true, _, true) => Robustness::Contradicted,
+        _ => Robustness::NotRobust,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `subjects` x `trials` rows of `a` and `b` where `b`'s value is `a`'s plus `diff(subject)`.
+    fn rows(subjects: usize, trials: usize, diff: impl Fn(usize) -> f64) -> Vec<ClaimRow> {
+        let mut v = Vec::new();
+        for s in 0..subjects {
+            for t in 0..trials {
+                let base = 10.0 + s as f64 + 0.1 * t as f64;
+                let row = |scheme, value| ClaimRow {
+                    scheme,
+                    subject: s,
+                    trial: t,
+                    timed_out: false,
+                    value,
+                };
+                v.push(row(Scheme::Ivf, base));
+                v.push(row(Scheme::Svf, base + diff(s)));
+            }
+        }
+        v
+    }
+
+    fn claim(expect: Expect) -> Claim {
+        Claim {
+            paper: "S-VF takes longer".into(),
+            metric: "time_s".into(),
+            scheme: Scheme::Svf,
+            against: Some(Scheme::Ivf),
+            expect,
+            margin: (expect == Expect::Equivalent).then_some(0.1),
+            range: None,
+        }
+    }
+
+    #[test]
+    fn a_consistent_difference_supports_or_contradicts_by_its_sign() {
+        // Ten subjects, every one 1 s slower with S-VF: the smallest exact p, 2 / 2^10.
+        let r = rows(10, 3, |s| 1.0 + 0.01 * s as f64);
+        let o = claim(Expect::Higher).evaluate(&r, 0.05).unwrap();
+        assert_eq!((o.subjects, o.n, o.dropped), (10, 30, 0));
+        assert!((o.p - 2.0 / 1024.0).abs() < 1e-12, "{}", o.p);
+        assert!((o.effect - 1.045).abs() < 1e-9 && o.ci.0 > 0.0, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Supported);
+        assert_eq!(
+            claim(Expect::Lower).evaluate(&r, 0.05).unwrap().verdict,
+            Verdict::Contradicted
+        );
+        // At a level below the smallest possible p nothing is significant.
+        assert_eq!(
+            claim(Expect::Higher).evaluate(&r, 0.001).unwrap().verdict,
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn a_difference_of_either_sign_is_inconclusive() {
+        let r = rows(10, 2, |s| if s % 2 == 0 { 1.0 } else { -1.0 });
+        let o = claim(Expect::Higher).evaluate(&r, 0.05).unwrap();
+        assert!(o.p > 0.5, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn time_outs_drop_their_pairs_from_time_claims_only() {
+        let mut r = rows(10, 1, |_| 1.0);
+        r[1].timed_out = true;
+        r[2].timed_out = true;
+        let o = claim(Expect::Higher).evaluate(&r, 0.05).unwrap();
+        assert_eq!((o.subjects, o.dropped), (8, 2));
+        let other = Claim {
+            metric: "energy_j".into(),
+            ..claim(Expect::Higher)
+        };
+        assert_eq!(other.evaluate(&r, 0.05).unwrap().dropped, 0);
+    }
+
+    #[test]
+    fn equivalence_is_judged_on_the_ci_against_the_margin() {
+        // The margin is 10 % of I-VF's median time (14.55 s here): 1.455 s.
+        let near = rows(10, 2, |s| 0.1 * (s as f64 - 4.5));
+        let o = claim(Expect::Equivalent).evaluate(&near, 0.05).unwrap();
+        assert!((o.margin - 1.455).abs() < 1e-9, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Supported);
+        let far = rows(10, 2, |s| 3.0 + 0.1 * s as f64);
+        assert_eq!(
+            claim(Expect::Equivalent)
+                .evaluate(&far, 0.05)
+                .unwrap()
+                .verdict,
+            Verdict::Contradicted
+        );
+        let wide = rows(10, 2, |s| 4.0 * (s as f64 - 4.5));
+        assert_eq!(
+            claim(Expect::Equivalent)
+                .evaluate(&wide, 0.05)
+                .unwrap()
+                .verdict,
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn a_level_is_judged_on_the_subjects_ci_against_the_range() {
+        let r = rows(10, 2, |_| 0.0);
+        let within = |range| Claim {
+            scheme: Scheme::Ivf,
+            against: None,
+            expect: Expect::Within,
+            range: Some(range),
+            metric: "beta".into(),
+            ..claim(Expect::Within)
+        };
+        // I-VF's subject means are 10.05 .. 19.05.
+        let o = within([5.0, 25.0]).evaluate(&r, 0.05).unwrap();
+        assert!(o.p.is_nan() && (o.effect - 14.55).abs() < 1e-9, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Supported);
+        assert_eq!(
+            within([30.0, 40.0]).evaluate(&r, 0.05).unwrap().verdict,
+            Verdict::Contradicted
+        );
+        assert_eq!(
+            within([14.0, 15.0]).evaluate(&r, 0.05).unwrap().verdict,
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn robustness_needs_every_run() {
+        use Verdict::*;
+        assert_eq!(robustness([Supported; 5]), Robustness::Supported);
+        assert_eq!(robustness([Contradicted; 5]), Robustness::Contradicted);
+        assert_eq!(
+            robustness([Supported, Supported, Inconclusive]),
+            Robustness::NotRobust
+        );
+        assert_eq!(robustness([Supported, Contradicted]), Robustness::NotRobust);
+        assert_eq!(robustness([]), Robustness::NotRobust);
+    }
+
+    #[test]
+    fn claims_that_cannot_be_judged_are_refused_by_field() {
+        let schemes = [Scheme::Ivf, Scheme::Svf];
+        assert!(claim(Expect::Higher).validate(0, &schemes).is_ok());
+        let bad = [
+            (
+                Claim {
+                    against: Some(Scheme::Vf),
+                    ..claim(Expect::Higher)
+                },
+                "scheme vf is not among",
+            ),
+            (
+                Claim {
+                    against: None,
+                    ..claim(Expect::Lower)
+                },
+                "needs `against`",
+            ),
+            (
+                Claim {
+                    margin: Some(-1.0),
+                    ..claim(Expect::Equivalent)
+                },
+                "margin = Some(-1.0)",
+            ),
+            (claim(Expect::Within), "against = ivf with expect"),
+            (
+                Claim {
+                    against: None,
+                    range: Some([2.0, 1.0]),
+                    ..claim(Expect::Within)
+                },
+                "range = Some([2.0, 1.0])",
+            ),
+            (
+                Claim {
+                    against: Some(Scheme::Svf),
+                    ..claim(Expect::Higher)
+                },
+                "other than `scheme`",
+            ),
+        ];
+        for (c, want) in bad {
+            let e = c.validate(3, &schemes).unwrap_err().0;
+            assert!(e.contains(want) && e.starts_with("claims[3]"), "{e}");
+        }
+    }
+}
