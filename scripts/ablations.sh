@@ -19,3 +19,6 @@ for f in experiments/sweeps/*.toml; do
     merged+=("$out/$name/merged")
 done
 python3 scripts/sweep_table.py "${merged[@]}"
+if [ "$out" = results/sweeps ]; then
+    python3 scripts/doc_tables.py --only ablations >&2
+fi

@@ -11,7 +11,9 @@ Each table stands between the markers ``<!-- doc_tables:NAME -->`` and
   bench     (docs/benchmarks.md) results/bench.csv (``cargo bench -p ivf-bench``)
   latency   (docs/benchmarks.md) results/latency/latency.csv
   speed     (docs/benchmarks.md) results/speed_targets/summary.csv (``scripts/speed_targets.py``)
-  verdicts  (experiments/README.md) results/verdicts/tables (``scripts/verdicts.sh``)
+  verdicts  (experiments/README.md) results/verdicts/tables (``scripts/verdicts.sh``): the summary
+  verdicts_detail (experiments/verdicts.md) the same: every cell per level and seed
+  ablations (experiments/README.md) results/sweeps/*/merged (``scripts/ablations.sh``)
 
 A table whose inputs are missing is left as it is (and said so): a partial measurement never
 erases another one. Standard library only, so it runs without the scripts' venv.
@@ -187,7 +189,20 @@ def speed(results):
     return lines
 
 
-def verdicts(results):
+def ablations(results):
+    import glob
+    sys.path.insert(0, os.path.join(ROOT, "scripts"))
+    import sweep_table
+    folders = sorted(glob.glob(os.path.join(results, "sweeps", "*", "merged")))
+    if not folders:
+        raise Missing(os.path.join(results, "sweeps", "*", "merged"))
+    lines = sweep_table.table(folders).split("\n")
+    # The sweep files by their path in the repository, not the folder they ran in.
+    return [l.replace(ROOT + os.sep, "") for l in lines]
+
+
+def verdicts_parts(results):
+    """(provenance line, summary tables, per level and seed tables) of ``ivf sweep verdicts``."""
     d = os.path.join(results, "verdicts", "tables")
     m = manifest(os.path.join(d, "manifest.json"))
     path = os.path.join(d, "verdicts.md")
@@ -195,16 +210,28 @@ def verdicts(results):
         raise Missing(path)
     with open(path) as f:
         text = f.read()
-    body = text.split("# Verdicts\n", 1)[-1].split("## Per level and seed", 1)[0].strip("\n")
-    machine, commit, day = provenance(m)
-    return [f"Cells run by commit {short(m.get('cells_commit', '?'))}; judged on machine {machine}, {day}, "
-            f"by `bash scripts/verdicts.sh`. Every cell per level and seed, with its CI and p: "
-            f"[results/verdicts/tables/verdicts.md](../results/verdicts/tables/verdicts.md).", ""] + body.split("\n")
+    head, _, detail = text.split("# Verdicts\n", 1)[-1].partition("## Per level and seed")
+    machine, _, day = provenance(m)
+    line = (f"Cells run by commit {short(m.get('cells_commit', '?'))}; judged on machine {machine}, {day}, "
+            f"by `bash scripts/verdicts.sh`.")
+    return line, head.strip("\n").split("\n"), detail.strip("\n").split("\n")
+
+
+def verdicts(results):
+    line, head, _ = verdicts_parts(results)
+    return [line + " Every cell per level and seed, with its CI and p: [verdicts.md](verdicts.md).", ""] + head
+
+
+def verdicts_detail(results):
+    line, _, detail = verdicts_parts(results)
+    return [line, ""] + detail
 
 
 TABLES = {"headline": ("README.md", headline), "solvers": ("docs/benchmarks.md", solvers),
           "bench": ("docs/benchmarks.md", bench), "latency": ("docs/benchmarks.md", latency),
-          "speed": ("docs/benchmarks.md", speed), "verdicts": ("experiments/README.md", verdicts)}
+          "speed": ("docs/benchmarks.md", speed), "verdicts": ("experiments/README.md", verdicts),
+          "ablations": ("experiments/README.md", ablations),
+          "verdicts_detail": ("experiments/verdicts.md", verdicts_detail)}
 
 
 def replace(text, name, body):

@@ -20,5 +20,5 @@ for f in experiments/verdicts/*.toml; do
 done
 "$ivf" sweep verdicts "${dirs[@]}" --out "$out/tables" --force
 if [ "$out" = results/verdicts ]; then
-    python3 scripts/doc_tables.py --only verdicts >&2
+    python3 scripts/doc_tables.py --only verdicts verdicts_detail >&2
 fi

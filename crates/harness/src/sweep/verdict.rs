@@ -84,8 +84,8 @@ pub struct ClaimSummary {
     pub seeds: Vec<u64>,
     /// Every cell supported (or contradicted), or not.
     pub robustness: Robustness,
-    /// The levels (over their seeds) whose verdicts are not all the claim's most common one,
-    /// with their counts: where it fails to hold.
+    /// The levels (over their seeds) where most seeds say another verdict than the claim's most
+    /// common one, with their counts; and at how many levels the seed decides.
     pub exceptions: Vec<String>,
 }
 
@@ -101,6 +101,19 @@ pub fn short_level(level: &str) -> String {
         return format!("means [{}]", means.join(", "));
     }
     level
+}
+
+/// Factor keys without their section (`operator.gentle_force.mean = 0.4` becomes
+/// `gentle_force.mean = 0.4`), each `key = level` of a cell's levels.
+pub fn short_key(level: &str) -> String {
+    level
+        .split("; ")
+        .map(|kv| match kv.split_once(" = ") {
+            Some((k, v)) => format!("{} = {v}", k.split_once('.').map_or(k, |(_, rest)| rest)),
+            None => kv.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// The claims of a plan's base experiment.
@@ -288,19 +301,38 @@ pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
                     levels.push(k);
                 }
             }
-            let exceptions = levels
-                .into_iter()
-                .filter_map(|(sweep, level)| {
-                    let mut c = [0; 3];
-                    for r in of.iter().filter(|r| r.sweep == sweep && r.level == level) {
-                        c[verdict_index(r.verdict)] += 1;
-                    }
-                    (c[common] != c.iter().sum::<usize>()).then(|| {
-                        let at = if level.is_empty() { sweep } else { level };
-                        format!("{at}: {}", counts_text(c))
-                    })
-                })
-                .collect();
+            // A level whose seeds mostly say another verdict than the claim's most common one
+            // is where it fails to hold; a level with no such majority depends on the seed.
+            let mut exceptions = Vec::new();
+            let mut seed_dependent = 0;
+            for (sweep, level) in &levels {
+                let mut c = [0; 3];
+                for r in of.iter().filter(|r| &r.sweep == sweep && &r.level == level) {
+                    c[verdict_index(r.verdict)] += 1;
+                }
+                let n: usize = c.iter().sum();
+                let top = (0..3).max_by_key(|&i| (c[i], 3 - i)).unwrap_or(0);
+                if top != common && 2 * c[top] > n {
+                    let at = if level.is_empty() {
+                        sweep.clone()
+                    } else {
+                        short_key(level)
+                    };
+                    exceptions.push(format!(
+                        "{at}: {} of {n} {}",
+                        c[top],
+                        ["supported", "contradicted", "inconclusive"][top]
+                    ));
+                } else if c[common] != n {
+                    seed_dependent += 1;
+                }
+            }
+            if seed_dependent > 0 {
+                exceptions.push(format!(
+                    "the seed decides at {seed_dependent} of {} levels",
+                    levels.len()
+                ));
+            }
             let first = of[0];
             ClaimSummary {
                 experiment,
@@ -539,10 +571,12 @@ mod tests {
             for (level, v) in [("p = 1", Supported), ("p = 30", Supported)] {
                 rows.push(row(level, seed, 0, v, 1.0 + seed as f64));
             }
-            // Claim 1 fails at one level for two seeds.
+            // Claim 1 fails at one level for two seeds, and at another for four.
             let v = if seed <= 2 { Inconclusive } else { Supported };
+            let w = if seed <= 4 { Contradicted } else { Supported };
             rows.push(row("p = 1", seed, 1, Supported, 1.0));
             rows.push(row("p = 30", seed, 1, v, -1.0));
+            rows.push(row("operator.p = 60", seed, 1, w, -2.0));
         }
         let s = summarise(&rows);
         assert_eq!(s.len(), 2);
@@ -552,13 +586,16 @@ mod tests {
         assert_eq!(s[0].seeds, vec![1, 2, 3, 4, 5]);
         assert!(s[0].exceptions.is_empty());
         assert_eq!(s[1].robustness, Robustness::NotRobust);
-        assert_eq!(s[1].counts, [8, 0, 2]);
+        assert_eq!(s[1].counts, [9, 4, 2]);
         assert_eq!(
             s[1].exceptions,
-            vec!["p = 30: 3 supported, 2 inconclusive".to_string()]
+            vec![
+                "p = 60: 4 of 5 contradicted".to_string(),
+                "the seed decides at 1 of 3 levels".to_string()
+            ]
         );
         let md = markdown(&rows, 0.05);
-        assert!(md.contains("| claim 1 | `time_s` | svf - ivf > 0 | **not robust** | 8 supported, 2 inconclusive |"), "{md}");
+        assert!(md.contains("| claim 1 | `time_s` | svf - ivf > 0 | **not robust** | 9 supported, 4 contradicted, 2 inconclusive |"), "{md}");
         let detail = detail_markdown(&rows);
         assert!(
             detail.contains("| p = 30 | -1.000 [-1.500, -0.500] p 0.002 I |"),
@@ -573,5 +610,10 @@ mod tests {
             "means [0.0, 0.0, -0.08]"
         );
         assert_eq!(short_level("1.5"), "1.5");
+        assert_eq!(
+            short_key("operator.gentle_force.mean = 0.4; beta.k = 0.2"),
+            "gentle_force.mean = 0.4; k = 0.2"
+        );
+        assert_eq!(short_key("x = 1.5"), "x = 1.5");
     }
 }
