@@ -6,6 +6,9 @@
   table with at least 6 solvers and a success rate and shifted geometric means per level.
 * speed_targets.py: its parsers read the real outputs of ivf bench-problems and bench_daqp.py
   (on three problems), and its summary takes each reading at its best over the rounds.
+* doc_tables.py: the verdict tables are cut from a real `ivf sweep verdicts` output (summary to
+  experiments/README.md, cells to experiments/verdicts.md), a missing one is kept, and
+  `--check` writes nothing.
 """
 
 import csv
@@ -157,6 +160,37 @@ def test_speed_targets(tmp):
     print("ok: speed_targets parses bench-problems and DAQP summaries, takes the best readings")
 
 
+def test_doc_tables(tmp):
+    sys.path.insert(0, os.path.join(ROOT, "scripts"))
+    import doc_tables
+    sweep = os.path.join(tmp, "vsweep")
+    with open(os.path.join(tmp, "v.toml"), "w") as f:
+        f.write('base = "exp1"\nseeds = [1]\n[set]\nsubjects = 2\ntrials = 1\ntimeout_s = 10.0\n')
+    for args in (["sweep", "plan", os.path.join(tmp, "v.toml"), "--out", sweep], ["sweep", "run", sweep]):
+        r = run([IVF] + args)
+        assert r.returncode == 0, r.stderr
+    results = os.path.join(tmp, "results")
+    r = run([IVF, "sweep", "verdicts", sweep, "--out", os.path.join(results, "verdicts", "tables")])
+    assert r.returncode == 0, r.stderr
+    head = doc_tables.verdicts(results)
+    assert head[0].startswith("Cells run by commit ") and "[verdicts.md](verdicts.md)" in head[0], head[0]
+    assert any(l.startswith("| S-VF takes longer than I-VF") for l in head), head
+    assert not any("Per level and seed" in l or "seed 1 |" in l for l in head), head
+    detail = doc_tables.verdicts_detail(results)
+    assert any(l.startswith("| level | seed 1 |") for l in detail), detail
+    # A missing input keeps the table; --check writes nothing.
+    try:
+        doc_tables.verdicts(os.path.join(tmp, "nothing"))
+        raise AssertionError("expected Missing")
+    except doc_tables.Missing:
+        pass
+    before = open(os.path.join(ROOT, "experiments", "README.md")).read()
+    r = run([PY, "scripts/doc_tables.py", "--results", results, "--only", "verdicts", "--check"])
+    assert r.returncode in (0, 1), r.stderr
+    assert open(os.path.join(ROOT, "experiments", "README.md")).read() == before
+    print("ok: doc_tables cuts the verdict tables from ivf sweep verdicts; --check writes nothing")
+
+
 def main():
     if not os.access(IVF, os.X_OK):
         print(f"error: {IVF} is not an executable (cargo build --bin ivf)", file=sys.stderr)
@@ -166,6 +200,7 @@ def main():
         test_validate_qp(tmp)
         test_compare_solvers(tmp)
         test_speed_targets(tmp)
+        test_doc_tables(tmp)
     finally:
         shutil.rmtree(tmp)
     return 0

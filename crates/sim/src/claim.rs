@@ -274,9 +274,9 @@ impl Claim {
         Ok(())
     }
 
-    /// The claim's outcome on one run's rows at significance `alpha`; `None` when no subject
-    /// has a usable trial (or pair).
-    pub fn evaluate(&self, rows: &[ClaimRow], alpha: f64) -> Option<Outcome> {
+    /// The claim's outcome on one run's rows at significance `alpha` (inconclusive, with no
+    /// subjects, when no trial or pair is usable: every pair's time censored, say).
+    pub fn evaluate(&self, rows: &[ClaimRow], alpha: f64) -> Outcome {
         let time = self.metric == "time_s";
         let Some(against) = self.against else {
             return self.evaluate_within(rows);
@@ -302,7 +302,9 @@ impl Claim {
                     .push(a.value - b.value);
             }
         }
-        let p: Paired = paired_of(by_subject, dropped)?;
+        let Some(p): Option<Paired> = paired_of(by_subject, dropped) else {
+            return Outcome::nothing(dropped);
+        };
         let base: Vec<f64> = rows
             .iter()
             .filter(|r| r.scheme == against && !(time && r.timed_out))
@@ -334,7 +336,7 @@ impl Claim {
             }
             Expect::Within => unreachable!("within has no comparison scheme (validated)"),
         };
-        Some(Outcome {
+        Outcome {
             subjects: p.subjects,
             n: p.n,
             dropped,
@@ -343,10 +345,10 @@ impl Claim {
             p: p.wilcoxon_p,
             margin,
             verdict,
-        })
+        }
     }
 
-    fn evaluate_within(&self, rows: &[ClaimRow]) -> Option<Outcome> {
+    fn evaluate_within(&self, rows: &[ClaimRow]) -> Outcome {
         let time = self.metric == "time_s";
         let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
         let mut dropped = 0;
@@ -357,7 +359,9 @@ impl Claim {
                 by_subject.entry(r.subject).or_default().push(r.value);
             }
         }
-        let p = paired_of(by_subject, dropped)?;
+        let Some(p) = paired_of(by_subject, dropped) else {
+            return Outcome::nothing(dropped);
+        };
         let [lo, hi] = self.range.unwrap_or([f64::NAN; 2]);
         let verdict = if p.ci.0 >= lo && p.ci.1 <= hi {
             Verdict::Supported
@@ -366,7 +370,7 @@ impl Claim {
         } else {
             Verdict::Inconclusive
         };
-        Some(Outcome {
+        Outcome {
             subjects: p.subjects,
             n: p.n,
             dropped,
@@ -375,7 +379,23 @@ impl Claim {
             p: f64::NAN,
             margin: f64::NAN,
             verdict,
-        })
+        }
+    }
+}
+
+impl Outcome {
+    /// No usable trial or pair: nothing supports or contradicts the claim.
+    fn nothing(dropped: usize) -> Self {
+        Outcome {
+            subjects: 0,
+            n: 0,
+            dropped,
+            effect: f64::NAN,
+            ci: (f64::NAN, f64::NAN),
+            p: f64::NAN,
+            margin: f64::NAN,
+            verdict: Verdict::Inconclusive,
+        }
     }
 }
 
@@ -434,18 +454,18 @@ mod tests {
     fn a_consistent_difference_supports_or_contradicts_by_its_sign() {
         // Ten subjects, every one 1 s slower with S-VF: the smallest exact p, 2 / 2^10.
         let r = rows(10, 3, |s| 1.0 + 0.01 * s as f64);
-        let o = claim(Expect::Higher).evaluate(&r, 0.05).unwrap();
+        let o = claim(Expect::Higher).evaluate(&r, 0.05);
         assert_eq!((o.subjects, o.n, o.dropped), (10, 30, 0));
         assert!((o.p - 2.0 / 1024.0).abs() < 1e-12, "{}", o.p);
         assert!((o.effect - 1.045).abs() < 1e-9 && o.ci.0 > 0.0, "{o:?}");
         assert_eq!(o.verdict, Verdict::Supported);
         assert_eq!(
-            claim(Expect::Lower).evaluate(&r, 0.05).unwrap().verdict,
+            claim(Expect::Lower).evaluate(&r, 0.05).verdict,
             Verdict::Contradicted
         );
         // At a level below the smallest possible p nothing is significant.
         assert_eq!(
-            claim(Expect::Higher).evaluate(&r, 0.001).unwrap().verdict,
+            claim(Expect::Higher).evaluate(&r, 0.001).verdict,
             Verdict::Inconclusive
         );
     }
@@ -453,7 +473,7 @@ mod tests {
     #[test]
     fn a_difference_of_either_sign_is_inconclusive() {
         let r = rows(10, 2, |s| if s % 2 == 0 { 1.0 } else { -1.0 });
-        let o = claim(Expect::Higher).evaluate(&r, 0.05).unwrap();
+        let o = claim(Expect::Higher).evaluate(&r, 0.05);
         assert!(o.p > 0.5, "{o:?}");
         assert_eq!(o.verdict, Verdict::Inconclusive);
     }
@@ -463,36 +483,38 @@ mod tests {
         let mut r = rows(10, 1, |_| 1.0);
         r[1].timed_out = true;
         r[2].timed_out = true;
-        let o = claim(Expect::Higher).evaluate(&r, 0.05).unwrap();
+        let o = claim(Expect::Higher).evaluate(&r, 0.05);
         assert_eq!((o.subjects, o.dropped), (8, 2));
         let other = Claim {
             metric: "energy_j".into(),
             ..claim(Expect::Higher)
         };
-        assert_eq!(other.evaluate(&r, 0.05).unwrap().dropped, 0);
+        assert_eq!(other.evaluate(&r, 0.05).dropped, 0);
+        // Every pair censored: nothing to judge, said as such.
+        r.iter_mut().for_each(|x| x.timed_out = true);
+        let o = claim(Expect::Higher).evaluate(&r, 0.05);
+        assert_eq!(
+            (o.subjects, o.dropped, o.verdict),
+            (0, 10, Verdict::Inconclusive)
+        );
+        assert!(o.effect.is_nan());
     }
 
     #[test]
     fn equivalence_is_judged_on_the_ci_against_the_margin() {
         // The margin is 10 % of I-VF's median time (14.55 s here): 1.455 s.
         let near = rows(10, 2, |s| 0.1 * (s as f64 - 4.5));
-        let o = claim(Expect::Equivalent).evaluate(&near, 0.05).unwrap();
+        let o = claim(Expect::Equivalent).evaluate(&near, 0.05);
         assert!((o.margin - 1.455).abs() < 1e-9, "{o:?}");
         assert_eq!(o.verdict, Verdict::Supported);
         let far = rows(10, 2, |s| 3.0 + 0.1 * s as f64);
         assert_eq!(
-            claim(Expect::Equivalent)
-                .evaluate(&far, 0.05)
-                .unwrap()
-                .verdict,
+            claim(Expect::Equivalent).evaluate(&far, 0.05).verdict,
             Verdict::Contradicted
         );
         let wide = rows(10, 2, |s| 4.0 * (s as f64 - 4.5));
         assert_eq!(
-            claim(Expect::Equivalent)
-                .evaluate(&wide, 0.05)
-                .unwrap()
-                .verdict,
+            claim(Expect::Equivalent).evaluate(&wide, 0.05).verdict,
             Verdict::Inconclusive
         );
     }
@@ -509,15 +531,15 @@ mod tests {
             ..claim(Expect::Within)
         };
         // I-VF's subject means are 10.05 .. 19.05.
-        let o = within([5.0, 25.0]).evaluate(&r, 0.05).unwrap();
+        let o = within([5.0, 25.0]).evaluate(&r, 0.05);
         assert!(o.p.is_nan() && (o.effect - 14.55).abs() < 1e-9, "{o:?}");
         assert_eq!(o.verdict, Verdict::Supported);
         assert_eq!(
-            within([30.0, 40.0]).evaluate(&r, 0.05).unwrap().verdict,
+            within([30.0, 40.0]).evaluate(&r, 0.05).verdict,
             Verdict::Contradicted
         );
         assert_eq!(
-            within([14.0, 15.0]).evaluate(&r, 0.05).unwrap().verdict,
+            within([14.0, 15.0]).evaluate(&r, 0.05).verdict,
             Verdict::Inconclusive
         );
     }

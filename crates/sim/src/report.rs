@@ -259,7 +259,11 @@ pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
     for c in &e.claims {
         let outcome = crate::claim::rows_of(rows, &c.metric).map(|r| c.evaluate(&r, CLAIM_ALPHA));
         let shown = match outcome {
-            Ok(Some(o)) => format!(
+            Ok(o) if o.subjects == 0 => format!(
+                "no usable trials ({} pairs dropped): inconclusive",
+                o.dropped
+            ),
+            Ok(o) => format!(
                 "{:+.3} [{:+.3}, {:+.3}], p {}, {} subjects{}: {}",
                 o.effect,
                 o.ci.0,
@@ -277,7 +281,6 @@ pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
                 },
                 o.verdict
             ),
-            Ok(None) => "no usable trials".into(),
             Err(err) => format!("not judged: {}", err.0),
         };
         s += &format!(

@@ -190,9 +190,7 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
             for (k, claim) in claims.iter().enumerate() {
                 let rows = rows_from_csv(&text[..], &claim.metric)
                     .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
-                let Some(o) = claim.evaluate(&rows, alpha) else {
-                    continue;
-                };
+                let o = claim.evaluate(&rows, alpha);
                 out.push(VerdictRow {
                     experiment: experiment.clone(),
                     sweep: sweep.clone(),
