@@ -336,16 +336,7 @@ impl Claim {
             }
             Expect::Within => unreachable!("within has no comparison scheme (validated)"),
         };
-        Outcome {
-            subjects: p.subjects,
-            n: p.n,
-            dropped,
-            effect: p.median_diff,
-            ci: p.ci,
-            p: p.wilcoxon_p,
-            margin,
-            verdict,
-        }
+        Outcome::of(&p, dropped, p.wilcoxon_p, margin, verdict)
     }
 
     fn evaluate_within(&self, rows: &[ClaimRow]) -> Outcome {
@@ -370,20 +361,25 @@ impl Claim {
         } else {
             Verdict::Inconclusive
         };
-        Outcome {
-            subjects: p.subjects,
-            n: p.n,
-            dropped,
-            effect: p.median_diff,
-            ci: p.ci,
-            p: f64::NAN,
-            margin: f64::NAN,
-            verdict,
-        }
+        Outcome::of(&p, dropped, f64::NAN, f64::NAN, verdict)
     }
 }
 
 impl Outcome {
+    /// The outcome of a subject-level comparison `c` (its p as `p`, for claims that test one).
+    fn of(c: &Paired, dropped: usize, p: f64, margin: f64, verdict: Verdict) -> Self {
+        Outcome {
+            subjects: c.subjects,
+            n: c.n,
+            dropped,
+            effect: c.median_diff,
+            ci: c.ci,
+            p,
+            margin,
+            verdict,
+        }
+    }
+
     /// No usable trial or pair: nothing supports or contradicts the claim.
     fn nothing(dropped: usize) -> Self {
         Outcome {
