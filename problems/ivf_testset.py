@@ -24,6 +24,15 @@ import qpbenchmark
 import qpsolvers
 from qpbenchmark.benchmark import main as _qpbenchmark_main
 
+try:
+    # Our solver (crates/python), as ivf_goldfarb_idnani, runs beside the others when its
+    # wheel is installed.
+    import ivf
+
+    ivf.register_qpbenchmark()
+except ImportError:
+    pass
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_RESULTS = os.path.join(os.path.dirname(HERE), "results", "qpbenchmark", "ivf_testset.csv")
 
