@@ -25,4 +25,4 @@ if [ -f scripts/validate_qp.py ] && compgen -G "problems/*/*.json" >/dev/null; t
     bash scripts/validate.sh
 fi
 # The Python package: its wheel built from the repository, installed into the venv, its pytest.
-bash scripts/test-python.sh
+IVF="$ivf" bash scripts/test-python.sh

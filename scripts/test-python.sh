@@ -3,7 +3,8 @@
 # CPython >= 3.9; nothing prebuilt is downloaded but the build tools of scripts/requirements.txt),
 # installed into the scripts' virtual environment, then its pytest suite: agreement with the Rust
 # solver on the committed problem set, qpsolvers' registration, padding, qpbenchmark's runner on
-# one family, bad inputs. Prints where the wheel is.
+# one family, bad inputs; the control step against `ivf step --json` (the binary in $IVF, default
+# target/debug/ivf, which scripts/test.sh builds). Prints where the wheel is.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=$(bash scripts/venv.sh)

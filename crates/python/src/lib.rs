@@ -1,4 +1,5 @@
-//! `ivf._ivf`: the workbench's dense Goldfarb-Idnani QP solver for Python.
+//! `ivf._ivf`: the workbench's dense Goldfarb-Idnani QP solver for Python, and the control
+//! step ([`controller`]).
 //!
 //! The solver is compiled for fixed sizes (`N` variables, `M` two-sided rows). A problem is
 //! served by the smallest compiled capacity that holds it, padded exactly: each extra variable
@@ -7,6 +8,8 @@
 //! largest capacity is refused with the capacity in the message. The argument conventions of
 //! qpsolvers live in the Python layer (`ivf/__init__.py`), which stacks `G x <= h` and
 //! `A x = b` into the rows `l <= A x <= u`.
+
+mod controller;
 
 use ivf_qp::{GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem, QpSolver};
 use nalgebra::{SMatrix, SVector};
@@ -167,5 +170,6 @@ fn capacities() -> Vec<(usize, usize)> {
 fn _ivf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(capacities, m)?)?;
+    controller::register(m)?;
     Ok(())
 }

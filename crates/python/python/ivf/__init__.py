@@ -1,8 +1,12 @@
-"""The I-VF workbench from Python: its dense Goldfarb-Idnani QP solver with qpsolvers' conventions.
+"""The I-VF workbench from Python: its dense Goldfarb-Idnani QP solver with qpsolvers'
+conventions, and the control step.
 
     import ivf
     x = ivf.solve_qp(P, q, G, h, A, b, lb, ub)          # qpsolvers' arguments, x or None
     solution = ivf.solve_problem(qpsolvers.Problem(...))  # a qpsolvers.Solution
+    c = ivf.Controller(start=[0.5, 0, 0.5], target=[0.6, 0.2, 0.4, 0, 0, 1])
+    qdot, diagnostics = c.step(q, force, torque)       # as `ivf step --json`
+    pose, jacobian = ivf.fk(q)                         # 4 x 4, 6 x 7
 
 On import, when qpsolvers is importable, the solver is registered with it as
 ``ivf_goldfarb_idnani`` (``qpsolvers.solve_qp(..., solver="ivf_goldfarb_idnani")``, and so
@@ -17,9 +21,12 @@ import time
 import numpy as np
 
 from . import _ivf
+from ._ivf import (Controller, GuidanceError, RobotError, SettingsError, StepError,
+                   UnavailableError, fk)
 
-__all__ = ["SOLVER_NAME", "capacities", "register_qpbenchmark", "register_qpsolvers",
-           "solve_problem", "solve_qp"]
+__all__ = ["SOLVER_NAME", "Controller", "GuidanceError", "RobotError", "SettingsError",
+           "StepError", "UnavailableError", "capacities", "fk", "register_qpbenchmark",
+           "register_qpsolvers", "solve_problem", "solve_qp"]
 
 #: The name under which qpsolvers knows the solver.
 SOLVER_NAME = "ivf_goldfarb_idnani"
