@@ -5,9 +5,9 @@
 //! served by the smallest compiled capacity that holds it, padded exactly: each extra variable
 //! gets `P_ii = 1`, `q_i = 0` and no bounds or rows (its optimum is 0 and it couples to
 //! nothing), each extra row is `-inf <= 0 x <= inf` (never active). A problem beyond the
-//! largest capacity is refused with the capacity in the message. The argument conventions of
-//! qpsolvers live in the Python layer (`ivf/__init__.py`), which stacks `G x <= h` and
-//! `A x = b` into the rows `l <= A x <= u`.
+//! largest capacity is refused with the capacities in the message. The arguments are qpsolvers'
+//! (`G x <= h`, `A x = b`, `lb <= x <= ub`), checked here in one pass; the Python layer
+//! (`ivf/__init__.py`) only converts them to float64 arrays and builds qpsolvers' objects.
 
 mod controller;
 
@@ -29,22 +29,37 @@ const CAPACITIES: [(usize, usize); 7] = [
     (32, 32),
 ];
 
-/// One problem in the rows form, as borrowed arrays.
-struct Rows<'a> {
-    p: numpy::ndarray::ArrayView2<'a, f64>,
-    q: numpy::ndarray::ArrayView1<'a, f64>,
-    a: numpy::ndarray::ArrayView2<'a, f64>,
-    l: numpy::ndarray::ArrayView1<'a, f64>,
-    u: numpy::ndarray::ArrayView1<'a, f64>,
-    lb: numpy::ndarray::ArrayView1<'a, f64>,
-    ub: numpy::ndarray::ArrayView1<'a, f64>,
+type View1<'a> = numpy::ndarray::ArrayView1<'a, f64>;
+type View2<'a> = numpy::ndarray::ArrayView2<'a, f64>;
+
+/// One problem in qpsolvers' form, as borrowed arrays (checked).
+struct Parts<'a> {
+    p: View2<'a>,
+    q: View1<'a>,
+    g: Option<(View2<'a>, View1<'a>)>,
+    a: Option<(View2<'a>, View1<'a>)>,
+    lb: Option<View1<'a>>,
+    ub: Option<View1<'a>>,
 }
 
-/// What a solve returns to Python.
+impl Parts<'_> {
+    fn n(&self) -> usize {
+        self.q.len()
+    }
+    fn m_ineq(&self) -> usize {
+        self.g.as_ref().map_or(0, |(g, _)| g.nrows())
+    }
+    fn m(&self) -> usize {
+        self.m_ineq() + self.a.as_ref().map_or(0, |(a, _)| a.nrows())
+    }
+}
+
+/// What a solve returns to Python: status, x, row multipliers, bound multipliers, iterations,
+/// the solver's own time (s).
 type Answer = (String, Vec<f64>, Vec<f64>, Vec<f64>, u32, f64);
 
-fn solve_at<const N: usize, const M: usize>(r: &Rows, settings: GoldfarbIdnaniSettings) -> Answer {
-    let (n, m) = (r.q.len(), r.l.len());
+fn solve_at<const N: usize, const M: usize>(r: &Parts, settings: GoldfarbIdnaniSettings) -> Answer {
+    let (n, m, mi) = (r.n(), r.m(), r.m_ineq());
     let mut p = Box::new(QpProblem::<N, M>::new(
         SMatrix::identity(),
         SVector::zeros(),
@@ -57,15 +72,25 @@ fn solve_at<const N: usize, const M: usize>(r: &Rows, settings: GoldfarbIdnaniSe
             p.p[(i, j)] = r.p[(i, j)];
         }
         p.q[i] = r.q[i];
-        p.lb[i] = r.lb[i];
-        p.ub[i] = r.ub[i];
     }
-    for k in 0..m {
-        for j in 0..n {
-            p.a[(k, j)] = r.a[(k, j)];
+    if let Some(lb) = &r.lb {
+        (0..n).for_each(|i| p.lb[i] = lb[i]);
+    }
+    if let Some(ub) = &r.ub {
+        (0..n).for_each(|i| p.ub[i] = ub[i]);
+    }
+    if let Some((g, h)) = &r.g {
+        for k in 0..mi {
+            (0..n).for_each(|j| p.a[(k, j)] = g[(k, j)]);
+            p.u[k] = h[k];
         }
-        p.l[k] = r.l[k];
-        p.u[k] = r.u[k];
+    }
+    if let Some((a, b)) = &r.a {
+        for k in 0..m - mi {
+            (0..n).for_each(|j| p.a[(mi + k, j)] = a[(k, j)]);
+            p.l[mi + k] = b[k];
+            p.u[mi + k] = b[k];
+        }
     }
     let mut solver = Box::new(GoldfarbIdnani::<N, M>::new(settings));
     let s = solver.solve(&p);
@@ -79,8 +104,8 @@ fn solve_at<const N: usize, const M: usize>(r: &Rows, settings: GoldfarbIdnaniSe
     )
 }
 
-fn dispatch(r: &Rows, settings: GoldfarbIdnaniSettings) -> Option<Answer> {
-    let (n, m) = (r.q.len(), r.l.len());
+fn dispatch(r: &Parts, settings: GoldfarbIdnaniSettings) -> Option<Answer> {
+    let (n, m) = (r.n(), r.m());
     let k = CAPACITIES.iter().position(|&(cn, cm)| n <= cn && m <= cm)?;
     Some(match k {
         0 => solve_at::<7, 6>(r, settings),
@@ -93,48 +118,142 @@ fn dispatch(r: &Rows, settings: GoldfarbIdnaniSettings) -> Option<Answer> {
     })
 }
 
-/// Solve `min 1/2 x'Px + q'x  s.t.  l <= A x <= u,  lb <= x <= ub` (float64 arrays; infinite
-/// bounds are no bounds) with our Goldfarb-Idnani solver, cold. Returns `(status, x, y, z,
-/// iterations, solve_time_s)`: `y` the row multipliers and `z` the bound multipliers (OSQP's
-/// sign convention: positive on an active upper bound), `solve_time_s` the solver's own timer.
+/// A shape as NumPy prints it.
+fn shape_text(s: &[usize]) -> String {
+    match s {
+        [a] => format!("({a},)"),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// A value as NumPy prints it.
+fn value_text(v: f64) -> String {
+    if v.is_nan() {
+        "nan".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        v.to_string()
+    }
+}
+
+fn check_shape(name: &str, got: &[usize], want: &[usize], shown: &str) -> PyResult<()> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} has shape {}; expected {shown}",
+            shape_text(got)
+        )))
+    }
+}
+
+/// Every entry finite (`bound`: infinite allowed, NaN not), else an error naming the first.
+fn check_finite<D: numpy::ndarray::Dimension>(
+    name: &str,
+    a: &numpy::ndarray::ArrayView<'_, f64, D>,
+    bound: bool,
+) -> PyResult<()> {
+    let shape = a.shape().to_vec();
+    // `iter` runs in logical (row-major) order, whatever the strides.
+    for (k, v) in a.iter().enumerate() {
+        if v.is_nan() || (!bound && v.is_infinite()) {
+            let idx: Vec<String> = match shape[..] {
+                [_, cols] => vec![(k / cols).to_string(), (k % cols).to_string()],
+                _ => vec![k.to_string()],
+            };
+            return Err(PyValueError::new_err(format!(
+                "{name}[{}] = {}: expected a finite number{}",
+                idx.join(", "),
+                value_text(*v),
+                if bound { " (or an infinite bound)" } else { "" }
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// A pair `(G, h)` or `(A, b)`: both or neither, shapes `(rows, n)` and `(rows,)`.
+fn pair<'a>(
+    names: (&str, &str),
+    m: Option<&'a PyReadonlyArray2<'_, f64>>,
+    v: Option<&'a PyReadonlyArray1<'_, f64>>,
+    n: usize,
+    bound: bool,
+) -> PyResult<Option<(View2<'a>, View1<'a>)>> {
+    match (m, v) {
+        (None, None) => Ok(None),
+        (Some(m), Some(v)) => {
+            let (m, v) = (m.as_array(), v.as_array());
+            check_shape(names.0, m.shape(), &[m.nrows(), n], &format!("(rows, {n})"))?;
+            check_shape(names.1, v.shape(), &[m.nrows()], &shape_text(&[m.nrows()]))?;
+            check_finite(names.0, &m, false)?;
+            check_finite(names.1, &v, bound)?;
+            Ok(Some((m, v)))
+        }
+        _ => Err(PyValueError::new_err(format!(
+            "{} and {} go together: pass both or neither",
+            names.0, names.1
+        ))),
+    }
+}
+
+/// Solve `min 1/2 x'Px + q'x  s.t.  G x <= h,  A x = b,  lb <= x <= ub` (qpsolvers' form;
+/// float64 arrays, any strides; infinite entries of `h`, `lb`, `ub` are no bounds) with our
+/// Goldfarb-Idnani solver, cold. Returns `(status, x, y, z, iterations, solve_time_s)`: `y` the
+/// multipliers of the rows `G` then `A`, `z` of the bounds (positive on an active upper bound,
+/// as qpsolvers), `solve_time_s` the solver's own timer. Shapes and values are checked, the
+/// errors naming the argument.
 #[pyfunction]
-#[pyo3(signature = (p, q, a, l, u, lb, ub, max_iter=200, primal_tol=1e-12))]
+#[pyo3(signature = (p, q, g=None, h=None, a=None, b=None, lb=None, ub=None, max_iter=200, primal_tol=1e-12))]
 #[allow(clippy::too_many_arguments)]
-fn solve(
+fn solve_qp(
     p: PyReadonlyArray2<'_, f64>,
     q: PyReadonlyArray1<'_, f64>,
-    a: PyReadonlyArray2<'_, f64>,
-    l: PyReadonlyArray1<'_, f64>,
-    u: PyReadonlyArray1<'_, f64>,
-    lb: PyReadonlyArray1<'_, f64>,
-    ub: PyReadonlyArray1<'_, f64>,
+    g: Option<PyReadonlyArray2<'_, f64>>,
+    h: Option<PyReadonlyArray1<'_, f64>>,
+    a: Option<PyReadonlyArray2<'_, f64>>,
+    b: Option<PyReadonlyArray1<'_, f64>>,
+    lb: Option<PyReadonlyArray1<'_, f64>>,
+    ub: Option<PyReadonlyArray1<'_, f64>>,
     max_iter: u32,
     primal_tol: f64,
 ) -> PyResult<Answer> {
-    let r = Rows {
-        p: p.as_array(),
-        q: q.as_array(),
-        a: a.as_array(),
-        l: l.as_array(),
-        u: u.as_array(),
-        lb: lb.as_array(),
-        ub: ub.as_array(),
-    };
-    let (n, m) = (r.q.len(), r.l.len());
-    let shape = |name: &str, got: &[usize], want: &[usize]| {
-        if got == want {
-            Ok(())
-        } else {
-            Err(PyValueError::new_err(format!(
-                "{name} has shape {got:?}; expected {want:?}"
-            )))
+    let (pv, qv) = (p.as_array(), q.as_array());
+    if pv.nrows() != pv.ncols() {
+        return Err(PyValueError::new_err(format!(
+            "P has shape {}; expected a square matrix (n, n)",
+            shape_text(pv.shape())
+        )));
+    }
+    let n = pv.nrows();
+    check_shape("q", qv.shape(), &[n], &shape_text(&[n]))?;
+    check_finite("P", &pv, false)?;
+    check_finite("q", &qv, false)?;
+    let bound = |name: &str, v: &Option<PyReadonlyArray1<'_, f64>>| -> PyResult<()> {
+        if let Some(v) = v {
+            let v = v.as_array();
+            check_shape(name, v.shape(), &[n], &shape_text(&[n]))?;
+            check_finite(name, &v, true)?;
         }
+        Ok(())
     };
-    shape("P", r.p.shape(), &[n, n])?;
-    shape("A", r.a.shape(), &[m, n])?;
-    shape("u", r.u.shape(), &[m])?;
-    shape("lb", r.lb.shape(), &[n])?;
-    shape("ub", r.ub.shape(), &[n])?;
+    bound("lb", &lb)?;
+    bound("ub", &ub)?;
+    let parts = Parts {
+        p: pv,
+        q: qv,
+        g: pair(("G", "h"), g.as_ref(), h.as_ref(), n, true)?,
+        a: pair(("A", "b"), a.as_ref(), b.as_ref(), n, false)?,
+        lb: lb.as_ref().map(|v| v.as_array()),
+        ub: ub.as_ref().map(|v| v.as_array()),
+    };
     if !(primal_tol.is_finite() && primal_tol > 0.0) {
         return Err(PyValueError::new_err(format!(
             "primal_tol = {primal_tol}: expected a finite number > 0"
@@ -147,7 +266,8 @@ fn solve(
         measure_time: true,
         ..GoldfarbIdnaniSettings::default()
     };
-    dispatch(&r, settings).ok_or_else(|| {
+    let m = parts.m();
+    dispatch(&parts, settings).ok_or_else(|| {
         let shown: Vec<String> = CAPACITIES
             .iter()
             .map(|(cn, cm)| format!("{cn} x {cm}"))
@@ -168,7 +288,7 @@ fn capacities() -> Vec<(usize, usize)> {
 /// The extension module.
 #[pymodule]
 fn _ivf(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_qp, m)?)?;
     m.add_function(wrap_pyfunction!(capacities, m)?)?;
     controller::register(m)?;
     Ok(())

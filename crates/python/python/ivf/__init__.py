@@ -37,98 +37,42 @@ def capacities():
     return _ivf.capacities()
 
 
-def _vector(name, v, n):
-    if v is None:
-        return None
-    _refuse_sparse(name, v)
-    a = np.asarray(v, dtype=np.float64)
-    if a.ndim == 2 and 1 in a.shape:
-        a = a.reshape(-1)
-    if a.shape != (n,):
-        raise ValueError(f"{name} has shape {np.shape(v)}; expected ({n},)")
-    return np.ascontiguousarray(a)
-
-
-def _matrix(name, m, cols):
-    if m is None:
-        return None
-    _refuse_sparse(name, m)
-    a = np.asarray(m, dtype=np.float64)
-    if a.ndim == 1 and a.size == cols:
-        a = a.reshape(1, cols)
-    if a.ndim != 2 or a.shape[1] != cols:
-        raise ValueError(f"{name} has shape {np.shape(m)}; expected (rows, {cols})")
-    return np.ascontiguousarray(a)
-
-
 def _refuse_sparse(name, x):
     if hasattr(x, "tocsc") or hasattr(x, "toarray"):
         raise TypeError(f"{name} is a sparse matrix ({type(x).__name__}); "
                         f"{SOLVER_NAME} is a dense solver: pass a dense NumPy array ({name}.toarray())")
 
 
-def _finite(name, a, allow_inf=False):
-    bad = np.isnan(a) if allow_inf else ~np.isfinite(a)
-    if bad.any():
-        i = tuple(int(k) for k in np.unravel_index(np.argmax(bad), a.shape))
-        raise ValueError(f"{name}[{', '.join(map(str, i))}] = {a[i]}: expected a finite number"
-                         + (" (or an infinite bound)" if allow_inf else ""))
+def _array(name, x, ndim):
+    """``x`` as a float64 array of ``ndim`` dimensions (no copy when it is one already): a
+    column or row vector is a vector, a vector is a one-row matrix. Shapes and values are
+    checked by the solver, which names the argument."""
+    if x is None:
+        return None
+    _refuse_sparse(name, x)
+    a = np.asarray(x, dtype=np.float64)
+    if ndim == 1 and a.ndim == 2 and 1 in a.shape:
+        return a.reshape(-1)
+    if ndim == 2 and a.ndim == 1:
+        return a.reshape(1, -1)
+    if a.ndim != ndim:
+        raise ValueError(f"{name} has shape {a.shape}; expected {'a vector' if ndim == 1 else 'a matrix'}")
+    return a
 
 
-def _rows(P, q, G, h, A, b, lb, ub):
-    """qpsolvers' arguments checked and stacked into our rows form."""
-    _refuse_sparse("P", P)
-    P = np.asarray(P, dtype=np.float64)
-    if P.ndim != 2 or P.shape[0] != P.shape[1]:
-        raise ValueError(f"P has shape {P.shape}; expected a square matrix (n, n)")
-    n = P.shape[0]
-    q = _vector("q", q, n)
-    if q is None:
-        raise ValueError("q is missing; expected a vector of shape (n,)")
-    G, A = _matrix("G", G, n), _matrix("A", A, n)
-    if (G is None) != (h is None):
-        raise ValueError("G and h go together: pass both or neither")
-    if (A is None) != (b is None):
-        raise ValueError("A and b go together: pass both or neither")
-    h = _vector("h", h, G.shape[0]) if G is not None else None
-    b = _vector("b", b, A.shape[0]) if A is not None else None
-    lb, ub = _vector("lb", lb, n), _vector("ub", ub, n)
-    for name, a in (("P", P), ("q", q), ("G", G), ("A", A), ("b", b)):
-        if a is not None:
-            _finite(name, a)
-    for name, a in (("h", h), ("lb", lb), ("ub", ub)):
-        if a is not None:
-            _finite(name, a, allow_inf=True)
-    blocks, lo, hi = [], [], []
-    if G is not None:
-        blocks.append(G)
-        lo.append(np.full(G.shape[0], -np.inf))
-        hi.append(h)
-    if A is not None:
-        blocks.append(A)
-        lo.append(b)
-        hi.append(b)
-    rows = np.vstack(blocks) if blocks else np.zeros((0, n))
-    l = np.concatenate(lo) if lo else np.zeros(0)
-    u = np.concatenate(hi) if hi else np.zeros(0)
-    lb = np.full(n, -np.inf) if lb is None else lb
-    ub = np.full(n, np.inf) if ub is None else ub
-    m_ineq = 0 if G is None else G.shape[0]
-    return (np.ascontiguousarray(P), q, np.ascontiguousarray(rows), l, u, lb, ub), m_ineq
-
-
-def _settings(settings):
-    known = {"max_iter", "primal_tol"}
-    unknown = set(settings) - known
-    if unknown:
-        raise TypeError(f"unknown settings {sorted(unknown)}; {SOLVER_NAME} takes {sorted(known)}")
-    return settings
+_KNOWN_SETTINGS = ("max_iter", "primal_tol")
 
 
 def _solve(P, q, G, h, A, b, lb, ub, settings):
-    args, m_ineq = _rows(P, q, G, h, A, b, lb, ub)
-    status, x, y, z, iterations, solve_time = _ivf.solve(*args, **_settings(settings))
-    return status, np.array(x), np.array(y), np.array(z), iterations, solve_time, m_ineq
+    unknown = set(settings) - set(_KNOWN_SETTINGS)
+    if unknown:
+        raise TypeError(f"unknown settings {sorted(unknown)}; {SOLVER_NAME} takes {sorted(_KNOWN_SETTINGS)}")
+    if q is None:
+        raise ValueError("q is missing; expected a vector of shape (n,)")
+    status, x, y, z, iterations, solve_time = _ivf.solve_qp(
+        _array("P", P, 2), _array("q", q, 1), _array("G", G, 2), _array("h", h, 1),
+        _array("A", A, 2), _array("b", b, 1), _array("lb", lb, 1), _array("ub", ub, 1), **settings)
+    return status, x, y, z, iterations, solve_time
 
 
 def solve_qp(P, q, G=None, h=None, A=None, b=None, lb=None, ub=None, initvals=None,
@@ -140,7 +84,7 @@ def solve_qp(P, q, G=None, h=None, A=None, b=None, lb=None, ub=None, initvals=No
     status, x, *_ = _solve(P, q, G, h, A, b, lb, ub, settings)
     if verbose:
         print(f"{SOLVER_NAME}: {status}")
-    return x if status == "solved" else None
+    return np.array(x) if status == "solved" else None
 
 
 def solve_problem(problem, initvals=None, verbose=False, **settings):
@@ -151,17 +95,16 @@ def solve_problem(problem, initvals=None, verbose=False, **settings):
 
     start = time.perf_counter()
     P, q, G, h, A, b, lb, ub = problem.unpack()
-    if hasattr(P, "toarray") or hasattr(G, "toarray") or hasattr(A, "toarray"):
-        _refuse_sparse("P" if hasattr(P, "toarray") else ("G" if hasattr(G, "toarray") else "A"),
-                       P if hasattr(P, "toarray") else (G if hasattr(G, "toarray") else A))
-    status, x, y, z, iterations, solve_time, m_ineq = _solve(P, q, G, h, A, b, lb, ub, settings)
+    status, x, y, z, iterations, solve_time = _solve(P, q, G, h, A, b, lb, ub, settings)
+    m_ineq = 0 if G is None else np.shape(np.atleast_2d(G))[0]
     solution = Solution(problem)
     solution.found = status == "solved"
     if solution.found:
-        solution.x = x
+        y = np.array(y)
+        solution.x = np.array(x)
         solution.z = y[:m_ineq] if G is not None else np.empty((0,))
         solution.y = y[m_ineq:] if A is not None else np.empty((0,))
-        solution.z_box = z if (lb is not None or ub is not None) else np.empty((0,))
+        solution.z_box = np.array(z) if (lb is not None or ub is not None) else np.empty((0,))
     solution.extras = {"status": status, "iterations": iterations, "solve_time": solve_time}
     solution.build_time = time.perf_counter() - start - solve_time
     solution.solve_time = solve_time
