@@ -40,6 +40,8 @@ PYTHON_SOLVERS = {
     "clarabel": "clarabel", "daqp": "daqp", "highs": "highspy", "osqp": "osqp", "piqp": "piqp",
     "proxqp": "proxsuite", "qpalm": "qpalm", "quadprog": "quadprog", "cvxopt": "cvxopt", "ecos": "ecos",
     "scs": "scs", "qpoases": "qpoases", "hpipm": "hpipm_python", "qpswift": "qpswift",
+    # Our solver through its Python package (crates/python), registered with qpsolvers.
+    "ivf_goldfarb_idnani": "ivf",
 }
 
 

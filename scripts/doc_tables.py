@@ -131,8 +131,17 @@ def headline(results):
                      f"our Goldfarb-Idnani / DAQP (its own timers) | {a:.3g} / {b:.3g} us ({a / b:.2f}x) | "
                      f"{cm.get('machine', '?')} | {short(cm.get('commit', '?'))} | "
                      f"{date(cm['unix_time_s']) if 'unix_time_s' in cm else '?'} |")
+    ours_py, daqp_py = default.get("ivf_goldfarb_idnani"), default.get("daqp")
+    if ours_py is not None and daqp_py is not None:
+        a, b = float(ours_py["runtime_shgeom_us"]), float(daqp_py["runtime_shgeom_us"])
+        lines.append(f"| QP solve on the same problems through qpsolvers (qpbenchmark's timer: conversion, "
+                     f"Python call and solve), shifted geometric mean: ours (the `ivf` package) / DAQP | "
+                     f"{a:.3g} / {b:.3g} us ({a / b:.2f}x) | {cm.get('machine', '?')} | {short(cm.get('commit', '?'))} | "
+                     f"{date(cm['unix_time_s']) if 'unix_time_s' in cm else '?'} |")
     lines += ["", "Sources: `ivf experiment paper` (default seeds), `ivf latency --steps 1000000 --pin 1`, "
-              "the solver comparison of `docs/benchmarks.md`."]
+              "the solver comparison of `docs/benchmarks.md`. The first QP row times the solve inside "
+              "the solvers (Rust `QpSolver::solve`; DAQP's own timers); the second the whole call from "
+              "Python, as qpbenchmark times every Python solver."]
     return lines
 
 
