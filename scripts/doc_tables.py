@@ -124,20 +124,16 @@ def headline(results):
                          f"{float(r['p50_us']):.3g} / {float(r['p99_us']):.3g} / {float(r['max_us']):.4g} us "
                          f"({int(r['steps'])} steps, {r['pinned']}) | {machine} | {commit} | {day} |")
     default = {r["solver"]: r for r in cmp_rows if r["settings"] == "default"}
-    ours, daqp = default.get("goldfarb-idnani"), default.get("daqp_own_timers")
-    if ours is not None and daqp is not None:
-        a, b = float(ours["runtime_shgeom_us"]), float(daqp["runtime_shgeom_us"])
-        lines.append(f"| QP solve on the {ours['problems']} committed problems, shifted geometric mean: "
-                     f"our Goldfarb-Idnani / DAQP (its own timers) | {a:.3g} / {b:.3g} us ({a / b:.2f}x) | "
-                     f"{cm.get('machine', '?')} | {short(cm.get('commit', '?'))} | "
-                     f"{date(cm['unix_time_s']) if 'unix_time_s' in cm else '?'} |")
-    ours_py, daqp_py = default.get("ivf_goldfarb_idnani"), default.get("daqp")
-    if ours_py is not None and daqp_py is not None:
-        a, b = float(ours_py["runtime_shgeom_us"]), float(daqp_py["runtime_shgeom_us"])
-        lines.append(f"| QP solve on the same problems through qpsolvers (qpbenchmark's timer: conversion, "
-                     f"Python call and solve), shifted geometric mean: ours (the `ivf` package) / DAQP | "
-                     f"{a:.3g} / {b:.3g} us ({a / b:.2f}x) | {cm.get('machine', '?')} | {short(cm.get('commit', '?'))} | "
-                     f"{date(cm['unix_time_s']) if 'unix_time_s' in cm else '?'} |")
+    problems = next(iter(default.values()), {}).get("problems", "?")
+    for label, ours, daqp in (
+            (f"QP solve on the {problems} committed problems, shifted geometric mean: our Goldfarb-Idnani / "
+             "DAQP (its own timers)", "goldfarb-idnani", "daqp_own_timers"),
+            ("QP solve on the same problems through qpsolvers (qpbenchmark's timer: conversion, Python call "
+             "and solve), shifted geometric mean: ours (the `ivf` package) / DAQP", "ivf_goldfarb_idnani", "daqp")):
+        if ours in default and daqp in default:
+            a, b = float(default[ours]["runtime_shgeom_us"]), float(default[daqp]["runtime_shgeom_us"])
+            lines.append(f"| {label} | {a:.3g} / {b:.3g} us ({a / b:.2f}x) | {cm.get('machine', '?')} | "
+                         f"{short(cm.get('commit', '?'))} | {date(cm['unix_time_s']) if 'unix_time_s' in cm else '?'} |")
     lines += ["", "Sources: `ivf experiment paper` (default seeds), `ivf latency --steps 1000000 --pin 1`, "
               "the solver comparison of `docs/benchmarks.md`. The first QP row times the solve inside "
               "the solvers (Rust `QpSolver::solve`; DAQP's own timers); the second the whole call from "
