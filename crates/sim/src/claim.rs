@@ -107,62 +107,107 @@ pub struct ClaimRow {
     pub value: f64,
 }
 
-/// The rows of a `trials.csv` for the claim metric `metric`; errors name the column or line.
-pub fn rows_from_csv<R: std::io::Read>(reader: R, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
-    let mut r = csv::Reader::from_reader(reader);
-    let header = r
-        .headers()
-        .map_err(|e| Invalid(format!("reading the header: {e}")))?
-        .clone();
-    let col = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| {
+/// A metric's value in a `trials.csv` field: booleans as 1 and 0, an empty or non-numeric
+/// field (an undefined metric) as NaN.
+pub fn metric_value(field: &str) -> f64 {
+    match field {
+        "true" => 1.0,
+        "false" => 0.0,
+        v => v.parse().unwrap_or(f64::NAN),
+    }
+}
+
+/// The trial rows of one run (a `trials.csv`), read once and then asked for any metric's
+/// [`ClaimRow`]s.
+#[derive(Clone, Debug)]
+pub struct TrialTable {
+    header: csv::StringRecord,
+    records: Vec<csv::StringRecord>,
+    /// Scheme, subject, trial and timed_out of each record.
+    keys: Vec<(Scheme, usize, usize, bool)>,
+}
+
+impl TrialTable {
+    /// Read a `trials.csv`; errors name the column or line.
+    pub fn from_csv<R: std::io::Read>(reader: R) -> Result<Self, Invalid> {
+        let mut r = csv::Reader::from_reader(reader);
+        let header = r
+            .headers()
+            .map_err(|e| Invalid(format!("reading the header: {e}")))?
+            .clone();
+        let mut table = TrialTable {
+            header,
+            records: Vec::new(),
+            keys: Vec::new(),
+        };
+        let (sc, su, tr, to) = (
+            table.column("scheme")?,
+            table.column("subject")?,
+            table.column("trial")?,
+            table.column("timed_out")?,
+        );
+        for (line, rec) in r.records().enumerate() {
+            let rec = rec.map_err(|e| Invalid(format!("row {}: {e}", line + 1)))?;
+            let bad = |what: &str, v: &str| Invalid(format!("row {}: {what} = {v:?}", line + 1));
+            let scheme = rec[sc].parse().map_err(|_| bad("scheme", &rec[sc]))?;
+            let subject = rec[su].parse().map_err(|_| bad("subject", &rec[su]))?;
+            let trial = rec[tr].parse().map_err(|_| bad("trial", &rec[tr]))?;
+            table
+                .keys
+                .push((scheme, subject, trial, &rec[to] == "true"));
+            table.records.push(rec);
+        }
+        Ok(table)
+    }
+
+    /// Trials in memory, as `trials.csv` would hold them.
+    pub fn of(trials: &[crate::TrialMetrics]) -> Result<Self, Invalid> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for t in trials {
+            w.serialize(t)
+                .map_err(|e| Invalid(format!("writing a row: {e}")))?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Invalid(format!("writing the rows: {e}")))?;
+        Self::from_csv(&bytes[..])
+    }
+
+    fn column(&self, name: &str) -> Result<usize, Invalid> {
+        self.header.iter().position(|h| h == name).ok_or_else(|| {
             Invalid(format!(
                 "no column {name:?}; expected one of the trial rows' columns ({})",
-                header.iter().collect::<Vec<_>>().join(", ")
+                self.header.iter().collect::<Vec<_>>().join(", ")
             ))
         })
-    };
-    let (sc, su, tr, to, m) = (
-        col("scheme")?,
-        col("subject")?,
-        col("trial")?,
-        col("timed_out")?,
-        col(metric)?,
-    );
-    let mut out = Vec::new();
-    for (line, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| Invalid(format!("row {}: {e}", line + 1)))?;
-        let bad = |what: &str, v: &str| Invalid(format!("row {}: {what} = {v:?}", line + 1));
-        let scheme = rec[sc].parse().map_err(|_| bad("scheme", &rec[sc]))?;
-        let subject = rec[su].parse().map_err(|_| bad("subject", &rec[su]))?;
-        let trial = rec[tr].parse().map_err(|_| bad("trial", &rec[tr]))?;
-        let value = match &rec[m] {
-            "true" => 1.0,
-            "false" => 0.0,
-            v => v.parse().unwrap_or(f64::NAN),
-        };
-        out.push(ClaimRow {
-            scheme,
-            subject,
-            trial,
-            timed_out: &rec[to] == "true",
-            value,
-        });
     }
-    Ok(out)
+
+    /// The rows for the claim metric `metric` (a column's name).
+    pub fn rows(&self, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
+        let m = self.column(metric)?;
+        Ok(self
+            .keys
+            .iter()
+            .zip(&self.records)
+            .map(|(&(scheme, subject, trial, timed_out), rec)| ClaimRow {
+                scheme,
+                subject,
+                trial,
+                timed_out,
+                value: metric_value(&rec[m]),
+            })
+            .collect())
+    }
+}
+
+/// The rows of a `trials.csv` for the claim metric `metric`; errors name the column or line.
+pub fn rows_from_csv<R: std::io::Read>(reader: R, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
+    TrialTable::from_csv(reader)?.rows(metric)
 }
 
 /// [`rows_from_csv`] of trials in memory (written as `trials.csv` would hold them).
 pub fn rows_of(trials: &[crate::TrialMetrics], metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for t in trials {
-        w.serialize(t)
-            .map_err(|e| Invalid(format!("writing a row: {e}")))?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| Invalid(format!("writing the rows: {e}")))?;
-    rows_from_csv(&bytes[..], metric)
+    TrialTable::of(trials)?.rows(metric)
 }
 
 /// A claim's outcome on one run.

@@ -256,8 +256,13 @@ pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
     let mut s = format!(
         "claims on this run (subject level, alpha {CLAIM_ALPHA}; across seeds and parameters: ivf sweep verdicts):\n"
     );
+    let table = crate::claim::TrialTable::of(rows);
     for c in &e.claims {
-        let outcome = crate::claim::rows_of(rows, &c.metric).map(|r| c.evaluate(&r, CLAIM_ALPHA));
+        let outcome = table
+            .as_ref()
+            .map_err(Clone::clone)
+            .and_then(|t| t.rows(&c.metric))
+            .map(|r| c.evaluate(&r, CLAIM_ALPHA));
         let shown = match outcome {
             Ok(o) if o.subjects == 0 => format!(
                 "no usable trials ({} pairs dropped): inconclusive",

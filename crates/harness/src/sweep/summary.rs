@@ -13,6 +13,7 @@ use super::cell::{cell_dir, ROWS};
 use super::plan::Plan;
 use crate::output::csv_error;
 use crate::{Error, Result};
+use ivf_sim::claim::metric_value;
 use ivf_sim::stats::median_iqr;
 use std::collections::HashMap;
 use std::path::Path;
@@ -27,14 +28,6 @@ struct Level {
     schemes: Vec<String>,
     values: Vec<Vec<Vec<f64>>>,
     diffs: Vec<Vec<Vec<f64>>>,
-}
-
-fn value(s: &str) -> f64 {
-    match s {
-        "true" => 1.0,
-        "false" => 0.0,
-        s => s.parse().unwrap_or(f64::NAN),
-    }
 }
 
 impl Level {
@@ -71,7 +64,10 @@ impl Level {
         let mut others = Vec::new();
         for rec in r.records() {
             let rec = rec.map_err(&err)?;
-            let mut v: Vec<f64> = metrics.iter().map(|(i, _)| value(&rec[*i])).collect();
+            let mut v: Vec<f64> = metrics
+                .iter()
+                .map(|(i, _)| metric_value(&rec[*i]))
+                .collect();
             let s = self.scheme(&rec[sc], metrics.len());
             for (m, x) in v.iter().enumerate() {
                 self.values[s][m].push(*x);

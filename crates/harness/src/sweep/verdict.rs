@@ -10,7 +10,7 @@ use super::cell::{self, CellState, ROWS};
 use super::plan::Plan;
 use crate::output::{OutputDir, OutputOptions};
 use crate::{Error, Result};
-use ivf_sim::claim::{robustness, rows_from_csv, Claim, Robustness, Verdict};
+use ivf_sim::claim::{robustness, Claim, Robustness, TrialTable, Verdict};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -57,6 +57,8 @@ pub struct VerdictRow {
     pub ci_hi: f64,
     /// Exact signed-rank p over subjects (empty for a level claim).
     pub p: f64,
+    /// An equivalence claim's margin in the metric's unit (empty for the others).
+    pub margin: f64,
     /// The cell's verdict.
     pub verdict: Verdict,
 }
@@ -180,6 +182,8 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
             let commit = commit_of(&cell::cell_dir(dir, &c.id))?;
             let path = cell::cell_dir(dir, &c.id).join(ROWS);
             let text = std::fs::read(&path).map_err(|e| Error::io("read", &path, e))?;
+            let table = TrialTable::from_csv(&text[..])
+                .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
             let level = plan
                 .factors
                 .iter()
@@ -188,7 +192,8 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
                 .collect::<Vec<_>>()
                 .join("; ");
             for (k, claim) in claims.iter().enumerate() {
-                let rows = rows_from_csv(&text[..], &claim.metric)
+                let rows = table
+                    .rows(&claim.metric)
                     .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
                 let o = claim.evaluate(&rows, alpha);
                 out.push(VerdictRow {
@@ -210,6 +215,7 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
                     ci_lo: o.ci.0,
                     ci_hi: o.ci.1,
                     p: o.p,
+                    margin: o.margin,
                     verdict: o.verdict,
                 });
             }
@@ -557,6 +563,7 @@ mod tests {
             ci_lo: effect - 0.5,
             ci_hi: effect + 0.5,
             p: 0.002,
+            margin: f64::NAN,
             verdict,
         }
     }
