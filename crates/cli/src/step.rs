@@ -22,6 +22,30 @@ pub struct StepArgs {
     #[command(flatten)]
     /// Back-end choice and options.
     pub backend: BackendArgs,
+    /// Guidance scheme (Sec. IV; ivf-nobeta: I-VF with its beta term off, ours).
+    #[arg(long, value_parser = crate::input::choice::<Scheme>(), default_value = "ivf")]
+    pub scheme: Scheme,
+    /// S-VF's mode switch: translation only, or rotation (the other schemes ignore it).
+    #[arg(long, value_enum, default_value_t = Mode::Translate)]
+    pub svf_mode: Mode,
+}
+
+/// S-VF's mode on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Translation only.
+    Translate,
+    /// Rotation (the translation under its fixture, or held: `svf_rotate`).
+    Rotate,
+}
+
+impl From<Mode> for SvfMode {
+    fn from(m: Mode) -> Self {
+        match m {
+            Mode::Translate => SvfMode::Translate,
+            Mode::Rotate => SvfMode::Rotate,
+        }
+    }
 }
 
 /// Back-end selection and options. An option given here overrides `--settings`; one not
@@ -98,13 +122,14 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
     let (kind, mut settings) = args.backend.parse()?;
     // One step, read by a person: report the solve's own time too.
     settings.time_solve = true;
-    let c = Controller::new(&s.robot, s.guidance.clone(), Scheme::Ivf, kind, settings)?;
+    let c = Controller::new(&s.robot, s.guidance.clone(), args.scheme, kind, settings)?;
     let mut ws = c.workspace();
-    let o = c.step(&mut ws, &s.q, &s.force, &s.torque, SvfMode::Translate)?;
+    let o = c.step(&mut ws, &s.q, &s.force, &s.torque, args.svf_mode.into())?;
     let d = &o.diagnostics;
     if args.state.json {
         let v = json!({
             "backend": kind.name(),
+            "scheme": args.scheme.name(),
             "solver": ws.solver_name(),
             "qdot": mat_json(&o.qdot),
             "diagnostics": {
@@ -127,8 +152,9 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
         return Ok(v.to_string());
     }
     let mut t = format!(
-        "backend: {}\nqdot (rad/s): {}\n",
+        "backend: {}  scheme: {}\nqdot (rad/s): {}\n",
         kind.name(),
+        args.scheme.name(),
         vec_text(&o.qdot)
     );
     t += &format!(

@@ -126,6 +126,76 @@ fn ik_settings_file_and_command_line() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `ivf step --json` with extra arguments: its qdot.
+fn step_qdot(extra: &[&str]) -> Vec<f64> {
+    let out = ivf()
+        .args(["step", "--q", Q, "--json"])
+        .args(STATE)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{extra:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let flat = |x: &serde_json::Value| -> Vec<f64> {
+        match x {
+            serde_json::Value::Array(a) => a
+                .iter()
+                .flat_map(|y| match y {
+                    serde_json::Value::Array(b) => b.iter().map(|z| z.as_f64().unwrap()).collect(),
+                    z => vec![z.as_f64().unwrap()],
+                })
+                .collect(),
+            _ => panic!("qdot: {x}"),
+        }
+    };
+    flat(&v["qdot"])
+}
+
+#[test]
+fn step_takes_the_scheme_and_svf_mode() {
+    let out = ivf().args(["fk", "--q", Q, "--json"]).output().unwrap();
+    let fk: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = |i: usize| -> Vec<f64> {
+        fk["jacobian"][i]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let twist = |qdot: &[f64]| -> Vec<f64> {
+        (0..6)
+            .map(|i| row(i).iter().zip(qdot).map(|(a, b)| a * b).sum())
+            .collect()
+    };
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let ivf_qdot = step_qdot(&[]);
+    assert_eq!(
+        ivf_qdot,
+        step_qdot(&["--scheme", "ivf"]),
+        "ivf is the default"
+    );
+    // S-VF in translation mode does not turn the tool; in rotation mode it does.
+    let t = twist(&step_qdot(&["--scheme", "svf"]));
+    assert!(
+        norm(&t[..3]) > 1e-3 && norm(&t[3..]) < 1e-9,
+        "svf translate: {t:?}"
+    );
+    let r = twist(&step_qdot(&["--scheme", "svf", "--svf-mode", "rotate"]));
+    assert!(norm(&r[3..]) > 1e-3, "svf rotate: {r:?}");
+    assert_ne!(ivf_qdot, step_qdot(&["--scheme", "adm"]));
+    ivf()
+        .args(["step", "--q", Q, "--scheme", "nope"])
+        .args(STATE)
+        .assert()
+        .code(2)
+        .stderr(contains("nope"));
+}
+
 #[test]
 fn write_errors_exit_1() {
     // assert_cmd captures stdout, so this one runs the binary with stdout on /dev/full directly.
