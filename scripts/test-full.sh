@@ -4,7 +4,7 @@
 # injection; then, with the `ivf` binary that build made, the Python validation of the committed
 # QP set against piqp and proxsuite, of `ivf fk` on third-party URDFs against Pinocchio, a sweep
 # as a job array on a local one-node SLURM cluster (scripts/test_slurm.sh: needs root to install
-# and start it), the scripts' own tests, and the Python package (scripts/test-python.sh). A
+# and start it), and the scripts' own tests (the Python package's are in scripts/test.sh). A
 # machine without cmake gets it from PyPI, in the scripts' virtual environment (scripts/venv.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,5 +24,3 @@ IVF="$ivf" "$bin/python" scripts/test_scripts.py
 if [ -f scripts/validate_qp.py ] && compgen -G "problems/*/*.json" >/dev/null; then
     bash scripts/validate.sh
 fi
-# The Python package: its wheel built from the repository, installed into the venv, its pytest.
-IVF="$ivf" bash scripts/test-python.sh

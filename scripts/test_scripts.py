@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Tests of the Python scripts (run by scripts/test.sh in the scripts' venv).
+"""Tests of the Python scripts (run by scripts/test-full.sh in the scripts' venv).
 
 * validate_qp.py: every malformed input exits 2 with a message naming the file and no traceback.
 * compare_solvers.py: on a few problems, qpbenchmark rows and ivf bench-problems rows give one

@@ -1,11 +1,13 @@
-//! The control step from Python: `Controller(start, target, ...)` owns an `ivf_control`
-//! controller and its preallocated workspace; `.step(q, force, torque)` reads the NumPy inputs
-//! in place and returns `qdot` with the diagnostics of `ivf step --json`. `fk(q)` gives the
-//! pose and the geometric Jacobian. Errors raise one exception type per kind.
+//! The control step from Python: `Controller(start, target, ...)` (or
+//! `Controller.from_experiment(...)`, the fixture, arm and settings of an experiment file) owns
+//! an `ivf_control` controller and its preallocated workspace; `.step(q, force, torque)` reads
+//! the NumPy inputs in place and returns `qdot` with the diagnostics of `ivf step --json`.
+//! `fk(q)` gives the pose and the geometric Jacobian. Errors raise one exception type per kind.
 
 use ivf_control::{Backend, ControlSettings, SvfMode};
-use ivf_guidance::{Guidance, GuidanceParams, Target};
-use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use ivf_guidance::{GuidanceParams, Target};
+use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
+use ivf_sim::experiment::Experiment;
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::create_exception;
@@ -70,13 +72,80 @@ fn array<const N: usize>(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<
     Ok(std::array::from_fn(|i| v[i]))
 }
 
-/// One control period of the I-VF pipeline for a fixture from `start` (m, base frame) to
-/// `target` (`[x, y, z, rx, ry, rz]`: position and rotation vector), on the KUKA LBR Med 7 R800
-/// or the 7-joint chain of a URDF.
+/// One control period of a guidance scheme (I-VF, S-VF, VF, Adm, I-VF without its beta term)
+/// for a fixture from `start` (m, base frame) to `target` (`[x, y, z, rx, ry, rz]`: position
+/// and rotation vector), on the KUKA LBR Med 7 R800 or the 7-joint chain of a URDF.
 #[pyclass(unsendable, module = "ivf._ivf")]
 pub struct Controller {
     c: ivf_control::Controller,
     ws: ivf_control::Workspace,
+    start: [f64; 3],
+    target: Target,
+    /// The experiment's start configuration, when built from one.
+    q0: Option<[f64; 7]>,
+}
+
+fn scheme_of(scheme: &str) -> PyResult<ivf_control::Scheme> {
+    scheme.parse().map_err(|_| {
+        SettingsError::new_err(format!(
+            "scheme = {scheme:?}: expected one of ivf, svf, vf, adm, ivf-nobeta"
+        ))
+    })
+}
+
+fn backend_of(backend: &str) -> PyResult<Backend> {
+    let b: Backend = backend
+        .parse()
+        .map_err(|e| SettingsError::new_err(format!("backend: {e}")))?;
+    if !b.available() {
+        return Err(UnavailableError::new_err(format!(
+            "backend {b}: not in this build"
+        )));
+    }
+    Ok(b)
+}
+
+fn control_error(e: ivf_control::ControlError) -> PyErr {
+    match e {
+        ivf_control::ControlError::Settings(e) => SettingsError::new_err(e.to_string()),
+        ivf_control::ControlError::Unavailable(e) => UnavailableError::new_err(e.to_string()),
+        ivf_control::ControlError::Guidance(e) => {
+            GuidanceError::new_err(format!("the fixture of start and target: {e}"))
+        }
+    }
+}
+
+impl Controller {
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        robot: &Robot7,
+        params: GuidanceParams,
+        start: [f64; 3],
+        target: Target,
+        scheme: ivf_control::Scheme,
+        backend: Backend,
+        settings: ControlSettings,
+        q0: Option<[f64; 7]>,
+    ) -> PyResult<Self> {
+        let c = ivf_control::Controller::for_fixture(
+            robot,
+            params,
+            &Vector3::from(start),
+            target,
+            scheme,
+            backend,
+            settings,
+        )
+        .map_err(control_error)?;
+        let ws = c.workspace();
+        Ok(Self {
+            c,
+            ws,
+            start,
+            target,
+            q0,
+        })
+    }
 }
 
 #[pymethods]
@@ -96,19 +165,7 @@ impl Controller {
         params: Option<&str>,
     ) -> PyResult<Self> {
         let robot = self::robot(robot, base, tip)?;
-        let scheme: ivf_control::Scheme = scheme.parse().map_err(|_| {
-            SettingsError::new_err(format!(
-                "scheme = {scheme:?}: expected one of ivf, svf, vf, adm, ivf-nobeta"
-            ))
-        })?;
-        let backend: Backend = backend
-            .parse()
-            .map_err(|e| SettingsError::new_err(format!("backend: {e}")))?;
-        if !backend.available() {
-            return Err(UnavailableError::new_err(format!(
-                "backend {backend}: not in this build"
-            )));
-        }
+        let (scheme, backend) = (scheme_of(scheme)?, backend_of(backend)?);
         let settings = match settings {
             Some(t) => ControlSettings::from_toml_str(t)
                 .map_err(|e| SettingsError::new_err(format!("settings: {e}")))?,
@@ -123,36 +180,79 @@ impl Controller {
             Vector3::new(target[0], target[1], target[2]),
             Vector3::new(target[3], target[4], target[5]),
         );
-        let guidance = Guidance::new(params, &Vector3::from(start), target)
-            .map_err(|e| GuidanceError::new_err(format!("the fixture of start and target: {e}")))?;
-        let c = ivf_control::Controller::new(&robot, guidance, scheme, backend, settings).map_err(
-            |e| match e {
-                ivf_control::ControlError::Settings(e) => SettingsError::new_err(e.to_string()),
-                ivf_control::ControlError::Unavailable(e) => {
-                    UnavailableError::new_err(e.to_string())
-                }
-                ivf_control::ControlError::Guidance(e) => GuidanceError::new_err(e.to_string()),
-            },
-        )?;
-        let ws = c.workspace();
-        Ok(Self { c, ws })
+        Self::build(
+            &robot, params, start, target, scheme, backend, settings, None,
+        )
+    }
+
+    /// The fixture, arm and control settings of an experiment (`"exp1"`, `"exp2"` or a file):
+    /// start at the TCP position of its `q0`, its target pose, its `[guidance]`, `[ik]`,
+    /// `[safety]`, `[beta]`, `[loop]` and `[solver]` tables; `scheme` one of its schemes or any.
+    #[staticmethod]
+    #[pyo3(signature = (experiment, scheme="ivf", backend="qp-goldfarb-idnani"))]
+    fn from_experiment(experiment: &str, scheme: &str, backend: &str) -> PyResult<Self> {
+        let (scheme, backend) = (scheme_of(scheme)?, backend_of(backend)?);
+        let (e, robot) = Experiment::load_with_robot(experiment)
+            .map_err(|e| SettingsError::new_err(e.to_string()))?;
+        let start = ivf_control::start_pose(&robot, &e.q0()).translation;
+        Self::build(
+            &robot,
+            e.guidance.clone(),
+            start.into(),
+            e.target_pose(&robot),
+            scheme,
+            backend,
+            e.control(),
+            Some(e.q0),
+        )
+    }
+
+    /// The fixture's start position p_i (m, base frame).
+    #[getter]
+    fn start(&self) -> [f64; 3] {
+        self.start
+    }
+
+    /// The target pose as `[x, y, z, rx, ry, rz]` (position, rotation vector; base frame).
+    #[getter]
+    fn target(&self) -> [f64; 6] {
+        let (p, r) = (self.target.position, so3::log(&self.target.rotation));
+        [p.x, p.y, p.z, r.x, r.y, r.z]
+    }
+
+    /// The experiment's start configuration (7, rad), or None when not built from one.
+    #[getter]
+    fn q0(&self) -> Option<[f64; 7]> {
+        self.q0
     }
 
     /// One step at joint positions `q` (7, rad) under the sensed `force` (3, N) and `torque`
     /// (3, N m), base frame: `(qdot, diagnostics)`, the diagnostics as `ivf step --json`'s.
+    /// `mode` is S-VF's switch, `"translate"` or `"rotate"` (the other schemes ignore it).
+    #[pyo3(signature = (q, force, torque, mode="translate"))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         q: PyReadonlyArray1<'py, f64>,
         force: PyReadonlyArray1<'py, f64>,
         torque: PyReadonlyArray1<'py, f64>,
+        mode: &str,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
+        let mode = match mode {
+            "translate" => SvfMode::Translate,
+            "rotate" => SvfMode::Rotate,
+            m => {
+                return Err(SettingsError::new_err(format!(
+                    "mode = {m:?}: expected \"translate\" or \"rotate\""
+                )))
+            }
+        };
         let q = Q7::from(array::<7>("q", &q)?);
         let f = Vector3::from(array::<3>("force", &force)?);
         let t = Vector3::from(array::<3>("torque", &torque)?);
         let o = self
             .c
-            .step(&mut self.ws, &q, &f, &t, SvfMode::Translate)
+            .step(&mut self.ws, &q, &f, &t, mode)
             .map_err(|e| StepError::new_err(e.to_string()))?;
         let d = &o.diagnostics;
         let dict = PyDict::new(py);

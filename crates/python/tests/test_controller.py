@@ -20,11 +20,11 @@ def text(v):
     return ",".join(repr(float(x)) for x in v)
 
 
-def cli_step(q, start, target, force, torque, backend):
+def cli_step(q, start, target, force, torque, backend, extra=()):
     assert os.access(IVF, os.X_OK), f"{IVF}: no ivf binary (set IVF, or cargo build --bin ivf)"
     r = subprocess.run([IVF, "step", "--q", text(q), "--start", text(start), "--target", text(target),
-                        "--force", text(force), "--torque", text(torque), "--backend", backend, "--json"],
-                       capture_output=True, text=True, check=True)
+                        "--force", text(force), "--torque", text(torque), "--backend", backend, "--json",
+                        *extra], capture_output=True, text=True, check=True)
     return json.loads(r.stdout)
 
 
@@ -93,3 +93,85 @@ def test_the_python_call_overhead_is_measured(capsys):
     with capsys.disabled():
         print(f"\nivf.Controller.step from Python: {best * 1e6:.2f} us a call (best of 5 x {n})")
     assert 0 < best < 1e-2
+
+
+def toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+    return repr(v)
+
+
+def toml_keys(table):
+    return "".join(f"{k} = {toml_value(v)}\n" for k, v in table.items())
+
+
+@pytest.mark.parametrize("name", ["exp1", "exp2"])
+def test_an_experiments_controller_is_ivf_step_with_its_tables(name, tmp_path):
+    """The fixture from the experiment file, checked against its stated geometry; the step
+    against `ivf step --json` given the file's own settings and guidance tables."""
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    with open(os.path.join(ROOT, "experiments", f"{name}.toml"), "rb") as f:
+        e = tomllib.load(f)
+    c = ivf.Controller.from_experiment(name)
+    q0 = np.array(c.q0)
+    assert np.array_equal(q0, e["q0"])
+    pose, _ = ivf.fk(q0)
+    start, target = np.array(c.start), np.array(c.target)
+    assert np.allclose(start, pose[:3, 3], atol=1e-15)
+    to = target[:3] - start
+    eta = np.array(e["target"]["direction"]) / np.linalg.norm(e["target"]["direction"])
+    assert abs(np.linalg.norm(to) - e["target"]["distance_m"]) < 1e-12
+    assert np.allclose(to / np.linalg.norm(to), eta, atol=1e-12)
+    # The rotation from the start orientation to the target's: its angle and its angle to eta.
+    rv = target[3:]
+    th = np.linalg.norm(rv)
+    k = rv / th
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    rd = np.eye(3) + np.sin(th) * kx + (1 - np.cos(th)) * kx @ kx
+    rel = rd @ pose[:3, :3].T
+    angle = np.degrees(np.arccos((np.trace(rel) - 1) / 2))
+    axis = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]])
+    beta0 = np.degrees(np.arccos(axis @ eta / np.linalg.norm(axis)))
+    assert abs(angle - e["target"]["rotation_deg"]) < 1e-9
+    assert abs(beta0 - e["target"]["beta0_deg"]) < 1e-9
+    settings = tmp_path / "settings.toml"
+    settings.write_text("".join(f"[{t}]\n" + toml_keys(e[t]) for t in ("loop", "safety", "ik", "beta", "solver")
+                                if t in e))
+    params = tmp_path / "params.toml"
+    params.write_text(toml_keys(e.get("guidance", {})))
+    rng = np.random.default_rng(3)
+    for scheme in e["schemes"]:
+        c = ivf.Controller.from_experiment(name, scheme=scheme)
+        for _ in range(3):
+            q = q0 + rng.uniform(-0.05, 0.05, 7)
+            force, torque = rng.uniform(-5.0, 5.0, 3), rng.uniform(-0.3, 0.3, 3)
+            qdot, d = c.step(q, force, torque)
+            ref = cli_step(q, start, target, force, torque, "qp-goldfarb-idnani",
+                           ["--scheme", scheme, "--settings", str(settings), "--params", str(params)])
+            assert np.allclose(qdot, np.array(ref["qdot"]).reshape(-1), rtol=1e-12, atol=1e-15), \
+                (scheme, qdot, ref["qdot"])
+            assert d["status"] == ref["diagnostics"]["status"]
+
+
+def test_svf_steps_in_the_mode_given():
+    """S-VF's switch as `ivf step --scheme svf --svf-mode`; translation mode does not turn the tool."""
+    start, target = np.array([0.5, 0.0, 0.5]), np.array([0.6, 0.2, 0.4, 0.0, 0.0, 1.0])
+    c = ivf.Controller(start, target, scheme="svf")
+    pose, jac = ivf.fk(Q0)
+    f, t = np.array([3.0, 1.0, 0.0]), np.array([0.0, 0.0, 0.4])
+    for mode in ("translate", "rotate"):
+        qdot, _ = c.step(Q0, f, t, mode=mode)
+        ref = cli_step(Q0, start, target, f, t, "qp-goldfarb-idnani", ["--scheme", "svf", "--svf-mode", mode])
+        assert np.allclose(qdot, np.array(ref["qdot"]).reshape(-1), rtol=1e-12, atol=1e-15), (mode, qdot)
+        turn = np.linalg.norm(jac[3:] @ qdot)
+        assert turn < 1e-9 if mode == "translate" else turn > 1e-3, (mode, turn)
+    with pytest.raises(ivf.SettingsError, match=r'mode = "sideways"'):
+        c.step(Q0, f, t, mode="sideways")
+    with pytest.raises(ivf.SettingsError, match="no-such-experiment"):
+        ivf.Controller.from_experiment("no-such-experiment")

@@ -5,6 +5,7 @@ conventions, and the control step.
     x = ivf.solve_qp(P, q, G, h, A, b, lb, ub)          # qpsolvers' arguments, x or None
     solution = ivf.solve_problem(qpsolvers.Problem(...))  # a qpsolvers.Solution
     c = ivf.Controller(start=[0.5, 0, 0.5], target=[0.6, 0.2, 0.4, 0, 0, 1])
+    c = ivf.Controller.from_experiment("exp2", scheme="ivf")  # its fixture, arm, settings
     qdot, diagnostics = c.step(q, force, torque)       # as `ivf step --json`
     pose, jacobian = ivf.fk(q)                         # 4 x 4, 6 x 7
 
