@@ -270,6 +270,29 @@ impl Controller {
         dict.set_item("velocity_scale", d.velocity_scale)?;
         Ok((PyArray1::from_slice(py, o.qdot.as_slice()), dict))
     }
+
+    /// The wall time (s) of `n` steps inside Rust at one state, with no Python call between
+    /// them: the reference against which a `step` call from Python shows its overhead.
+    fn time_steps(
+        &mut self,
+        q: PyReadonlyArray1<'_, f64>,
+        force: PyReadonlyArray1<'_, f64>,
+        torque: PyReadonlyArray1<'_, f64>,
+        n: usize,
+    ) -> PyResult<f64> {
+        let q = Q7::from(array::<7>("q", &q)?);
+        let f = Vector3::from(array::<3>("force", &force)?);
+        let t = Vector3::from(array::<3>("torque", &torque)?);
+        let start = std::time::Instant::now();
+        for _ in 0..n {
+            let o = self
+                .c
+                .step(&mut self.ws, &q, &f, &t, SvfMode::Translate)
+                .map_err(|e| StepError::new_err(e.to_string()))?;
+            std::hint::black_box(&o.qdot);
+        }
+        Ok(start.elapsed().as_secs_f64())
+    }
 }
 
 /// A NumPy matrix handed to Python.

@@ -85,14 +85,20 @@ def test_errors_raise_one_type_per_kind():
 
 
 def test_the_python_call_overhead_is_measured(capsys):
+    """The step from Python against the same steps inside Rust (`time_steps`), printed; the full
+    measurement is scripts/bench_python_step.py."""
     pose, _ = ivf.fk(Q0)
     c = ivf.Controller(pose[:3, 3], np.concatenate([pose[:3, 3] + [0.1, 0.2, -0.1], [0.0, 0.0, 1.0]]))
     f, t = np.array([3.0, 1.0, 0.0]), np.array([0.0, 0.0, 0.1])
     n = 2000
     best = min(timeit.repeat(lambda: c.step(Q0, f, t), number=n, repeat=5)) / n
+    rust = min(c.time_steps(Q0, f, t, n) for _ in range(5)) / n
     with capsys.disabled():
-        print(f"\nivf.Controller.step from Python: {best * 1e6:.2f} us a call (best of 5 x {n})")
-    assert 0 < best < 1e-2
+        print(f"\nivf.Controller.step from Python: {best * 1e6:.2f} us a call, inside Rust {rust * 1e6:.2f} us"
+              f" (best of 5 x {n})")
+    assert 0 < rust < 1e-2 and 0 < best < 1e-2
+    with pytest.raises(ivf.StepError, match=r"q\[0\] = NaN"):
+        c.time_steps(np.array([np.nan, 0, 0, 0, 0, 0, 0.0]), f, t, 1)
 
 
 def toml_value(v):
@@ -175,3 +181,22 @@ def test_svf_steps_in_the_mode_given():
         c.step(Q0, f, t, mode="sideways")
     with pytest.raises(ivf.SettingsError, match="no-such-experiment"):
         ivf.Controller.from_experiment("no-such-experiment")
+
+
+def test_the_overhead_script_writes_its_rows_and_refuses_bad_counts(tmp_path):
+    import csv
+    import sys
+    script = os.path.join(ROOT, "scripts", "bench_python_step.py")
+    out = tmp_path / "python_step.csv"
+    r = subprocess.run([sys.executable, script, "--states", "2", "--repeat", "1", "--number", "3",
+                        "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(out)))
+    assert [x["backend"] for x in rows] == ["qp-goldfarb-idnani", "classical"]
+    for x in rows:
+        assert float(x["python_step_us"]) > 0 and float(x["rust_step_us"]) > 0, x
+        assert x["commit"] and x["command"].startswith("scripts/bench_python_step.py"), x
+    r = subprocess.run([sys.executable, script, "--states", "0", "--out", str(tmp_path / "no.csv")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--states 0" in r.stderr, r.stderr
+    assert not (tmp_path / "no.csv").exists()
