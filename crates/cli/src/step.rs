@@ -26,26 +26,8 @@ pub struct StepArgs {
     #[arg(long, value_parser = crate::input::choice::<Scheme>(), default_value = "ivf")]
     pub scheme: Scheme,
     /// S-VF's mode switch: translation only, or rotation (the other schemes ignore it).
-    #[arg(long, value_enum, default_value_t = Mode::Translate)]
-    pub svf_mode: Mode,
-}
-
-/// S-VF's mode on the command line.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mode {
-    /// Translation only.
-    Translate,
-    /// Rotation (the translation under its fixture, or held: `svf_rotate`).
-    Rotate,
-}
-
-impl From<Mode> for SvfMode {
-    fn from(m: Mode) -> Self {
-        match m {
-            Mode::Translate => SvfMode::Translate,
-            Mode::Rotate => SvfMode::Rotate,
-        }
-    }
+    #[arg(long, value_parser = crate::input::choice::<SvfMode>(), default_value = "translate")]
+    pub svf_mode: SvfMode,
 }
 
 /// Back-end selection and options. An option given here overrides `--settings`; one not
@@ -124,7 +106,7 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
     settings.time_solve = true;
     let c = Controller::new(&s.robot, s.guidance.clone(), args.scheme, kind, settings)?;
     let mut ws = c.workspace();
-    let o = c.step(&mut ws, &s.q, &s.force, &s.torque, args.svf_mode.into())?;
+    let o = c.step(&mut ws, &s.q, &s.force, &s.torque, args.svf_mode)?;
     let d = &o.diagnostics;
     if args.state.json {
         let v = json!({

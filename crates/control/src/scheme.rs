@@ -23,14 +23,16 @@ ivf_guidance::option_enum! {
     }
 }
 
-/// S-VF's active mode (the operator's switch; ignored by the other schemes).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum SvfMode {
-    /// Translation only.
-    #[default]
-    Translate,
-    /// Rotation only.
-    Rotate,
+ivf_guidance::option_enum! {
+    /// S-VF's active mode (the operator's switch; ignored by the other schemes).
+    #[derive(Default)]
+    pub enum SvfMode {
+        /// Translation only.
+        #[default]
+        Translate,
+        /// Rotation (the translation under its fixture, or held: `svf_rotate`).
+        Rotate,
+    }
 }
 
 impl Scheme {

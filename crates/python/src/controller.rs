@@ -5,6 +5,7 @@
 //! `fk(q)` gives the pose and the geometric Jacobian. Errors raise one exception type per kind.
 
 use ivf_control::{Backend, ControlSettings, SvfMode};
+use ivf_guidance::options::OptionEnum;
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use ivf_sim::experiment::Experiment;
@@ -79,18 +80,35 @@ fn array<const N: usize>(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<
 pub struct Controller {
     c: ivf_control::Controller,
     ws: ivf_control::Workspace,
+    /// The fixture's start `p_i` (the cone keeps only its axis).
     start: [f64; 3],
-    target: Target,
     /// The experiment's start configuration, when built from one.
     q0: Option<[f64; 7]>,
 }
 
-fn scheme_of(scheme: &str) -> PyResult<ivf_control::Scheme> {
-    scheme.parse().map_err(|_| {
+/// `text` as an option of kind `T` (a scheme, S-VF's mode), or an error naming the value and
+/// the options.
+fn option<T: OptionEnum>(what: &str, text: &str) -> PyResult<T> {
+    text.parse().map_err(|_| {
+        let names: Vec<&str> = T::VARIANTS.iter().map(|v| v.option_name()).collect();
         SettingsError::new_err(format!(
-            "scheme = {scheme:?}: expected one of ivf, svf, vf, adm, ivf-nobeta"
+            "{what} = {text:?}: expected one of {}",
+            names.join(", ")
         ))
     })
+}
+
+/// The step's inputs: `q` (7), `force` (3), `torque` (3), their shapes checked.
+fn step_inputs(
+    q: &PyReadonlyArray1<'_, f64>,
+    force: &PyReadonlyArray1<'_, f64>,
+    torque: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<(Q7, Vector3<f64>, Vector3<f64>)> {
+    Ok((
+        Q7::from(array::<7>("q", q)?),
+        Vector3::from(array::<3>("force", force)?),
+        Vector3::from(array::<3>("torque", torque)?),
+    ))
 }
 
 fn backend_of(backend: &str) -> PyResult<Backend> {
@@ -138,13 +156,7 @@ impl Controller {
         )
         .map_err(control_error)?;
         let ws = c.workspace();
-        Ok(Self {
-            c,
-            ws,
-            start,
-            target,
-            q0,
-        })
+        Ok(Self { c, ws, start, q0 })
     }
 }
 
@@ -165,7 +177,7 @@ impl Controller {
         params: Option<&str>,
     ) -> PyResult<Self> {
         let robot = self::robot(robot, base, tip)?;
-        let (scheme, backend) = (scheme_of(scheme)?, backend_of(backend)?);
+        let (scheme, backend) = (option("scheme", scheme)?, backend_of(backend)?);
         let settings = match settings {
             Some(t) => ControlSettings::from_toml_str(t)
                 .map_err(|e| SettingsError::new_err(format!("settings: {e}")))?,
@@ -191,7 +203,7 @@ impl Controller {
     #[staticmethod]
     #[pyo3(signature = (experiment, scheme="ivf", backend="qp-goldfarb-idnani"))]
     fn from_experiment(experiment: &str, scheme: &str, backend: &str) -> PyResult<Self> {
-        let (scheme, backend) = (scheme_of(scheme)?, backend_of(backend)?);
+        let (scheme, backend) = (option("scheme", scheme)?, backend_of(backend)?);
         let (e, robot) = Experiment::load_with_robot(experiment)
             .map_err(|e| SettingsError::new_err(e.to_string()))?;
         let start = ivf_control::start_pose(&robot, &e.q0()).translation;
@@ -216,7 +228,8 @@ impl Controller {
     /// The target pose as `[x, y, z, rx, ry, rz]` (position, rotation vector; base frame).
     #[getter]
     fn target(&self) -> [f64; 6] {
-        let (p, r) = (self.target.position, so3::log(&self.target.rotation));
+        let t = &self.c.guidance().fixture.target;
+        let (p, r) = (t.position, so3::log(&t.rotation));
         [p.x, p.y, p.z, r.x, r.y, r.z]
     }
 
@@ -238,18 +251,8 @@ impl Controller {
         torque: PyReadonlyArray1<'py, f64>,
         mode: &str,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
-        let mode = match mode {
-            "translate" => SvfMode::Translate,
-            "rotate" => SvfMode::Rotate,
-            m => {
-                return Err(SettingsError::new_err(format!(
-                    "mode = {m:?}: expected \"translate\" or \"rotate\""
-                )))
-            }
-        };
-        let q = Q7::from(array::<7>("q", &q)?);
-        let f = Vector3::from(array::<3>("force", &force)?);
-        let t = Vector3::from(array::<3>("torque", &torque)?);
+        let mode: SvfMode = option("mode", mode)?;
+        let (q, f, t) = step_inputs(&q, &force, &torque)?;
         let o = self
             .c
             .step(&mut self.ws, &q, &f, &t, mode)
@@ -280,9 +283,7 @@ impl Controller {
         torque: PyReadonlyArray1<'_, f64>,
         n: usize,
     ) -> PyResult<f64> {
-        let q = Q7::from(array::<7>("q", &q)?);
-        let f = Vector3::from(array::<3>("force", &force)?);
-        let t = Vector3::from(array::<3>("torque", &torque)?);
+        let (q, f, t) = step_inputs(&q, &force, &torque)?;
         let start = std::time::Instant::now();
         for _ in 0..n {
             let o = self

@@ -200,16 +200,6 @@ impl TrialTable {
     }
 }
 
-/// The rows of a `trials.csv` for the claim metric `metric`; errors name the column or line.
-pub fn rows_from_csv<R: std::io::Read>(reader: R, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
-    TrialTable::from_csv(reader)?.rows(metric)
-}
-
-/// [`rows_from_csv`] of trials in memory (written as `trials.csv` would hold them).
-pub fn rows_of(trials: &[crate::TrialMetrics], metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
-    TrialTable::of(trials)?.rows(metric)
-}
-
 /// A claim's outcome on one run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
