@@ -64,8 +64,8 @@ impl BackendArgs {
     pub fn parse(&self) -> Result<(Backend, ControlSettings), Error> {
         let mut s = match &self.settings {
             Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .map_err(|e| Error::input(format!("--settings {}: {e}", p.display())))?;
+                let text = ivf_kinematics::input_file::read_text(p)
+                    .map_err(|e| Error::input(format!("--settings {e}")))?;
                 ControlSettings::from_toml_str(&text)
                     .map_err(|e| Error::input(format!("--settings {}: {e}", p.display())))?
             }

@@ -144,7 +144,10 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             ivf_harness::error::check_count("threads", threads as u64, 1, 1024)?;
             let r = run::run_shard(dir, *shard, threads, &|id, r| match r {
-                Ok(s) => eprintln!("cell {id}: done in {s:.2} s"),
+                Ok(sweep::cell::Ran::Now(s)) => eprintln!("cell {id}: done in {s:.2} s"),
+                Ok(sweep::cell::Ran::Elsewhere) => {
+                    eprintln!("cell {id}: taken by another run (its result is that run's)")
+                }
                 Err(e) => eprintln!("cell {id}: failed: {e}"),
             })?;
             let mut text = format!(
@@ -154,6 +157,12 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
                 r.ran.len(),
                 r.failed.len()
             );
+            if !r.elsewhere.is_empty() {
+                text += &format!(", {} taken by another run", r.elsewhere.len());
+            }
+            if r.skipped == r.cells && r.broken.is_empty() {
+                text += "; nothing to do";
+            }
             for (id, e) in &r.failed {
                 text += &format!("\nfailed {id}: {e}");
             }
@@ -167,13 +176,18 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
             Ok((text, r.failed.is_empty()))
         }
         SweepCommand::Status { dir, shards, json } => {
-            let n = shards.unwrap_or_else(|| slurm::recorded_shards(dir));
-            ivf_harness::error::check_count(
-                "shards",
-                n as u64,
-                1,
-                sweep::shard::MAX_SHARDS as u64,
-            )?;
+            let n = match shards {
+                Some(n) => {
+                    ivf_harness::error::check_count(
+                        "shards",
+                        *n as u64,
+                        1,
+                        sweep::shard::MAX_SHARDS as u64,
+                    )?;
+                    *n
+                }
+                None => slurm::recorded_shards(dir)?,
+            };
             let s = Status::of(dir, n)?;
             if *json {
                 return Ok((
@@ -215,6 +229,13 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
                 m.rows,
                 out.join("sweep.csv").display()
             );
+            if !m.broken.is_empty() {
+                text += &format!(
+                    "\nleft out {} cells that do not match their manifests:\n{}",
+                    m.broken.len(),
+                    m.broken.join("\n")
+                );
+            }
             if !m.missing.is_empty() {
                 text += &format!(
                     "\nleft out {} missing cells: {}",
@@ -232,15 +253,20 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
             force,
         } => {
             let w = sweep::verdict::write(dirs, out, *alpha, *partial, *force)?;
-            Ok((
-                format!(
-                    "{}verdicts: {} claim judgements in {} (verdicts.csv, verdicts.md)",
-                    w.markdown,
-                    w.rows.len(),
-                    out.display()
-                ),
-                true,
-            ))
+            let mut text = format!(
+                "{}verdicts: {} claim judgements in {} (verdicts.csv, verdicts.md)",
+                w.markdown,
+                w.rows.len(),
+                out.display()
+            );
+            if !w.left_out.is_empty() {
+                text += &format!(
+                    "\nleft out {} cells that do not match their manifests (never judged):\n{}",
+                    w.left_out.len(),
+                    w.left_out.join("\n")
+                );
+            }
+            Ok((text, true))
         }
         SweepCommand::Slurm {
             dir,

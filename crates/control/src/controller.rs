@@ -370,10 +370,17 @@ mod tests {
 
     /// The same controller with other IK settings.
     fn with_settings(c: &Controller, safety: crate::SafetySettings) -> Controller {
-        let settings = ControlSettings {
+        let mut settings = ControlSettings {
             safety,
             ..Default::default()
         };
+        // The beta term's bound may not exceed the TCP speed limit.
+        settings.beta.xdot_dmax = settings.beta.xdot_dmax.min(settings.safety.tcp_speed_limit);
+        with_control(c, settings)
+    }
+
+    /// The same controller with other control settings.
+    fn with_control(c: &Controller, settings: ControlSettings) -> Controller {
         Controller::new(
             c.robot(),
             c.guidance().clone(),
@@ -454,8 +461,15 @@ mod tests {
             tcp_angular_speed_limit: 0.02,
             ..Default::default()
         };
-        let base = controller(Backend::QP_GOLDFARB_IDNANI);
-        let limited = with_settings(&base, slow.clone());
+        // One beta-term bound for all: it may not exceed the slowest limit.
+        let mut common = ControlSettings::default();
+        common.beta.xdot_dmax = 0.01;
+        let at = |safety: crate::SafetySettings| ControlSettings {
+            safety,
+            ..common.clone()
+        };
+        let base = with_control(&controller(Backend::QP_GOLDFARB_IDNANI), common.clone());
+        let limited = with_control(&base, at(slow.clone()));
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
         let (f, tau) = (Vector3::new(15.0, 5.0, -4.0), Vector3::new(0.5, 0.0, 0.8));
         let free = base
@@ -491,14 +505,17 @@ mod tests {
             free_twist.fixed_rows::<3>(0).norm(),
             free_twist.fixed_rows::<3>(3).norm(),
         );
-        for (lin, ang, want) in [(10.0, w0 / 2.0, 0.5), (v0 / 4.0, 10.0, 0.25)] {
-            let one = with_settings(
+        for (lin, ang, want) in [
+            (0.25, w0 / 2.0, 0.5),
+            (v0 / 4.0, std::f64::consts::PI, 0.25),
+        ] {
+            let one = with_control(
                 &base,
-                crate::SafetySettings {
+                at(crate::SafetySettings {
                     tcp_speed_limit: lin,
                     tcp_angular_speed_limit: ang,
                     ..Default::default()
-                },
+                }),
             );
             let o = one
                 .step(&mut one.workspace(), &q, &f, &tau, SvfMode::Translate)

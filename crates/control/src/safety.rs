@@ -6,18 +6,29 @@ use ivf_ik::SettingsError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+/// The reduced TCP speed ISO 10218-1 names for hand guiding (m/s): the largest
+/// `tcp_speed_limit` without the opt-out.
+pub const HAND_GUIDING_SPEED: f64 = 0.25;
+/// The largest `tcp_speed_limit` with `exceed_hand_guiding_speed` (m/s).
+pub const MAX_TCP_SPEED_OPT_OUT: f64 = 2.0;
+
 /// What the controller enforces whatever the back-end does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SafetySettings {
     /// Hand-guiding limit of the TCP's translational speed (m/s), applied after the back-end by
-    /// scaling `qdot` uniformly; `inf` turns it off. (ours: 0.25, the reduced speed ISO 10218-1
-    /// names for hand guiding)
+    /// scaling `qdot` uniformly: in (0, 0.25], or up to [`MAX_TCP_SPEED_OPT_OUT`] with
+    /// `exceed_hand_guiding_speed`. (ours: 0.25, the reduced speed ISO 10218-1 names for hand
+    /// guiding)
     pub tcp_speed_limit: f64,
-    /// Hand-guiding limit of the TCP's angular speed (rad/s); `inf` turns it off. (ours: 1.0)
+    /// Allow a `tcp_speed_limit` above the 0.25 m/s hand-guiding speed (a simulation study
+    /// of faster motion; never for an arm a person holds). Every output's manifest records it.
+    /// (ours: off)
+    pub exceed_hand_guiding_speed: bool,
+    /// Hand-guiding limit of the TCP's angular speed (rad/s), in (0, pi]. (ours: 1.0)
     pub tcp_angular_speed_limit: f64,
-    /// Compute deadline of one control step (us): a slower step is reported. (ours: 1000, the
-    /// 1 kHz period)
+    /// Compute deadline of one control step (us), in (0, 1e6]: a slower step is reported.
+    /// (ours: 1000, the 1 kHz period)
     pub step_deadline_us: f64,
     /// Hold the robot (zero `qdot`) while the wrench is below the contact gate: with nobody on
     /// the handle, sensor noise must not move the arm. (ours: on)
@@ -33,6 +44,7 @@ impl Default for SafetySettings {
     fn default() -> Self {
         Self {
             tcp_speed_limit: 0.25,
+            exceed_hand_guiding_speed: false,
             tcp_angular_speed_limit: 1.0,
             step_deadline_us: 1000.0,
             hold_without_contact: true,
@@ -48,47 +60,59 @@ impl SafetySettings {
         force.norm() >= self.contact_force || torque.norm() >= self.contact_torque
     }
 
-    /// Check every field; the error names the first bad one.
+    /// Check every field; the error names the first bad one. Every limit is finite: none can
+    /// be switched off.
     pub fn validate(&self) -> Result<(), SettingsError> {
         check(
             "safety.contact_force",
             self.contact_force,
-            self.contact_force >= 0.0,
-            "a force >= 0 (N)",
+            (0.0..=50.0).contains(&self.contact_force),
+            "a force in [0, 50] N",
         )?;
         check(
             "safety.contact_torque",
             self.contact_torque,
-            self.contact_torque >= 0.0,
-            "a torque >= 0 (N m)",
+            (0.0..=5.0).contains(&self.contact_torque),
+            "a torque in [0, 5] N m",
         )?;
-        // Limits may be infinite (off), never zero, negative or NaN.
-        for (field, v, expected) in [
-            (
+        let v = self.tcp_speed_limit;
+        if self.exceed_hand_guiding_speed {
+            check(
                 "safety.tcp_speed_limit",
-                self.tcp_speed_limit,
-                "a speed > 0 (m/s; inf: off)",
-            ),
-            (
-                "safety.tcp_angular_speed_limit",
-                self.tcp_angular_speed_limit,
-                "a speed > 0 (rad/s; inf: off)",
-            ),
-            (
-                "safety.step_deadline_us",
-                self.step_deadline_us,
-                "a time > 0 (us; inf: off)",
-            ),
-        ] {
-            if v.is_nan() || v <= 0.0 {
-                return Err(SettingsError {
-                    field,
-                    value: ivf_kinematics::show(v),
-                    expected,
-                });
-            }
+                v,
+                v > 0.0 && v <= MAX_TCP_SPEED_OPT_OUT,
+                "a speed in (0, 2] m/s (exceed_hand_guiding_speed is on)",
+            )?;
+        } else {
+            check(
+                "safety.tcp_speed_limit",
+                v,
+                v > 0.0 && v <= HAND_GUIDING_SPEED,
+                "a speed in (0, 0.25] m/s, the hand-guiding speed (above it only with safety.exceed_hand_guiding_speed = true)",
+            )?;
         }
-        Ok(())
+        check(
+            "safety.tcp_angular_speed_limit",
+            self.tcp_angular_speed_limit,
+            self.tcp_angular_speed_limit > 0.0
+                && self.tcp_angular_speed_limit <= std::f64::consts::PI,
+            "a speed in (0, pi] rad/s",
+        )?;
+        check(
+            "safety.step_deadline_us",
+            self.step_deadline_us,
+            self.step_deadline_us > 0.0 && self.step_deadline_us <= 1e6,
+            "a time in (0, 1e6] us",
+        )
+    }
+
+    /// The opt-outs of the hand-guiding limits in force, by name (for manifests).
+    pub fn opt_outs(&self) -> Vec<&'static str> {
+        if self.exceed_hand_guiding_speed && self.tcp_speed_limit > HAND_GUIDING_SPEED {
+            vec!["safety.exceed_hand_guiding_speed"]
+        } else {
+            Vec::new()
+        }
     }
 }
 
@@ -97,15 +121,52 @@ mod tests {
     use super::*;
 
     #[test]
-    fn limits_may_be_off_but_never_zero_or_nan() {
-        let with = |tcp_speed_limit| SafetySettings {
+    fn limits_are_finite_and_the_hand_guiding_speed_needs_the_opt_out() {
+        let with = |tcp_speed_limit, exceed_hand_guiding_speed| SafetySettings {
             tcp_speed_limit,
+            exceed_hand_guiding_speed,
             ..Default::default()
         };
-        assert!(with(f64::INFINITY).validate().is_ok());
-        for bad in [0.0, -1.0, f64::NAN] {
-            let e = with(bad).validate().unwrap_err();
+        assert!(with(0.25, false).validate().is_ok());
+        assert!(with(0.25, false).opt_outs().is_empty());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 0.2501, 1e308] {
+            let e = with(bad, false).validate().unwrap_err();
             assert_eq!(e.field, "safety.tcp_speed_limit", "{bad}");
+        }
+        let e = with(0.5, false).validate().unwrap_err().to_string();
+        assert!(e.contains("exceed_hand_guiding_speed"), "{e}");
+        assert!(with(0.5, true).validate().is_ok());
+        assert_eq!(
+            with(0.5, true).opt_outs(),
+            ["safety.exceed_hand_guiding_speed"]
+        );
+        for bad in [f64::INFINITY, 2.01] {
+            assert!(with(bad, true).validate().is_err(), "{bad}");
+        }
+        for (s, field) in [
+            (
+                SafetySettings {
+                    step_deadline_us: 1e308,
+                    ..Default::default()
+                },
+                "safety.step_deadline_us",
+            ),
+            (
+                SafetySettings {
+                    tcp_angular_speed_limit: f64::INFINITY,
+                    ..Default::default()
+                },
+                "safety.tcp_angular_speed_limit",
+            ),
+            (
+                SafetySettings {
+                    contact_force: 1e308,
+                    ..Default::default()
+                },
+                "safety.contact_force",
+            ),
+        ] {
+            assert_eq!(s.validate().unwrap_err().field, field);
         }
     }
 

@@ -34,6 +34,13 @@ impl ControlSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.backend_settings().validate()?;
         self.safety.validate()?;
+        // The beta term moves the TCP no faster than the limit that would scale it anyway.
+        ivf_ik::settings::check(
+            "beta.xdot_dmax",
+            self.beta.xdot_dmax,
+            self.beta.xdot_dmax <= self.safety.tcp_speed_limit,
+            "a speed >= 0 (m/s), at most safety.tcp_speed_limit",
+        )?;
         self.solver.validate()
     }
 
@@ -60,19 +67,23 @@ impl ControlSettings {
 pub fn from_toml_checked<T: serde::de::DeserializeOwned>(
     text: &str,
 ) -> Result<T, SettingsFileError> {
-    let table: toml::Table = toml::from_str(text)?;
+    let at = |e: toml::de::Error| {
+        SettingsFileError::Toml(ivf_kinematics::input_file::toml_error(&e, text))
+    };
+    let table: toml::Table = toml::from_str(text).map_err(at)?;
     if let Some(moved) = moved_key(&table) {
         return Err(SettingsFileError::Moved(moved));
     }
-    Ok(toml::from_str(text)?)
+    toml::from_str(text).map_err(at)
 }
 
 /// A settings file that could not be read as [`ControlSettings`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SettingsFileError {
-    /// Not TOML, an unknown key or a value of the wrong type.
+    /// Not TOML, an unknown key or a value of the wrong type: where and what (the file's line
+    /// itself is not quoted).
     #[error("{0}")]
-    Toml(#[from] toml::de::Error),
+    Toml(String),
     /// A key of the earlier flat `[ik]` table, with where it went.
     #[error("{0}")]
     Moved(String),

@@ -74,34 +74,33 @@ impl SolverSettings {
         check(
             "solver.goldfarb-idnani.max_iter",
             f64::from(g.max_iter),
-            g.max_iter >= 1,
-            "at least 1 iteration",
+            (1..=10_000).contains(&g.max_iter),
+            "1 to 10000 iterations",
         )?;
         check(
             "solver.goldfarb-idnani.primal_tol",
             g.primal_tol,
-            g.primal_tol > 0.0 && g.primal_tol < 1.0,
-            "a tolerance in (0, 1)",
+            (1e-15..1.0).contains(&g.primal_tol),
+            "a tolerance in [1e-15, 1)",
         )?;
-        if g.reflect_max_spread.is_nan() || g.reflect_max_spread < 0.0 {
-            return Err(ivf_ik::SettingsError {
-                field: "solver.goldfarb-idnani.reflect_max_spread",
-                value: ivf_kinematics::show(g.reflect_max_spread),
-                expected: "a spread >= 0 (0: always rotate, inf: always reflect)",
-            });
-        }
+        check(
+            "solver.goldfarb-idnani.reflect_max_spread",
+            g.reflect_max_spread,
+            (0.0..=1e12).contains(&g.reflect_max_spread),
+            "a spread in [0, 1e12] (0: always rotate, 1e12: reflect in practice always)",
+        )?;
         let c = &self.clarabel;
         check(
             "solver.clarabel.tol",
             c.tol,
-            c.tol > 0.0 && c.tol < 1.0,
-            "a tolerance in (0, 1)",
+            (1e-15..1.0).contains(&c.tol),
+            "a tolerance in [1e-15, 1)",
         )?;
         check(
             "solver.clarabel.max_iter",
             f64::from(c.max_iter),
-            c.max_iter >= 1,
-            "at least 1 iteration",
+            (1..=10_000).contains(&c.max_iter),
+            "1 to 10000 iterations",
         )?;
         let o = &self.osqp;
         check(
@@ -119,8 +118,8 @@ impl SolverSettings {
         check(
             "solver.osqp.max_iter",
             f64::from(o.max_iter),
-            o.max_iter >= 1,
-            "at least 1 iteration",
+            (1..=1_000_000).contains(&o.max_iter),
+            "1 to 1000000 iterations",
         )
     }
 }

@@ -204,8 +204,10 @@ impl GuidanceParams {
             path: path.display().to_string(),
             reason,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| file_err(e.to_string()))?;
-        let p: Self = toml::from_str(&text).map_err(|e| file_err(e.to_string()))?;
+        let text =
+            ivf_kinematics::input_file::read_text(path).map_err(|e| file_err(e.to_string()))?;
+        let p: Self = toml::from_str(&text)
+            .map_err(|e| file_err(ivf_kinematics::input_file::toml_error(&e, &text)))?;
         p.validate()?;
         Ok(p)
     }

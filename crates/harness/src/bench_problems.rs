@@ -145,6 +145,13 @@ pub struct Loaded {
 
 /// Every `*.json` problem of `dir`, in name order.
 pub fn load(dir: &Path) -> Result<Vec<Loaded>, Error> {
+    let files = problem_files(dir)?;
+    load_files(dir, &files)
+}
+
+/// The `*.json` problem files of `dir` (its manifest aside), in name order; an error when it
+/// holds none.
+pub fn problem_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| Error::input(format!("{}: cannot read the folder: {e}", dir.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -156,10 +163,14 @@ pub fn load(dir: &Path) -> Result<Vec<Loaded>, Error> {
     files.sort();
     if files.is_empty() {
         return Err(Error::input(format!(
-            "{}: no .json problem files",
+            "{}: no .json problem files; expected a folder of exported problems (ivf export-problems)",
             dir.display()
         )));
     }
+    Ok(files)
+}
+
+fn load_files(dir: &Path, files: &[PathBuf]) -> Result<Vec<Loaded>, Error> {
     let family = std::fs::canonicalize(dir)
         .ok()
         .and_then(|d| d.file_name().map(|n| n.to_string_lossy().to_string()))
@@ -167,8 +178,8 @@ pub fn load(dir: &Path) -> Result<Vec<Loaded>, Error> {
     files
         .iter()
         .map(|f| {
-            let text = std::fs::read_to_string(f)
-                .map_err(|e| Error::input(format!("cannot read {}: {e}", f.display())))?;
+            let text = ivf_kinematics::input_file::read_text(f)
+                .map_err(|e| Error::input(format!("cannot read {e}")))?;
             let doc: Value = serde_json::from_str(&text)
                 .map_err(|e| Error::input(format!("{}: not JSON: {e}", f.display())))?;
             let problem = ivf_qp::io::from_json::<7, 6>(&doc)

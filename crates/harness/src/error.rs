@@ -13,6 +13,13 @@ pub enum Error {
         /// What is wrong and what was expected.
         what: String,
     },
+    /// Another run holds the output folder's lock (exit code 2, as an input error: choose
+    /// another folder or wait); a sweep run counts such a cell as taken, not failed.
+    #[error("{what}")]
+    Busy {
+        /// Which folder and who holds it.
+        what: String,
+    },
     /// Reading or writing failed for a reason outside the input (a full disk, a permission).
     #[error("cannot {action} {}: {source}", path.display())]
     Io {
@@ -44,7 +51,7 @@ impl Error {
     /// The process exit code of this error: 2 for input, 1 for I/O.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Input { .. } => 2,
+            Error::Input { .. } | Error::Busy { .. } => 2,
             Error::Io { .. } => 1,
         }
     }

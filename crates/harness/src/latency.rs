@@ -328,8 +328,8 @@ fn problem_workload(path: &Path) -> crate::Result<Workload> {
     };
     let mut runs = Vec::with_capacity(files.len());
     for f in &files {
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| crate::Error::input(format!("--workload {}: {e}", f.display())))?;
+        let text = ivf_kinematics::input_file::read_text(f)
+            .map_err(|e| crate::Error::input(format!("--workload {e}")))?;
         let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
             crate::Error::input(format!("--workload {}: not JSON: {e}", f.display()))
         })?;

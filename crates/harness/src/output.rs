@@ -158,6 +158,29 @@ fn resolve(path: &Path) -> Result<PathBuf> {
     Ok(out)
 }
 
+/// Refuse `path` when it lies below `dir` (lexically) through a symbolic link: an output a
+/// command puts inside a folder of its own (a sweep's `merged/`) stays inside it.
+pub fn refuse_links_below(dir: &Path, path: &Path) -> Result<()> {
+    let Ok(rest) = path.strip_prefix(dir) else {
+        return Ok(());
+    };
+    let mut p = dir.to_path_buf();
+    for c in rest.components() {
+        p.push(c);
+        if p.symlink_metadata()
+            .is_ok_and(|m| m.file_type().is_symlink())
+        {
+            return Err(Error::input(format!(
+                "--out {}: {} is a symbolic link; an output inside {} is written only into its own folders",
+                path.display(),
+                p.display(),
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Folders that are never replaced, named in the error.
 fn refuse_protected(shown: &Path, abs: &Path, protect: &[PathBuf]) -> Result<()> {
     let refuse = |why: &str| {
@@ -225,11 +248,11 @@ impl Lock {
             match file.try_lock() {
                 Ok(()) => {}
                 Err(std::fs::TryLockError::WouldBlock) => {
-                    return Err(Error::input(format!(
+                    return Err(Error::Busy { what: format!(
                         "--out {}: another ivf run is writing this folder (it holds {}); wait for it or choose another folder",
                         shown.display(),
                         path.display()
-                    )))
+                    )})
                 }
                 Err(std::fs::TryLockError::Error(e)) => return Err(Error::io("lock", &path, e)),
             }
@@ -263,8 +286,15 @@ fn sibling(target: &Path, what: &str) -> PathBuf {
     target.with_file_name(format!(".{name}.ivf-{what}"))
 }
 
-/// SHA-256 and size of a file.
+/// SHA-256 and size of a regular file (anything else is refused without being opened).
 pub fn digest(path: &Path) -> Result<(u64, String)> {
+    let m = path.symlink_metadata().map_err(io("read", path))?;
+    if !m.is_file() {
+        return Err(Error::input(format!(
+            "{}: not a regular file",
+            path.display()
+        )));
+    }
     let mut f = File::open(path).map_err(io("read", path))?;
     let mut h = Sha256::new();
     let bytes = std::io::copy(&mut f, &mut h).map_err(io("read", path))?;
@@ -310,13 +340,21 @@ fn walk(dir: &Path) -> Result<Vec<(String, PathBuf, std::fs::FileType)>> {
     Ok(out)
 }
 
-/// The manifest of an output folder, if it is one of ours: `(kind, files)`.
-pub fn read_manifest(dir: &Path) -> Option<(String, Vec<ListedFile>)> {
-    let text = std::fs::read_to_string(dir.join(MANIFEST)).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    if v.get("format")?.as_str()? != FORMAT {
+/// The manifest of an output folder as JSON, if it is a regular file of our format (a FIFO, a
+/// symbolic link or a folder in its place is not opened).
+pub fn read_manifest_value(dir: &Path) -> Option<serde_json::Value> {
+    let p = dir.join(MANIFEST);
+    if !p.symlink_metadata().ok()?.is_file() {
         return None;
     }
+    let bytes = ivf_kinematics::input_file::read_bytes(&p).ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
+    (v.get("format")?.as_str()? == FORMAT).then_some(v)
+}
+
+/// The manifest of an output folder, if it is one of ours: `(kind, files)`.
+pub fn read_manifest(dir: &Path) -> Option<(String, Vec<ListedFile>)> {
+    let v = read_manifest_value(dir)?;
     let kind = v.get("kind")?.as_str()?.to_string();
     let files = serde_json::from_value(v.get("listing")?.clone()).ok()?;
     Some((kind, files))
@@ -405,6 +443,28 @@ fn remove_listed(dir: &Path) -> Vec<String> {
     left
 }
 
+/// Remove a staged folder of a dead run, its marker last: a run killed on the way leaves a
+/// folder the next run still knows to be ours.
+fn remove_staged(p: &Path) -> std::io::Result<()> {
+    let entries = walk(p).map_err(|e| std::io::Error::other(e.to_string()))?;
+    // Files first, then folders deepest first (walk's order).
+    for (rel, path, t) in &entries {
+        if rel == STAGING_MARKER {
+            continue;
+        }
+        if t.is_dir() {
+            std::fs::remove_dir(path)?;
+        } else {
+            std::fs::remove_file(path)?;
+        }
+    }
+    match std::fs::remove_file(p.join(STAGING_MARKER)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+        _ => {}
+    }
+    std::fs::remove_dir(p)
+}
+
 /// Remove what dead runs left beside `target`: staged folders (ours by their marker or their
 /// manifest) and replaced sets not yet deleted. Called with the lock held, so no live run owns
 /// them.
@@ -449,7 +509,7 @@ fn clean_stale(target: &Path) -> Vec<String> {
         }
         if p.join(STAGING_MARKER).is_file() {
             // A folder being staged: everything in it was written by the dead run.
-            if let Err(err) = std::fs::remove_dir_all(&p) {
+            if let Err(err) = remove_staged(&p) {
                 left.push(format!("{}: {err}", p.display()));
             }
         } else if read_manifest(&p).is_some() {
@@ -672,7 +732,7 @@ impl Drop for OutputDir {
     /// An unfinished folder (an error or a panic on the way) leaves nothing behind.
     fn drop(&mut self) {
         if !self.finished {
-            let _ = std::fs::remove_dir_all(&self.stage);
+            let _ = remove_staged(&self.stage);
         }
     }
 }

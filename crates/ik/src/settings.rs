@@ -163,6 +163,10 @@ pub struct BackendSettings {
     pub time_solve: bool,
 }
 
+/// Largest beta gain `k` accepted (ours: fifty times the default; the term's TCP speed stays
+/// bounded by `xdot_dmax` and the TCP speed limit whatever `k` is).
+pub const MAX_BETA_GAIN: f64 = 10.0;
+
 /// A rejected setting.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("setting {field} = {value}: expected {expected}")]
@@ -208,18 +212,24 @@ impl LoopSettings {
 impl BetaTermSettings {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        check("beta.k", self.k, self.k >= 0.0, "a gain >= 0")?;
+        check(
+            "beta.k",
+            self.k,
+            (0.0..=MAX_BETA_GAIN).contains(&self.k),
+            "a gain in [0, 10]",
+        )?;
+        // Its upper bound, the TCP speed limit, is checked with the safety table.
         check(
             "beta.xdot_dmax",
             self.xdot_dmax,
             self.xdot_dmax >= 0.0,
-            "a speed >= 0 (m/s)",
+            "a speed >= 0 (m/s), at most safety.tcp_speed_limit",
         )?;
         check(
             "beta.mu_eps",
             self.mu_eps,
-            self.mu_eps > 0.0,
-            "a length > 0 (m)",
+            self.mu_eps >= 1e-6 && self.mu_eps <= 1.0,
+            "a length in [1e-6, 1] m",
         )?;
         check(
             "beta.fade_radius",
@@ -240,25 +250,30 @@ impl IkSettings {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), SettingsError> {
         for w in self.q_weight {
-            check("ik.q_weight", w, w > 0.0, "weights > 0")?;
+            check(
+                "ik.q_weight",
+                w,
+                (1e-6..=1e6).contains(&w),
+                "weights in [1e-6, 1e6]",
+            )?;
         }
         check(
             "ik.convexify_floor",
             self.convexify_floor,
-            self.convexify_floor > 0.0,
-            "a value > 0",
+            (1e-9..=1.0).contains(&self.convexify_floor),
+            "a fraction of the smallest weight in [1e-9, 1]",
         )?;
         check(
             "ik.manipulability_threshold",
             self.manipulability_threshold,
-            self.manipulability_threshold >= 0.0,
-            "a value >= 0",
+            (0.0..=1.0).contains(&self.manipulability_threshold),
+            "a manipulability in [0, 1]",
         )?;
         check(
             "ik.pinv_lambda_max",
             self.pinv_lambda_max,
-            self.pinv_lambda_max >= 0.0,
-            "a value >= 0",
+            (0.0..=1.0).contains(&self.pinv_lambda_max),
+            "a damping in [0, 1]",
         )
     }
 }

@@ -17,6 +17,7 @@
 
 mod fk;
 mod frame;
+pub mod input_file;
 mod num;
 pub mod placement;
 mod robot;

@@ -557,13 +557,14 @@ impl<const N: usize> Robot<N> {
 
     /// Parse and validate a robot file's text.
     pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
-        let file: RobotFile = toml::from_str(text).map_err(|e| ModelError::Parse(e.to_string()))?;
+        let file: RobotFile = toml::from_str(text)
+            .map_err(|e| ModelError::Parse(crate::input_file::toml_error(&e, text)))?;
         Self::from_file_data(&file)
     }
 
     /// Read, parse and validate a robot file.
     pub fn from_toml_file(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let text = crate::input_file::read_text(path).map_err(|e| ModelError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;

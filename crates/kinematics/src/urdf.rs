@@ -302,7 +302,7 @@ impl<const N: usize> Robot<N> {
 
     /// Read a URDF file; every error names the file.
     pub fn from_urdf_file(path: &Path, chain: &UrdfChain) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let text = crate::input_file::read_text(path).map_err(|e| ModelError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;

@@ -184,9 +184,9 @@ impl Experiment {
             Some((_, text)) => (text.to_string(), None),
             None => {
                 let path = Path::new(name_or_path);
-                let text = std::fs::read_to_string(path).map_err(|e| {
+                let text = ivf_kinematics::input_file::read_text(path).map_err(|e| {
                     err(format!(
-                        "not a built-in experiment (exp1, exp2, paper) and not a readable file: {e}"
+                        "not a built-in experiment (exp1, exp2, paper) and not a readable file ({e})"
                     ))
                 })?;
                 (text, path.parent().map(Path::to_path_buf))
@@ -234,13 +234,14 @@ impl Experiment {
         if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
             return Self::from_toml_str(text, name_or_path, robot);
         }
-        let text =
-            std::fs::read_to_string(Path::new(name_or_path)).map_err(|e| ExperimentError {
+        let text = ivf_kinematics::input_file::read_text(Path::new(name_or_path)).map_err(|e| {
+            ExperimentError {
                 source_name: name_or_path.into(),
                 message: format!(
-                    "not a built-in experiment (exp1, exp2, paper) and not a readable file: {e}"
+                    "not a built-in experiment (exp1, exp2, paper) and not a readable file ({e})"
                 ),
-            })?;
+            }
+        })?;
         Self::from_toml_str(&text, name_or_path, robot)
     }
 

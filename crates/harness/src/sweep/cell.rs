@@ -5,9 +5,10 @@
 //! host, CPU model, SLURM ids and wall time. A cell that failed leaves `DIR/failures/<id>.json` with the
 //! message instead (replaced by the next attempt, removed when the cell completes).
 
+use super::cell_id::CellId;
 use super::plan::{Plan, PlannedCell};
 use super::spec::{BenchSpec, CellKind};
-use crate::output::{digest, read_manifest, write_csv, OutputDir, OutputOptions};
+use crate::output::{digest, write_csv, OutputDir, OutputOptions};
 use crate::{Error, Result};
 use ivf_control::Backend;
 use ivf_sim::report::{profile_rows, TimingRow};
@@ -45,63 +46,138 @@ fn files_of(kind: CellKind) -> &'static [&'static str] {
 /// Where a cell stands.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CellState {
-    /// Written whole.
+    /// Written whole, every file as its manifest lists it (size and SHA-256).
     Done,
     /// Not written; with the last failure's message, if one was recorded.
     Missing(Option<String>),
-    /// A folder is there but does not match its manifest (or has none): never overwritten.
+    /// A folder is there but does not match its manifest (or has none, or is another cell's):
+    /// never overwritten, never judged.
     Broken(String),
 }
 
 /// The folder of cell `id`.
-pub fn cell_dir(dir: &Path, id: &str) -> PathBuf {
-    dir.join(CELLS).join(id)
+pub fn cell_dir(dir: &Path, id: &CellId) -> PathBuf {
+    dir.join(CELLS).join(id.as_str())
 }
 
-fn failure_path(dir: &Path, id: &str) -> PathBuf {
+fn failure_path(dir: &Path, id: &CellId) -> PathBuf {
     dir.join(FAILURES).join(format!("{id}.json"))
 }
 
-/// The state of `cell`: complete when its manifest is ours and every file it lists has its
-/// size (and, with `full`, its SHA-256).
-pub fn state(dir: &Path, kind: CellKind, cell: &PlannedCell, full: bool) -> CellState {
+/// `DIR/name` as a folder of the sweep's own, made when missing: a symbolic link, file or
+/// anything else there is refused, so nothing written under it lands outside `DIR`.
+pub fn own_folder(dir: &Path, name: &str) -> Result<PathBuf> {
+    let p = dir.join(name);
+    match p.symlink_metadata() {
+        Ok(m) if m.is_dir() => Ok(p),
+        Ok(_) => Err(Error::input(format!(
+            "{}: not a folder (a symbolic link or a file); a sweep writes only into folders of its own: move it away",
+            p.display()
+        ))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            std::fs::create_dir(&p).map_err(|e| Error::io("create", &p, e))?;
+            Ok(p)
+        }
+        Err(e) => Err(Error::io("read", &p, e)),
+    }
+}
+
+/// The message of the last recorded failure of `id`, if any.
+fn failure_of(dir: &Path, id: &CellId) -> Option<String> {
+    let p = failure_path(dir, id);
+    if !p.symlink_metadata().ok()?.is_file() {
+        return None;
+    }
+    let bytes = ivf_kinematics::input_file::read_bytes(&p).ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
+    v.get("error")?.as_str().map(str::to_string)
+}
+
+/// Remove a failure record of `id` that a completed cell left behind.
+fn remove_failure(dir: &Path, id: &CellId) -> Result<()> {
+    let fp = failure_path(dir, id);
+    match fp.symlink_metadata() {
+        Ok(m) if m.is_file() || m.file_type().is_symlink() => {
+            std::fs::remove_file(&fp).map_err(|e| Error::io("remove", &fp, e))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The state of `cell`: complete when its folder is a folder, its manifest is ours and of this
+/// cell, and every file the cell kind has is a regular file with the size and SHA-256 listed.
+pub fn state(dir: &Path, kind: CellKind, cell: &PlannedCell) -> CellState {
     let d = cell_dir(dir, &cell.id);
     let shown = format!("{CELLS}/{}", cell.id);
-    if d.symlink_metadata().is_err() {
-        let failure = std::fs::read_to_string(failure_path(dir, &cell.id))
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| v.get("error")?.as_str().map(str::to_string));
-        return CellState::Missing(failure);
+    let again = "move the folder away to run the cell again";
+    match d.symlink_metadata() {
+        Err(_) => return CellState::Missing(failure_of(dir, &cell.id)),
+        Ok(m) if !m.is_dir() => {
+            return CellState::Broken(format!(
+                "{shown}: not a folder (a symbolic link or a file); {again}"
+            ))
+        }
+        Ok(_) => {}
     }
-    let Some((found, listed)) = read_manifest(&d) else {
+    let Some(manifest) = crate::output::read_manifest_value(&d) else {
         return CellState::Broken(format!(
-            "{shown}: no manifest of ours; a complete cell has one (move the folder away to run the cell again)"
+            "{shown}: no manifest of ours; a complete cell has one ({again})"
         ));
+    };
+    let Some((found, listed)) = crate::output::read_manifest(&d) else {
+        return CellState::Broken(format!("{shown}: its manifest lists no files; {again}"));
     };
     if found != CELL_KIND {
         return CellState::Broken(format!(
-            "{shown}: holds the output of `ivf {found}`, not a cell"
+            "{shown}: holds the output of `ivf {}`, not a cell",
+            ivf_kinematics::input_file::truncated(&found, 40)
         ));
+    }
+    if manifest.get("cell").and_then(|c| c.as_str()) != Some(cell.id.as_str()) {
+        return CellState::Broken(format!("{shown}: its manifest is of another cell; {again}"));
     }
     for &f in files_of(kind) {
         let Some(l) = listed.iter().find(|l| l.path == f) else {
             return CellState::Broken(format!("{shown}: its manifest lists no {f}"));
         };
-        let p = d.join(f);
-        let ok = if full {
-            digest(&p).is_ok_and(|(b, sha)| b == l.bytes && sha == l.sha256)
-        } else {
-            p.metadata().is_ok_and(|m| m.len() == l.bytes)
-        };
+        let ok = digest(&d.join(f)).is_ok_and(|(b, sha)| b == l.bytes && sha == l.sha256);
         if !ok {
             return CellState::Broken(format!(
-                "{shown}/{f}: does not match its manifest ({} bytes listed); move the folder away to run the cell again",
+                "{shown}/{f}: does not match its manifest ({} bytes and a SHA-256 listed); {again}",
                 l.bytes
             ));
         }
     }
     CellState::Done
+}
+
+/// The rows file of a complete cell, read once and checked against its manifest's SHA-256 (so
+/// what is judged is what was checked).
+pub fn verified_rows(dir: &Path, kind: CellKind, cell: &PlannedCell) -> Result<Vec<u8>> {
+    use sha2::{Digest, Sha256};
+    let d = cell_dir(dir, &cell.id);
+    let f = rows_file(kind);
+    let p = d.join(f);
+    let broken = || {
+        Error::input(format!(
+            "{}: does not match its manifest; move the cell's folder away to run it again",
+            p.display()
+        ))
+    };
+    let (_, listed) = crate::output::read_manifest(&d).ok_or_else(broken)?;
+    let l = listed.iter().find(|l| l.path == f).ok_or_else(broken)?;
+    if !p.symlink_metadata().is_ok_and(|m| m.is_file()) {
+        return Err(broken());
+    }
+    let bytes = ivf_kinematics::input_file::read_bytes(&p).map_err(|_| broken())?;
+    let sha: String = Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    if bytes.len() as u64 != l.bytes || sha != l.sha256 {
+        return Err(broken());
+    }
+    Ok(bytes)
 }
 
 /// The SLURM ids of this process, when it runs as a SLURM job.
@@ -137,17 +213,32 @@ pub fn experiment(plan: &Plan, k: usize) -> Result<(Experiment, ivf_kinematics::
     Ok((e, robot, text))
 }
 
+/// What running one cell came to.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ran {
+    /// Run and written now, in this compute time (s).
+    Now(f64),
+    /// Another run holds the cell or completed it meanwhile: not this run's to do.
+    Elsewhere,
+}
+
 /// Run cell `k` of `plan` into `dir` (the caller checked it is not done). A failure is
-/// recorded in `DIR/failures/` and returned.
-pub fn run(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
+/// recorded in `DIR/failures/` and returned; a cell that another run holds or completed
+/// meanwhile is [`Ran::Elsewhere`], with no record. Whoever completes a cell removes its
+/// failure record.
+pub fn run(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<Ran> {
     let cell = &plan.cells[k];
     let r = run_inner(dir, plan, k, shard);
-    let fp = failure_path(dir, &cell.id);
-    match &r {
-        Ok(_) => {
-            if fp.exists() {
-                std::fs::remove_file(&fp).map_err(|e| Error::io("remove", &fp, e))?;
-            }
+    let done = || state(dir, plan.cell_kind(), cell) == CellState::Done;
+    match r {
+        Ok(wall) => {
+            remove_failure(dir, &cell.id)?;
+            Ok(Ran::Now(wall))
+        }
+        Err(Error::Busy { .. }) => Ok(Ran::Elsewhere),
+        Err(_) if done() => {
+            remove_failure(dir, &cell.id)?;
+            Ok(Ran::Elsewhere)
         }
         Err(e) => {
             let text = serde_json::json!({
@@ -158,25 +249,48 @@ pub fn run(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
                 "commit": crate::provenance::COMMIT,
                 "slurm": slurm_ids(),
             });
-            write_atomic(&fp, format!("{text:#}\n").as_bytes())?;
+            let failures = own_folder(dir, FAILURES)?;
+            write_atomic(
+                &failures.join(format!("{}.json", cell.id)),
+                format!("{text:#}\n").as_bytes(),
+            )?;
+            Err(e)
         }
     }
-    r
 }
 
-/// Write `bytes` to `path` through a temporary file and a rename: whole or not at all.
+/// Remove the failure record of a cell found complete (a run that failed on it after another
+/// completed it, or one killed before it removed the record).
+pub fn clear_stale_failure(dir: &Path, cell: &PlannedCell) -> Result<()> {
+    remove_failure(dir, &cell.id)
+}
+
+/// Write `bytes` to `path` (in an existing folder) through a temporary file and a rename:
+/// whole or not at all. The temporary file is made new (`O_EXCL`: a link planted under its
+/// name is replaced, never followed).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write as _;
     let parent = path.parent().expect("a file in a folder");
-    std::fs::create_dir_all(parent).map_err(|e| Error::io("create", parent, e))?;
     let name = path.file_name().expect("a file name").to_string_lossy();
     let tmp = parent.join(format!(".{name}.ivf-tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io("write", &tmp, e))?;
+    if tmp.symlink_metadata().is_ok() {
+        std::fs::remove_file(&tmp).map_err(|e| Error::io("remove", &tmp, e))?;
+    }
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)
+        .map_err(|e| Error::io("write", &tmp, e))?;
+    f.write_all(bytes)
+        .and_then(|()| f.sync_all())
+        .map_err(|e| Error::io("write", &tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::io("move", path, e))
 }
 
 fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
     let cell = &plan.cells[k];
     let kind = plan.cell_kind();
+    own_folder(dir, CELLS)?;
     let target = cell_dir(dir, &cell.id);
     let (out, wall, extra) = match kind {
         CellKind::Experiment => {
@@ -259,8 +373,7 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
 }
 
 /// The CPU model a complete cell ran on (from its manifest).
-pub fn cpu_of(dir: &Path, id: &str) -> Option<String> {
-    let text = std::fs::read_to_string(cell_dir(dir, id).join(crate::output::MANIFEST)).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+pub fn cpu_of(dir: &Path, id: &CellId) -> Option<String> {
+    let v = crate::output::read_manifest_value(&cell_dir(dir, id))?;
     v.get("cpu")?.as_str().map(str::to_string)
 }

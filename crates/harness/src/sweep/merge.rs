@@ -23,6 +23,8 @@ pub struct Merged {
     pub rows: usize,
     /// Cells left out (with `partial`).
     pub missing: Vec<String>,
+    /// Cells left out (with `partial`) because they do not match their manifests.
+    pub broken: Vec<String>,
 }
 
 /// Merge the sweep in `dir` into `out` (written whole; an earlier merge of ours there is
@@ -32,17 +34,24 @@ pub struct Merged {
 pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<Merged> {
     let plan = Plan::load(dir)?;
     let kind = plan.cell_kind();
-    let (mut missing, mut included) = (Vec::new(), Vec::with_capacity(plan.cells.len()));
+    let (mut missing, mut broken, mut included) =
+        (Vec::new(), Vec::new(), Vec::with_capacity(plan.cells.len()));
     for c in &plan.cells {
-        let state = cell::state(dir, plan.cell_kind(), c, true);
+        let state = cell::state(dir, plan.cell_kind(), c);
         included.push(state == CellState::Done);
         match state {
             CellState::Done => {}
-            CellState::Missing(_) => missing.push(c.id.clone()),
-            CellState::Broken(why) => {
-                return Err(Error::input(format!("{}: {why}", dir.display())))
-            }
+            CellState::Missing(_) => missing.push(c.id.to_string()),
+            CellState::Broken(why) => broken.push(why),
         }
+    }
+    if !broken.is_empty() && !partial {
+        return Err(Error::input(format!(
+            "{}: {} cells do not match their manifests, so their rows are not what was run (left untouched):\n{}\nmove them away and run them again, or pass --partial to merge the others",
+            dir.display(),
+            broken.len(),
+            broken.join("\n")
+        )));
     }
     if !missing.is_empty() && !partial {
         let shown: Vec<&str> = missing.iter().take(10).map(String::as_str).collect();
@@ -74,6 +83,7 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
             )));
         }
     }
+    crate::output::refuse_links_below(dir, out)?;
     let target = OutputDir::create(
         out,
         &OutputOptions::new(MERGE_KIND, true).protecting(&dir.join(cell::CELLS)),
@@ -127,7 +137,7 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
             rows += 1;
         }
     }
-    let cells = plan.cells.len() - missing.len();
+    let cells = plan.cells.len() - missing.len() - broken.len();
     w.flush().map_err(|e| Error::io("write", &path, e))?;
     drop(w);
     // The summary is of trial metrics; timing rows are their own table.
@@ -148,6 +158,7 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
         "cells": cells,
         "rows": rows,
         "missing": missing,
+        "broken": broken,
         "kind": kind.name(),
         "cpus": if timing { cpus.iter().collect::<std::collections::BTreeSet<_>>().into_iter().collect::<Vec<_>>() } else { Vec::new() },
         "files": match summary_rows {
@@ -162,5 +173,6 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
         cells,
         rows,
         missing,
+        broken,
     })
 }

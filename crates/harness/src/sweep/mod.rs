@@ -4,6 +4,7 @@
 //! - [`spec`]: the sweep file and its cells;
 //! - [`plan`]: `plan.json`, the cells with their stable ids;
 //! - [`shard`]: which cells a shard runs (cell `k` in shard `k mod N`);
+//! - [`cell_id`]: a cell's id, checked wherever it is read;
 //! - [`cell`]: one cell on disk, written whole;
 //! - [`run`], [`status`], [`merge`] (with its [`summary`]): the commands' work;
 //! - [`slurm`]: the job array;
@@ -14,6 +15,7 @@
 //! run anywhere, in any order, any number of times.
 
 pub mod cell;
+pub mod cell_id;
 pub mod merge;
 pub mod plan;
 pub mod run;
@@ -24,6 +26,7 @@ pub mod status;
 pub mod summary;
 pub mod verdict;
 
+pub use cell_id::CellId;
 pub use plan::Plan;
 pub use shard::Shard;
 pub use spec::Sweep;

@@ -1,7 +1,8 @@
 //! `plan.json`: a sweep expanded into its cells, written once into the sweep folder. Every
 //! later step (run, status, merge, slurm) reads the cells from it, not from the sweep file.
 
-use super::spec::{show, Cell, CellKind, Sweep};
+use super::cell_id::CellId;
+use super::spec::{show, typed_factors, Cell, CellKind, Sweep, SweepFile};
 use crate::output::{OutputDir, OutputOptions};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -15,8 +16,8 @@ pub const PLAN: &str = "plan.json";
 /// One cell as the plan lists it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannedCell {
-    /// Stable id (the hash of the resolved experiment).
-    pub id: String,
+    /// Stable id (the hash of the resolved experiment), checked when the plan is read.
+    pub id: CellId,
     /// Seed.
     pub seed: u64,
     /// The level of each factor, as text (TOML for non-strings), in factor order.
@@ -100,21 +101,22 @@ impl Plan {
         }
     }
 
-    /// Read `DIR/plan.json`.
+    /// Read `DIR/plan.json`: a regular file, unchanged since `ivf sweep plan` wrote it (the
+    /// SHA-256 its folder's manifest lists), its cell ids checked, and its factors, levels,
+    /// seeds and cells the ones the sweep text it embeds gives.
     pub fn load(dir: &Path) -> Result<Self> {
         let p = dir.join(PLAN);
-        let text = std::fs::read_to_string(&p).map_err(|e| {
-            if e.kind() == std::io::ErrorKind::NotFound {
-                Error::input(format!(
-                    "{}: no {PLAN}; expected a sweep folder made by `ivf sweep plan SWEEP.toml --out {}`",
-                    dir.display(),
-                    dir.display()
-                ))
-            } else {
-                Error::io("read", &p, e)
-            }
-        })?;
-        let plan: Plan = serde_json::from_str(&text)
+        if p.symlink_metadata().is_err() {
+            return Err(Error::input(format!(
+                "{}: no {PLAN}; expected a sweep folder made by `ivf sweep plan SWEEP.toml --out {}`",
+                dir.display(),
+                dir.display()
+            )));
+        }
+        let bytes = ivf_kinematics::input_file::read_bytes(&p)
+            .map_err(|e| Error::input(format!("{e}; expected the plan of `ivf sweep plan`")))?;
+        verify_listed(dir, &bytes)?;
+        let plan: Plan = serde_json::from_slice(&bytes)
             .map_err(|e| Error::input(format!("{}: not a sweep plan ({e})", p.display())))?;
         if CellKind::parse(&plan.kind).is_none() {
             return Err(Error::input(format!(
@@ -127,10 +129,75 @@ impl Plan {
             return Err(Error::input(format!(
                 "{}: format {:?}, expected {PLAN_FORMAT:?}",
                 p.display(),
-                plan.format
+                ivf_kinematics::input_file::truncated(&plan.format, 40)
             )));
         }
+        plan.check_grid()
+            .map_err(|e| e.context(format!("{}", p.display())))?;
         Ok(plan)
+    }
+
+    /// The factors, levels, seeds and cells recomputed from the embedded sweep text and the
+    /// resolved base, refused where the plan says otherwise (a label that is not what its cell
+    /// runs, a cell out of its place, an id twice).
+    fn check_grid(&self) -> Result<()> {
+        let bad = |what: String| Error::input(format!("{what}; plan the sweep again"));
+        let file: SweepFile = toml::from_str(&self.sweep)
+            .map_err(|_| bad("its sweep text is not a sweep file".into()))?;
+        let base: toml::Table = toml::from_str(&self.resolved_base)
+            .map_err(|_| bad("its resolved_base is not TOML".into()))?;
+        let mut set = Vec::new();
+        super::spec::flatten("", 0, &file.set, &mut set)?;
+        let factors = typed_factors("in the plan", &file.factors, &base, &set)?;
+        let keys: Vec<&String> = factors.iter().map(|(k, _)| k).collect();
+        if keys != self.factors.iter().collect::<Vec<_>>() {
+            return Err(bad("its factors are not the sweep text's".into()));
+        }
+        for ((k, levels), listed) in factors.iter().zip(&self.factor_levels) {
+            let text: Vec<String> = levels.iter().map(|v| v.to_string()).collect();
+            if &text != listed {
+                return Err(bad(format!("the levels of {k} are not the sweep text's")));
+            }
+        }
+        if file.seeds != self.seeds {
+            return Err(bad("its seeds are not the sweep text's".into()));
+        }
+        let sweep = Sweep {
+            kind: self.cell_kind(),
+            description: String::new(),
+            base: self.base.clone(),
+            source_dir: None,
+            resolved_base: toml::Table::new(),
+            factors,
+            seeds: file.seeds,
+        };
+        let n = sweep.cell_count();
+        if n != Some(self.cells.len() as u64) {
+            return Err(bad(format!(
+                "it lists {} cells where its grid has {}",
+                self.cells.len(),
+                n.map_or("more than 2^64".into(), |n| n.to_string())
+            )));
+        }
+        let mut seen = std::collections::HashSet::with_capacity(self.cells.len());
+        for (k, c) in self.cells.iter().enumerate() {
+            let (index, seed) = sweep.levels_of(k as u64);
+            let levels: Vec<String> = index
+                .iter()
+                .zip(&sweep.factors)
+                .map(|(&i, (_, l))| show(&l[i]))
+                .collect();
+            if c.index != index || c.seed != seed || c.levels != levels {
+                return Err(bad(format!(
+                    "cell {k} ({}) does not stand at its place in the grid (levels, seed or index changed)",
+                    c.id
+                )));
+            }
+            if !seen.insert(&c.id) {
+                return Err(bad(format!("cell id {} is listed twice", c.id)));
+            }
+        }
+        Ok(())
     }
 
     /// The sweep this plan was made from.
@@ -169,7 +236,9 @@ impl Plan {
     /// Cell `k`'s resolved configuration (an experiment or a timing configuration, TOML),
     /// checked to be the one that was planned.
     pub fn config(&self, k: usize) -> Result<String> {
-        let c = &self.cells[k];
+        let c = self.cells.get(k).ok_or_else(|| {
+            Error::input(format!("cell {k}: the plan has {} cells", self.cells.len()))
+        })?;
         let cell = self.sweep()?.resolve(&c.index, c.seed)?;
         if cell.id != c.id {
             return Err(Error::input(format!(
@@ -230,6 +299,35 @@ impl Plan {
     }
 }
 
+/// `plan.json`'s bytes against the SHA-256 the sweep folder's manifest (of `ivf sweep plan`)
+/// lists for it.
+fn verify_listed(dir: &Path, bytes: &[u8]) -> Result<()> {
+    use sha2::{Digest, Sha256};
+    let shown = dir.join(PLAN);
+    let Some((kind, listed)) = crate::output::read_manifest(dir) else {
+        return Err(Error::input(format!(
+            "{}: its folder has no manifest of `ivf sweep plan`; expected a sweep folder made by it",
+            shown.display()
+        )));
+    };
+    let sha: String = Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let ok = kind == "sweep plan"
+        && listed
+            .iter()
+            .any(|l| l.path == PLAN && l.bytes == bytes.len() as u64 && l.sha256 == sha);
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::input(format!(
+            "{}: changed since `ivf sweep plan` wrote it (not the SHA-256 its manifest lists); plan the sweep again into a new folder",
+            shown.display()
+        )))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,7 +353,7 @@ mod tests {
         );
         // A plan whose cell does not resolve to its id is refused.
         let mut bad: Plan = serde_json::from_str(&json).unwrap();
-        bad.cells[0].id = "0000000000000000".into();
+        bad.cells[0].id = CellId::parse("0000000000000000").unwrap();
         let e = bad.config(0).unwrap_err().to_string();
         assert!(e.contains("resolves the cell differently"), "{e}");
     }

@@ -1,6 +1,6 @@
 //! `ivf sweep run`: the cells of one shard that are not complete, on a pool of threads.
 
-use super::cell::{self, CellState};
+use super::cell::{self, CellState, Ran};
 use super::plan::Plan;
 use super::shard::Shard;
 use crate::{Error, Result};
@@ -18,6 +18,8 @@ pub struct RunReport {
     pub ran: Vec<(String, f64)>,
     /// Failed now: id and message (recorded in `failures/`).
     pub failed: Vec<(String, String)>,
+    /// Held or completed by another run meanwhile (not this run's to do, not failed).
+    pub elsewhere: Vec<String>,
     /// Folders that do not match their manifest: never touched.
     pub broken: Vec<String>,
 }
@@ -28,7 +30,7 @@ pub fn run_shard(
     dir: &Path,
     shard: Shard,
     threads: usize,
-    progress: &(dyn Fn(&str, &Result<f64>) + Sync),
+    progress: &(dyn Fn(&str, &Result<Ran>) + Sync),
 ) -> Result<RunReport> {
     let plan = Plan::load(dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -39,14 +41,17 @@ pub fn run_shard(
     let mut todo = Vec::new();
     for k in (0..plan.cells.len()).filter(|&k| shard.owns(k)) {
         report.cells += 1;
-        match cell::state(dir, plan.cell_kind(), &plan.cells[k], false) {
-            CellState::Done => report.skipped += 1,
+        match cell::state(dir, plan.cell_kind(), &plan.cells[k]) {
+            CellState::Done => {
+                cell::clear_stale_failure(dir, &plan.cells[k])?;
+                report.skipped += 1
+            }
             CellState::Missing(_) => todo.push(k),
             CellState::Broken(why) => report.broken.push(why),
         }
     }
     let label = shard.to_string();
-    let outcomes: Vec<(usize, Result<f64>)> = pool.install(|| {
+    let outcomes: Vec<(usize, Result<Ran>)> = pool.install(|| {
         todo.par_iter()
             .map(|&k| {
                 let r = cell::run(dir, &plan, k, &label);
@@ -56,9 +61,10 @@ pub fn run_shard(
             .collect()
     });
     for (k, r) in outcomes {
-        let id = plan.cells[k].id.clone();
+        let id = plan.cells[k].id.to_string();
         match r {
-            Ok(wall) => report.ran.push((id, wall)),
+            Ok(Ran::Now(wall)) => report.ran.push((id, wall)),
+            Ok(Ran::Elsewhere) => report.elsewhere.push(id),
             Err(e) => report.failed.push((id, e.to_string())),
         }
     }

@@ -86,7 +86,7 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
         crate::error::check_count("max-parallel", k as u64, 1, o.tasks as u64)?;
         array += &format!("%{k}");
     }
-    let q = |p: &Path| shell_quote(&p.display().to_string());
+    let sh = |what: &str, p: &Path| shell_word(what, p);
     let mut s = format!("#!/bin/bash\n{MARKER}\n#SBATCH --job-name=ivf-sweep\n");
     s += &format!("#SBATCH --array={array}\n");
     s += &format!("#SBATCH --cpus-per-task={}\n", o.cpus_per_task);
@@ -96,7 +96,7 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
     }
     s += &format!(
         "#SBATCH --output={}\n",
-        dir.join("slurm").join("%A_%a.out").display()
+        sbatch_word("the sweep folder", &dir.join("slurm").join("%A_%a.out"))?
     );
     for (k, v) in [
         ("partition", &o.partition),
@@ -110,45 +110,166 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
     s += "set -euo pipefail\n";
     s += &format!(
         "exec {} sweep run {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" --threads {}\n",
-        q(binary),
-        q(dir),
+        sh("the ivf binary", binary)?,
+        sh("the sweep folder", dir)?,
         o.tasks,
         o.cpus_per_task
     );
     Ok(Some(s))
 }
 
-fn shell_quote(s: &str) -> String {
-    format!("'{}'", s.replace('\'', "'\\''"))
+/// A path as text for the job script: refused (exit 2) when it holds a newline, carriage
+/// return or NUL, which no quoting keeps on its line.
+fn script_text(what: &str, p: &Path) -> Result<String> {
+    let text = p.to_str().ok_or_else(|| {
+        Error::input(format!(
+            "{what} {}: not UTF-8; expected a path the job script can name",
+            p.display()
+        ))
+    })?;
+    if text.contains(['\n', '\r', '\0']) {
+        return Err(Error::input(format!(
+            "{what} {:?}: holds a newline, carriage return or NUL; expected a path on one line (move the folder)",
+            ivf_kinematics::input_file::truncated(text, 80)
+        )));
+    }
+    Ok(text.to_string())
 }
 
-/// Write the job script (and the shard count) into `dir`; the script's path.
+/// A path for the shell lines of the job script: single-quoted, every `'` closed, escaped and
+/// reopened, so bash reads it as one word whatever it holds.
+fn shell_word(what: &str, p: &Path) -> Result<String> {
+    Ok(format!(
+        "'{}'",
+        script_text(what, p)?.replace('\'', "'\\''")
+    ))
+}
+
+/// A path for an `#SBATCH` line, which sbatch reads with its own rules (quotes, backslashes
+/// and `#` mean something there): only letters, digits and `/ _ . , : + = % @ ~ -` are
+/// written, anything else is refused naming the path.
+fn sbatch_word(what: &str, p: &Path) -> Result<String> {
+    let text = script_text(what, p)?;
+    let safe = |c: char| c.is_ascii_alphanumeric() || "/_.,:+=%@~-".contains(c);
+    if let Some(c) = text.chars().find(|&c| !safe(c)) {
+        return Err(Error::input(format!(
+            "{what} {text:?}: holds {c:?}, which an #SBATCH line would read differently; expected a path of letters, digits and / _ . , : + = @ ~ - (move the sweep folder)"
+        )));
+    }
+    Ok(text)
+}
+
+/// The format marker of `slurm.json`.
+pub const SLURM_FORMAT: &str = "ivf-sweep-slurm/1";
+
+/// `slurm.json`: the shard count `ivf sweep status` reads, and the SHA-256 of the job script
+/// written with it (so a rewrite replaces only that script, unchanged).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlurmRecord {
+    /// [`SLURM_FORMAT`].
+    pub format: String,
+    /// Tasks (= shards).
+    pub tasks: usize,
+    /// SHA-256 of `sweep.sbatch` as written.
+    pub script_sha256: String,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// What stands at `p`: `None` when nothing, the bytes of a regular file, or an error naming
+/// what it is instead (it is not opened).
+fn regular_or_nothing(p: &Path) -> Result<Option<Vec<u8>>> {
+    match p.symlink_metadata() {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(Error::io("read", p, e)),
+        Ok(m) if m.is_file() => ivf_kinematics::input_file::read_bytes(p)
+            .map(Some)
+            .map_err(|e| Error::input(e.to_string())),
+        Ok(m) => Err(Error::input(format!(
+            "{}: is {}, not a file ivf wrote; it is not replaced (move it away)",
+            p.display(),
+            if m.file_type().is_symlink() {
+                "a symbolic link"
+            } else if m.is_dir() {
+                "a folder"
+            } else {
+                "a FIFO, socket or device"
+            }
+        ))),
+    }
+}
+
+/// The record `DIR/slurm.json` holds: `None` without one; an error when it is not a regular
+/// file of ours.
+pub fn read_record(dir: &Path) -> Result<Option<SlurmRecord>> {
+    let p = dir.join(SHARDS);
+    let Some(bytes) = regular_or_nothing(&p)? else {
+        return Ok(None);
+    };
+    let r: SlurmRecord = serde_json::from_slice(&bytes).map_err(|_| {
+        Error::input(format!(
+            "{}: not the record of `ivf sweep slurm` (format {SLURM_FORMAT}); run `ivf sweep slurm` again, or pass --shards N",
+            p.display()
+        ))
+    })?;
+    let n = super::shard::MAX_SHARDS;
+    if r.format != SLURM_FORMAT || !(1..=n).contains(&r.tasks) {
+        return Err(Error::input(format!(
+            "{}: tasks = {}: expected 1 to {n} in a record of format {SLURM_FORMAT}; run `ivf sweep slurm` again, or pass --shards N",
+            p.display(),
+            r.tasks
+        )));
+    }
+    Ok(Some(r))
+}
+
+/// Write the job script (and the shard count) into `dir`; the script's path. An existing
+/// `sweep.sbatch` is replaced only when it is a regular file with our marker whose SHA-256 is
+/// the one `slurm.json` recorded (unchanged since we wrote it); `slurm.json` only when it is
+/// our record.
 pub fn write(dir: &Path, text: &str, tasks: usize) -> Result<PathBuf> {
     let p = dir.join(SCRIPT);
-    if let Ok(old) = std::fs::read_to_string(&p) {
-        if old.lines().nth(1) != Some(MARKER) {
+    let record = read_record(dir)?;
+    if let Some(old) = regular_or_nothing(&p)? {
+        let marked = old.split(|&b| b == b'\n').nth(1) == Some(MARKER.as_bytes());
+        let unchanged = record
+            .as_ref()
+            .is_some_and(|r| r.script_sha256 == sha256_hex(&old));
+        if !(marked && unchanged) {
             return Err(Error::input(format!(
-                "{}: not written by `ivf sweep slurm`; it is not replaced (move it away)",
-                p.display()
+                "{}: {}; it is not replaced (move it away)",
+                p.display(),
+                if marked {
+                    "changed since `ivf sweep slurm` wrote it"
+                } else {
+                    "not written by `ivf sweep slurm`"
+                }
             )));
         }
     }
-    std::fs::create_dir_all(dir.join("slurm")).map_err(|e| Error::io("create", dir, e))?;
+    super::cell::own_folder(dir, "slurm")?;
     write_atomic(&p, text.as_bytes())?;
-    write_atomic(
-        &dir.join(SHARDS),
-        format!("{}\n", serde_json::json!({ "tasks": tasks })).as_bytes(),
-    )?;
+    let r = SlurmRecord {
+        format: SLURM_FORMAT.into(),
+        tasks,
+        script_sha256: sha256_hex(text.as_bytes()),
+    };
+    let json = serde_json::to_string_pretty(&r).expect("a record serialises");
+    write_atomic(&dir.join(SHARDS), format!("{json}\n").as_bytes())?;
     Ok(p)
 }
 
-/// The shard count the last `ivf sweep slurm` wrote into `dir` (1 without one).
-pub fn recorded_shards(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join(SHARDS))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v.get("tasks")?.as_u64())
-        .map_or(1, |n| n.max(1) as usize)
+/// The shard count the last `ivf sweep slurm` wrote into `dir` (1 without one); an error
+/// when `slurm.json` is there but not our record.
+pub fn recorded_shards(dir: &Path) -> Result<usize> {
+    Ok(read_record(dir)?.map_or(1, |r| r.tasks))
 }
 
 /// Submit the job script with `sbatch --parsable`; the job id.

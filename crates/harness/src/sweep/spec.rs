@@ -22,22 +22,28 @@ use toml::{Table, Value};
 
 /// Most cells of a sweep without `--allow-large`.
 pub const LARGE_GRID: u64 = 1_000_000;
+/// Most cells of a sweep even with `--allow-large`.
+pub const MAX_GRID: u64 = 1_000_000_000;
+/// Most parts of a dotted key (`operator.contact_patience_s.mean` has 3).
+pub const MAX_KEY_PARTS: usize = 16;
+/// Longest dotted key (characters).
+pub const MAX_KEY_LEN: usize = 256;
 
 /// A sweep file, parsed.
 #[derive(Clone, Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-struct SweepFile {
+pub(super) struct SweepFile {
     #[serde(default)]
-    base: Option<String>,
+    pub(super) base: Option<String>,
     #[serde(default)]
-    bench: Option<Table>,
-    seeds: Vec<u64>,
+    pub(super) bench: Option<Table>,
+    pub(super) seeds: Vec<u64>,
     #[serde(default)]
-    description: String,
+    pub(super) description: String,
     #[serde(default)]
-    set: Table,
+    pub(super) set: Table,
     #[serde(default)]
-    factors: Table,
+    pub(super) factors: Table,
 }
 
 /// What a cell runs.
@@ -126,6 +132,7 @@ impl BenchSpec {
                     p.display()
                 )));
             }
+            crate::bench_problems::problem_files(&p).map_err(|e| e.context("bench.problems"))?;
         }
         Ok(())
     }
@@ -165,7 +172,7 @@ pub struct Sweep {
 #[derive(Clone, Debug)]
 pub struct Cell {
     /// Stable id: the first 16 hex digits of the SHA-256 of the resolved experiment text.
-    pub id: String,
+    pub id: super::CellId,
     /// The seed.
     pub seed: u64,
     /// One level per factor, in factor order.
@@ -201,19 +208,32 @@ fn type_name(v: &Value) -> &'static str {
 }
 
 /// `[set]` or `[factors]` as dotted keys: nested tables are walked down to their leaves
-/// (`[factors]` leaves are the level lists).
-fn flatten(prefix: &str, t: &Table, out: &mut Vec<(String, Value)>) {
+/// (`[factors]` leaves are the level lists). Nesting deeper than [`MAX_KEY_PARTS`] is refused
+/// here, before it is walked.
+pub(super) fn flatten(
+    prefix: &str,
+    depth: usize,
+    t: &Table,
+    out: &mut Vec<(String, Value)>,
+) -> Result<()> {
     for (k, v) in t {
         let key = if prefix.is_empty() {
             k.clone()
         } else {
             format!("{prefix}.{k}")
         };
+        if depth >= MAX_KEY_PARTS || key.chars().count() > MAX_KEY_LEN {
+            return Err(input(format!(
+                "{:?}: expected a dotted key of at most {MAX_KEY_PARTS} parts and {MAX_KEY_LEN} characters",
+                ivf_kinematics::input_file::truncated(&key, 60)
+            )));
+        }
         match v {
-            Value::Table(sub) => flatten(&key, sub, out),
+            Value::Table(sub) => flatten(&key, depth + 1, sub, out)?,
             v => out.push((key, v.clone())),
         }
     }
+    Ok(())
 }
 
 /// Top-level keys of the experiment schema that are optional, so absent from a base that leaves
@@ -224,6 +244,14 @@ const OPTIONAL: [&str; 2] = ["robot", "backend"];
 /// schema has there (an integer is accepted for a number). `what` names the key's place in the
 /// sweep file for errors. Returns the value as set.
 pub fn set_key(root: &mut Table, key: &str, value: &Value, what: &str) -> Result<Value> {
+    if key.chars().count() > MAX_KEY_LEN || key.split('.').count() > MAX_KEY_PARTS {
+        return Err(input(format!(
+            "{what} {:?}: {} characters in {} parts; expected a dotted key of at most {MAX_KEY_PARTS} parts and {MAX_KEY_LEN} characters",
+            ivf_kinematics::input_file::truncated(key, 60),
+            key.chars().count(),
+            key.split('.').count()
+        )));
+    }
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(input(format!(
@@ -295,6 +323,59 @@ pub fn set_key(root: &mut Table, key: &str, value: &Value, what: &str) -> Result
     unreachable!("the loop returns at the last part")
 }
 
+/// The factors of a sweep file (`[factors]`) as dotted keys with their levels typed as the
+/// resolved base has them (an integer level of a number becomes the number); `set` is the
+/// `[set]` keys, which a factor may not repeat. The ranges are checked when cells resolve.
+pub(super) fn typed_factors(
+    name: &str,
+    table: &Table,
+    resolved: &Table,
+    set: &[(String, Value)],
+) -> Result<Vec<(String, Vec<Value>)>> {
+    let mut flat = Vec::new();
+    flatten("", 0, table, &mut flat).map_err(|e| e.context(format!("sweep {name}: factors")))?;
+    let mut factors = Vec::new();
+    for (k, v) in flat {
+        let Value::Array(levels) = v else {
+            return Err(input(format!(
+                "sweep {name}: factors {k} = {}: expected a list of levels",
+                show(&v)
+            )));
+        };
+        if levels.is_empty() {
+            return Err(input(format!(
+                "sweep {name}: factors {k} = []: expected at least one level"
+            )));
+        }
+        // The type now (an integer level of a number becomes the number); the ranges when
+        // the cells are resolved.
+        let mut typed: Vec<Value> = Vec::with_capacity(levels.len());
+        for l in &levels {
+            let l = set_key(
+                &mut resolved.clone(),
+                &k,
+                l,
+                &format!("sweep {name}: factors"),
+            )?;
+            if typed.contains(&l) {
+                return Err(input(format!(
+                    "sweep {name}: factors {k} lists {} twice; expected each level once",
+                    show(&l)
+                )));
+            }
+            typed.push(l);
+        }
+        let levels = typed;
+        if set.iter().any(|(s, _)| *s == k) {
+            return Err(input(format!(
+                "sweep {name}: {k} is both in [set] and in [factors]; expected it in one"
+            )));
+        }
+        factors.push((k, levels));
+    }
+    Ok(factors)
+}
+
 /// The text of a table as the experiment file it stands for.
 fn text_of(t: &Table) -> String {
     toml::to_string(t).expect("a TOML table serialises")
@@ -303,15 +384,20 @@ fn text_of(t: &Table) -> String {
 impl Sweep {
     /// Read a sweep file.
     pub fn load(path: &Path) -> Result<(Self, String)> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+        let text = ivf_kinematics::input_file::read_text(path)
+            .map_err(|e| input(format!("sweep file {e}")))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Ok((Self::parse(&text, &path.display().to_string(), &dir)?, text))
     }
 
     /// Parse sweep text; `name` names it in errors, `dir` is where a relative base is found.
     pub fn parse(text: &str, name: &str, dir: &Path) -> Result<Self> {
-        let file: SweepFile =
-            toml::from_str(text).map_err(|e| input(format!("sweep {name}: {e}")))?;
+        let file: SweepFile = toml::from_str(text).map_err(|e| {
+            input(format!(
+                "sweep {name}: {}",
+                ivf_kinematics::input_file::toml_error(&e, text)
+            ))
+        })?;
         if file.seeds.is_empty() {
             return Err(input(format!(
                 "sweep {name}: seeds = []: expected at least one seed"
@@ -346,51 +432,11 @@ impl Sweep {
         };
         let mut resolved = resolved;
         let mut set = Vec::new();
-        flatten("", &file.set, &mut set);
+        flatten("", 0, &file.set, &mut set).map_err(|e| e.context(format!("sweep {name}: set")))?;
         for (k, v) in &set {
             set_key(&mut resolved, k, v, &format!("sweep {name}: set"))?;
         }
-        let mut flat = Vec::new();
-        flatten("", &file.factors, &mut flat);
-        let mut factors = Vec::new();
-        for (k, v) in flat {
-            let Value::Array(levels) = v else {
-                return Err(input(format!(
-                    "sweep {name}: factors {k} = {}: expected a list of levels",
-                    show(&v)
-                )));
-            };
-            if levels.is_empty() {
-                return Err(input(format!(
-                    "sweep {name}: factors {k} = []: expected at least one level"
-                )));
-            }
-            // The type now (an integer level of a number becomes the number); the ranges when
-            // the cells are resolved.
-            let mut typed: Vec<Value> = Vec::with_capacity(levels.len());
-            for l in &levels {
-                let l = set_key(
-                    &mut resolved.clone(),
-                    &k,
-                    l,
-                    &format!("sweep {name}: factors"),
-                )?;
-                if typed.contains(&l) {
-                    return Err(input(format!(
-                        "sweep {name}: factors {k} lists {} twice; expected each level once",
-                        show(&l)
-                    )));
-                }
-                typed.push(l);
-            }
-            let levels = typed;
-            if set.iter().any(|(s, _)| *s == k) {
-                return Err(input(format!(
-                    "sweep {name}: {k} is both in [set] and in [factors]; expected it in one"
-                )));
-            }
-            factors.push((k, levels));
-        }
+        let factors = typed_factors(name, &file.factors, &resolved, &set)?;
         Ok(Sweep {
             kind,
             description: file.description,
@@ -411,12 +457,16 @@ impl Sweep {
         let (base_text, source_dir) = match builtin {
             Some((_, t)) => (t.to_string(), None),
             None => {
+                let expected = "expected a built-in experiment (exp1, exp2) or an experiment file (.toml) relative to the sweep file";
+                if Path::new(base).extension().is_none_or(|x| x != "toml") {
+                    return Err(input(format!(
+                        "sweep {name}: base = {:?}: {expected}",
+                        ivf_kinematics::input_file::truncated(base, 100)
+                    )));
+                }
                 let p = dir.join(base);
-                let t = std::fs::read_to_string(&p).map_err(|e| {
-                    input(format!(
-                        "sweep {name}: base = {base:?}: expected a built-in experiment (exp1, exp2) or an experiment file relative to the sweep file ({}: {e})",
-                        p.display()
-                    ))
+                let t = ivf_kinematics::input_file::read_text(&p).map_err(|e| {
+                    input(format!("sweep {name}: base = {base:?}: {expected} ({e})"))
                 })?;
                 let d = p.parent().map(Path::to_path_buf).unwrap_or_default();
                 let d = std::fs::canonicalize(&d).map_err(|e| Error::io("read", &d, e))?;
@@ -441,7 +491,7 @@ impl Sweep {
     }
 
     /// The levels of cell `k` in plan order (factors first slowest, seeds innermost).
-    fn levels_of(&self, mut k: u64) -> (Vec<usize>, u64) {
+    pub(super) fn levels_of(&self, mut k: u64) -> (Vec<usize>, u64) {
         let seed = self.seeds[(k % self.seeds.len() as u64) as usize];
         k /= self.seeds.len() as u64;
         let mut index = vec![0; self.factors.len()];
@@ -493,6 +543,11 @@ impl Sweep {
                 let (e, _) =
                     Experiment::from_toml_with_robot(&text, &self.base, self.source_dir.clone())
                         .map_err(|e| input(format!("cell {}: {}", described(), e.message)))?;
+                // A back-end this build lacks would fail only when the cell runs.
+                if let Some(b) = e.backend {
+                    b.require()
+                        .map_err(|e| input(format!("cell {}: backend: {e}", described())))?;
+                }
                 toml::to_string(&e).expect("an experiment serialises")
             }
             CellKind::BenchProblems => {
@@ -516,15 +571,20 @@ impl Sweep {
     pub fn cells(&self, allow_large: bool) -> Result<Vec<Cell>> {
         let n = self
             .cell_count()
-            .filter(|&n| n <= LARGE_GRID || allow_large);
+            .filter(|&n| n <= LARGE_GRID || (allow_large && n <= MAX_GRID));
         let Some(n) = n else {
-            return Err(input(format!(
-                "the grid has {} cells, over {LARGE_GRID}; pass --allow-large to plan it",
-                self.cell_count()
-                    .map_or("more than 2^64".to_string(), |n| n.to_string())
-            )));
+            let count = self
+                .cell_count()
+                .map_or("more than 2^64".to_string(), |n| n.to_string());
+            return Err(input(if allow_large {
+                format!("the grid has {count} cells; expected at most {MAX_GRID} even with --allow-large (split the sweep)")
+            } else {
+                format!("the grid has {count} cells, over {LARGE_GRID}; pass --allow-large to plan it (at most {MAX_GRID})")
+            }));
         };
-        let mut cells = Vec::with_capacity(n as usize);
+        // Grown as the cells resolve: a grid near the bound is refused by its first bad cell
+        // long before it would fill memory.
+        let mut cells = Vec::with_capacity(n.min(1 << 16) as usize);
         let mut seen = std::collections::HashMap::new();
         for k in 0..n {
             let (index, seed) = self.levels_of(k);
@@ -542,10 +602,11 @@ impl Sweep {
 }
 
 /// The id of a resolved experiment text.
-pub fn cell_id(experiment: &str) -> String {
+pub fn cell_id(experiment: &str) -> super::CellId {
     use sha2::{Digest, Sha256};
     let d = Sha256::digest(experiment.as_bytes());
-    d.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    let hex: String = d.iter().take(8).map(|b| format!("{b:02x}")).collect();
+    super::CellId::parse(&hex).expect("16 hex digits of a digest")
 }
 
 #[cfg(test)]

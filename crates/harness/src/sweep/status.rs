@@ -72,7 +72,7 @@ impl Status {
         for (k, c) in plan.cells.iter().enumerate() {
             let shard = Shard::of(k, shard_count);
             s.shards[shard].cells += 1;
-            match cell::state(dir, plan.cell_kind(), c, false) {
+            match cell::state(dir, plan.cell_kind(), c) {
                 CellState::Done => {
                     s.done += 1;
                     s.shards[shard].done += 1;
@@ -81,7 +81,7 @@ impl Status {
                     s.missing += 1;
                     if let Some(message) = f {
                         s.failed.push(Failure {
-                            cell: c.id.clone(),
+                            cell: c.id.to_string(),
                             shard,
                             message,
                         });

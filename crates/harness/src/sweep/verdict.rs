@@ -154,11 +154,28 @@ fn claims_of(plan: &Plan, dir: &Path) -> Result<(String, Vec<Claim>)> {
 
 /// Judge the claims on every cell of the sweeps in `dirs` at significance `alpha`. Missing
 /// cells are refused unless `partial` (they are then left out).
-pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictRow>> {
+pub fn judge(
+    dirs: &[PathBuf],
+    alpha: f64,
+    partial: bool,
+    left_out: &mut Vec<String>,
+) -> Result<Vec<VerdictRow>> {
     if !(alpha > 0.0 && alpha < 1.0) {
         return Err(Error::input(format!(
             "--alpha {alpha}: expected a significance level in (0, 1)"
         )));
+    }
+    let mut seen: Vec<PathBuf> = Vec::with_capacity(dirs.len());
+    for dir in dirs {
+        let canonical = std::fs::canonicalize(dir).map_err(|e| Error::io("read", dir, e))?;
+        if let Some(i) = seen.iter().position(|d| *d == canonical) {
+            return Err(Error::input(format!(
+                "{}: the same sweep folder as {} (given twice); expected each sweep once, so that no cell is counted twice",
+                dir.display(),
+                dirs[i].display()
+            )));
+        }
+        seen.push(canonical);
     }
     let mut out = Vec::new();
     for dir in dirs {
@@ -167,21 +184,23 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
         let sweep = Path::new(&plan.sweep_file)
             .file_stem()
             .map_or_else(|| plan.sweep_file.clone(), |s| s.to_string_lossy().into());
-        let mut missing = 0;
+        let (mut missing, mut broken) = (0, Vec::new());
         for c in &plan.cells {
-            match cell::state(dir, plan.cell_kind(), c, false) {
+            match cell::state(dir, plan.cell_kind(), c) {
                 CellState::Done => {}
                 CellState::Missing(_) => {
                     missing += 1;
                     continue;
                 }
                 CellState::Broken(why) => {
-                    return Err(Error::input(format!("{}: {why}", dir.display())))
+                    broken.push(why);
+                    continue;
                 }
             }
             let commit = commit_of(&cell::cell_dir(dir, &c.id))?;
             let path = cell::cell_dir(dir, &c.id).join(ROWS);
-            let text = std::fs::read(&path).map_err(|e| Error::io("read", &path, e))?;
+            // The bytes judged are the bytes checked against the manifest.
+            let text = cell::verified_rows(dir, plan.cell_kind(), c)?;
             let table = TrialTable::from_csv(&text[..])
                 .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
             let level = plan
@@ -201,7 +220,7 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
                     sweep: sweep.clone(),
                     level: level.clone(),
                     seed: c.seed,
-                    cell: c.id.clone(),
+                    cell: c.id.to_string(),
                     commit: commit.clone(),
                     claim: k,
                     paper: claim.paper.clone(),
@@ -219,6 +238,17 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
                     verdict: o.verdict,
                 });
             }
+        }
+        if !broken.is_empty() {
+            if !partial {
+                return Err(Error::input(format!(
+                    "{}: {} cells do not match their manifests, so their rows are not what was run (never judged):\n{}\nmove them away and run them again, or pass --partial to judge the others",
+                    dir.display(),
+                    broken.len(),
+                    broken.join("\n")
+                )));
+            }
+            left_out.extend(broken.iter().map(|b| format!("{}: {b}", dir.display())));
         }
         if missing > 0 && !partial {
             return Err(Error::input(format!(
@@ -244,9 +274,8 @@ pub fn judge(dirs: &[PathBuf], alpha: f64, partial: bool) -> Result<Vec<VerdictR
 /// The commit in a cell's manifest.
 fn commit_of(cell_dir: &Path) -> Result<String> {
     let p = cell_dir.join(crate::output::MANIFEST);
-    let text = std::fs::read_to_string(&p).map_err(|e| Error::io("read", &p, e))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::input(format!("{}: not a manifest ({e})", p.display())))?;
+    let v = crate::output::read_manifest_value(cell_dir)
+        .ok_or_else(|| Error::input(format!("{}: not a manifest of ours", p.display())))?;
     Ok(v.get("commit")
         .and_then(|c| c.as_str())
         .unwrap_or("unknown")
@@ -498,6 +527,8 @@ pub struct Written {
     pub rows: Vec<VerdictRow>,
     /// The summary tables (also at the top of `verdicts.md`).
     pub markdown: String,
+    /// Cells left out (with `partial`) because they do not match their manifests.
+    pub left_out: Vec<String>,
 }
 
 /// Judge the sweeps in `dirs` and write `verdicts.csv` and `verdicts.md` into `out`, whole (an
@@ -509,7 +540,8 @@ pub fn write(
     partial: bool,
     force: bool,
 ) -> Result<Written> {
-    let rows = judge(dirs, alpha, partial)?;
+    let mut left_out = Vec::new();
+    let rows = judge(dirs, alpha, partial, &mut left_out)?;
     if rows.is_empty() {
         return Err(Error::input(
             "no claim could be judged: the sweeps have no complete cell with usable trials",
@@ -534,9 +566,14 @@ pub fn write(
         "alpha": alpha,
         "cells_commit": rows[0].commit,
         "rows": rows.len(),
+        "broken_left_out": left_out,
         "files": [{"file": "verdicts.csv", "rows": rows.len()}, {"file": "verdicts.md"}],
     }))?;
-    Ok(Written { rows, markdown: md })
+    Ok(Written {
+        rows,
+        markdown: md,
+        left_out,
+    })
 }
 
 #[cfg(test)]
