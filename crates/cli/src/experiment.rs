@@ -176,6 +176,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
         }
         let summary = report::summary(&e, &rows);
         dir.write("summary.txt", &summary)?;
+        let warnings = report::held_warnings(&rows);
         let experiment = toml::to_string(&e)
             .map_err(|err| Error::input(format!("cannot describe experiment {}: {err}", e.name)))?;
         dir.finish_with(json!({
@@ -188,8 +189,13 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
             "geometry": figure_data::geometry(&e, &robot),
             "files": files,
             "experiment": experiment,
+            "warnings": warnings,
+            "safety_opt_outs": e.safety.opt_outs(),
         }))?;
         text += &summary;
+        for w in &warnings {
+            text += &format!("{w}\n");
+        }
         text += &format!(
             "rows: {} (compute times: timing.csv, provenance: manifest.json beside it)\n",
             args.out.join(&e.name).join("trials.csv").display(),

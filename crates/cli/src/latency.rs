@@ -152,6 +152,14 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
         let mut row = measure(&robot, &params, &w, &variant, &cfg, &mut hist, &|n| {
             bar.set_position(base + n)
         })?;
+        if row.steps == 0 {
+            return Err(Error::Failed {
+                what: format!(
+                    "--backend {b} --gradient {g} --hessian {h}: the controller refused all {} steps of workload {} (inputs out of its contract); no latency to report, nothing written",
+                    row.refused_steps, w.name
+                ),
+            });
+        }
         row.pinned = pinned.clone();
         row.commit = COMMIT.into();
         row.machine = machine.clone();

@@ -68,7 +68,19 @@ fn emit(text: &str) -> ExitCode {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // Help and version are output like any other: a failed write exits 1.
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            return emit(e.render().to_string().trim_end());
+        }
+        Err(e) => e.exit(),
+    };
     let out = match &cli.command {
         Command::Fk(a) => fk::run(a),
         Command::Inspect(a) => inspect::run(a),

@@ -325,7 +325,14 @@ fn bad_input_is_refused_and_a_broken_cell_is_never_overwritten() {
         2,
         "do not match their manifests",
     );
-    refused(&["sweep", "merge", &s(&a), "--partial"], 2, &id);
+    refused(&["sweep", "merge", &s(&a)], 2, &id);
+    // With --partial the broken cell is left out, and said so.
+    let merged = ok(&["sweep", "merge", &s(&a), "--partial"]);
+    assert!(
+        merged.contains("left out 1 cells that do not match their manifests")
+            && merged.contains(&id),
+        "{merged}"
+    );
     assert_eq!(std::fs::read_to_string(&rows).unwrap(), "edited by hand\n");
     // The job script names this binary and the folder, one task per shard.
     let out = ok(&[

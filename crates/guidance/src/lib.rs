@@ -213,7 +213,11 @@ fn check_fixture(start: &Vector3<f64>, target: &Target) -> Result<(), GuidanceEr
     if !(err <= 1e-9 && (r.determinant() - 1.0).abs() <= 1e-9) {
         return Err(GuidanceError::Fixture {
             what: "target rotation",
-            value: format!("a matrix with |R'R - I| = {err:e}"),
+            value: if err.is_finite() {
+                format!("a matrix with |R'R - I| = {err:e}")
+            } else {
+                "a matrix with entries that are not finite numbers".into()
+            },
             expected: "a rotation (a rotation vector of moderate norm)",
         });
     }

@@ -20,6 +20,13 @@ pub enum Error {
         /// Which folder and who holds it.
         what: String,
     },
+    /// The command ran but produced no result to stand on (every step of a workload refused):
+    /// exit code 1, nothing written.
+    #[error("{what}")]
+    Failed {
+        /// What came out and why it is no result.
+        what: String,
+    },
     /// Reading or writing failed for a reason outside the input (a full disk, a permission).
     #[error("cannot {action} {}: {source}", path.display())]
     Io {
@@ -52,7 +59,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input { .. } | Error::Busy { .. } => 2,
-            Error::Io { .. } => 1,
+            Error::Io { .. } | Error::Failed { .. } => 1,
         }
     }
 

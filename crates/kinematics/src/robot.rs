@@ -633,11 +633,21 @@ impl<const N: usize> Robot<N> {
     }
 }
 
+/// ` (X deg)` for a finite angle in degrees; nothing where the degrees overflow.
+fn in_degrees(rad: f64) -> String {
+    let d = rad.to_degrees();
+    if d.is_finite() {
+        format!(" ({} deg)", crate::show(d))
+    } else {
+        String::new()
+    }
+}
+
 /// A joint position outside its limits (or not finite).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "joint {joint} (q{n}) = {v} rad ({deg} deg) is outside its limits [{lo}, {hi}] deg",
-    n = index + 1, v = crate::show(*.value), deg = crate::show(value.to_degrees()),
+    "joint {joint} (q{n}) = {v} rad{deg} is outside its limits [{lo}, {hi}] deg",
+    n = index + 1, v = crate::show(*.value), deg = in_degrees(*.value),
     lo = crate::show(lower.to_degrees()), hi = crate::show(upper.to_degrees())
 )]
 pub struct LimitViolation {

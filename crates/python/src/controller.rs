@@ -62,15 +62,66 @@ fn robot(
     }
 }
 
-fn array<const N: usize>(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<[f64; N]> {
-    let v = a.as_array();
-    if v.len() != N {
-        return Err(PyValueError::new_err(format!(
-            "{name} has shape ({},); expected ({N},)",
-            v.len()
+/// A vector of `N` numbers from any array-like (a float64 array as it is; lists, tuples,
+/// integer arrays and `(N, 1)` or `(1, N)` columns through `numpy.asarray(x, dtype=float)`);
+/// complex input and other shapes are refused naming the argument and the expected shape.
+fn array<const N: usize>(name: &str, x: &Bound<'_, PyAny>) -> PyResult<[f64; N]> {
+    // The fast path: a float64 vector, as the control loop passes it.
+    if let Ok(a) = x.extract::<PyReadonlyArray1<'_, f64>>() {
+        let v = a.as_array();
+        if v.len() == N {
+            return Ok(std::array::from_fn(|i| v[i]));
+        }
+    }
+    let np = x.py().import("numpy")?;
+    if np.call_method1("iscomplexobj", (x,))?.is_truthy()? {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{name} is complex; expected {N} real numbers"
         )));
     }
+    let kwargs = PyDict::new(x.py());
+    kwargs.set_item("dtype", "float64")?;
+    let a = np
+        .call_method("asarray", (x,), Some(&kwargs))
+        .map_err(|e| PyValueError::new_err(format!("{name}: not {N} numbers ({e})")))?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    let fits = match shape[..] {
+        [n] => n == N,
+        [r, c] => (r == N && c == 1) || (r == 1 && c == N),
+        _ => false,
+    };
+    if !fits {
+        let shown: Vec<String> = shape.iter().map(usize::to_string).collect();
+        return Err(PyValueError::new_err(format!(
+            "{name} has shape ({}{}); expected ({N},) (or a ({N}, 1) column)",
+            shown.join(", "),
+            if shape.len() == 1 { "," } else { "" }
+        )));
+    }
+    let flat = a.call_method1("reshape", (N,))?;
+    let v: Vec<f64> = flat.call_method0("tolist")?.extract()?;
     Ok(std::array::from_fn(|i| v[i]))
+}
+
+/// Most steps [`Controller::time_steps`] takes in one call.
+const MAX_TIMED_STEPS: usize = 10_000_000;
+
+/// `q` within the arm's joint limits, unless `allow` (as `ivf step --allow-outside-limits`).
+fn check_limits(robot: &Robot7, q: &Q7, allow: bool) -> PyResult<()> {
+    if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+        return Err(StepError::new_err(format!(
+            "q[{i}] = {}: expected a finite number",
+            q[i]
+        )));
+    }
+    if allow {
+        return Ok(());
+    }
+    robot.check_limits(q).map_err(|e| {
+        StepError::new_err(format!(
+            "q: {e}; pass allow_outside_limits=True to evaluate it anyway"
+        ))
+    })
 }
 
 /// One control period of a guidance scheme (I-VF, S-VF, VF, Adm, I-VF without its beta term)
@@ -100,9 +151,9 @@ fn option<T: OptionEnum>(what: &str, text: &str) -> PyResult<T> {
 
 /// The step's inputs: `q` (7), `force` (3), `torque` (3), their shapes checked.
 fn step_inputs(
-    q: &PyReadonlyArray1<'_, f64>,
-    force: &PyReadonlyArray1<'_, f64>,
-    torque: &PyReadonlyArray1<'_, f64>,
+    q: &Bound<'_, PyAny>,
+    force: &Bound<'_, PyAny>,
+    torque: &Bound<'_, PyAny>,
 ) -> PyResult<(Q7, Vector3<f64>, Vector3<f64>)> {
     Ok((
         Q7::from(array::<7>("q", q)?),
@@ -242,17 +293,20 @@ impl Controller {
     /// One step at joint positions `q` (7, rad) under the sensed `force` (3, N) and `torque`
     /// (3, N m), base frame: `(qdot, diagnostics)`, the diagnostics as `ivf step --json`'s.
     /// `mode` is S-VF's switch, `"translate"` or `"rotate"` (the other schemes ignore it).
-    #[pyo3(signature = (q, force, torque, mode="translate"))]
+    /// `q` outside the arm's joint limits is refused unless `allow_outside_limits`.
+    #[pyo3(signature = (q, force, torque, mode="translate", allow_outside_limits=false))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-        force: PyReadonlyArray1<'py, f64>,
-        torque: PyReadonlyArray1<'py, f64>,
+        q: &Bound<'py, PyAny>,
+        force: &Bound<'py, PyAny>,
+        torque: &Bound<'py, PyAny>,
         mode: &str,
+        allow_outside_limits: bool,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
         let mode: SvfMode = option("mode", mode)?;
-        let (q, f, t) = step_inputs(&q, &force, &torque)?;
+        let (q, f, t) = step_inputs(q, force, torque)?;
+        check_limits(self.c.robot(), &q, allow_outside_limits)?;
         let o = self
             .c
             .step(&mut self.ws, &q, &f, &t, mode)
@@ -275,17 +329,30 @@ impl Controller {
     }
 
     /// The wall time (s) of `n` steps inside Rust at one state, with no Python call between
-    /// them: the reference against which a `step` call from Python shows its overhead.
+    /// them: the reference against which a `step` call from Python shows its overhead. `n` is
+    /// 1 to 10,000,000; Ctrl-C interrupts it (signals are checked every 1000 steps).
+    #[pyo3(signature = (q, force, torque, n, allow_outside_limits=false))]
     fn time_steps(
         &mut self,
-        q: PyReadonlyArray1<'_, f64>,
-        force: PyReadonlyArray1<'_, f64>,
-        torque: PyReadonlyArray1<'_, f64>,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        force: &Bound<'_, PyAny>,
+        torque: &Bound<'_, PyAny>,
         n: usize,
+        allow_outside_limits: bool,
     ) -> PyResult<f64> {
-        let (q, f, t) = step_inputs(&q, &force, &torque)?;
+        if !(1..=MAX_TIMED_STEPS).contains(&n) {
+            return Err(PyValueError::new_err(format!(
+                "n = {n}: expected 1 to {MAX_TIMED_STEPS} steps"
+            )));
+        }
+        let (q, f, t) = step_inputs(q, force, torque)?;
+        check_limits(self.c.robot(), &q, allow_outside_limits)?;
         let start = std::time::Instant::now();
-        for _ in 0..n {
+        for k in 0..n {
+            if k % 1000 == 999 {
+                py.check_signals()?;
+            }
             let o = self
                 .c
                 .step(&mut self.ws, &q, &f, &t, SvfMode::Translate)
@@ -302,22 +369,18 @@ type Matrix<'py> = Bound<'py, PyArray2<f64>>;
 /// The TCP pose (4 x 4 homogeneous) and the geometric Jacobian (6 x 7: linear rows, then
 /// angular, base frame) at `q`.
 #[pyfunction]
-#[pyo3(signature = (q, robot=None, base=None, tip=None))]
+#[pyo3(signature = (q, robot=None, base=None, tip=None, allow_outside_limits=false))]
 pub fn fk<'py>(
     py: Python<'py>,
-    q: PyReadonlyArray1<'py, f64>,
+    q: &Bound<'py, PyAny>,
     robot: Option<std::path::PathBuf>,
     base: Option<String>,
     tip: Option<String>,
+    allow_outside_limits: bool,
 ) -> PyResult<(Matrix<'py>, Matrix<'py>)> {
     let robot = self::robot(robot, base, tip)?;
-    let q = array::<7>("q", &q)?;
-    if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "q[{i}] = {}: expected a finite number",
-            q[i]
-        )));
-    }
+    let q = array::<7>("q", q)?;
+    check_limits(&robot, &Q7::from(q), allow_outside_limits)?;
     let mut kin = KinematicsData::new(&robot);
     robot.fk_jacobian(&Q7::from(q), &mut kin);
     let (r, p) = (kin.tcp.rotation, kin.tcp.translation);

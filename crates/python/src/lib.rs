@@ -11,7 +11,7 @@
 
 mod controller;
 
-use ivf_qp::{GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem, QpSolver};
+use ivf_qp::{GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem, QpSolver, QpStatus};
 use nalgebra::{SMatrix, SVector};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -205,7 +205,9 @@ fn pair<'a>(
 }
 
 /// Solve `min 1/2 x'Px + q'x  s.t.  G x <= h,  A x = b,  lb <= x <= ub` (qpsolvers' form;
-/// float64 arrays, any strides; infinite entries of `h`, `lb`, `ub` are no bounds) with our
+/// float64 arrays, any strides; `+inf` in `h` or `ub` and `-inf` in `lb` are no bounds, while
+/// `-inf` in `h` or `ub`, `+inf` in `lb` or an infinite `b` are bounds no `x` meets: primal
+/// infeasible, no solve) with our
 /// Goldfarb-Idnani solver, cold. Returns `(status, x, y, z, iterations, solve_time_s)`: `y` the
 /// multipliers of the rows `G` then `A`, `z` of the bounds (positive on an active upper bound,
 /// as qpsolvers), `solve_time_s` the solver's own timer. Shapes and values are checked, the
@@ -250,7 +252,7 @@ fn solve_qp(
         p: pv,
         q: qv,
         g: pair(("G", "h"), g.as_ref(), h.as_ref(), n, true)?,
-        a: pair(("A", "b"), a.as_ref(), b.as_ref(), n, false)?,
+        a: pair(("A", "b"), a.as_ref(), b.as_ref(), n, true)?,
         lb: lb.as_ref().map(|v| v.as_array()),
         ub: ub.as_ref().map(|v| v.as_array()),
     };
@@ -267,7 +269,26 @@ fn solve_qp(
         ..GoldfarbIdnaniSettings::default()
     };
     let m = parts.m();
-    dispatch(&parts, settings).ok_or_else(|| {
+    // A bound no x can meet: `h_i = -inf`, `ub_i = -inf`, `lb_i = +inf`, an infinite `b_i`.
+    let any =
+        |v: Option<View1<'_>>, bad: fn(f64) -> bool| v.is_some_and(|v| v.iter().any(|&x| bad(x)));
+    let unmeetable = any(parts.g.as_ref().map(|(_, h)| h.view()), |x| {
+        x == f64::NEG_INFINITY
+    }) || any(parts.ub.as_ref().map(|u| u.view()), |x| {
+        x == f64::NEG_INFINITY
+    }) || any(parts.lb.as_ref().map(|l| l.view()), |x| x == f64::INFINITY)
+        || any(parts.a.as_ref().map(|(_, b)| b.view()), f64::is_infinite);
+    if unmeetable {
+        return Ok((
+            QpStatus::PrimalInfeasible.name().to_string(),
+            vec![0.0; n],
+            vec![0.0; m],
+            vec![0.0; n],
+            0,
+            0.0,
+        ));
+    }
+    let answer = dispatch(&parts, settings).ok_or_else(|| {
         let shown: Vec<String> = CAPACITIES
             .iter()
             .map(|(cn, cm)| format!("{cn} x {cm}"))
@@ -276,7 +297,26 @@ fn solve_qp(
             "{n} variables and {m} constraint rows (inequalities plus equalities): beyond the solver's compiled capacities (variables x rows: {})",
             shown.join(", ")
         ))
-    })
+    })?;
+    // No non-finite answer leaves: a solution that is not finite is a numerical failure.
+    let finite = answer
+        .1
+        .iter()
+        .chain(&answer.2)
+        .chain(&answer.3)
+        .all(|v| v.is_finite());
+    if !finite {
+        let (_, _, _, _, iterations, time) = answer;
+        return Ok((
+            QpStatus::NumericalError.name().to_string(),
+            vec![0.0; n],
+            vec![0.0; m],
+            vec![0.0; n],
+            iterations,
+            time,
+        ));
+    }
+    Ok(answer)
 }
 
 /// The compiled capacities `(variables, rows)`, smallest first.

@@ -44,7 +44,11 @@ pub struct Claim {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin: Option<f64>,
     /// [`Expect::Within`]: the paper's interval.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "ivf_kinematics::strict::option_array"
+    )]
     pub range: Option<[f64; 2]>,
 }
 
@@ -251,8 +255,12 @@ impl Claim {
     /// Check the claim against the experiment's schemes; the error names the field.
     pub fn validate(&self, k: usize, schemes: &[Scheme]) -> Result<(), Invalid> {
         let at = |what: String| Invalid(format!("claims[{k}] ({:?}): {what}", self.paper));
-        if self.metric.is_empty() {
-            return Err(at("metric = \"\": expected a column of trials.csv".into()));
+        if !crate::trial::NUMERIC_METRICS.contains(&self.metric.as_str()) {
+            return Err(at(format!(
+                "metric = {:?}: expected a numeric column of trials.csv ({})",
+                ivf_kinematics::input_file::truncated(&self.metric, 40),
+                crate::trial::NUMERIC_METRICS.join(", ")
+            )));
         }
         for s in std::iter::once(self.scheme).chain(self.against) {
             if !schemes.contains(&s) {
@@ -288,12 +296,27 @@ impl Claim {
         }
         if self.expect == Expect::Equivalent {
             match self.margin {
-                Some(m) if m.is_finite() && m > 0.0 => {}
+                Some(m) if m > 0.0 && m <= 1.0 => {}
                 m => {
                     return Err(at(format!(
-                        "margin = {m:?}: expect = \"equivalent\" needs a finite margin > 0 (a fraction of against's median)"
+                        "margin = {}: expect = \"equivalent\" needs a margin in (0, 1] (a fraction of against's median)",
+                        m.map_or("none".into(), ivf_kinematics::show)
                     )))
                 }
+            }
+        } else if let Some(m) = self.margin {
+            return Err(at(format!(
+                "margin = {}: a margin belongs to expect = \"equivalent\" only",
+                ivf_kinematics::show(m)
+            )));
+        }
+        if self.expect != Expect::Within {
+            if let Some([lo, hi]) = self.range {
+                return Err(at(format!(
+                    "range = [{}, {}]: a range belongs to expect = \"within\" only",
+                    ivf_kinematics::show(lo),
+                    ivf_kinematics::show(hi)
+                )));
             }
         }
         if self.expect == Expect::Within {
@@ -301,8 +324,13 @@ impl Claim {
                 Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi => {}
                 r => {
                     return Err(at(format!(
-                    "range = {r:?}: expect = \"within\" needs range = [lo, hi], finite, lo <= hi"
-                )))
+                        "range = {}: expect = \"within\" needs range = [lo, hi], finite, lo <= hi",
+                        r.map_or("none".into(), |[lo, hi]| format!(
+                            "[{}, {}]",
+                            ivf_kinematics::show(lo),
+                            ivf_kinematics::show(hi)
+                        ))
+                    )))
                 }
             }
         }
@@ -482,6 +510,68 @@ mod tests {
     }
 
     #[test]
+    fn claims_are_checked_field_by_field_when_they_load() {
+        let schemes = [Scheme::Ivf, Scheme::Svf];
+        let base = "paper = \"p\"\nscheme = \"svf\"\n";
+        let cases = [
+            (
+                "metric = \"scheme\"\nagainst = \"ivf\"\nexpect = \"higher\"",
+                "metric = \"scheme\": expected a numeric column",
+            ),
+            (
+                "metric = \"success\"\nagainst = \"ivf\"\nexpect = \"higher\"",
+                "metric = \"success\"",
+            ),
+            (
+                "metric = \"nope\"\nagainst = \"ivf\"\nexpect = \"higher\"",
+                "metric = \"nope\"",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"higher\"\nrange = [1.0, 2.0]",
+                "a range belongs to expect = \"within\" only",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"equivalent\"\nmargin = 1e308",
+                "margin = 1e308",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"equivalent\"\nmargin = 0.0",
+                "margin = 0",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"higher\"\nmargin = 0.1",
+                "a margin belongs to expect = \"equivalent\" only",
+            ),
+            (
+                "metric = \"time_s\"\nexpect = \"within\"\nrange = [2.0, 1.0]",
+                "range = [2, 1]",
+            ),
+        ];
+        for (body, want) in cases {
+            let text = format!("{base}{body}\n");
+            let c: Claim = toml::from_str(&text).unwrap_or_else(|e| panic!("{text}: {e}"));
+            let e = c.validate(3, &schemes).unwrap_err().0;
+            assert!(e.starts_with("claims[3] (\"p\"): "), "{e}");
+            assert!(e.contains(want), "{body}: {e}");
+        }
+        // Three values for a range, or an unknown expectation, do not parse.
+        for body in [
+            "metric = \"time_s\"\nexpect = \"within\"\nrange = [1.0, 2.0, 3.0]",
+            "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"faster\"",
+        ] {
+            assert!(
+                toml::from_str::<Claim>(&format!("{base}{body}\n")).is_err(),
+                "{body}"
+            );
+        }
+        let ok: Claim = toml::from_str(&format!(
+            "{base}metric = \"time_s\"\nexpect = \"within\"\nrange = [1.0, 2.0]\n"
+        ))
+        .unwrap();
+        ok.validate(0, &schemes).unwrap();
+    }
+
+    #[test]
     fn a_consistent_difference_supports_or_contradicts_by_its_sign() {
         // Ten subjects, every one 1 s slower with S-VF: the smallest exact p, 2 / 2^10.
         let r = rows(10, 3, |s| 1.0 + 0.01 * s as f64);
@@ -612,7 +702,7 @@ mod tests {
                     margin: Some(-1.0),
                     ..claim(Expect::Equivalent)
                 },
-                "margin = Some(-1.0)",
+                "margin = -1: expect",
             ),
             (claim(Expect::Within), "against = ivf with expect"),
             (
@@ -621,7 +711,7 @@ mod tests {
                     range: Some([2.0, 1.0]),
                     ..claim(Expect::Within)
                 },
-                "range = Some([2.0, 1.0])",
+                "range = [2, 1]: expect",
             ),
             (
                 Claim {

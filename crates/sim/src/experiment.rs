@@ -535,7 +535,7 @@ mod tests {
             (
                 "range = [85.14, 91.06]",
                 "range = [91.0, 85.0]",
-                "range = Some([91.0, 85.0])",
+                "range = [91, 85]: expect",
             ),
         ];
         for (from, to, needle) in cases {

@@ -47,6 +47,58 @@ pub const PAIRED_METRICS: [&str; 10] = [
     "effort |f| dt (N s)",
 ];
 
+/// Share of a scheme's control steps above which a run warns that its steps were refused,
+/// infeasible or held (the robot did not move as the scheme asked). (ours: 1 %)
+pub const HELD_WARNING_SHARE: f64 = 0.01;
+
+/// A scheme whose steps were refused, infeasible or held on more than [`HELD_WARNING_SHARE`]
+/// of its steps: its results say more about the settings than about the scheme.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeldWarning {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Steps refused, infeasible or held (`solver_failures`), over all its trials.
+    pub held_steps: u64,
+    /// Its control steps.
+    pub steps: u64,
+}
+
+impl std::fmt::Display for HeldWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "warning: {}: {} of {} control steps ({:.1} %) were refused, infeasible or held (more than {} %); check the settings",
+            self.scheme,
+            self.held_steps,
+            self.steps,
+            100.0 * self.held_steps as f64 / self.steps.max(1) as f64,
+            100.0 * HELD_WARNING_SHARE
+        )
+    }
+}
+
+/// The schemes of `rows` over the held-step share.
+pub fn held_warnings(rows: &[TrialMetrics]) -> Vec<HeldWarning> {
+    let mut out: Vec<HeldWarning> = Vec::new();
+    for m in rows {
+        let i = match out.iter().position(|w| w.scheme == m.scheme) {
+            Some(i) => i,
+            None => {
+                out.push(HeldWarning {
+                    scheme: m.scheme,
+                    held_steps: 0,
+                    steps: 0,
+                });
+                out.len() - 1
+            }
+        };
+        out[i].held_steps += m.solver_failures;
+        out[i].steps += m.timing.steps as u64;
+    }
+    out.retain(|w| w.held_steps as f64 > HELD_WARNING_SHARE * w.steps as f64);
+    out
+}
+
 /// A metric of [`SUMMARY_METRICS`] by its label.
 pub fn summary_metric(label: &str) -> Option<(&'static str, Metric)> {
     SUMMARY_METRICS.iter().copied().find(|(l, _)| *l == label)
@@ -563,6 +615,53 @@ mod tests {
             tcp_limited_steps: 0,
             timing: StepTiming::default(),
         }
+    }
+
+    #[test]
+    fn the_numeric_metrics_are_the_number_columns_of_the_rows() {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(metrics(Scheme::Ivf, 1.0)).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let values: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let numeric = crate::trial::NUMERIC_METRICS;
+        for (h, v) in header.iter().zip(&values) {
+            let is_number = v.parse::<f64>().is_ok();
+            let is_id = ["subject", "trial", "seed"].contains(h);
+            assert_eq!(numeric.contains(h), is_number && !is_id, "{h} = {v}");
+        }
+        assert!(numeric.iter().all(|m| header.contains(m)));
+    }
+
+    #[test]
+    fn a_scheme_held_on_more_than_one_step_in_a_hundred_is_warned_of() {
+        let with = |scheme, held, steps| TrialMetrics {
+            solver_failures: held,
+            timing: StepTiming {
+                steps,
+                ..Default::default()
+            },
+            ..metrics(scheme, 1.0)
+        };
+        let rows = [
+            with(Scheme::Ivf, 10, 1000),
+            with(Scheme::Ivf, 1, 1000),
+            with(Scheme::Vf, 10, 1000),
+            with(Scheme::Vf, 10, 1000),
+        ];
+        let w = held_warnings(&rows);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(
+            (w[0].scheme, w[0].held_steps, w[0].steps),
+            (Scheme::Vf, 20, 2000)
+        );
+        assert!(
+            w[0].to_string()
+                .contains("20 of 2000 control steps (1.0 %)"),
+            "{}",
+            w[0]
+        );
     }
 
     #[test]

@@ -43,6 +43,37 @@ pub struct TrialSetup {
     pub record: Record,
 }
 
+/// The columns of `trials.csv` that measure a trial by a number: what a claim may be judged on.
+/// The others identify the trial (`scheme`, `backend`, `subject`, `trial`, `seed`) or are flags
+/// (`success`, `timed_out`, `settle_timed_out`).
+pub const NUMERIC_METRICS: [&str; 25] = [
+    "time_s",
+    "position_error_mm",
+    "orientation_error_deg",
+    "path_length_m",
+    "energy_j",
+    "energy_approach_j",
+    "energy_contact_j",
+    "energy_in_place_j",
+    "effort_force_ns",
+    "effort_torque_nms",
+    "rotation_to_do_at_50_deg",
+    "rotation_to_do_at_90_deg",
+    "infeasible_steps",
+    "settle_s",
+    "mode_switches",
+    "beta_last10_mean_deg",
+    "beta_last10_sd_deg",
+    "beta_approach_mean_deg",
+    "beta_approach_abs_dev_deg",
+    "beta_approach_samples_excluded",
+    "beta_initial_deg",
+    "max_cone_violation_mm",
+    "joint_clipping_steps",
+    "solver_failures",
+    "tcp_limited_steps",
+];
+
 /// Per-trial metrics (one CSV row; columns documented in `docs/experiments.md`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TrialMetrics {

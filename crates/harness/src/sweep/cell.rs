@@ -68,16 +68,19 @@ fn failure_path(dir: &Path, id: &CellId) -> PathBuf {
 /// anything else there is refused, so nothing written under it lands outside `DIR`.
 pub fn own_folder(dir: &Path, name: &str) -> Result<PathBuf> {
     let p = dir.join(name);
+    let made = match std::fs::create_dir(&p) {
+        Ok(()) => true,
+        // Made by another thread or run, or something else is there: looked at below.
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => false,
+        Err(e) => return Err(Error::io("create", &p, e)),
+    };
     match p.symlink_metadata() {
         Ok(m) if m.is_dir() => Ok(p),
-        Ok(_) => Err(Error::input(format!(
+        Ok(_) if !made => Err(Error::input(format!(
             "{}: not a folder (a symbolic link or a file); a sweep writes only into folders of its own: move it away",
             p.display()
         ))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            std::fs::create_dir(&p).map_err(|e| Error::io("create", &p, e))?;
-            Ok(p)
-        }
+        Ok(_) => Err(Error::input(format!("{}: changed as it was made", p.display()))),
         Err(e) => Err(Error::io("read", &p, e)),
     }
 }
@@ -311,6 +314,8 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
                 "backend": backend.name(),
                 "trials": rows.len(),
                 "experiment": text,
+                "warnings": ivf_sim::report::held_warnings(&rows),
+                "safety_opt_outs": e.safety.opt_outs(),
             });
             (out, wall, extra)
         }

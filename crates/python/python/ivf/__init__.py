@@ -11,8 +11,12 @@ conventions, and the control step.
 
 On import, when qpsolvers is importable, the solver is registered with it as
 ``ivf_goldfarb_idnani`` (``qpsolvers.solve_qp(..., solver="ivf_goldfarb_idnani")``, and so
-qpbenchmark's runner). Inputs are dense NumPy arrays (float64, or anything NumPy turns into it:
-integers, non-contiguous views); sparse matrices are refused. The solver needs ``P`` positive
+qpbenchmark's runner). Inputs are array-likes (NumPy arrays, lists, tuples; float64 or anything
+NumPy turns into it: integers, non-contiguous views, (n, 1) columns); complex and sparse inputs
+are refused. ``+inf`` in ``h`` or ``ub`` (``-inf`` in ``lb``) is no bound; ``-inf`` in ``h`` or
+``ub``, ``+inf`` in ``lb`` or an infinite ``b`` is a bound nothing meets (``None``). No
+non-finite ``x`` is ever returned. ``fk`` and ``Controller.step`` refuse ``q`` outside the
+arm's joint limits unless ``allow_outside_limits=True`` (as ``ivf step``). The solver needs ``P`` positive
 definite and is compiled for fixed sizes (``capacities()``); a smaller problem is padded exactly
 into the smallest that holds it.
 """
@@ -51,6 +55,8 @@ def _array(name, x, ndim):
     if x is None:
         return None
     _refuse_sparse(name, x)
+    if np.iscomplexobj(x):
+        raise TypeError(f"{name} is complex; expected real numbers")
     a = np.asarray(x, dtype=np.float64)
     if ndim == 1 and a.ndim == 2 and 1 in a.shape:
         return a.reshape(-1)
@@ -85,7 +91,8 @@ def solve_qp(P, q, G=None, h=None, A=None, b=None, lb=None, ub=None, initvals=No
     status, x, *_ = _solve(P, q, G, h, A, b, lb, ub, settings)
     if verbose:
         print(f"{SOLVER_NAME}: {status}")
-    return np.array(x) if status == "solved" else None
+    x = np.array(x)
+    return x if status == "solved" and np.all(np.isfinite(x)) else None
 
 
 def solve_problem(problem, initvals=None, verbose=False, **settings):
