@@ -446,11 +446,22 @@ fn remove_listed(dir: &Path) -> Vec<String> {
 /// Remove a staged folder of a dead run, its marker last: a run killed on the way leaves a
 /// folder the next run still knows to be ours.
 fn remove_staged(p: &Path) -> std::io::Result<()> {
+    remove_staged_until(p, None)
+}
+
+/// [`remove_staged`], stopped after `stop` removals as if the process were killed there (the
+/// tests).
+#[doc(hidden)]
+pub fn remove_staged_until(p: &Path, stop: Option<usize>) -> std::io::Result<()> {
     let entries = walk(p).map_err(|e| std::io::Error::other(e.to_string()))?;
     // Files first, then folders deepest first (walk's order).
-    for (rel, path, t) in &entries {
-        if rel == STAGING_MARKER {
-            continue;
+    for (k, (_, path, t)) in entries
+        .iter()
+        .filter(|(rel, _, _)| rel != STAGING_MARKER)
+        .enumerate()
+    {
+        if stop == Some(k) {
+            return Ok(());
         }
         if t.is_dir() {
             std::fs::remove_dir(path)?;

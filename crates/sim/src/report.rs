@@ -647,18 +647,20 @@ mod tests {
         let rows = [
             with(Scheme::Ivf, 10, 1000),
             with(Scheme::Ivf, 1, 1000),
-            with(Scheme::Vf, 10, 1000),
-            with(Scheme::Vf, 10, 1000),
+            with(Scheme::Vf, 15, 1000),
+            with(Scheme::Vf, 15, 1000),
+            // Exactly 1 %: not more.
+            with(Scheme::Adm, 10, 1000),
         ];
         let w = held_warnings(&rows);
         assert_eq!(w.len(), 1, "{w:?}");
         assert_eq!(
             (w[0].scheme, w[0].held_steps, w[0].steps),
-            (Scheme::Vf, 20, 2000)
+            (Scheme::Vf, 30, 2000)
         );
         assert!(
             w[0].to_string()
-                .contains("20 of 2000 control steps (1.0 %)"),
+                .contains("30 of 2000 control steps (1.5 %)"),
             "{}",
             w[0]
         );

@@ -266,6 +266,28 @@ fn a_run_killed_at_any_step_leaves_the_old_set_or_the_new_set() {
 }
 
 #[test]
+fn a_run_killed_while_it_removes_a_dead_runs_folder_leaves_it_recognisable() {
+    let d = scratch("staged");
+    let out = d.join("res");
+    // Five entries beside the marker: three files, two folders.
+    for stop in 0..5 {
+        // A dead run's staged folder: the marker and a few files in two folders.
+        let stage = d.join(".res.ivf-partial-4242");
+        std::fs::create_dir_all(stage.join("sub/deeper")).unwrap();
+        File::create(stage.join(STAGING_MARKER)).unwrap();
+        for f in ["a.csv", "sub/b.csv", "sub/deeper/c.csv"] {
+            std::fs::write(stage.join(f), "x").unwrap();
+        }
+        // Killed after `stop` removals: the marker is still there.
+        remove_staged_until(&stage, Some(stop)).unwrap();
+        assert!(stage.join(STAGING_MARKER).is_file(), "stop {stop}");
+        // The next run knows the folder as ours and removes it whole.
+        ours(&out, &[("r.txt", "1")], true).unwrap();
+        assert!(stage.symlink_metadata().is_err(), "stop {stop}");
+    }
+}
+
+#[test]
 fn a_stale_folder_that_is_not_ours_is_left() {
     let d = scratch("stale");
     let out = d.join("res");
