@@ -181,12 +181,15 @@ fn a_plan_cannot_name_a_path_outside_its_folder() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
+/// A change to a plan's JSON.
+type Edit = fn(&mut serde_json::Value);
+
 #[test]
 fn labels_are_those_of_the_grid() {
     let root = scratch("labels");
     let dir = sweep(&root);
     let pristine = std::fs::read(dir.join("plan.json")).unwrap();
-    let edits: [(&str, fn(&mut serde_json::Value)); 4] = [
+    let edits: [(&str, Edit); 4] = [
         ("a label", |p| p["cells"][0]["levels"][0] = "0.9".into()),
         ("the factor levels", |p| {
             p["factor_levels"][0][0] = "0.9".into()

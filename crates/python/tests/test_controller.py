@@ -3,7 +3,10 @@ diagnostics), fk against `ivf fk`, errors by kind, and the Python call's overhea
 
 import json
 import os
+import signal
 import subprocess
+import sys
+import time
 import timeit
 
 import numpy as np
@@ -200,3 +203,80 @@ def test_the_overhead_script_writes_its_rows_and_refuses_bad_counts(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--states 0" in r.stderr, r.stderr
     assert not (tmp_path / "no.csv").exists()
+
+
+def test_array_likes_as_numpy_users_expect():
+    start, target = [0.5, 0.0, 0.5], [0.6, 0.2, 0.4, 0.0, 0.0, 1.0]
+    c = ivf.Controller(start, target)
+    f, t = np.array([3.0, 1.0, 0.0]), np.array([0.0, 0.0, 0.1])
+    qdot, _ = c.step(Q0, f, t)
+    c2 = ivf.Controller(start, target)
+    for q, force, torque in ((list(Q0), list(f), tuple(t)),
+                             (Q0.reshape(7, 1), f.reshape(1, 3), t),
+                             (np.round(Q0 * 1000).astype(int) / 1000, [3, 1, 0], [0, 0, 0.1])):
+        c2 = ivf.Controller(start, target)
+        got, _ = c2.step(q, force, torque)
+        assert np.allclose(got, qdot, atol=1e-9)
+    # An experiment's q0 (a list) goes straight back into step.
+    e = ivf.Controller.from_experiment("exp2")
+    e.step(e.q0, f, t)
+    with pytest.raises(ValueError, match=r"q has shape \(7, 2\); expected \(7,\)"):
+        c.step(np.zeros((7, 2)), f, t)
+    with pytest.raises(TypeError, match="force is complex"):
+        c.step(Q0, f + 1j, t)
+    pose, jac = ivf.fk(list(Q0))
+    assert np.allclose(pose, ivf.fk(Q0)[0])
+
+
+def test_q_outside_the_joint_limits_needs_the_override():
+    start, target = [0.5, 0.0, 0.5], [0.6, 0.2, 0.4, 0.0, 0.0, 1.0]
+    c = ivf.Controller(start, target)
+    far = np.full(7, 10.0)
+    with pytest.raises(ivf.StepError, match="outside its limits.*allow_outside_limits"):
+        ivf.fk(far)
+    with pytest.raises(ivf.StepError, match="outside its limits"):
+        c.step(far, np.zeros(3), np.zeros(3))
+    ivf.fk(far, allow_outside_limits=True)
+    c.step(far, np.zeros(3), np.zeros(3), allow_outside_limits=True)
+    # The CLI refuses the same q the same way.
+    o = subprocess.run([IVF, "fk", "--q", ",".join(["10"] * 7)], capture_output=True, text=True)
+    assert o.returncode == 2 and "outside its limits" in o.stderr
+
+
+def test_time_steps_is_bounded():
+    c = ivf.Controller([0.5, 0.0, 0.5], [0.6, 0.2, 0.4, 0.0, 0.0, 1.0])
+    for n in (0, 10_000_001):
+        with pytest.raises(ValueError, match=f"n = {n}: expected 1 to 10000000"):
+            c.time_steps(Q0, np.zeros(3), np.zeros(3), n)
+
+
+def test_time_steps_can_be_interrupted():
+    """Ctrl-C (SIGINT) stops a long time_steps within a moment."""
+    code = (
+        "import numpy as np, ivf, sys, time\n"
+        "c = ivf.Controller([0.5, 0.0, 0.5], [0.6, 0.2, 0.4, 0.0, 0.0, 1.0])\n"
+        "q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0])\n"
+        "print('ready', flush=True)\n"
+        "try:\n"
+        "    c.time_steps(q, np.array([3.0, 1.0, 0.0]), np.zeros(3), 10_000_000)\n"
+        "    print('finished', flush=True)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(0.3)
+    sent = time.time()
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=60)
+    assert out.strip() == "interrupted", out
+    assert time.time() - sent < 2.0
+
+
+def test_settings_out_of_their_ranges_are_refused():
+    start, target = [0.5, 0.0, 0.5], [0.6, 0.2, 0.4, 0.0, 0.0, 1.0]
+    for text, field in (("[safety]\ntcp_speed_limit = inf\n", "safety.tcp_speed_limit"),
+                        ("[beta]\nk = 1e308\n", "beta.k"),
+                        ("[ik]\nconvexify_floor = 1e308\n", "ik.convexify_floor")):
+        with pytest.raises(ivf.SettingsError, match=field):
+            ivf.Controller(start, target, settings=text)

@@ -154,3 +154,48 @@ def test_qpbenchmark_runs_it_on_one_family(tmp_path):
     rows = [row for row in csv.DictReader(open(out)) if row["solver"] == ivf.SOLVER_NAME]
     assert len(rows) == 4 * 4, rows  # 4 problems x qpbenchmark's 4 settings groups
     assert all(row["found"] == "True" for row in rows), rows
+
+
+def test_array_likes_are_arrays_and_complex_is_refused():
+    P, q, G, h = np.eye(2), np.array([-1.0, 0.0]), np.array([[1.0, 1.0]]), np.array([0.5])
+    x = ivf.solve_qp(P, q, G, h)
+    assert np.allclose(ivf.solve_qp(P.tolist(), tuple(q), G.tolist(), h.tolist()), x)
+    assert np.allclose(ivf.solve_qp(P, q.reshape(2, 1), G, h.reshape(1, 1)), x)
+    with pytest.raises(TypeError, match="P is complex"):
+        ivf.solve_qp(P + 1j * np.eye(2), q, G, h)
+    with pytest.raises(TypeError, match="q is complex"):
+        ivf.solve_qp(P, [1 + 2j, 0], G, h)
+
+
+def test_infinite_bounds_mean_no_bound_or_no_solution():
+    P, q = np.eye(2), np.array([-1.0, 0.0])
+    free = ivf.solve_qp(P, q)
+    # +inf in h or ub, -inf in lb: no bound.
+    assert np.allclose(ivf.solve_qp(P, q, np.eye(2), [np.inf, np.inf]), free)
+    assert np.allclose(ivf.solve_qp(P, q, lb=[-np.inf, -np.inf], ub=[np.inf, np.inf]), free)
+    # -inf in h or ub, +inf in lb, an infinite b: nothing meets it.
+    for kwargs in ({"G": np.eye(2)[:1], "h": [-np.inf]},
+                   {"ub": [np.inf, -np.inf]},
+                   {"lb": [np.inf, 0.0]},
+                   {"A": np.eye(2)[:1], "b": [np.inf]},
+                   {"A": np.eye(2)[:1], "b": [-np.inf]}):
+        assert ivf.solve_qp(P, q, **kwargs) is None, kwargs
+        s = ivf.solve_problem(qpsolvers.Problem(P, q, **{k: np.asarray(v, dtype=float) for k, v in kwargs.items()}))
+        assert not s.found and s.extras["status"] == "primal_infeasible", kwargs
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_no_answer_is_ever_non_finite(seed):
+    rng = np.random.default_rng(seed)
+    n = 3
+    m = rng.normal(size=(n, n)) * 10.0 ** rng.integers(-150, 150)
+    P = m @ m.T + np.eye(n) * 10.0 ** rng.integers(-300, 300)
+    q = rng.normal(size=n) * 10.0 ** rng.integers(-300, 300)
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(q))):
+        pytest.skip("the draw itself overflowed")
+    G = rng.normal(size=(2, n))
+    h = rng.normal(size=2) * 10.0 ** rng.integers(-300, 300)
+    x = ivf.solve_qp(P, q, G, h)
+    assert x is None or np.all(np.isfinite(x))
+    s = ivf.solve_problem(qpsolvers.Problem(P, q, G, h))
+    assert not s.found or np.all(np.isfinite(s.x))
