@@ -705,3 +705,45 @@ fn loose_ends() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn two_runs_of_one_shard_both_succeed_and_leave_no_failure() {
+    let root = scratch("race");
+    let f = root.join("race.toml");
+    std::fs::write(
+        &f,
+        SMALL.replace(
+            "\"beta.k\" = [0.0, 0.2]",
+            "\"beta.k\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]\n\"beta.mu_eps\" = [0.01, 0.02]",
+        ),
+    )
+    .unwrap();
+    let dir = root.join("sweep");
+    ok(&["sweep", "plan", &s(&f), "--out", &s(&dir)]);
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_ivf"))
+            .args(["sweep", "run", &s(&dir), "--threads", "1"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    for o in [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()] {
+        assert!(
+            o.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let status: serde_json::Value =
+        serde_json::from_str(&ok(&["sweep", "status", &s(&dir), "--json"])).unwrap();
+    assert_eq!(status["done"], 12, "{status}");
+    let failures = dir.join("failures");
+    assert!(
+        !failures.exists() || std::fs::read_dir(&failures).unwrap().next().is_none(),
+        "no stale failure record"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
