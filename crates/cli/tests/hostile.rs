@@ -2,6 +2,7 @@
 //! nothing outside the sweep folder is written, the job script runs only our command, no input
 //! aborts, panics or hangs, a tampered cell is never judged, every setting has a finite range.
 
+use ivf_testkit::fs::{copy_tree, snapshot};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -57,6 +58,21 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// One control step's arguments.
+const STEP: [&str; 11] = [
+    "step",
+    "--q",
+    "0,0.5,0,-1.2,0,1,0",
+    "--start",
+    "0.64,0,0.53",
+    "--target",
+    "0.5,0.2,0.35,0,0.4,0",
+    "--force",
+    "5,0,0",
+    "--torque",
+    "0,0,0",
+];
+
 const SMALL: &str = r#"base = "exp2"
 seeds = [1]
 [set]
@@ -78,30 +94,6 @@ fn sweep(root: &Path) -> PathBuf {
     std::fs::create_dir_all(root.join("victim")).unwrap();
     std::fs::write(root.join("victim/results.json"), "theirs").unwrap();
     dir
-}
-
-/// Every file under `root` outside `dir` with its bytes.
-fn outside(root: &Path, dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.starts_with(dir) {
-                continue;
-            }
-            let m = p.symlink_metadata().unwrap();
-            if m.is_dir() {
-                stack.push(p);
-            } else if m.is_file() {
-                out.push((p.clone(), std::fs::read(&p).unwrap()));
-            } else {
-                out.push((p, Vec::new()));
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 /// `plan.json` rewritten by `edit`, with its manifest entry updated to match (as a forger
@@ -141,7 +133,7 @@ fn a_plan_cannot_name_a_path_outside_its_folder() {
     let root = scratch("ids");
     let dir = sweep(&root);
     let pristine = std::fs::read(dir.join("plan.json")).unwrap();
-    let before = outside(&root, &dir);
+    let before = snapshot(&root, &dir);
     let absolute = s(&root.join("victim/results"));
     for id in [
         "../../victim/results",
@@ -173,7 +165,7 @@ fn a_plan_cannot_name_a_path_outside_its_folder() {
         2,
         "changed since `ivf sweep plan`",
     );
-    assert_eq!(outside(&root, &dir), before);
+    assert_eq!(snapshot(&root, &dir), before);
     assert_eq!(
         std::fs::read_to_string(root.join("victim/results.json")).unwrap(),
         "theirs"
@@ -264,21 +256,13 @@ fn a_tampered_cell_is_broken_never_skipped_judged_or_overwritten() {
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
     let second = plan["cells"][1]["id"].as_str().unwrap();
-    copy_dir(&dir.join("cells").join(second), &other);
+    copy_tree(&dir.join("cells").join(second), &other);
     let status = ok(&["sweep", "status", &s(&dir)]);
     assert!(
         status.contains("its manifest is of another cell"),
         "{status}"
     );
     let _ = std::fs::remove_dir_all(&root);
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
-    }
 }
 
 #[test]
@@ -359,19 +343,6 @@ fn job_scripts_say_only_what_we_mean() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let t = e.file_type().unwrap();
-        if t.is_dir() {
-            copy_tree(&e.path(), &to.join(e.file_name()));
-        } else if t.is_file() {
-            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
-        }
-    }
-}
-
 fn mkfifo(p: &Path) {
     let st = Command::new("mkfifo").arg(p).status().expect("mkfifo runs");
     assert!(st.success());
@@ -430,20 +401,7 @@ fn inputs_that_are_not_regular_files_are_refused_at_once() {
     let out = s(&root.join("o"));
     refused(&["experiment", &p, "--out", &out], 2, "named pipe");
     refused(&["sweep", "plan", &p, "--out", &out], 2, "named pipe");
-    let step = [
-        "step",
-        "--q",
-        "0,0.5,0,-1.2,0,1,0",
-        "--start",
-        "0.64,0,0.53",
-        "--target",
-        "0.5,0.2,0.35,0,0.4,0",
-        "--force",
-        "5,0,0",
-        "--torque",
-        "0,0,0",
-    ];
-    let mut args = step.to_vec();
+    let mut args = STEP.to_vec();
     args.extend(["--settings", &p]);
     refused(&args, 2, "named pipe");
     refused(
@@ -530,25 +488,10 @@ fn every_setting_has_a_finite_range_wherever_it_is_read() {
         // The same value as a settings file of `ivf step`.
         let settings = root.join("s.toml");
         std::fs::write(&settings, format!("[{table}]\n{line}\n")).unwrap();
-        refused(
-            &[
-                "step",
-                "--q",
-                "0,0.5,0,-1.2,0,1,0",
-                "--start",
-                "0.64,0,0.53",
-                "--target",
-                "0.5,0.2,0.35,0,0.4,0",
-                "--force",
-                "5,0,0",
-                "--torque",
-                "0,0,0",
-                "--settings",
-                &s(&settings),
-            ],
-            2,
-            field,
-        );
+        let settings = s(&settings);
+        let mut args = STEP.to_vec();
+        args.extend(["--settings", &settings]);
+        refused(&args, 2, field);
         // And as a sweep's fixed override.
         let (key, value) = line.split_once(" = ").unwrap();
         let sweep = root.join("sw.toml");
@@ -657,23 +600,9 @@ fn loose_ends() {
     // No inf where a number was expected.
     let e = refused(&["fk", "--q", "1e308,0,0,0,0,0,0"], 2, "q1");
     assert!(!e.contains("inf"), "{e}");
-    let e = refused(
-        &[
-            "step",
-            "--q",
-            "0,0.5,0,-1.2,0,1,0",
-            "--start",
-            "0.64,0,0.53",
-            "--target",
-            "0.5,0.2,0.35,1e155,0,0",
-            "--force",
-            "5,0,0",
-            "--torque",
-            "0,0,0",
-        ],
-        2,
-        "target",
-    );
+    let mut args = STEP.to_vec();
+    args[6] = "0.5,0.2,0.35,1e155,0,0";
+    let e = refused(&args, 2, "target");
     assert!(!e.contains("NaN") && !e.contains("inf"), "{e}");
     // A workload whose every step is refused exits 1 saying so, and writes nothing.
     let root = scratch("refused");

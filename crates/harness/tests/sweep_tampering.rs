@@ -3,6 +3,7 @@
 //! or I/O error (exit 2 or 1), and nothing outside the sweep folder written or changed.
 
 use ivf_harness::sweep::{merge, run, verdict, Plan, Shard, Status, Sweep};
+use ivf_testkit::fs::{copy_tree, snapshot};
 use proptest::prelude::*;
 use sha2::{Digest, Sha256};
 use std::panic::AssertUnwindSafe;
@@ -38,45 +39,6 @@ fn template() -> &'static Path {
         assert_eq!(r.ran.len(), 2, "{r:?}");
         dir
     })
-}
-
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let t = e.file_type().unwrap();
-        if t.is_dir() {
-            copy_tree(&e.path(), &to.join(e.file_name()));
-        } else if t.is_file() {
-            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
-        }
-    }
-}
-
-/// Every entry under `root` outside `dir`: path, kind and bytes.
-fn outside(root: &Path, dir: &Path) -> Vec<(PathBuf, String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p == dir {
-                continue;
-            }
-            let m = p.symlink_metadata().unwrap();
-            if m.file_type().is_symlink() {
-                let to = std::fs::read_link(&p).unwrap();
-                out.push((p, format!("link {}", to.display()), Vec::new()));
-            } else if m.is_dir() {
-                out.push((p.clone(), "folder".into(), Vec::new()));
-                stack.push(p);
-            } else {
-                out.push((p.clone(), "file".into(), std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 fn sha_hex(b: &[u8]) -> String {
@@ -320,7 +282,7 @@ proptest! {
         for c in &changes {
             apply(&dir, &victim, c);
         }
-        let before = outside(&root, &dir);
+        let before = snapshot(&root, &dir);
         quiet("status", || Status::of(&dir, 1))?;
         quiet("run", || run::run_shard(&dir, Shard::ALL, 1, &|_, _| {}))?;
         quiet("status", || Status::of(&dir, 3))?;
@@ -329,7 +291,7 @@ proptest! {
         quiet("verdicts", || {
             verdict::write(std::slice::from_ref(&dir), &dir.join("v"), 0.05, true, true)
         })?;
-        prop_assert_eq!(outside(&root, &dir), before, "{:?}", changes);
+        prop_assert_eq!(snapshot(&root, &dir), before, "{:?}", changes);
         let _ = std::fs::remove_dir_all(&root);
     }
 
@@ -371,13 +333,13 @@ proptest! {
         );
         let f = root.join("s.toml");
         std::fs::write(&f, &text).unwrap();
-        let before = outside(&root, &dir);
+        let before = snapshot(&root, &dir);
         quiet("plan", || {
             let (s, text) = Sweep::load(&f)?;
             let cells = s.cells(false)?;
             Plan::new(&s, &text, "s.toml", cells).write(&dir)
         })?;
-        prop_assert_eq!(outside(&root, &dir), before, "{}", text);
+        prop_assert_eq!(snapshot(&root, &dir), before, "{}", text);
         let _ = std::fs::remove_dir_all(&root);
     }
 }

@@ -11,7 +11,7 @@ pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N]
         .map_err(|_| D::Error::invalid_length(n, &format!("exactly {N} numbers").as_str()))
 }
 
-/// [`array`] for an optional field (`#[serde(default, deserialize_with = ...)]`).
+/// [`array()`] for an optional field (`#[serde(default, deserialize_with = ...)]`).
 pub fn option_array<'de, D: Deserializer<'de>, const N: usize>(
     d: D,
 ) -> Result<Option<[f64; N]>, D::Error> {
