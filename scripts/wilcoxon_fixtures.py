@@ -2,7 +2,7 @@
 """Reference p-values of the Wilcoxon signed-rank test from scipy, for ivf-sim's test of
 `stats::wilcoxon_p` (crates/sim/tests/wilcoxon.rs).
 
-    scripts/.venv/bin/python scripts/wilcoxon_fixtures.py > crates/sim/tests/fixtures/wilcoxon.json
+    scripts/.venv/bin/python scripts/wilcoxon_fixtures.py > crates/results/tests/fixtures/wilcoxon.json
 
 Cases: samples of 1 to 80 differences, some with ties (rounded values) and zeros, from a fixed
 numpy seed. With at most 50 non-zero differences the reference is scipy's exact test

@@ -8,7 +8,7 @@ use ivf_control::Backend;
 use ivf_figures::figure_data;
 use ivf_harness::output::{write_csv, OutputDir, OutputOptions};
 use ivf_harness::Error;
-use ivf_sim::report::{self, TimingRow};
+use ivf_results::report::{self, TimingRow};
 use ivf_sim::Record;
 use ivf_sim::{run_experiment, Experiment, TrialMetrics, TrialResult};
 use serde_json::json;

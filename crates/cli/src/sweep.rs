@@ -73,7 +73,7 @@ enum SweepCommand {
         #[arg(long)]
         out: PathBuf,
         /// Significance level of each cell's test.
-        #[arg(long, default_value_t = ivf_sim::report::CLAIM_ALPHA)]
+        #[arg(long, default_value_t = ivf_results::report::CLAIM_ALPHA)]
         alpha: f64,
         /// Judge the complete cells of a sweep that has missing ones.
         #[arg(long)]

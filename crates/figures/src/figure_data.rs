@@ -9,7 +9,7 @@ use ivf_sim::Experiment;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-pub use ivf_sim::report::{profile_rows, ProfileRow};
+pub use ivf_results::report::{profile_rows, ProfileRow};
 
 /// One sample of a trial's TCP path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,6 +1,6 @@
 //! Test support for the I-VF workbench, kept out of the product crates (a dev-dependency only):
 //! random strictly convex QPs ([`qp`]), a counting global allocator for no-allocation tests
-//! ([`alloc`]), folder copies and snapshots ([`fs`]) and text mutations for parser fuzzing. The random I-VF states are a workload of
+//! ([`alloc`]), folder copies and snapshots ([`fs`]), the module graph of a crate's sources and its cycles ([`modules`]) and text mutations for parser fuzzing. The random I-VF states are a workload of
 //! the harness (`ivf_harness::states`).
 //!
 //! It depends on the crates below the controller only (kinematics, guidance, qp), so that any
@@ -8,6 +8,7 @@
 
 pub mod alloc;
 pub mod fs;
+pub mod modules;
 pub mod qp;
 
 /// Text mutations for parser fuzzing: `text` with the byte at `at` (modulo the length) replaced

@@ -11,7 +11,7 @@ use super::spec::{BenchSpec, CellKind};
 use crate::output::{digest, write_csv, OutputDir, OutputOptions};
 use crate::{Error, Result};
 use ivf_control::Backend;
-use ivf_sim::report::{profile_rows, TimingRow};
+use ivf_results::report::{profile_rows, TimingRow};
 use ivf_sim::{run_experiment, Experiment, Record, TrialMetrics};
 use std::path::{Path, PathBuf};
 
@@ -314,7 +314,7 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
                 "backend": backend.name(),
                 "trials": rows.len(),
                 "experiment": text,
-                "warnings": ivf_sim::report::held_warnings(&rows),
+                "warnings": ivf_results::report::held_warnings(&rows),
                 "safety_opt_outs": e.safety.opt_outs(),
             });
             (out, wall, extra)

@@ -13,8 +13,8 @@ use super::cell::{cell_dir, ROWS};
 use super::plan::Plan;
 use crate::output::csv_error;
 use crate::{Error, Result};
-use ivf_sim::claim::metric_value;
-use ivf_sim::stats::median_iqr;
+use ivf_results::claim::metric_value;
+use ivf_results::stats::median_iqr;
 use std::collections::HashMap;
 use std::path::Path;
 

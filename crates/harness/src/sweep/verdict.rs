@@ -1,6 +1,6 @@
 //! `ivf sweep verdicts`: the paper's claims (the base experiment's `[[claims]]`) judged on every
 //! cell of one or more sweeps, each cell a seed and a parameter level, at the subject level
-//! ([`ivf_sim::claim`]). A claim is `supported` or `contradicted` only when every cell says so,
+//! ([`ivf_results::claim`]). A claim is `supported` or `contradicted` only when every cell says so,
 //! otherwise `not robust`; the tables say at which levels and seeds it fails to hold.
 //!
 //! Output (written whole): `verdicts.csv`, one row per claim and cell, and `verdicts.md`, the
@@ -10,7 +10,8 @@ use super::cell::{self, CellState, ROWS};
 use super::plan::Plan;
 use crate::output::{OutputDir, OutputOptions};
 use crate::{Error, Result};
-use ivf_sim::claim::{robustness, Claim, Robustness, TrialTable, Verdict};
+use ivf_results::claim::{evaluate, robustness, Robustness, TrialTable, Verdict};
+use ivf_sim::claim::Claim;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -214,7 +215,7 @@ pub fn judge(
                 let rows = table
                     .rows(&claim.metric)
                     .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
-                let o = claim.evaluate(&rows, alpha);
+                let o = evaluate(claim, &rows, alpha);
                 out.push(VerdictRow {
                     experiment: experiment.clone(),
                     sweep: sweep.clone(),
@@ -322,7 +323,7 @@ pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
             let common = (0..3).max_by_key(|&i| (counts[i], 3 - i)).unwrap_or(0);
             let mut effects: Vec<f64> = of.iter().map(|r| r.effect).collect();
             effects.sort_by(f64::total_cmp);
-            let mid = ivf_sim::stats::median_iqr(&effects).0;
+            let mid = ivf_results::stats::median_iqr(&effects).0;
             let mut seeds: Vec<u64> = of.iter().map(|r| r.seed).collect();
             seeds.sort_unstable();
             seeds.dedup();

@@ -15,7 +15,7 @@ fn wilcoxon_p_matches_scipy() {
             .map(|x| x.as_f64().unwrap())
             .collect();
         let want = c["p"].as_f64().unwrap();
-        let got = ivf_sim::stats::wilcoxon_p(&d);
+        let got = ivf_results::stats::wilcoxon_p(&d);
         assert!(
             (got - want).abs() <= 1e-12 * want.max(1e-300) + 1e-15,
             "n = {} ({}): p {got:e}, scipy {want:e}",

@@ -1,50 +1,47 @@
 //! Experiment statistics and reporting: median and IQR, mean and sd, the summary table per
 //! scheme, and the rows of the compute-time and trajectory CSV files.
 
-use crate::experiment::Experiment;
-use crate::trial::{TrajectoryRow, TrialMetrics};
+use crate::metric::Metric;
+pub use crate::paired::{paired, paired_of, paired_where, Paired};
 use ivf_control::{Backend, Scheme};
+use ivf_sim::experiment::Experiment;
+use ivf_sim::trial::{TrajectoryRow, TrialMetrics};
 use serde::{Deserialize, Serialize};
 
 pub use crate::stats::{mean_sd, median_iqr};
 
-/// Reads one metric of a trial.
-pub type Metric = fn(&TrialMetrics) -> f64;
-
-/// The metrics of the summary table, with their labels.
-pub const SUMMARY_METRICS: [(&str, Metric); 16] = [
-    ("time (s)", |m| m.time_s),
-    ("position error (mm)", |m| m.position_error_mm),
-    ("orientation error (deg)", |m| m.orientation_error_deg),
-    ("path length (m)", |m| m.path_length_m),
-    ("energy (J)", |m| m.energy_j),
-    ("energy: approach (J)", |m| m.energy_approach_j),
-    ("energy: contact (J)", |m| m.energy_contact_j),
-    ("energy: in place (J)", |m| m.energy_in_place_j),
-    ("effort |f| dt (N s)", |m| m.effort_force_ns),
-    ("rotation to do @0.5 (deg)", |m| m.rotation_to_do_at_50_deg),
-    ("rotation to do @0.9 (deg)", |m| m.rotation_to_do_at_90_deg),
-    ("beta approach mean (deg)", |m| m.beta_approach_mean_deg),
-    ("beta approach |90-b| (deg)", |m| {
-        m.beta_approach_abs_dev_deg
-    }),
-    ("max cone violation (mm)", |m| m.max_cone_violation_mm),
-    ("contact phase (s)", |m| m.settle_s),
-    ("step compute p50 (us)", |m| m.timing.step_time_p50_us),
+/// The metrics of the summary table, in its order.
+pub const SUMMARY_METRICS: [Metric; 16] = [
+    Metric::TimeS,
+    Metric::PositionErrorMm,
+    Metric::OrientationErrorDeg,
+    Metric::PathLengthM,
+    Metric::EnergyJ,
+    Metric::EnergyApproachJ,
+    Metric::EnergyContactJ,
+    Metric::EnergyInPlaceJ,
+    Metric::EffortForceNs,
+    Metric::RotationToDoAt50Deg,
+    Metric::RotationToDoAt90Deg,
+    Metric::BetaApproachMeanDeg,
+    Metric::BetaApproachAbsDevDeg,
+    Metric::MaxConeViolationMm,
+    Metric::SettleS,
+    Metric::StepTimeP50Us,
 ];
 
-/// The metrics the paired table compares, by their labels in [`SUMMARY_METRICS`].
-pub const PAIRED_METRICS: [&str; 10] = [
-    "time (s)",
-    "position error (mm)",
-    "orientation error (deg)",
-    "rotation to do @0.5 (deg)",
-    "rotation to do @0.9 (deg)",
-    "energy (J)",
-    "energy: approach (J)",
-    "energy: contact (J)",
-    "energy: in place (J)",
-    "effort |f| dt (N s)",
+/// The metrics the paired table compares.
+pub const PAIRED_METRICS: [Metric; 10] = [
+    Metric::TimeS,
+    Metric::PositionErrorMm,
+    Metric::OrientationErrorDeg,
+    Metric::RotationToDoAt50Deg,
+    Metric::RotationToDoAt90Deg,
+    Metric::EnergyJ,
+    Metric::EnergyApproachJ,
+    Metric::EnergyContactJ,
+    Metric::EnergyInPlaceJ,
+    Metric::EffortForceNs,
 ];
 
 /// Share of a scheme's control steps above which a run warns that its steps were refused,
@@ -99,11 +96,6 @@ pub fn held_warnings(rows: &[TrialMetrics]) -> Vec<HeldWarning> {
     out
 }
 
-/// A metric of [`SUMMARY_METRICS`] by its label.
-pub fn summary_metric(label: &str) -> Option<(&'static str, Metric)> {
-    SUMMARY_METRICS.iter().copied().find(|(l, _)| *l == label)
-}
-
 /// The trials of one scheme.
 pub fn of_scheme(rows: &[TrialMetrics], scheme: Scheme) -> Vec<&TrialMetrics> {
     rows.iter().filter(|m| m.scheme == scheme).collect()
@@ -111,112 +103,11 @@ pub fn of_scheme(rows: &[TrialMetrics], scheme: Scheme) -> Vec<&TrialMetrics> {
 
 /// Median of one metric over the trials of a scheme.
 pub fn scheme_median(rows: &[TrialMetrics], scheme: Scheme, metric: Metric) -> f64 {
-    let v: Vec<f64> = of_scheme(rows, scheme).into_iter().map(metric).collect();
-    median_iqr(&v).0
-}
-
-/// A paired comparison of scheme `b` against scheme `a` on one metric, over the trials both ran
-/// with the same (subject, trial), hence the same operator and noise. The unit of analysis is
-/// the subject (a subject's trials are not independent): each subject's mean difference, their
-/// median, a bootstrap over subjects and an exact signed-rank test on them; the trial-level
-/// figures are secondary, with the intra-class correlation that says how far they overstate
-/// the evidence.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Paired {
-    /// Subjects with at least one pair.
-    pub subjects: usize,
-    /// Pairs.
-    pub n: usize,
-    /// Median over subjects of each subject's mean `b - a`.
-    pub median_diff: f64,
-    /// Bootstrap 95 % interval of that median, subjects resampled (2000 resamples, fixed seed).
-    pub ci: (f64, f64),
-    /// Two-sided Wilcoxon signed-rank p of the subjects' mean differences
-    /// ([`stats::wilcoxon_p`](crate::stats::wilcoxon_p): exact up to 50 subjects).
-    pub wilcoxon_p: f64,
-    /// Fraction of pairs in which `a` is lower (better for times and errors).
-    pub a_lower: f64,
-    /// Trial level: the median of all pairs' differences.
-    pub trial_median_diff: f64,
-    /// Trial level: the signed-rank p with every pair counted as independent.
-    pub trial_wilcoxon_p: f64,
-    /// ICC(1) of the pairs' differences by subject (NaN with one trial per subject).
-    pub icc: f64,
-    /// Pairs left out because a trial of either scheme was not kept (for times: it timed out,
-    /// so its time is censored and the difference unknown).
-    pub dropped: usize,
-}
-
-/// Pair the trials of `a` and `b` by (subject, trial) and compare `metric`.
-pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
-    paired_where(rows, a, b, metric, |_| true)
-}
-
-/// [`paired`] over the pairs whose trials both satisfy `keep` (the rest counted as dropped).
-pub fn paired_where(
-    rows: &[TrialMetrics],
-    a: Scheme,
-    b: Scheme,
-    metric: Metric,
-    keep: fn(&TrialMetrics) -> bool,
-) -> Option<Paired> {
-    use std::collections::BTreeMap;
-    let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    let mut dropped = 0;
-    for ra in rows.iter().filter(|m| m.scheme == a) {
-        if let Some(rb) = rows
-            .iter()
-            .find(|m| m.scheme == b && (m.subject, m.trial) == (ra.subject, ra.trial))
-        {
-            if !(keep(ra) && keep(rb)) {
-                dropped += 1;
-                continue;
-            }
-            let (x, y) = (metric(ra), metric(rb));
-            if x.is_finite() && y.is_finite() {
-                by_subject.entry(ra.subject).or_default().push(y - x);
-            }
-        }
-    }
-    paired_of(by_subject, dropped)
-}
-
-/// The subject-level comparison of differences grouped by subject (`dropped`: the pairs left
-/// out before); `None` without any.
-pub fn paired_of(
-    by_subject: std::collections::BTreeMap<usize, Vec<f64>>,
-    dropped: usize,
-) -> Option<Paired> {
-    if by_subject.is_empty() {
-        return None;
-    }
-    let groups: Vec<Vec<f64>> = by_subject.into_values().collect();
-    let d: Vec<f64> = groups.iter().flatten().copied().collect();
-    let means: Vec<Vec<f64>> = groups
-        .iter()
-        .map(|g| vec![g.iter().sum::<f64>() / g.len() as f64])
+    let v: Vec<f64> = of_scheme(rows, scheme)
+        .into_iter()
+        .map(|m| metric.value(m))
         .collect();
-    let subject_means: Vec<f64> = means.iter().map(|m| m[0]).collect();
-    let median = |v: &[f64]| median_iqr(v).0;
-    let ci = crate::stats::cluster_bootstrap_ci(&means, median, 2000, 0x1f5e_eb00)
-        .expect("at least one subject");
-    Some(Paired {
-        subjects: groups.len(),
-        n: d.len(),
-        median_diff: median(&subject_means),
-        ci,
-        wilcoxon_p: crate::stats::wilcoxon_p(&subject_means),
-        a_lower: d.iter().filter(|x| **x > 0.0).count() as f64 / d.len() as f64,
-        trial_median_diff: median(&d),
-        trial_wilcoxon_p: crate::stats::wilcoxon_p(&d),
-        icc: crate::stats::icc1(&groups),
-        dropped,
-    })
-}
-
-/// Whether a metric is a time that a time-out censors.
-fn is_time(label: &str) -> bool {
-    label == "time (s)"
+    median_iqr(&v).0
 }
 
 /// A scheme's times as censored observations: a timed-out trial is censored at its time.
@@ -265,8 +156,10 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
             "paired {other} - ivf (same subject, trial and noise): {}\n",
             what_it_tests(other)
         );
-        for (name, f) in PAIRED_METRICS.iter().filter_map(|l| summary_metric(l)) {
-            let keep: fn(&TrialMetrics) -> bool = if is_time(name) {
+        for f in PAIRED_METRICS {
+            let name = f.label();
+            // Only a trial's own time is censored by its time-out here.
+            let keep: fn(&TrialMetrics) -> bool = if f == Metric::TimeS {
                 |m| !m.timed_out
             } else {
                 |_| true
@@ -314,7 +207,7 @@ pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
             .as_ref()
             .map_err(Clone::clone)
             .and_then(|t| t.rows(&c.metric))
-            .map(|r| c.evaluate(&r, CLAIM_ALPHA));
+            .map(|r| crate::claim::evaluate(c, &r, CLAIM_ALPHA));
         let shown = match outcome {
             Ok(o) if o.subjects == 0 => format!(
                 "no usable trials ({} pairs dropped): inconclusive",
@@ -411,10 +304,10 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
         );
     }
     s += "\n";
-    for (name, f) in SUMMARY_METRICS {
-        s += &format!("{name:<26}");
+    for f in SUMMARY_METRICS {
+        s += &format!("{:<26}", f.label());
         for b in &by {
-            let v: Vec<f64> = b.iter().map(|m| f(m)).collect();
+            let v: Vec<f64> = b.iter().map(|m| f.value(m)).collect();
             let (med, lo, hi) = median_iqr(&v);
             s += &format!(
                 " {:>24}",
@@ -452,7 +345,7 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
     }
     s += "\n";
     if e.schemes.contains(&Scheme::Ivf) && e.schemes.contains(&Scheme::Svf) {
-        let t = |sc| scheme_median(rows, sc, |m| m.time_s);
+        let t = |sc| scheme_median(rows, sc, Metric::TimeS);
         s += &format!(
             "time ratio svf / ivf (medians): {:.2}\n",
             t(Scheme::Svf) / t(Scheme::Ivf)
@@ -552,8 +445,8 @@ pub struct ProfileRow {
 }
 
 /// Profile rows of every trial.
-pub fn profile_rows(results: &[crate::trial::TrialResult]) -> Vec<ProfileRow> {
-    let w = 1.0 / crate::trial::PROFILE_BINS as f64;
+pub fn profile_rows(results: &[ivf_sim::trial::TrialResult]) -> Vec<ProfileRow> {
+    let w = 1.0 / ivf_sim::trial::PROFILE_BINS as f64;
     results
         .iter()
         .flat_map(|r| {
@@ -576,7 +469,7 @@ pub fn profile_rows(results: &[crate::trial::TrialResult]) -> Vec<ProfileRow> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trial::StepTiming;
+    use ivf_sim::trial::StepTiming;
 
     fn metrics(scheme: Scheme, time_s: f64) -> TrialMetrics {
         TrialMetrics {
@@ -625,7 +518,7 @@ mod tests {
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let values: Vec<&str> = lines.next().unwrap().split(',').collect();
-        let numeric = crate::trial::NUMERIC_METRICS;
+        let numeric = ivf_sim::trial::NUMERIC_METRICS;
         for (h, v) in header.iter().zip(&values) {
             let is_number = v.parse::<f64>().is_ok();
             let is_id = ["subject", "trial", "seed"].contains(h);
@@ -668,8 +561,8 @@ mod tests {
 
     #[test]
     fn every_paired_metric_is_a_summary_metric() {
-        for l in PAIRED_METRICS {
-            assert!(summary_metric(l).is_some(), "{l}");
+        for m in PAIRED_METRICS {
+            assert!(SUMMARY_METRICS.contains(&m), "{m}");
         }
     }
 
@@ -688,7 +581,7 @@ mod tests {
             rows.push(y);
         }
         // Svf rows carry the times of subject 2 - s: pairs are (10, 35), (20, 19), (30, 12).
-        let p = paired(&rows, Scheme::Ivf, Scheme::Svf, |m| m.time_s).unwrap();
+        let p = paired(&rows, Scheme::Ivf, Scheme::Svf, Metric::TimeS).unwrap();
         assert_eq!(p.n, 3);
         assert_eq!(p.median_diff, -1.0); // diffs 25, -1, -18
         assert!((p.a_lower - 1.0 / 3.0).abs() < 1e-12);
@@ -709,15 +602,11 @@ mod tests {
             rows.push(x);
             rows.push(y);
         }
-        let all = paired(&rows, Scheme::Ivf, Scheme::Svf, |m| m.time_s).unwrap();
+        let all = paired(&rows, Scheme::Ivf, Scheme::Svf, Metric::TimeS).unwrap();
         assert_eq!((all.n, all.dropped), (3, 0));
-        let finished = paired_where(
-            &rows,
-            Scheme::Ivf,
-            Scheme::Svf,
-            |m| m.time_s,
-            |m| !m.timed_out,
-        )
+        let finished = paired_where(&rows, Scheme::Ivf, Scheme::Svf, Metric::TimeS, |m| {
+            !m.timed_out
+        })
         .unwrap();
         assert_eq!((finished.n, finished.dropped, finished.subjects), (2, 1, 2));
         assert_eq!(finished.median_diff, 2.5); // 2 and 3
@@ -726,7 +615,7 @@ mod tests {
         let km = crate::survival::kaplan_meier(&t);
         assert_eq!(km.median(), Some(33.0));
         // The summary prints the censored times and says what was dropped.
-        let e = crate::Experiment::load_with_robot("exp1").unwrap().0;
+        let e = ivf_sim::Experiment::load_with_robot("exp1").unwrap().0;
         let table = paired_table(&e, &rows);
         assert!(
             table.contains("(1 pairs with a time-out dropped)"),

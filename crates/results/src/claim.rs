@@ -1,0 +1,465 @@
+//! The paper's claims as tests on a run's rows: each claim of an experiment file
+//! ([`ivf_sim::claim::Claim`]) gives, on one run, an [`Outcome`] at the subject level (each
+//! subject's mean over its paired trials, the exact signed-rank p and a subject bootstrap CI);
+//! over many runs (seeds and parameter levels, `ivf sweep verdicts`) the outcomes combine into
+//! a [`Robustness`].
+
+use crate::paired::{paired_of, Paired};
+use ivf_control::Scheme;
+use ivf_sim::claim::{Claim, Expect};
+use ivf_sim::Invalid;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The verdict of one claim on one run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// The rows bear it out at the significance level (or the CI lies where the claim says).
+    Supported,
+    /// The rows say the opposite at that level (or the CI lies outside the claim's interval).
+    Contradicted,
+    /// Neither.
+    Inconclusive,
+}
+
+/// A claim over many runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Robustness {
+    /// Supported in every run.
+    Supported,
+    /// Contradicted in every run.
+    Contradicted,
+    /// Anything else: what holds depends on the seed or a parameter.
+    NotRobust,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Verdict::Supported => "supported",
+            Verdict::Contradicted => "contradicted",
+            Verdict::Inconclusive => "inconclusive",
+        })
+    }
+}
+
+impl std::fmt::Display for Robustness {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Robustness::Supported => "supported",
+            Robustness::Contradicted => "contradicted",
+            Robustness::NotRobust => "not robust",
+        })
+    }
+}
+
+/// One trial's share of a claim: its ids and the claim's metric.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClaimRow {
+    /// Scheme.
+    pub scheme: Scheme,
+    /// Subject.
+    pub subject: usize,
+    /// Trial.
+    pub trial: usize,
+    /// The trial timed out (its time is censored).
+    pub timed_out: bool,
+    /// The claim's metric (NaN when undefined).
+    pub value: f64,
+}
+
+/// A metric's value in a `trials.csv` field: booleans as 1 and 0, an empty or non-numeric
+/// field (an undefined metric) as NaN.
+pub fn metric_value(field: &str) -> f64 {
+    match field {
+        "true" => 1.0,
+        "false" => 0.0,
+        v => v.parse().unwrap_or(f64::NAN),
+    }
+}
+
+/// The trial rows of one run (a `trials.csv`), read once and then asked for any metric's
+/// [`ClaimRow`]s.
+#[derive(Clone, Debug)]
+pub struct TrialTable {
+    header: csv::StringRecord,
+    records: Vec<csv::StringRecord>,
+    /// Scheme, subject, trial and timed_out of each record.
+    keys: Vec<(Scheme, usize, usize, bool)>,
+}
+
+impl TrialTable {
+    /// Read a `trials.csv`; errors name the column or line.
+    pub fn from_csv<R: std::io::Read>(reader: R) -> Result<Self, Invalid> {
+        let mut r = csv::Reader::from_reader(reader);
+        let header = r
+            .headers()
+            .map_err(|e| Invalid(format!("reading the header: {e}")))?
+            .clone();
+        let mut table = TrialTable {
+            header,
+            records: Vec::new(),
+            keys: Vec::new(),
+        };
+        let (sc, su, tr, to) = (
+            table.column("scheme")?,
+            table.column("subject")?,
+            table.column("trial")?,
+            table.column("timed_out")?,
+        );
+        for (line, rec) in r.records().enumerate() {
+            let rec = rec.map_err(|e| Invalid(format!("row {}: {e}", line + 1)))?;
+            let bad = |what: &str, v: &str| Invalid(format!("row {}: {what} = {v:?}", line + 1));
+            let scheme = rec[sc].parse().map_err(|_| bad("scheme", &rec[sc]))?;
+            let subject = rec[su].parse().map_err(|_| bad("subject", &rec[su]))?;
+            let trial = rec[tr].parse().map_err(|_| bad("trial", &rec[tr]))?;
+            table
+                .keys
+                .push((scheme, subject, trial, &rec[to] == "true"));
+            table.records.push(rec);
+        }
+        Ok(table)
+    }
+
+    /// Trials in memory, as `trials.csv` would hold them.
+    pub fn of(trials: &[ivf_sim::TrialMetrics]) -> Result<Self, Invalid> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for t in trials {
+            w.serialize(t)
+                .map_err(|e| Invalid(format!("writing a row: {e}")))?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Invalid(format!("writing the rows: {e}")))?;
+        Self::from_csv(&bytes[..])
+    }
+
+    fn column(&self, name: &str) -> Result<usize, Invalid> {
+        self.header.iter().position(|h| h == name).ok_or_else(|| {
+            Invalid(format!(
+                "no column {name:?}; expected one of the trial rows' columns ({})",
+                self.header.iter().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    }
+
+    /// The rows for the claim metric `metric` (a column's name).
+    pub fn rows(&self, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
+        let m = self.column(metric)?;
+        Ok(self
+            .keys
+            .iter()
+            .zip(&self.records)
+            .map(|(&(scheme, subject, trial, timed_out), rec)| ClaimRow {
+                scheme,
+                subject,
+                trial,
+                timed_out,
+                value: metric_value(&rec[m]),
+            })
+            .collect())
+    }
+}
+
+/// A claim's outcome on one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Subjects with at least one kept trial (or pair).
+    pub subjects: usize,
+    /// Trials (or pairs) kept.
+    pub n: usize,
+    /// Pairs left out because a trial timed out (time metrics only).
+    pub dropped: usize,
+    /// The effect: the median over subjects of each subject's mean `scheme - against`
+    /// ([`Expect::Within`]: of `scheme`'s value).
+    pub effect: f64,
+    /// Subject bootstrap 95 % interval of the effect.
+    pub ci: (f64, f64),
+    /// Exact two-sided signed-rank p of the subjects' differences (NaN for [`Expect::Within`]).
+    pub p: f64,
+    /// [`Expect::Equivalent`]: the margin in the metric's unit.
+    pub margin: f64,
+    /// What the run says.
+    pub verdict: Verdict,
+}
+
+/// The claim's outcome on one run's rows at significance `alpha` (inconclusive, with no
+/// subjects, when no trial or pair is usable: every pair's time censored, say).
+pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
+    let time = claim.metric == "time_s";
+    let Some(against) = claim.against else {
+        return evaluate_within(claim, rows);
+    };
+    let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+    let mut dropped = 0;
+    for b in rows.iter().filter(|r| r.scheme == against) {
+        let Some(a) = rows
+            .iter()
+            .find(|r| r.scheme == claim.scheme && (r.subject, r.trial) == (b.subject, b.trial))
+        else {
+            continue;
+        };
+        // A time-out censors the time: that pair's difference is unknown.
+        if time && (a.timed_out || b.timed_out) {
+            dropped += 1;
+            continue;
+        }
+        if a.value.is_finite() && b.value.is_finite() {
+            by_subject
+                .entry(a.subject)
+                .or_default()
+                .push(a.value - b.value);
+        }
+    }
+    let Some(p): Option<Paired> = paired_of(by_subject, dropped) else {
+        return Outcome::nothing(dropped);
+    };
+    let base: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.scheme == against && !(time && r.timed_out))
+        .map(|r| r.value)
+        .collect();
+    let margin = claim.margin.unwrap_or(f64::NAN) * crate::stats::median_iqr(&base).0.abs();
+    let significant = p.wilcoxon_p < alpha;
+    let verdict = match claim.expect {
+        Expect::Higher | Expect::Lower => {
+            let sign = if claim.expect == Expect::Higher {
+                1.0
+            } else {
+                -1.0
+            };
+            match (significant, p.median_diff * sign) {
+                (true, e) if e > 0.0 => Verdict::Supported,
+                (true, e) if e < 0.0 => Verdict::Contradicted,
+                _ => Verdict::Inconclusive,
+            }
+        }
+        Expect::Equivalent => {
+            if p.ci.0 > -margin && p.ci.1 < margin {
+                Verdict::Supported
+            } else if p.ci.0 > margin || p.ci.1 < -margin {
+                Verdict::Contradicted
+            } else {
+                Verdict::Inconclusive
+            }
+        }
+        Expect::Within => unreachable!("within has no comparison scheme (validated)"),
+    };
+    Outcome::of(&p, dropped, p.wilcoxon_p, margin, verdict)
+}
+
+fn evaluate_within(claim: &Claim, rows: &[ClaimRow]) -> Outcome {
+    let time = claim.metric == "time_s";
+    let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+    let mut dropped = 0;
+    for r in rows.iter().filter(|r| r.scheme == claim.scheme) {
+        if time && r.timed_out {
+            dropped += 1;
+        } else if r.value.is_finite() {
+            by_subject.entry(r.subject).or_default().push(r.value);
+        }
+    }
+    let Some(p) = paired_of(by_subject, dropped) else {
+        return Outcome::nothing(dropped);
+    };
+    let [lo, hi] = claim.range.unwrap_or([f64::NAN; 2]);
+    let verdict = if p.ci.0 >= lo && p.ci.1 <= hi {
+        Verdict::Supported
+    } else if p.ci.1 < lo || p.ci.0 > hi {
+        Verdict::Contradicted
+    } else {
+        Verdict::Inconclusive
+    };
+    Outcome::of(&p, dropped, f64::NAN, f64::NAN, verdict)
+}
+
+impl Outcome {
+    /// The outcome of a subject-level comparison `c` (its p as `p`, for claims that test one).
+    fn of(c: &Paired, dropped: usize, p: f64, margin: f64, verdict: Verdict) -> Self {
+        Outcome {
+            subjects: c.subjects,
+            n: c.n,
+            dropped,
+            effect: c.median_diff,
+            ci: c.ci,
+            p,
+            margin,
+            verdict,
+        }
+    }
+
+    /// No usable trial or pair: nothing supports or contradicts the claim.
+    fn nothing(dropped: usize) -> Self {
+        Outcome {
+            subjects: 0,
+            n: 0,
+            dropped,
+            effect: f64::NAN,
+            ci: (f64::NAN, f64::NAN),
+            p: f64::NAN,
+            margin: f64::NAN,
+            verdict: Verdict::Inconclusive,
+        }
+    }
+}
+
+/// The verdicts of many runs combined: supported or contradicted only when every run says so.
+pub fn robustness(verdicts: impl IntoIterator<Item = Verdict>) -> Robustness {
+    let (mut all_s, mut all_c, mut any) = (true, true, false);
+    for v in verdicts {
+        any = true;
+        all_s &= v == Verdict::Supported;
+        all_c &= v == Verdict::Contradicted;
+    }
+    match (any, all_s, all_c) {
+        (true, true, _) => Robustness::Supported,
+        (true, _, true) => Robustness::Contradicted,
+        _ => Robustness::NotRobust,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `subjects` x `trials` rows of `a` and `b` where `b`'s value is `a`'s plus `diff(subject)`.
+    fn rows(subjects: usize, trials: usize, diff: impl Fn(usize) -> f64) -> Vec<ClaimRow> {
+        let mut v = Vec::new();
+        for s in 0..subjects {
+            for t in 0..trials {
+                let base = 10.0 + s as f64 + 0.1 * t as f64;
+                let row = |scheme, value| ClaimRow {
+                    scheme,
+                    subject: s,
+                    trial: t,
+                    timed_out: false,
+                    value,
+                };
+                v.push(row(Scheme::Ivf, base));
+                v.push(row(Scheme::Svf, base + diff(s)));
+            }
+        }
+        v
+    }
+
+    fn claim(expect: Expect) -> Claim {
+        Claim {
+            paper: "S-VF takes longer".into(),
+            metric: "time_s".into(),
+            scheme: Scheme::Svf,
+            against: Some(Scheme::Ivf),
+            expect,
+            margin: (expect == Expect::Equivalent).then_some(0.1),
+            range: None,
+        }
+    }
+
+    #[test]
+    fn a_consistent_difference_supports_or_contradicts_by_its_sign() {
+        // Ten subjects, every one 1 s slower with S-VF: the smallest exact p, 2 / 2^10.
+        let r = rows(10, 3, |s| 1.0 + 0.01 * s as f64);
+        let o = evaluate(&claim(Expect::Higher), &r, 0.05);
+        assert_eq!((o.subjects, o.n, o.dropped), (10, 30, 0));
+        assert!((o.p - 2.0 / 1024.0).abs() < 1e-12, "{}", o.p);
+        assert!((o.effect - 1.045).abs() < 1e-9 && o.ci.0 > 0.0, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Supported);
+        assert_eq!(
+            evaluate(&claim(Expect::Lower), &r, 0.05).verdict,
+            Verdict::Contradicted
+        );
+        // At a level below the smallest possible p nothing is significant.
+        assert_eq!(
+            evaluate(&claim(Expect::Higher), &r, 0.001).verdict,
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn a_difference_of_either_sign_is_inconclusive() {
+        let r = rows(10, 2, |s| if s % 2 == 0 { 1.0 } else { -1.0 });
+        let o = evaluate(&claim(Expect::Higher), &r, 0.05);
+        assert!(o.p > 0.5, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn time_outs_drop_their_pairs_from_time_claims_only() {
+        let mut r = rows(10, 1, |_| 1.0);
+        r[1].timed_out = true;
+        r[2].timed_out = true;
+        let o = evaluate(&claim(Expect::Higher), &r, 0.05);
+        assert_eq!((o.subjects, o.dropped), (8, 2));
+        let other = Claim {
+            metric: "energy_j".into(),
+            ..claim(Expect::Higher)
+        };
+        assert_eq!(evaluate(&other, &r, 0.05).dropped, 0);
+        // Every pair censored: nothing to judge, said as such.
+        r.iter_mut().for_each(|x| x.timed_out = true);
+        let o = evaluate(&claim(Expect::Higher), &r, 0.05);
+        assert_eq!(
+            (o.subjects, o.dropped, o.verdict),
+            (0, 10, Verdict::Inconclusive)
+        );
+        assert!(o.effect.is_nan());
+    }
+
+    #[test]
+    fn equivalence_is_judged_on_the_ci_against_the_margin() {
+        // The margin is 10 % of I-VF's median time (14.55 s here): 1.455 s.
+        let near = rows(10, 2, |s| 0.1 * (s as f64 - 4.5));
+        let o = evaluate(&claim(Expect::Equivalent), &near, 0.05);
+        assert!((o.margin - 1.455).abs() < 1e-9, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Supported);
+        let far = rows(10, 2, |s| 3.0 + 0.1 * s as f64);
+        assert_eq!(
+            evaluate(&claim(Expect::Equivalent), &far, 0.05).verdict,
+            Verdict::Contradicted
+        );
+        let wide = rows(10, 2, |s| 4.0 * (s as f64 - 4.5));
+        assert_eq!(
+            evaluate(&claim(Expect::Equivalent), &wide, 0.05).verdict,
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn a_level_is_judged_on_the_subjects_ci_against_the_range() {
+        let r = rows(10, 2, |_| 0.0);
+        let within = |range| Claim {
+            scheme: Scheme::Ivf,
+            against: None,
+            expect: Expect::Within,
+            range: Some(range),
+            metric: "beta".into(),
+            ..claim(Expect::Within)
+        };
+        // I-VF's subject means are 10.05 .. 19.05.
+        let o = evaluate(&within([5.0, 25.0]), &r, 0.05);
+        assert!(o.p.is_nan() && (o.effect - 14.55).abs() < 1e-9, "{o:?}");
+        assert_eq!(o.verdict, Verdict::Supported);
+        assert_eq!(
+            evaluate(&within([30.0, 40.0]), &r, 0.05).verdict,
+            Verdict::Contradicted
+        );
+        assert_eq!(
+            evaluate(&within([14.0, 15.0]), &r, 0.05).verdict,
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn robustness_needs_every_run() {
+        use Verdict::*;
+        assert_eq!(robustness([Supported; 5]), Robustness::Supported);
+        assert_eq!(robustness([Contradicted; 5]), Robustness::Contradicted);
+        assert_eq!(
+            robustness([Supported, Supported, Inconclusive]),
+            Robustness::NotRobust
+        );
+        assert_eq!(robustness([Supported, Contradicted]), Robustness::NotRobust);
+        assert_eq!(robustness([]), Robustness::NotRobust);
+    }
+}
