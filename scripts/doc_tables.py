@@ -27,7 +27,6 @@ import datetime
 import json
 import os
 import re
-import statistics
 import sys
 import tempfile
 
@@ -67,30 +66,32 @@ def provenance(m):
     return m.get("machine", "?"), short(m.get("commit", "?")), date(m["unix_time_s"]) if "unix_time_s" in m else "?"
 
 
-def median_iqr(values):
-    v = sorted(values)
-    if not v:
-        return "n/a"
-    if len(v) < 4:
-        return f"{statistics.median(v):.3g}"
-    q = statistics.quantiles(v, n=4, method="inclusive")
-    return f"{q[1]:.3g} ({q[0]:.3g}-{q[2]:.3g})"
-
-
-def per_scheme(trials, column, only=None):
-    out = {}
-    for r in trials:
-        if only is not None and not only(r):
-            continue
-        x = float(r[column])
-        if x == x:
-            out.setdefault(r["scheme"], []).append(x)
-    return out
+def spread(summary, scheme, metric):
+    """A scheme's median (IQR) of a metric, as summary.json holds it (computed by ivf-results)."""
+    for sc in summary["schemes"]:
+        if sc["scheme"] == scheme:
+            for m in sc["metrics"]:
+                if m["metric"] == metric:
+                    if m["median"] is None:
+                        return "n/a"
+                    if m["n"] < 4:
+                        return f"{m['median']:.3g}"
+                    return f"{m['median']:.3g} ({m['q1']:.3g}-{m['q3']:.3g})"
+    raise Missing(f"summary.json of {summary['experiment']}: no {metric} for {scheme}")
 
 
 def experiment(results, name):
+    """An experiment folder's summary.json (schema ivf-summary/1) and manifest."""
     d = os.path.join(results, name)
-    return rows(os.path.join(d, "trials.csv")), manifest(os.path.join(d, "manifest.json"))
+    path = os.path.join(d, "summary.json")
+    try:
+        with open(path) as f:
+            summary = json.load(f)
+    except FileNotFoundError:
+        raise Missing(f"{path}: missing; run the main job (`cargo run --release --bin ivf -- experiment paper`)")
+    if summary.get("schema") != "ivf-summary/1":
+        raise Missing(f"{path}: schema {summary.get('schema')!r}, expected 'ivf-summary/1'")
+    return summary, manifest(os.path.join(d, "manifest.json"))
 
 
 def headline(results):
@@ -102,19 +103,17 @@ def headline(results):
     cmp_rows = rows(os.path.join(results, "solver_comparison.csv"))
     cm = manifest(os.path.join(results, "solver_comparison.manifest.json"))
 
-    def schemes(values, unit):
-        return "; ".join(f"{s} {median_iqr(v)}{unit}" for s, v in values.items())
+    def schemes(summary, metric, unit):
+        return "; ".join(f"{sc['scheme']} {spread(summary, sc['scheme'], metric)}{unit}"
+                         for sc in summary["schemes"])
 
-    subjects = f"{m1['subjects']} subjects x {m1['trials']} trials"
+    subjects = f"{e1['subjects']} subjects x {e1['trials']} trials"
     lines.append(f"| exp1 time to target, median (IQR), {subjects} | "
-                 f"{schemes(per_scheme(e1, 'time_s'), ' s')} | {' | '.join(provenance(m1))} |")
+                 f"{schemes(e1, 'time_s', ' s')} | {' | '.join(provenance(m1))} |")
     lines.append(f"| exp2 beta on the approach, median (IQR) | "
-                 f"{schemes(per_scheme(e2, 'beta_approach_mean_deg'), ' deg')} | {' | '.join(provenance(m2))} |")
-    ok = {}
-    for r in e2:
-        n, k = ok.get(r["scheme"], (0, 0))
-        ok[r["scheme"]] = (n + 1, k + (r["success"] == "true"))
-    lines.append("| exp2 successful trials | " + "; ".join(f"{s} {k}/{n}" for s, (n, k) in ok.items())
+                 f"{schemes(e2, 'beta_approach_mean_deg', ' deg')} | {' | '.join(provenance(m2))} |")
+    lines.append("| exp2 successful trials | "
+                 + "; ".join(f"{sc['scheme']} {sc['successes']}/{sc['trials']}" for sc in e2["schemes"])
                  + f" | {' | '.join(provenance(m2))} |")
     machine, commit, day = provenance(lm)
     for r in lat:

@@ -176,6 +176,10 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
         }
         let summary = report::summary(&e, &rows);
         dir.write("summary.txt", &summary)?;
+        dir.write(
+            ivf_results::summary::SUMMARY_JSON,
+            ivf_results::Summary::of(&e, &rows).to_json(),
+        )?;
         let warnings = report::held_warnings(&rows);
         let experiment = toml::to_string(&e)
             .map_err(|err| Error::input(format!("cannot describe experiment {}: {err}", e.name)))?;

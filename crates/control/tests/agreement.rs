@@ -1,6 +1,7 @@
 //! On 1000+ random I-VF problems (workspace, cone boundary, target, singular configurations;
 //! gradient and Hessian options; with and without joint limits) every QP back-end returns the
-//! same `qdot`, and our dense solver's KKT residuals are below 1e-9.
+//! same `qdot`, and our dense solver's KKT residuals are below 1e-9. The default build compares
+//! our solver with Clarabel; with feature `osqp`, OSQP too.
 
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
 use ivf_guidance::GuidanceParams;
@@ -34,11 +35,13 @@ fn qp_backends_agree_on_random_ivf_problems() {
         settings.ik.joint_limits = k % 2 == 1;
         settings.beta.k = 0.2 * (1 + k % 7) as f64;
         let mut results = Vec::new();
-        for kind_b in [
+        // OSQP joins when the build has it (feature `osqp`).
+        let backends = [
             Backend::QP_GOLDFARB_IDNANI,
             Backend::QP_CLARABEL,
             Backend::QP_OSQP,
-        ] {
+        ];
+        for kind_b in backends.into_iter().filter(|b| b.available()) {
             let c = Controller::for_fixture(
                 &robot,
                 params.clone(),
@@ -103,4 +106,8 @@ fn qp_backends_agree_on_random_ivf_problems() {
     }
     eprintln!("compared {compared} (by kind {by_kind:?}), infeasible for all {infeasible}; worst relative qdot diff {worst:.2e}; worst dense KKT {worst_kkt:.2e}");
     assert!(compared >= 1000, "only {compared} solved problems compared");
+    assert!(
+        Backend::QP_CLARABEL.available(),
+        "at least two back-ends compared"
+    );
 }

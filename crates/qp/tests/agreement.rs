@@ -1,17 +1,25 @@
 //! Every solver returns the same solution on random feasible QPs, and an error status on
 //! infeasible or non-convex ones.
 
-use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, OsqpSettings, OsqpSolver, QpSolver, QpStatus,
-};
+use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpSolver, QpStatus};
+#[cfg(feature = "osqp")]
+use ivf_qp::{OsqpSettings, OsqpSolver};
 use ivf_testkit::qp::{random_problem, Rng};
 
 #[test]
 fn solvers_agree_on_random_problems() {
     let mut rng = Rng(7);
     let mut dense = GoldfarbIdnani::<7, 6>::default();
-    let mut clarabel = ClarabelSolver::<7, 6>::new(ClarabelSettings::default());
-    let mut osqp = OsqpSolver::<7, 6>::new(OsqpSettings::validation());
+    // OSQP joins when the build has it (feature `osqp`).
+    let mut others: Vec<(&str, Box<dyn QpSolver<7, 6>>)> = vec![(
+        "clarabel",
+        Box::new(ClarabelSolver::<7, 6>::new(ClarabelSettings::default())),
+    )];
+    #[cfg(feature = "osqp")]
+    others.push((
+        "osqp",
+        Box::new(OsqpSolver::<7, 6>::new(OsqpSettings::validation())),
+    ));
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
     for k in 0..1000 {
         let prob = random_problem(&mut rng, k % 2 == 1);
@@ -25,10 +33,9 @@ fn solvers_agree_on_random_problems() {
             d.residuals
         );
         let scale = d.x.amax().max(1.0);
-        for (name, other) in [
-            ("clarabel", clarabel.solve(&prob)),
-            ("osqp", osqp.solve(&prob)),
-        ] {
+        for (name, solver) in &mut others {
+            let other = solver.solve(&prob);
+            let name = *name;
             assert_eq!(other.status, QpStatus::Solved, "{name} on problem {k}");
             let diff = (other.x - d.x).amax() / scale;
             assert!(diff < 1e-6, "{name} differs by {diff:e} on problem {k}");
@@ -109,11 +116,15 @@ fn warm_start_gives_the_cold_answer() {
 #[test]
 fn infeasible_and_nonconvex_are_never_solved() {
     let mut rng = Rng(3);
-    let solvers: Vec<Box<dyn QpSolver<7, 6>>> = vec![
+    #[allow(unused_mut)]
+    let mut solvers: Vec<Box<dyn QpSolver<7, 6>>> = vec![
         Box::new(GoldfarbIdnani::<7, 6>::default()),
         Box::new(ClarabelSolver::<7, 6>::new(ClarabelSettings::default())),
-        Box::new(OsqpSolver::<7, 6>::new(OsqpSettings::validation())),
     ];
+    #[cfg(feature = "osqp")]
+    solvers.push(Box::new(
+        OsqpSolver::<7, 6>::new(OsqpSettings::validation()),
+    ));
     for mut s in solvers {
         for k in 0..50 {
             let mut prob = random_problem(&mut rng, true);

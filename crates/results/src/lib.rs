@@ -1,6 +1,7 @@
 //! The results of the I-VF workbench: what a run's rows say. The metrics by name
 //! ([`metric`]), the statistics with subjects as the unit ([`stats`]), paired comparisons
-//! ([`paired`]), the summary and side tables ([`report`]), survival of censored times ([`survival`]) and the paper's
+//! ([`paired`]), the summary and side tables ([`report`]) with the summary as data
+//! ([`summary`], `summary.json`), survival of censored times ([`survival`]) and the paper's
 //! claims judged on the rows ([`claim`]).
 //!
 //! It sits after the simulator (which produces the rows and only simulates) and before the
@@ -11,6 +12,8 @@ pub mod metric;
 pub mod paired;
 pub mod report;
 pub mod stats;
+pub mod summary;
 pub mod survival;
 
 pub use metric::Metric;
+pub use summary::Summary;
