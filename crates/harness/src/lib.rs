@@ -5,6 +5,7 @@
 
 pub mod bench_problems;
 pub mod error;
+pub mod experiment;
 pub mod export;
 pub mod json;
 pub mod latency;

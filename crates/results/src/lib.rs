@@ -1,6 +1,6 @@
 //! The results of the I-VF workbench: what a run's rows say. The metrics by name
 //! ([`metric`]), the statistics with subjects as the unit ([`stats`]), paired comparisons
-//! ([`paired`]), the summary and side tables ([`report`]) with the summary as data
+//! ([`paired`]), the summary tables ([`report`]), the side files' rows ([`rows`]) with the summary as data
 //! ([`summary`], `summary.json`), survival of censored times ([`survival`]) and the paper's
 //! claims judged on the rows ([`claim`]).
 //!
@@ -11,6 +11,7 @@ pub mod claim;
 pub mod metric;
 pub mod paired;
 pub mod report;
+pub mod rows;
 pub mod stats;
 pub mod summary;
 pub mod survival;

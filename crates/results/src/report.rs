@@ -3,10 +3,11 @@
 
 use crate::metric::Metric;
 pub use crate::paired::{paired, paired_of, paired_where, Paired};
-use ivf_control::{Backend, Scheme};
+pub use crate::rows::{profile_rows, trajectory_header, trajectory_record, ProfileRow, TimingRow};
+use ivf_control::Scheme;
 use ivf_sim::experiment::Experiment;
-use ivf_sim::trial::{TrajectoryRow, TrialMetrics};
-use serde::{Deserialize, Serialize};
+use ivf_sim::trial::TrialMetrics;
+use serde::Serialize;
 
 pub use crate::stats::{mean_sd, median_iqr};
 
@@ -360,116 +361,11 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
     s
 }
 
-/// One row of `<experiment>_timing.csv`: compute time of a trial's control steps.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TimingRow {
-    /// Scheme.
-    pub scheme: Scheme,
-    /// Back-end.
-    pub backend: Backend,
-    /// Subject index.
-    pub subject: usize,
-    /// Trial index.
-    pub trial: usize,
-    /// Mean step time (us).
-    pub step_time_mean_us: f64,
-    /// Median step time (us).
-    pub step_time_p50_us: f64,
-    /// 99th percentile of the step time (us).
-    pub step_time_p99_us: f64,
-    /// Largest step time (us).
-    pub step_time_max_us: f64,
-    /// Control steps.
-    pub steps: usize,
-}
-
-impl From<&TrialMetrics> for TimingRow {
-    fn from(m: &TrialMetrics) -> Self {
-        Self {
-            scheme: m.scheme,
-            backend: m.backend,
-            subject: m.subject,
-            trial: m.trial,
-            step_time_mean_us: m.timing.step_time_mean_us,
-            step_time_p50_us: m.timing.step_time_p50_us,
-            step_time_p99_us: m.timing.step_time_p99_us,
-            step_time_max_us: m.timing.step_time_max_us,
-            steps: m.timing.steps,
-        }
-    }
-}
-
-/// Column names of a trajectory CSV (the vectors of [`TrajectoryRow`] flattened: `q0..q6`, ...).
-pub fn trajectory_header() -> Vec<String> {
-    let mut header = vec!["t".to_string()];
-    for (name, n) in [
-        ("q", 7),
-        ("p", 3),
-        ("r", 3),
-        ("f", 3),
-        ("tau", 3),
-        ("v", 3),
-        ("omega", 3),
-    ] {
-        header.extend((0..n).map(|i| format!("{name}{i}")));
-    }
-    header.extend(["beta_deg", "cone_radius", "dist_axis"].map(String::from));
-    header
-}
-
-/// One trajectory row as numbers, in the order of [`trajectory_header`].
-pub fn trajectory_record(s: &TrajectoryRow) -> Vec<f64> {
-    let mut row = vec![s.t];
-    for a in [&s.q[..], &s.p, &s.r, &s.f, &s.tau, &s.v, &s.omega] {
-        row.extend_from_slice(a);
-    }
-    row.extend([s.beta_deg, s.cone_radius, s.dist_axis]);
-    row
-}
-
-/// One bin of one trial's beta profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ProfileRow {
-    /// Scheme name.
-    pub scheme: String,
-    /// Subject index.
-    pub subject: usize,
-    /// Trial index.
-    pub trial: usize,
-    /// Lower edge of the progress bin.
-    pub progress_lo: f64,
-    /// Upper edge of the progress bin.
-    pub progress_hi: f64,
-    /// Mean beta of the steps in the bin (deg; empty when none).
-    pub beta_deg: Option<f64>,
-}
-
-/// Profile rows of every trial.
-pub fn profile_rows(results: &[ivf_sim::trial::TrialResult]) -> Vec<ProfileRow> {
-    let w = 1.0 / ivf_sim::trial::PROFILE_BINS as f64;
-    results
-        .iter()
-        .flat_map(|r| {
-            let m = &r.metrics;
-            r.beta_profile
-                .iter()
-                .enumerate()
-                .map(move |(k, &b)| ProfileRow {
-                    scheme: m.scheme.name().to_string(),
-                    subject: m.subject,
-                    trial: m.trial,
-                    progress_lo: k as f64 * w,
-                    progress_hi: (k + 1) as f64 * w,
-                    beta_deg: b.is_finite().then_some(b),
-                })
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ivf_sim::trial::StepTiming;
+    use ivf_control::Backend;
+    use ivf_sim::trial::{StepTiming, TrajectoryRow};
 
     fn metrics(scheme: Scheme, time_s: f64) -> TrialMetrics {
         TrialMetrics {
