@@ -178,11 +178,10 @@ pub fn path_rows(results: &[TrialResult], per_scheme: usize) -> Vec<PathRow> {
 /// The fixture geometry of `e` on `robot` (for the manifest).
 pub fn geometry(e: &Experiment, robot: &Robot7) -> Geometry {
     let t = e.target_pose(robot);
-    let g = Geometry {
+    Geometry {
         start: ivf_control::start_pose(robot, &e.q0()).translation.into(),
         target: t.position.into(),
         target_rotation_vector: so3::log(&t.rotation).into(),
         cone_half_angle_deg: e.guidance.cone_half_angle_deg,
-    };
-    g
+    }
 }
