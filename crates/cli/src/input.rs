@@ -35,8 +35,6 @@ pub fn parse_list<const N: usize>(
     Ok(out)
 }
 
-pub use ivf_harness::error::check_count;
-
 /// Refuse a back-end this build lacks, naming the build that has it.
 pub fn require_available(b: ivf_control::Backend) -> Result<(), Error> {
     b.require().map_err(|e| {
@@ -126,19 +124,6 @@ mod tests {
             "{e}"
         );
         assert!(parse_q("0,0,0,0,0,2.5,0", &kuka, true).is_ok());
-    }
-
-    #[test]
-    fn counts_are_bounded_by_name() {
-        assert!(check_count("steps", 5, 1, 10).is_ok());
-        assert_eq!(
-            check_count("steps", 0, 1, 10).unwrap_err().to_string(),
-            "--steps 0: expected 1 to 10"
-        );
-        assert!(check_count("warmup", 11, 0, 10)
-            .unwrap_err()
-            .to_string()
-            .contains("--warmup 11"));
     }
 }
 

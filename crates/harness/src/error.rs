@@ -140,4 +140,17 @@ mod tests {
             "file f: bad"
         );
     }
+
+    #[test]
+    fn counts_are_bounded_by_name() {
+        assert!(check_count("steps", 5, 1, 10).is_ok());
+        assert_eq!(
+            check_count("steps", 0, 1, 10).unwrap_err().to_string(),
+            "--steps 0: expected 1 to 10"
+        );
+        assert!(check_count("warmup", 11, 0, 10)
+            .unwrap_err()
+            .to_string()
+            .contains("--warmup 11"));
+    }
 }

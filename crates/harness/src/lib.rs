@@ -9,6 +9,7 @@ pub mod experiment;
 pub mod export;
 pub mod json;
 pub mod latency;
+pub mod latency_run;
 pub mod output;
 pub mod provenance;
 pub mod results;
