@@ -7,10 +7,9 @@ use criterion::{criterion_group, Criterion};
 use ivf_bench::report::{finish, record, BenchMeta};
 use ivf_control::ControlSettings;
 use ivf_control::{Backend, Controller, Scheme, SvfMode};
-use ivf_guidance::beta::PoseToTarget;
 use ivf_ik::eigen::SymmetricEigen7;
 use ivf_ik::formulation::convexify;
-use ivf_ik::{beta_term, BetaTermState, Hessian, StepInput};
+use ivf_ik::{BetaTermState, Hessian};
 use ivf_kinematics::{KinematicsData, Q7};
 use nalgebra::SMatrix;
 use std::hint::black_box;
@@ -32,7 +31,6 @@ fn trial_matrices(settings: &ControlSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize
         settings.clone(),
     )
     .expect("valid fixture");
-    let backend_settings = settings.backend_settings();
     let mut ws = c.workspace();
     let mut scratch = KinematicsData::new(&robot);
     let q_weight = SMatrix::from_diagonal(&Q7::from(settings.ik.q_weight));
@@ -41,15 +39,7 @@ fn trial_matrices(settings: &ControlSettings) -> (Vec<SMatrix<f64, 7, 7>>, usize
         let Ok(step) = c.step(&mut ws, q, f, tau, SvfMode::Translate) else {
             continue;
         };
-        let kin = c.kinematics(&mut ws, q);
-        let pose = PoseToTarget::new(q, kin, &c.guidance().fixture.target);
-        let input = StepInput {
-            pose: &pose,
-            guidance: &step.guidance,
-            in_contact: settings.safety.in_contact(f, tau),
-            beta_enabled: true,
-        };
-        let term = beta_term::evaluate(&backend_settings, &robot, &input, &mut scratch);
+        let term = c.beta_term_of(&mut ws, q, f, tau, &step, &mut scratch);
         if term.state == BetaTermState::Active && step.diagnostics.beta_term == term.state {
             out.push(q_weight - term.hess * settings.control_loop.period);
             clipped += step.diagnostics.convexification.clipped as usize;

@@ -114,21 +114,7 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
             "scheme": args.scheme.name(),
             "solver": ws.solver_name(),
             "qdot": mat_json(&o.qdot),
-            "diagnostics": {
-                "beta_before_deg": d.beta_before.map(f64::to_degrees),
-                "beta_term": d.beta_term.name(),
-                "beta_undefined": match d.beta_term { ivf_ik::BetaTermState::Undefined(e) => Some(e.to_string()), _ => None },
-                "status": d.status.name(),
-                "iterations": d.iterations,
-                "solve_time_us": d.solve_time.as_secs_f64() * 1e6,
-                "equality_residual": d.equality_residual,
-                "bound_margin": d.bound_margin,
-                "mu": d.mu,
-                "convexified": d.convexification.clipped,
-                "min_eigenvalue": d.convexification.min_eigenvalue,
-                "pinv_lambda_sq": d.pinv_lambda_sq,
-                "velocity_scale": d.velocity_scale,
-            },
+            "diagnostics": ivf_control::StepReport::of(d),
             "qp": ws.last_problem().map(ivf_qp::io::to_json),
         });
         return Ok(v.to_string());

@@ -287,6 +287,35 @@ impl Controller {
         })
     }
 
+    /// The beta term (eq. 9-14: its gradient, its Hessian, its weight) of the step that produced
+    /// `out` at `q` under `force` and `torque`, built from the same inputs the back-end read:
+    /// what a benchmark or an analysis needs of a step's inside, without building a step of its
+    /// own. Allocation-free after the workspace's first use; not part of the control loop.
+    pub fn beta_term_of(
+        &self,
+        ws: &mut Workspace,
+        q: &Q7,
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &ControlOutput,
+        scratch: &mut KinematicsData<7>,
+    ) -> ivf_ik::beta_term::BetaTerm {
+        self.update_kinematics(ws, q);
+        let pose = PoseToTarget::new(q, &ws.kin, &self.guidance.fixture.target);
+        let input = StepInput {
+            pose: &pose,
+            guidance: &out.guidance,
+            in_contact: self.settings.safety.in_contact(force, torque),
+            beta_enabled: self.scheme.beta_enabled(),
+        };
+        ivf_ik::beta_term::evaluate(
+            &self.settings.backend_settings(),
+            &self.robot,
+            &input,
+            scratch,
+        )
+    }
+
     /// The last line of defence after the back-end: hold on a non-finite or over-limit `qdot`,
     /// then scale uniformly (direction kept) into the TCP speed limits.
     fn limit(&self, kin: &KinematicsData<7>, qdot: Q7) -> (Q7, f64, bool) {

@@ -25,6 +25,7 @@ pub mod clock;
 pub mod controller;
 #[cfg(feature = "fault-injection")]
 pub mod fault;
+pub mod report;
 pub mod safety;
 pub mod scheme;
 pub mod settings;
@@ -36,6 +37,7 @@ pub use controller::{
     start_pose, ControlError, ControlOutput, Controller, SafetyReport, StepError, Workspace,
     MAX_FORCE, MAX_TORQUE,
 };
+pub use report::{ReportValue, StepReport};
 pub use safety::SafetySettings;
 pub use scheme::{Scheme, SvfMode};
 pub use settings::{ControlSettings, SettingsFileError};

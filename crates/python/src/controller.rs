@@ -4,6 +4,7 @@
 //! the NumPy inputs in place and returns `qdot` with the diagnostics of `ivf step --json`.
 //! `fk(q)` gives the pose and the geometric Jacobian. Errors raise one exception type per kind.
 
+use ivf_control::ReportValue;
 use ivf_control::{Backend, ControlSettings, SvfMode};
 use ivf_guidance::options::OptionEnum;
 use ivf_guidance::{GuidanceParams, Target};
@@ -311,20 +312,17 @@ impl Controller {
             .c
             .step(&mut self.ws, &q, &f, &t, mode)
             .map_err(|e| StepError::new_err(e.to_string()))?;
-        let d = &o.diagnostics;
         let dict = PyDict::new(py);
-        dict.set_item("beta_before_deg", d.beta_before.map(f64::to_degrees))?;
-        dict.set_item("beta_term", d.beta_term.name())?;
-        dict.set_item("status", d.status.name())?;
-        dict.set_item("iterations", d.iterations)?;
-        dict.set_item("solve_time_us", d.solve_time.as_secs_f64() * 1e6)?;
-        dict.set_item("equality_residual", d.equality_residual)?;
-        dict.set_item("bound_margin", d.bound_margin)?;
-        dict.set_item("mu", d.mu)?;
-        dict.set_item("convexified", d.convexification.clipped)?;
-        dict.set_item("min_eigenvalue", d.convexification.min_eigenvalue)?;
-        dict.set_item("pinv_lambda_sq", d.pinv_lambda_sq)?;
-        dict.set_item("velocity_scale", d.velocity_scale)?;
+        // The same entries as `ivf step --json`'s diagnostics; undefined numbers stay NaN here.
+        for (name, value) in ivf_control::StepReport::of(&o.diagnostics).entries() {
+            match value {
+                ReportValue::Number(x) => dict.set_item(name, x)?,
+                ReportValue::Count(n) => dict.set_item(name, n)?,
+                ReportValue::Flag(b) => dict.set_item(name, b)?,
+                ReportValue::Text(t) => dict.set_item(name, t)?,
+                ReportValue::Missing => dict.set_item(name, py.None())?,
+            }
+        }
         Ok((PyArray1::from_slice(py, o.qdot.as_slice()), dict))
     }
 
