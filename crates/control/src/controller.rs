@@ -628,6 +628,27 @@ mod tests {
     }
 
     #[test]
+    fn the_beta_term_of_a_step_is_the_one_its_back_end_used() {
+        let c = controller(Backend::QP_GOLDFARB_IDNANI);
+        let mut ws = c.workspace();
+        let mut scratch = KinematicsData::new(c.robot());
+        let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
+        for (f, tau) in [
+            (Vector3::new(5.0, 0.0, 0.0), Vector3::zeros()),
+            (Vector3::new(0.1, 0.0, 0.0), Vector3::zeros()),
+        ] {
+            let o = c.step(&mut ws, &q, &f, &tau, SvfMode::Translate).unwrap();
+            let term = c.beta_term_of(&mut ws, &q, &f, &tau, &o, &mut scratch);
+            assert_eq!(term.state, o.diagnostics.beta_term, "{f:?}");
+            assert_eq!(term.beta, o.diagnostics.beta_before);
+            // In contact the term acts and moves the joints; below the gate it does not.
+            let active = term.state == ivf_ik::BetaTermState::Active;
+            assert_eq!(active, f.norm() > 1.0, "{:?}", term.state);
+            assert_eq!(active, term.grad.norm() > 0.0 && term.weight > 0.0);
+        }
+    }
+
+    #[test]
     fn below_the_contact_gate_the_arm_is_held() {
         let c = controller(Backend::QP_GOLDFARB_IDNANI);
         let q = Q7::from_column_slice(&[0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]);
