@@ -37,7 +37,7 @@ def load(path):
         lb = inf(d["lb"], -1) if d["lb"] is not None else np.full(n, -np.inf)
         ub = inf(d["ub"], 1) if d["ub"] is not None else np.full(n, np.inf)
         ref = None
-        for s in ("clarabel", "goldfarb-idnani", "dense"):  # "dense": the earlier key of ours
+        for s in ("clarabel", "goldfarb-idnani"):
             sol = d.get("solutions", {}).get(s)
             if sol and sol.get("status") == "solved" and sol.get("x") and None not in sol["x"]:
                 x = np.array(sol["x"], dtype=float)

@@ -142,26 +142,17 @@ where
     )
 }
 
-/// The command-line parser of `--backend`: the names of [`Backend::ALL`], and an old name with
-/// a note on standard error.
+/// The command-line parser of `--backend`: the names of [`Backend::ALL`].
 ///
 /// [`Backend::ALL`]: ivf_control::Backend::ALL
 pub fn backend() -> impl clap::builder::TypedValueParser<Value = ivf_control::Backend> {
     use clap::builder::{PossibleValue, TypedValueParser};
     use ivf_control::Backend;
-    let values = Backend::ALL.into_iter().map(|b| {
-        let old = Backend::RENAMED.iter().filter(move |(_, new)| *new == b);
-        PossibleValue::new(b.name())
-            .help(b.description())
-            .aliases(old.map(|(o, _)| *o))
-    });
-    clap::builder::PossibleValuesParser::new(values).try_map(|s| {
-        if let Some(b) = Backend::renamed(&s) {
-            eprintln!("note: back-end {s} is now named {b}");
-            return Ok(b);
-        }
-        s.parse::<Backend>().map_err(|e| e.to_string())
-    })
+    let values = Backend::ALL
+        .into_iter()
+        .map(|b| PossibleValue::new(b.name()).help(b.description()));
+    clap::builder::PossibleValuesParser::new(values)
+        .try_map(|s| s.parse::<Backend>().map_err(|e| e.to_string()))
 }
 
 /// On or off, for a setting a command-line option overrides in either direction.

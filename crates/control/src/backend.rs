@@ -64,9 +64,6 @@ impl Backend {
         Self::QP_OSQP,
     ];
 
-    /// Earlier names accepted on input, with the back-end each now names.
-    pub const RENAMED: [(&'static str, Backend); 1] = [("qp-dense", Self::QP_GOLDFARB_IDNANI)];
-
     /// Its one name (command line, files, result rows).
     pub fn name(self) -> &'static str {
         match self {
@@ -97,14 +94,6 @@ impl Backend {
                 "I-VF QP with OSQP (ADMM, eps 1e-9, polished), updated and warm-started"
             }
         }
-    }
-
-    /// The back-end an earlier name stands for: `Some` only for a renamed one.
-    pub fn renamed(name: &str) -> Option<Backend> {
-        Self::RENAMED
-            .iter()
-            .find(|(old, _)| *old == name)
-            .map(|&(_, b)| b)
     }
 
     /// The cargo feature a back-end needs, if any.
@@ -174,12 +163,11 @@ impl Backend {
 impl std::str::FromStr for Backend {
     type Err = UnknownBackend;
 
-    /// A back-end by its name, or by an old name ([`Backend::RENAMED`]).
+    /// A back-end by its name; an unknown one lists the names.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Self::ALL
             .into_iter()
             .find(|b| b.name() == s)
-            .or_else(|| Self::renamed(s))
             .ok_or_else(|| UnknownBackend(s.to_string()))
     }
 }
@@ -253,18 +241,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn names_parse_back_and_the_old_dense_name_still_parses() {
+    fn names_parse_back_and_an_unknown_one_lists_them() {
         for b in Backend::ALL {
             assert_eq!(b.name().parse::<Backend>(), Ok(b));
             let json = serde_json::to_string(&b).unwrap();
             assert_eq!(serde_json::from_str::<Backend>(&json).unwrap(), b);
         }
-        assert_eq!("qp-dense".parse(), Ok(Backend::QP_GOLDFARB_IDNANI));
-        assert_eq!(
-            Backend::renamed("qp-dense"),
-            Some(Backend::QP_GOLDFARB_IDNANI)
-        );
-        assert_eq!(Backend::renamed("qp-goldfarb-idnani"), None);
+        assert!("qp-dense".parse::<Backend>().is_err());
         let e = "qp-daqp".parse::<Backend>().unwrap_err();
         assert!(e.to_string().contains("\"qp-daqp\""), "{e}");
         assert!(e.to_string().ends_with("qp-clarabel-faer, qp-osqp"), "{e}");

@@ -54,27 +54,19 @@ impl ControlSettings {
         }
     }
 
-    /// Settings from TOML text (the tables above at its top level); keys of the earlier flat
-    /// `[ik]` table are refused with their new place ([`moved_key`]).
+    /// Settings from TOML text (the tables above at its top level).
     pub fn from_toml_str(text: &str) -> Result<Self, SettingsFileError> {
         from_toml_checked(text)
     }
 }
 
-/// TOML text that holds the control tables (a settings file, an experiment file) as `T`; keys of
-/// the earlier flat `[ik]` table are refused with their new place ([`moved_key`]). The typed
-/// parse reads the text itself, so its errors keep their line and column.
+/// TOML text that holds the control tables (a settings file, an experiment file) as `T`. Its
+/// errors give the place (line and column) and what is wrong, never the line itself.
 pub fn from_toml_checked<T: serde::de::DeserializeOwned>(
     text: &str,
 ) -> Result<T, SettingsFileError> {
-    let at = |e: toml::de::Error| {
-        SettingsFileError::Toml(ivf_kinematics::input_file::toml_error(&e, text))
-    };
-    let table: toml::Table = toml::from_str(text).map_err(at)?;
-    if let Some(moved) = moved_key(&table) {
-        return Err(SettingsFileError::Moved(moved));
-    }
-    toml::from_str(text).map_err(at)
+    toml::from_str(text)
+        .map_err(|e| SettingsFileError::Toml(ivf_kinematics::input_file::toml_error(&e, text)))
 }
 
 /// A settings file that could not be read as [`ControlSettings`].
@@ -84,52 +76,6 @@ pub enum SettingsFileError {
     /// itself is not quoted).
     #[error("{0}")]
     Toml(String),
-    /// A key of the earlier flat `[ik]` table, with where it went.
-    #[error("{0}")]
-    Moved(String),
-}
-
-/// Where each key of the earlier flat `[ik]` table now lives.
-pub const MOVED_IK_KEYS: [(&str, &str); 14] = [
-    ("period", "loop.period"),
-    ("k", "beta.k"),
-    ("beta_rule", "beta.rule"),
-    ("gradient", "beta.gradient"),
-    ("beta_fade_radius", "beta.fade_radius"),
-    ("xdot_dmax", "beta.xdot_dmax"),
-    ("mu_eps", "beta.mu_eps"),
-    ("mu_rule", "beta.mu_rule"),
-    ("hessian_method", "ik.hessian (\"analytic\" or \"numeric\")"),
-    ("tcp_speed_limit", "safety.tcp_speed_limit"),
-    ("tcp_angular_speed_limit", "safety.tcp_angular_speed_limit"),
-    ("step_deadline_us", "safety.step_deadline_us"),
-    ("hold_without_contact", "safety.hold_without_contact"),
-    ("contact_force", "safety.contact_force"),
-];
-
-/// A message naming the new place of the first key of `doc`'s `[ik]` table that has moved
-/// (also `contact_torque`, `time_solve` and `hessian = "on"`); `None` when none has.
-pub fn moved_key(doc: &toml::Table) -> Option<String> {
-    let ik = doc.get("ik")?.as_table()?;
-    if let Some((old, new)) = MOVED_IK_KEYS.iter().find(|(old, _)| ik.contains_key(*old)) {
-        return Some(format!("ik.{old} has moved: write it as {new}"));
-    }
-    if ik.contains_key("contact_torque") {
-        return Some("ik.contact_torque has moved: write it as safety.contact_torque".into());
-    }
-    if ik.contains_key("time_solve") {
-        return Some(
-            "ik.time_solve is no longer a setting: `ivf step` times the solve, the loop does not"
-                .into(),
-        );
-    }
-    if ik.get("hessian").and_then(|v| v.as_str()) == Some("on") {
-        return Some(
-            "ik.hessian = \"on\" is now ik.hessian = \"analytic\" (or \"numeric\", formerly hessian_method)"
-                .into(),
-        );
-    }
-    None
 }
 
 #[cfg(test)]
@@ -156,24 +102,20 @@ mod tests {
     }
 
     #[test]
-    fn old_flat_keys_say_where_they_went() {
+    fn an_unknown_key_is_refused_with_its_place() {
         for (text, says) in [
-            (
-                "[ik]\nhold_without_contact = false",
-                "safety.hold_without_contact",
-            ),
-            ("[ik]\nmu_rule = \"one-sided\"", "beta.mu_rule"),
-            ("[ik]\nperiod = 0.001", "loop.period"),
-            ("[ik]\nhessian = \"on\"", "\"analytic\""),
-            ("[ik]\ncontact_torque = 0.1", "safety.contact_torque"),
+            ("[ik]\nhold_without_contact = false", "hold_without_contact"),
+            ("[ik]\nmu_rule = \"one-sided\"", "mu_rule"),
+            ("[ik]\njoint_limit = true", "joint_limit"),
         ] {
             let e = ControlSettings::from_toml_str(text)
                 .unwrap_err()
                 .to_string();
-            assert!(e.contains(says), "{text}: {e}");
+            assert!(
+                e.contains(says) && e.starts_with("line 2, column 1"),
+                "{text}: {e}"
+            );
         }
-        let e = ControlSettings::from_toml_str("[ik]\njoint_limit = true").unwrap_err();
-        assert!(e.to_string().contains("joint_limit"), "{e}");
     }
 
     #[test]

@@ -44,7 +44,7 @@ impl SolverName {
     /// The solver named `s` on the command line.
     pub fn parse(s: &str) -> Result<Self, Error> {
         match s {
-            "goldfarb-idnani" | "dense" => Ok(SolverName::GoldfarbIdnani),
+            "goldfarb-idnani" => Ok(SolverName::GoldfarbIdnani),
             "clarabel" => Ok(SolverName::Clarabel),
             "osqp" => Ok(SolverName::Osqp),
             other => Err(Error::input(format!(
@@ -184,20 +184,17 @@ fn load_files(dir: &Path, files: &[PathBuf]) -> Result<Vec<Loaded>, Error> {
                 .map_err(|e| Error::input(format!("{}: not JSON: {e}", f.display())))?;
             let problem = ivf_qp::io::from_json::<7, 6>(&doc)
                 .map_err(|e| Error::input(format!("{}: {e}", f.display())))?;
-            let reference_cost = ["clarabel", "goldfarb-idnani", "dense"]
-                .iter()
-                .find_map(|s| {
-                    let sol = doc.get("solutions")?.get(s)?;
-                    (sol.get("status")?.as_str()? == "solved").then_some(())?;
-                    let x: Vec<f64> = sol
-                        .get("x")?
-                        .as_array()?
-                        .iter()
-                        .map(|v| v.as_f64())
-                        .collect::<Option<_>>()?;
-                    (x.len() == 7)
-                        .then(|| problem.objective(&nalgebra::SVector::from_column_slice(&x)))
-                });
+            let reference_cost = ["clarabel", "goldfarb-idnani"].iter().find_map(|s| {
+                let sol = doc.get("solutions")?.get(s)?;
+                (sol.get("status")?.as_str()? == "solved").then_some(())?;
+                let x: Vec<f64> = sol
+                    .get("x")?
+                    .as_array()?
+                    .iter()
+                    .map(|v| v.as_f64())
+                    .collect::<Option<_>>()?;
+                (x.len() == 7).then(|| problem.objective(&nalgebra::SVector::from_column_slice(&x)))
+            });
             let stem = f.file_stem().unwrap_or_default().to_string_lossy();
             Ok(Loaded {
                 name: format!("{family}/{stem}"),

@@ -179,8 +179,8 @@ pub fn problem_document(
     beta_term: &str,
 ) -> Value {
     let mut doc = ivf_qp::io::to_json(qp);
-    // Keyed by solver name (readers also take "dense", the earlier key of our solver). A `Vec`
-    // for OSQP's row in builds with it (without, clippy would have an array).
+    // Keyed by solver name. A `Vec` for OSQP's row in builds with it (without, clippy would
+    // have an array).
     #[allow(unused_mut, clippy::useless_vec)]
     let mut sols = vec![
         (

@@ -245,8 +245,7 @@ impl Experiment {
         Self::from_toml_str(&text, name_or_path, robot)
     }
 
-    /// The file's text as an experiment, keys of the earlier flat `[ik]` table refused with
-    /// their new place.
+    /// The file's text as an experiment (errors by line and column, the line not quoted).
     fn parse(text: &str) -> Result<Self, Invalid> {
         ivf_control::settings::from_toml_checked(text).map_err(|e| Invalid(e.to_string()))
     }
