@@ -8,8 +8,13 @@ fn no_crate_has_an_import_cycle() {
     let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut checked = 0;
     let mut found = Vec::new();
-    for e in std::fs::read_dir(&crates).unwrap() {
-        let src = e.unwrap().path().join("src");
+    let bench = crates.join("../bench");
+    let dirs = std::fs::read_dir(&crates)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .chain(std::iter::once(bench));
+    for d in dirs {
+        let src = d.join("src");
         if !src.is_dir() {
             continue;
         }
