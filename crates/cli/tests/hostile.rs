@@ -276,6 +276,13 @@ fn one_folder_twice_is_judged_once_or_refused() {
         2,
         "given twice",
     );
+    // A folder that is not there is an input error too.
+    let gone = s(&root.join("gone"));
+    refused(
+        &["sweep", "verdicts", &s(&dir), &gone, "--out", &out],
+        2,
+        "expected a sweep folder",
+    );
     let _ = std::fs::remove_dir_all(&root);
 }
 

@@ -168,7 +168,12 @@ pub fn judge(
     }
     let mut seen: Vec<PathBuf> = Vec::with_capacity(dirs.len());
     for dir in dirs {
-        let canonical = std::fs::canonicalize(dir).map_err(|e| Error::io("read", dir, e))?;
+        let canonical = std::fs::canonicalize(dir).map_err(|e| {
+            Error::input(format!(
+                "{}: {e}; expected a sweep folder made by `ivf sweep plan`",
+                dir.display()
+            ))
+        })?;
         if let Some(i) = seen.iter().position(|d| *d == canonical) {
             return Err(Error::input(format!(
                 "{}: the same sweep folder as {} (given twice); expected each sweep once, so that no cell is counted twice",
