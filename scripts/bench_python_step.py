@@ -24,8 +24,7 @@ import numpy as np
 
 import ivf
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from compare_solvers import ROOT, commit, machine, write_atomic  # noqa: E402
+from ivfscripts import ROOT, commit, machine, write_atomic  # noqa: E402
 
 BACKENDS = ["qp-goldfarb-idnani", "classical"]
 

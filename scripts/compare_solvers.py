@@ -27,14 +27,12 @@ import importlib.metadata
 import json
 import os
 import re
-import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from ivfscripts import ROOT, commit, machine, shifted_geometric_mean, write_atomic  # noqa: E402
 COLUMNS = ["problem", "solver", "settings", "runtime", "found", "primal_residual", "dual_residual", "duality_gap"]
 PYTHON_SOLVERS = {
     "clarabel": "clarabel", "daqp": "daqp", "highs": "highspy", "osqp": "osqp", "piqp": "piqp",
@@ -73,11 +71,6 @@ def read_rows(path, timer, rename=None):
         raise InputError(f"{path}: not a text CSV file ({e})")
 
 
-def shgeom(v, shift):
-    v = np.asarray(v, dtype=float)
-    return float(np.exp(np.mean(np.log(v + shift))) - shift)
-
-
 def tolerances():
     """The test set's tolerances per settings level (problems/ivf_testset.py)."""
     sys.path.insert(0, os.path.join(ROOT, "problems"))
@@ -110,11 +103,11 @@ def summarise(rows, tols):
                 max(r[k], floor) if floor is not None and r["found"] else (r[k] if r["found"] else fail) for r in mine]
             stats[s] = dict(
                 n=len(mine), success=100.0 * sum(ok) / len(mine), timer=mine[0]["timer"],
-                runtime=shgeom(val("runtime", t.runtime), 10.0),
-                runtime_us=shgeom(np.array(val("runtime", t.runtime)) * 1e6, 10.0),
-                primal=shgeom(val("primal_residual", t.primal, t.primal), 10.0),
-                dual=shgeom(val("dual_residual", t.dual, t.dual), 10.0),
-                gap=shgeom(val("duality_gap", t.gap, t.gap), 10.0),
+                runtime=shifted_geometric_mean(val("runtime", t.runtime), 10.0),
+                runtime_us=shifted_geometric_mean(np.array(val("runtime", t.runtime)) * 1e6, 10.0),
+                primal=shifted_geometric_mean(val("primal_residual", t.primal, t.primal), 10.0),
+                dual=shifted_geometric_mean(val("dual_residual", t.dual, t.dual), 10.0),
+                gap=shifted_geometric_mean(val("duality_gap", t.gap, t.gap), 10.0),
             )
         best = {k: min(v[k] for v in stats.values()) for k in ("runtime", "primal", "dual", "gap")}
         for s in solvers:
@@ -152,33 +145,6 @@ def versions(solvers):
             if m:
                 v[f"rust {crate}"] = m.group(1)
     return v
-
-
-def machine():
-    try:
-        model = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
-    except (OSError, StopIteration):
-        model = "unknown CPU"
-    return f"{model} ({os.cpu_count()} cores)"
-
-
-def commit():
-    try:
-        c = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
-                               capture_output=True, text=True).stdout.strip()
-        return c + ("-dirty" if dirty else "") if c else "unknown"
-    except OSError:
-        return "unknown"
-
-
-def write_atomic(path, text):
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".compare.")
-    with os.fdopen(fd, "w", newline="") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def main():

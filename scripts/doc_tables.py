@@ -28,7 +28,8 @@ import json
 import os
 import re
 import sys
-import tempfile
+
+from ivfscripts import write_atomic
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -243,13 +244,6 @@ def replace(text, name, body):
     if not pat.search(text):
         raise ValueError(f"no markers for table {name!r}")
     return pat.sub(lambda m: m.group(1) + "\n".join(body) + "\n" + m.group(2), text)
-
-
-def write_atomic(path, text):
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".doc_tables.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def main():

@@ -45,7 +45,7 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 try:
-    from compare_solvers import ROOT, commit, machine  # noqa: E402
+    from ivfscripts import ROOT, commit, machine  # noqa: E402
 except ImportError as e:
     print(f"error: {e}: run this with the scripts' venv (scripts/.venv/bin/python; "
           "bash scripts/venv.sh creates it)", file=sys.stderr)

@@ -31,6 +31,8 @@ import time
 
 import numpy as np
 
+from ivfscripts import shifted_geometric_mean
+
 TOL = 1e-6
 # Tolerances for the reference solvers: tight enough that their own error stays far below TOL
 # on the ill-conditioned problems (Hessian on, near singular configurations).
@@ -198,12 +200,6 @@ def check_npz(npz_path, p, rust_solved):
         if viol > 1e-8:
             return f"{npz_path}: a Rust solution violates the .npz constraints by {viol:.3e}"
     return None
-
-
-def shifted_geometric_mean(values, shift=10.0):
-    """qpbenchmark's shifted geometric mean: exp(mean(log(v + shift))) - shift."""
-    v = np.asarray(values, dtype=float)
-    return float(np.exp(np.mean(np.log(v + shift))) - shift)
 
 
 def main():
