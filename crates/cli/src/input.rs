@@ -35,16 +35,6 @@ pub fn parse_list<const N: usize>(
     Ok(out)
 }
 
-/// Refuse a back-end this build lacks, naming the build that has it.
-pub fn require_available(b: ivf_control::Backend) -> Result<(), Error> {
-    b.require().map_err(|e| {
-        Error::input(format!(
-            "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
-            e.feature
-        ))
-    })
-}
-
 /// The robot options shared by every command that takes a robot.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct RobotArgs {

@@ -93,7 +93,7 @@ impl BackendArgs {
             )),
             None => Error::from(e),
         })?;
-        crate::input::require_available(self.backend)?;
+        ivf_harness::error::require_backend(self.backend)?;
         Ok((self.backend, s))
     }
 }

@@ -26,7 +26,7 @@ pub struct StressArgs {
 /// Run `ivf stress`; `Ok((text, passed))`.
 pub fn run(args: &StressArgs) -> Result<(String, bool), Error> {
     for &b in &args.backends {
-        crate::input::require_available(b)?;
+        ivf_harness::error::require_backend(b)?;
     }
     let rows: Vec<StressCounts> = stress::run(&args.backends, args.steps, args.seed)?;
     let passed = stress::passed(&rows);

@@ -84,6 +84,16 @@ pub fn check_count(opt: &str, v: u64, lo: u64, hi: u64) -> Result<()> {
     }
 }
 
+/// Refuse a back-end this build lacks, naming the build that has it.
+pub fn require_backend(b: ivf_control::Backend) -> Result<()> {
+    b.require().map_err(|e| {
+        Error::input(format!(
+            "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
+            e.feature
+        ))
+    })
+}
+
 /// A result of a workbench command.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 

@@ -92,12 +92,7 @@ pub fn prepare(request: &Request) -> Result<Prepared> {
         })?;
         crate::results::check_name(&e.name).map_err(|m| m.context(format!("experiment {n}")))?;
         let backend = backend_of(request, &e);
-        backend.require().map_err(|e| {
-            Error::input(format!(
-                "--backend {backend}: not in this build (rebuild with -p ivf-cli --features {})",
-                e.feature
-            ))
-        })?;
+        crate::error::require_backend(backend)?;
         if request.trajectories
             && e.trajectory_bytes_bound() > ivf_sim::experiment::MAX_TRAJECTORY_BYTES
         {

@@ -117,12 +117,7 @@ pub fn run(request: &Request, progress: &dyn Fn(u64, u64)) -> Result<Outcome> {
         )));
     }
     for &b in &request.backends {
-        b.require().map_err(|e| {
-            Error::input(format!(
-                "--backend {b}: not in this build (rebuild with -p ivf-cli --features {})",
-                e.feature
-            ))
-        })?;
+        crate::error::require_backend(b)?;
     }
     let variants = variants(request)?;
     let out = OutputDir::create(&request.out, &OutputOptions::new("latency", request.force))?;

@@ -354,7 +354,11 @@ pub fn read_manifest_value(dir: &Path) -> Option<serde_json::Value> {
 
 /// The manifest of an output folder, if it is one of ours: `(kind, files)`.
 pub fn read_manifest(dir: &Path) -> Option<(String, Vec<ListedFile>)> {
-    let v = read_manifest_value(dir)?;
+    kind_and_listing(&read_manifest_value(dir)?)
+}
+
+/// The kind and the listing of a manifest read by [`read_manifest_value`].
+pub fn kind_and_listing(v: &serde_json::Value) -> Option<(String, Vec<ListedFile>)> {
     let kind = v.get("kind")?.as_str()?.to_string();
     let files = serde_json::from_value(v.get("listing")?.clone()).ok()?;
     Some((kind, files))

@@ -105,3 +105,14 @@ pub fn paired_of(
         dropped,
     })
 }
+
+/// `other - ivf` on `metric` as the summary tables compare it: a trial's own time is censored
+/// by its time-out, so a pair with a time-out is dropped from the time (and only there).
+pub fn against_ivf(rows: &[TrialMetrics], other: Scheme, metric: Metric) -> Option<Paired> {
+    let keep: fn(&TrialMetrics) -> bool = if metric == Metric::TimeS {
+        |m| !m.timed_out
+    } else {
+        |_| true
+    };
+    paired_where(rows, Scheme::Ivf, other, metric, keep)
+}

@@ -2,7 +2,7 @@
 //! scheme, and the rows of the compute-time and trajectory CSV files.
 
 use crate::metric::Metric;
-pub use crate::paired::{paired, paired_of, paired_where, Paired};
+pub use crate::paired::{against_ivf, paired, paired_of, paired_where, Paired};
 pub use crate::rows::{profile_rows, trajectory_header, trajectory_record, ProfileRow, TimingRow};
 use ivf_control::Scheme;
 use ivf_sim::experiment::Experiment;
@@ -159,13 +159,7 @@ pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
         );
         for f in PAIRED_METRICS {
             let name = f.label();
-            // Only a trial's own time is censored by its time-out here.
-            let keep: fn(&TrialMetrics) -> bool = if f == Metric::TimeS {
-                |m| !m.timed_out
-            } else {
-                |_| true
-            };
-            if let Some(p) = paired_where(rows, Scheme::Ivf, other, f, keep) {
+            if let Some(p) = against_ivf(rows, other, f) {
                 let dropped = if p.dropped > 0 {
                     format!(" ({} pairs with a time-out dropped)", p.dropped)
                 } else {

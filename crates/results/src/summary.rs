@@ -5,7 +5,7 @@
 
 use crate::claim::{evaluate, Outcome, TrialTable, Verdict};
 use crate::metric::Metric;
-use crate::paired::paired_where;
+use crate::paired::against_ivf;
 use crate::report::{of_scheme, timed, CLAIM_ALPHA, PAIRED_METRICS, SUMMARY_METRICS};
 use crate::stats::median_iqr;
 use ivf_control::Scheme;
@@ -175,12 +175,7 @@ impl Summary {
         if e.schemes.contains(&Scheme::Ivf) {
             for &other in e.schemes.iter().filter(|&&s| s != Scheme::Ivf) {
                 for m in PAIRED_METRICS {
-                    let keep: fn(&TrialMetrics) -> bool = if m == Metric::TimeS {
-                        |t| !t.timed_out
-                    } else {
-                        |_| true
-                    };
-                    if let Some(p) = paired_where(rows, Scheme::Ivf, other, m, keep) {
+                    if let Some(p) = against_ivf(rows, other, m) {
                         paired.push(PairedSummary {
                             scheme: other,
                             metric: m.column().into(),

@@ -127,7 +127,7 @@ pub fn state(dir: &Path, kind: CellKind, cell: &PlannedCell) -> CellState {
             "{shown}: no manifest of ours; a complete cell has one ({again})"
         ));
     };
-    let Some((found, listed)) = crate::output::read_manifest(&d) else {
+    let Some((found, listed)) = crate::output::kind_and_listing(&manifest) else {
         return CellState::Broken(format!("{shown}: its manifest lists no files; {again}"));
     };
     if found != CELL_KIND {
