@@ -7,9 +7,9 @@
 
 #![allow(missing_docs)] // criterion_group! defines undocumented items.
 use criterion::{criterion_group, criterion_main, Criterion};
-use ivf_harness::output::{OutputDir, OutputOptions};
 use ivf_harness::sweep::cell::{cell_dir, CELL_FILES, CELL_KIND};
 use ivf_harness::sweep::{merge, Plan, Sweep};
+use ivf_results::output::{OutputDir, OutputOptions};
 use std::path::{Path, PathBuf};
 
 /// A sweep folder of `n` complete cells (n a multiple of 100: 100 levels x n/100 seeds).

@@ -312,7 +312,7 @@ pub fn finish(group: &str, base: Option<&str>) {
     let (commit, rustc, cpu, date) = (
         command_output("git", &["rev-parse", "HEAD"]),
         command_output("rustc", &["--version"]),
-        ivf_sim::provenance::cpu_model(),
+        ivf_results::provenance::cpu_model(),
         utc_now(),
     );
     let rows = ran

@@ -3,7 +3,7 @@
 
 use clap::Args;
 use ivf_harness::bench_problems::{self, BenchConfig, SettingsLevel, SolverName};
-use ivf_harness::Error;
+use ivf_results::Error;
 use std::path::PathBuf;
 
 /// Arguments of `ivf bench-problems`.

@@ -6,8 +6,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::Backend;
 use ivf_harness::experiment::{self, Request};
-use ivf_harness::output::{OutputDir, OutputOptions};
-use ivf_harness::Error;
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::Error;
 use std::path::PathBuf;
 
 /// Arguments of `ivf experiment`.

@@ -2,7 +2,7 @@
 
 use clap::Args;
 use ivf_harness::export::{self, ExportConfig, Family};
-use ivf_harness::Error;
+use ivf_results::Error;
 use std::path::PathBuf;
 
 /// Arguments of `ivf export-problems`.

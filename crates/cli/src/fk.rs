@@ -2,8 +2,8 @@
 
 use crate::input::{parse_q, RobotArgs};
 use clap::Args;
-use ivf_harness::Error;
 use ivf_kinematics::{conditioning, KinematicsData};
+use ivf_results::Error;
 use serde_json::json;
 
 /// Arguments of `ivf fk`.

@@ -1,7 +1,7 @@
 //! Parsing and checking of command-line numbers, with errors that name the offending value.
 
-use ivf_harness::Error;
 use ivf_kinematics::{Robot7, Q7};
+use ivf_results::Error;
 use std::path::Path;
 
 /// Parse `text` as exactly `N` comma-separated finite numbers for option `--opt`;

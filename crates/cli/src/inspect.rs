@@ -3,7 +3,7 @@
 use crate::state::StateArgs;
 use ivf_control::{Backend, Controller, Scheme};
 use ivf_guidance::{beta, GradientMethod, HessianMethod};
-use ivf_harness::Error;
+use ivf_results::Error;
 use serde_json::{json, Value};
 
 pub use ivf_harness::json::mat_json;

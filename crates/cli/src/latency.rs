@@ -6,9 +6,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ivf_control::Backend;
 use ivf_guidance::GradientMethod;
 use ivf_harness::latency_run::{self, Request};
-use ivf_harness::provenance::COMMIT;
-use ivf_harness::Error;
 use ivf_ik::Hessian;
+use ivf_results::provenance::COMMIT;
+use ivf_results::Error;
 use std::path::PathBuf;
 
 /// Arguments of `ivf latency`.

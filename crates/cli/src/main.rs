@@ -18,7 +18,7 @@ use std::process::ExitCode;
 
 /// I-VF workbench: kinematics, guidance, IK back-ends and experiments for the KUKA LBR Med 7.
 #[derive(Parser, Debug)]
-#[command(name = "ivf", version = ivf_harness::provenance::VERSION, about)]
+#[command(name = "ivf", version = ivf_results::provenance::VERSION, about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

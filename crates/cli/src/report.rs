@@ -2,8 +2,8 @@
 
 use clap::Args;
 use ivf_figures::{collect, write, Format};
-use ivf_harness::output::{OutputDir, OutputOptions};
-use ivf_harness::Error;
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::Error;
 use std::path::PathBuf;
 
 /// Arguments of `ivf report`.

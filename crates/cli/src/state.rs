@@ -3,8 +3,8 @@
 use crate::input::{parse_list, parse_q, RobotArgs};
 use clap::Args;
 use ivf_guidance::{Guidance, GuidanceParams, Target};
-use ivf_harness::Error;
 use ivf_kinematics::{KinematicsData, Robot7, Q7};
+use ivf_results::Error;
 use nalgebra::Vector3;
 use std::path::PathBuf;
 

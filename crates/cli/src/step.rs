@@ -8,8 +8,8 @@ use ivf_control::ControlSettings;
 use ivf_control::SvfMode;
 use ivf_control::{Backend, Controller, Scheme};
 use ivf_guidance::GradientMethod;
-use ivf_harness::Error;
 use ivf_ik::{BetaRule, Hessian, MuRule};
+use ivf_results::Error;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -93,7 +93,7 @@ impl BackendArgs {
             )),
             None => Error::from(e),
         })?;
-        ivf_harness::error::require_backend(self.backend)?;
+        ivf_results::error::require_backend(self.backend)?;
         Ok((self.backend, s))
     }
 }

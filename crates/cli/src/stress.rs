@@ -3,7 +3,7 @@
 use clap::Args;
 use ivf_control::Backend;
 use ivf_harness::stress::{self, StressCounts};
-use ivf_harness::Error;
+use ivf_results::Error;
 use serde_json::json;
 
 /// Arguments of `ivf stress`.
@@ -26,7 +26,7 @@ pub struct StressArgs {
 /// Run `ivf stress`; `Ok((text, passed))`.
 pub fn run(args: &StressArgs) -> Result<(String, bool), Error> {
     for &b in &args.backends {
-        ivf_harness::error::require_backend(b)?;
+        ivf_results::error::require_backend(b)?;
     }
     let rows: Vec<StressCounts> = stress::run(&args.backends, args.steps, args.seed)?;
     let passed = stress::passed(&rows);

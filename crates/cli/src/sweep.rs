@@ -3,7 +3,7 @@
 
 use clap::{Args, Subcommand};
 use ivf_harness::sweep::{self, merge, run, slurm, Plan, Shard, Status, Sweep};
-use ivf_harness::Error;
+use ivf_results::Error;
 use std::path::PathBuf;
 
 /// Arguments of `ivf sweep`.
@@ -142,7 +142,7 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
         } => {
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            ivf_harness::error::check_count("threads", threads as u64, 1, 1024)?;
+            ivf_results::error::check_count("threads", threads as u64, 1, 1024)?;
             let r = run::run_shard(dir, *shard, threads, &|id, r| match r {
                 Ok(sweep::cell::Ran::Now(s)) => eprintln!("cell {id}: done in {s:.2} s"),
                 Ok(sweep::cell::Ran::Elsewhere) => {
@@ -178,7 +178,7 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
         SweepCommand::Status { dir, shards, json } => {
             let n = match shards {
                 Some(n) => {
-                    ivf_harness::error::check_count(
+                    ivf_results::error::check_count(
                         "shards",
                         *n as u64,
                         1,

@@ -5,7 +5,7 @@
 use super::plot::{legend, sample, svg, Drawn};
 use super::Figure;
 use ivf_guidance::admittance;
-use ivf_harness::Error;
+use ivf_results::Error;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 

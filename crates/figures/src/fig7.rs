@@ -6,7 +6,7 @@ use super::plot::{
     box_elements, five_numbers, jitter, padded_range, scheme_color, scheme_label, svg, Drawn,
 };
 use super::Figure;
-use ivf_harness::Error;
+use ivf_results::Error;
 use plotters::prelude::*;
 use serde::Deserialize;
 use std::collections::BTreeMap;

@@ -5,7 +5,7 @@
 use super::figure_data::{Geometry, PathRow};
 use super::plot::{legend, padded_range, sample, scheme_color, scheme_label, svg, Drawn};
 use super::Figure;
-use ivf_harness::Error;
+use ivf_results::Error;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::collections::BTreeMap;

@@ -6,7 +6,7 @@ use super::fig7::{box_panel, TrialRow};
 use super::figure_data::ProfileRow;
 use super::plot::{five_numbers, legend, sample, scheme_color, scheme_label, svg, Drawn};
 use super::Figure;
-use ivf_harness::Error;
+use ivf_results::Error;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 

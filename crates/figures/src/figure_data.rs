@@ -2,10 +2,10 @@
 //! per-trial beta profiles (`NAME_profiles.csv`), sampled TCP paths (`NAME_paths.csv`) and the
 //! fixture geometry (in `NAME_manifest.json`).
 
-use ivf_harness::Error;
+use ivf_results::Error;
 use std::path::Path;
 
-pub use ivf_results::rows::{geometry, path_rows, profile_rows, Geometry, PathRow, ProfileRow};
+pub use ivf_results::rows::{Geometry, PathRow, ProfileRow};
 
 /// Read every row of a CSV file; the error names the file and the row.
 pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, Error> {

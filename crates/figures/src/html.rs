@@ -2,7 +2,7 @@
 //! tables, links to the input files and the provenance of every input. No server, no scripts.
 
 use super::{Collected, Format};
-use ivf_harness::Error;
+use ivf_results::Error;
 use std::path::{Component, Path, PathBuf};
 
 /// A table of the report.
@@ -193,7 +193,7 @@ pub fn page(c: &Collected, _from: &Path, out: &Path, format: Format) -> String {
     h += &format!(
         "</table>\n<p>Report drawn by ivf {} (commit {}).</p>\n</body></html>\n",
         env!("CARGO_PKG_VERSION"),
-        ivf_harness::provenance::COMMIT
+        ivf_results::provenance::COMMIT
     );
     h
 }

@@ -17,8 +17,8 @@ pub mod latency;
 pub mod plot;
 pub mod solvers;
 
-use ivf_harness::output::OutputDir;
-use ivf_harness::Error;
+use ivf_results::output::OutputDir;
+use ivf_results::Error;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -82,7 +82,7 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
         )));
     }
     for (opt, name) in [("exp1", exp1), ("exp2", exp2)] {
-        ivf_harness::results::check_name(name).map_err(|e| e.context(format!("--{opt}")))?;
+        ivf_results::layout::check_name(name).map_err(|e| e.context(format!("--{opt}")))?;
     }
     let mut c = Collected {
         figures: vec![fig4b::draw()?],

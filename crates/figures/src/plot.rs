@@ -1,6 +1,6 @@
 //! Shared drawing: an SVG canvas into a string, scheme colours, box plots with their points.
 
-use ivf_harness::Error;
+use ivf_results::Error;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

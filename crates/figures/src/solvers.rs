@@ -4,7 +4,7 @@
 
 use super::plot::{legend, palette, sample, svg, Drawn};
 use super::Figure;
-use ivf_harness::Error;
+use ivf_results::Error;
 use plotters::prelude::*;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};

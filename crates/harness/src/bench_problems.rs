@@ -6,12 +6,12 @@
 //! the best (qpbenchmark's `runtime`) and the median of the repeats. Rows are in qpbenchmark's
 //! results columns, so one file holds Rust and Python solvers.
 
-use crate::output::{OutputDir, OutputOptions};
-use crate::Error;
 use ivf_qp::{
     ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem,
     QpSolution, QpSolver,
 };
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::Error;
 use serde::Serialize;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -419,7 +419,7 @@ pub const MAX_REPEAT: u64 = 100_000;
 
 /// Run the comparison; returns the summary text (and writes `out`, if given).
 pub fn run(args: &BenchConfig) -> Result<String, Error> {
-    crate::error::check_count("repeat", args.repeat, 1, MAX_REPEAT)?;
+    ivf_results::error::check_count("repeat", args.repeat, 1, MAX_REPEAT)?;
     // The output folder is claimed before any solve: a refusal costs no compute.
     let out = match &args.out {
         Some(o) => {
@@ -469,7 +469,7 @@ pub fn run(args: &BenchConfig) -> Result<String, Error> {
 
 /// Write the rows and the manifest into the output folder, whole.
 fn write_rows(out: OutputDir, rows: &[ResultRow], args: &BenchConfig) -> Result<(), Error> {
-    out.write_with("results.csv", |p| crate::output::write_csv(p, rows))?;
+    out.write_with("results.csv", |p| ivf_results::output::write_csv(p, rows))?;
     out.finish_with(serde_json::json!({
         "dirs": args.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
         "repeat": args.repeat,

@@ -3,14 +3,16 @@
 //! closed loop and its folder written whole: `trials.csv`, `timing.csv`, `profiles.csv`,
 //! `paths.csv`, optional trajectories, `summary.txt`, `summary.json` and the manifest.
 
-use crate::output::{csv_error, write_csv, OutputDir, OutputOptions};
-use crate::{Error, Result};
 use ivf_control::Backend;
 use ivf_kinematics::Robot7;
+use ivf_results::output::{csv_error, write_csv, OutputDir, OutputOptions};
 use ivf_results::report;
-use ivf_results::rows::{geometry, path_rows, profile_rows, TimingRow};
+use ivf_results::rows::TimingRow;
 use ivf_results::summary::{Summary, SUMMARY_JSON};
-use ivf_sim::{run_experiment, Experiment, Record, TrialMetrics, TrialResult};
+use ivf_results::TrialRow;
+use ivf_results::{Error, Result};
+use ivf_sim::rows::{geometry, path_rows, profile_rows};
+use ivf_sim::{run_experiment, Experiment, Record, TrialResult};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -90,9 +92,10 @@ pub fn prepare(request: &Request) -> Result<Prepared> {
         e.validate(&robot).map_err(|m| {
             Error::input(format!("experiment {n} with the command-line options: {m}"))
         })?;
-        crate::results::check_name(&e.name).map_err(|m| m.context(format!("experiment {n}")))?;
+        ivf_results::layout::check_name(&e.name)
+            .map_err(|m| m.context(format!("experiment {n}")))?;
         let backend = backend_of(request, &e);
-        crate::error::require_backend(backend)?;
+        ivf_results::error::require_backend(backend)?;
         if request.trajectories
             && e.trajectory_bytes_bound() > ivf_sim::experiment::MAX_TRAJECTORY_BYTES
         {
@@ -147,7 +150,7 @@ pub fn run(prepared: Prepared, progress: &(dyn Fn() + Sync)) -> Result<Outcome> 
             Record::Metrics
         };
         let results = run_experiment(&e, &robot, backend, record, progress)?;
-        let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
+        let rows: Vec<TrialRow> = results.iter().map(|r| r.metrics.clone()).collect();
         dir.write_with("trials.csv", |p| write_csv(p, &rows))?;
         dir.write_with("timing.csv", |p| {
             write_csv(p, rows.iter().map(TimingRow::from))
@@ -173,9 +176,10 @@ pub fn run(prepared: Prepared, progress: &(dyn Fn() + Sync)) -> Result<Outcome> 
                 );
             }
         }
-        let summary = report::summary(&e, &rows);
+        let design = e.design();
+        let summary = report::summary(&design, &rows);
         dir.write("summary.txt", &summary)?;
-        dir.write(SUMMARY_JSON, Summary::of(&e, &rows).to_json())?;
+        dir.write(SUMMARY_JSON, Summary::of(&design, &rows).to_json())?;
         let warnings = report::held_warnings(&rows);
         let experiment = toml::to_string(&e)
             .map_err(|err| Error::input(format!("cannot describe experiment {}: {err}", e.name)))?;

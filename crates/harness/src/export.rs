@@ -2,14 +2,14 @@
 //! and every Rust solver's solution) and as qpsolvers `.npz` files, in one output folder.
 
 use crate::json::mat_json;
-use crate::output::{OutputDir, OutputOptions};
 use crate::states::{random_state, IvfState, StateKind};
-use crate::Error;
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
 use ivf_guidance::{beta, GradientMethod, GuidanceParams};
 use ivf_ik::{Hessian, MuRule};
 use ivf_kinematics::{kuka_lbr_med7_r800, so3};
 use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolver};
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::Error;
 use rand::SeedableRng;
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -287,8 +287,8 @@ fn write(
 /// options), or one family; returns what was written, for the user.
 pub fn run(args: &ExportConfig) -> Result<String, Error> {
     let max = MAX_PROBLEMS as u64;
-    crate::error::check_count("count", args.count as u64, 1, max)?;
-    crate::error::check_count("closed-loop", args.closed_loop as u64, 0, max)?;
+    ivf_results::error::check_count("count", args.count as u64, 1, max)?;
+    ivf_results::error::check_count("closed-loop", args.closed_loop as u64, 0, max)?;
     let out = OutputDir::create(
         &args.out,
         &OutputOptions::new("export-problems", args.force),
@@ -377,7 +377,7 @@ pub fn run(args: &ExportConfig) -> Result<String, Error> {
 /// qp-goldfarb-idnani): scheme, trajectory, fixture start, target and the experiment's IK settings.
 type Run = (
     String,
-    Vec<ivf_sim::trial::TrajectoryRow>,
+    Vec<ivf_results::row::TrajectoryRow>,
     nalgebra::Vector3<f64>,
     ivf_guidance::Target,
     ControlSettings,
@@ -414,7 +414,7 @@ fn closed_loop_runs(seed: u64) -> Result<Vec<Run>, Error> {
 
 /// The state of the I-VF pipeline at a recorded step.
 fn state_at(
-    row: &ivf_sim::trial::TrajectoryRow,
+    row: &ivf_results::row::TrajectoryRow,
     start: nalgebra::Vector3<f64>,
     target: ivf_guidance::Target,
 ) -> IvfState {

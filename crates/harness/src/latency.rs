@@ -39,7 +39,7 @@ pub struct Workload {
 impl Workload {
     /// The states of a recorded closed-loop trial: `exp2`, I-VF, its first subject, the
     /// experiment's seed, the Goldfarb-Idnani back-end (what a user guiding the arm produces).
-    pub fn closed_loop(robot: &Robot7) -> Result<Self, crate::Error> {
+    pub fn closed_loop(robot: &Robot7) -> Result<Self, ivf_results::Error> {
         let e = Experiment::load("exp2", robot)?;
         let setup = e.trial_setup(
             robot,
@@ -145,7 +145,7 @@ pub struct LatencyRow {
     pub machine: String,
 }
 
-pub use ivf_sim::stats::new_histogram;
+pub use ivf_results::stats::new_histogram;
 
 /// What one latency row measures: a back-end with its control settings.
 #[derive(Clone, Debug)]
@@ -287,7 +287,7 @@ impl Workload {
     /// The workload named on the command line: `closed-loop`, `random` (1000 random states of
     /// every kind), or an exported problem folder or file (its states: `metadata` of
     /// `ivf-qp/1`).
-    pub fn parse(spec: &str) -> crate::Result<Self> {
+    pub fn parse(spec: &str) -> ivf_results::Result<Self> {
         let robot = ivf_kinematics::kuka_lbr_med7_r800();
         match spec {
             "closed-loop" => Workload::closed_loop(&robot),
@@ -309,10 +309,10 @@ impl Workload {
 }
 
 /// The states of exported problems: a folder of `ivf-qp/1` JSON files, or one file.
-fn problem_workload(path: &Path) -> crate::Result<Workload> {
+fn problem_workload(path: &Path) -> ivf_results::Result<Workload> {
     let files: Vec<PathBuf> = if path.is_dir() {
         let mut v: Vec<PathBuf> = std::fs::read_dir(path)
-            .map_err(|e| crate::Error::input(format!("--workload {}: {e}", path.display())))?
+            .map_err(|e| ivf_results::Error::input(format!("--workload {}: {e}", path.display())))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "json"))
             .collect();
@@ -321,7 +321,7 @@ fn problem_workload(path: &Path) -> crate::Result<Workload> {
     } else if path.is_file() {
         vec![path.to_path_buf()]
     } else {
-        return Err(crate::Error::input(format!(
+        return Err(ivf_results::Error::input(format!(
             "--workload {:?}: expected closed-loop, random, or an exported problem folder or file",
             path.display().to_string()
         )));
@@ -329,38 +329,38 @@ fn problem_workload(path: &Path) -> crate::Result<Workload> {
     let mut runs = Vec::with_capacity(files.len());
     for f in &files {
         let text = ivf_kinematics::input_file::read_text(f)
-            .map_err(|e| crate::Error::input(format!("--workload {e}")))?;
+            .map_err(|e| ivf_results::Error::input(format!("--workload {e}")))?;
         let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-            crate::Error::input(format!("--workload {}: not JSON: {e}", f.display()))
+            ivf_results::Error::input(format!("--workload {}: not JSON: {e}", f.display()))
         })?;
         // A folder holds problems beside other JSON (the exporter's manifest): read problems only.
         if doc.get("schema").and_then(|s| s.as_str()) != Some("ivf-qp/1") {
             if path.is_dir() {
                 continue;
             }
-            return Err(crate::Error::input(format!(
+            return Err(ivf_results::Error::input(format!(
                 "--workload {}: not an exported problem (no \"schema\": \"ivf-qp/1\")",
                 f.display()
             )));
         }
         let m = &doc["metadata"];
-        let vec = |field: &str, v: &serde_json::Value| -> crate::Result<Vec<f64>> {
+        let vec = |field: &str, v: &serde_json::Value| -> ivf_results::Result<Vec<f64>> {
             v.as_array()
                 .and_then(|a| a.iter().map(|x| x.as_f64()).collect::<Option<Vec<f64>>>())
                 .ok_or_else(|| {
-                    crate::Error::input(format!(
+                    ivf_results::Error::input(format!(
                         "--workload {}: metadata.{field} is missing or not a list of numbers",
                         f.display()
                     ))
                 })
         };
         let q = vec("q", &m["q"])?;
-        let v3 = |field: &str, v: &serde_json::Value| -> crate::Result<Vector3<f64>> {
+        let v3 = |field: &str, v: &serde_json::Value| -> ivf_results::Result<Vector3<f64>> {
             let x = vec(field, v)?;
             (x.len() == 3)
                 .then(|| Vector3::new(x[0], x[1], x[2]))
                 .ok_or_else(|| {
-                    crate::Error::input(format!(
+                    ivf_results::Error::input(format!(
                         "--workload {}: metadata.{field} has {} numbers, expected 3",
                         f.display(),
                         x.len()
@@ -368,7 +368,7 @@ fn problem_workload(path: &Path) -> crate::Result<Workload> {
                 })
         };
         if q.len() != 7 {
-            return Err(crate::Error::input(format!(
+            return Err(ivf_results::Error::input(format!(
                 "--workload {}: metadata.q has {} numbers, expected 7",
                 f.display(),
                 q.len()
@@ -388,7 +388,7 @@ fn problem_workload(path: &Path) -> crate::Result<Workload> {
         });
     }
     if runs.is_empty() {
-        return Err(crate::Error::input(format!(
+        return Err(ivf_results::Error::input(format!(
             "--workload {}: no problem files (.json of schema ivf-qp/1)",
             path.display()
         )));

@@ -2,17 +2,17 @@
 //! variant timed on one workload by [`measure`], each row with its `.hgrm` percentile file,
 //! `latency.csv` and a manifest, written whole; the measuring thread optionally pinned.
 
-use crate::error::check_count;
 use crate::latency::{
     measure, new_histogram, percentile_distribution, LatencyConfig, LatencyRow, Variant, Workload,
 };
-use crate::output::{write_csv, OutputDir, OutputOptions, Provenance};
-use crate::provenance::COMMIT;
-use crate::{Error, Result};
 use ivf_control::{Backend, ControlSettings};
 use ivf_guidance::{GradientMethod, GuidanceParams};
 use ivf_ik::Hessian;
 use ivf_kinematics::kuka_lbr_med7_r800;
+use ivf_results::error::check_count;
+use ivf_results::output::{write_csv, OutputDir, OutputOptions, Provenance};
+use ivf_results::provenance::COMMIT;
+use ivf_results::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -117,7 +117,7 @@ pub fn run(request: &Request, progress: &dyn Fn(u64, u64)) -> Result<Outcome> {
         )));
     }
     for &b in &request.backends {
-        crate::error::require_backend(b)?;
+        ivf_results::error::require_backend(b)?;
     }
     let variants = variants(request)?;
     let out = OutputDir::create(&request.out, &OutputOptions::new("latency", request.force))?;

@@ -223,8 +223,8 @@ pub fn stress(backend: Backend, steps: u64, seed: u64) -> StressCounts {
 pub const MAX_STEPS: u64 = 100_000_000;
 
 /// Drive each of `backends` for `steps` steps from states and faults drawn by `seed`.
-pub fn run(backends: &[Backend], steps: u64, seed: u64) -> crate::Result<Vec<StressCounts>> {
-    crate::error::check_count("steps", steps, 1, MAX_STEPS)?;
+pub fn run(backends: &[Backend], steps: u64, seed: u64) -> ivf_results::Result<Vec<StressCounts>> {
+    ivf_results::error::check_count("steps", steps, 1, MAX_STEPS)?;
     Ok(backends.iter().map(|&b| stress(b, steps, seed)).collect())
 }
 

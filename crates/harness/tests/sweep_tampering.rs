@@ -247,7 +247,7 @@ fn apply(dir: &Path, victim: &Path, c: &Change) {
 }
 
 /// Call `f`; a panic fails the case, an error is fine when it is an input or I/O error.
-fn quiet<T>(what: &str, f: impl FnOnce() -> ivf_harness::Result<T>) -> Result<(), TestCaseError> {
+fn quiet<T>(what: &str, f: impl FnOnce() -> ivf_results::Result<T>) -> Result<(), TestCaseError> {
     match std::panic::catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(_)) => Ok(()),
         Ok(Err(e)) => {

@@ -1,13 +1,16 @@
 //! The paper's claims as tests on a run's rows: each claim of an experiment file
-//! ([`ivf_sim::claim::Claim`]) gives, on one run, an [`Outcome`] at the subject level (each
+//! ([`Claim`]) gives, on one run, an [`Outcome`] at the subject level (each
 //! subject's mean over its paired trials, the exact signed-rank p and a subject bootstrap CI);
 //! over many runs (seeds and parameter levels, `ivf sweep verdicts`) the outcomes combine into
 //! a [`Robustness`].
 
 use crate::paired::{paired_of, Paired};
+use crate::row::TrialRow;
+use crate::Invalid;
 use ivf_control::Scheme;
-use ivf_sim::claim::{Claim, Expect};
-use ivf_sim::Invalid;
+
+mod schema;
+pub use schema::{Claim, Expect};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -124,7 +127,7 @@ impl TrialTable {
     }
 
     /// Trials in memory, as `trials.csv` would hold them.
-    pub fn of(trials: &[ivf_sim::TrialMetrics]) -> Result<Self, Invalid> {
+    pub fn of(trials: &[TrialRow]) -> Result<Self, Invalid> {
         let mut w = csv::Writer::from_writer(Vec::new());
         for t in trials {
             w.serialize(t)
@@ -323,6 +326,7 @@ pub fn robustness(verdicts: impl IntoIterator<Item = Verdict>) -> Robustness {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixture::claim;
 
     /// `subjects` x `trials` rows of `a` and `b` where `b`'s value is `a`'s plus `diff(subject)`.
     fn rows(subjects: usize, trials: usize, diff: impl Fn(usize) -> f64) -> Vec<ClaimRow> {
@@ -342,18 +346,6 @@ mod tests {
             }
         }
         v
-    }
-
-    fn claim(expect: Expect) -> Claim {
-        Claim {
-            paper: "S-VF takes longer".into(),
-            metric: "time_s".into(),
-            scheme: Scheme::Svf,
-            against: Some(Scheme::Ivf),
-            expect,
-            margin: (expect == Expect::Equivalent).then_some(0.1),
-            range: None,
-        }
     }
 
     #[test]

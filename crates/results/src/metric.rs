@@ -2,7 +2,7 @@
 //! in the summary, its unit, whether a time-out censors it and which way is better. Rows,
 //! summaries, paired tables, claims and figures name metrics through this one enum.
 
-use ivf_sim::TrialMetrics;
+use crate::TrialRow;
 use serde::Serialize;
 
 /// Which way a metric is better.
@@ -278,7 +278,7 @@ impl Metric {
     }
 
     /// Its value in a trial's metrics (counts as numbers; NaN where undefined).
-    pub fn value(self, m: &TrialMetrics) -> f64 {
+    pub fn value(self, m: &TrialRow) -> f64 {
         match self {
             Metric::TimeS => m.time_s,
             Metric::PositionErrorMm => m.position_error_mm,
@@ -343,7 +343,7 @@ mod tests {
             .filter(|m| m.in_trials_csv())
             .map(|m| m.column())
             .collect();
-        assert_eq!(columns, ivf_sim::trial::NUMERIC_METRICS);
+        assert_eq!(columns, crate::row::NUMERIC_METRICS);
     }
 
     #[test]

@@ -4,8 +4,8 @@
 
 use crate::metric::Metric;
 use crate::stats::median_iqr;
+use crate::TrialRow;
 use ivf_control::Scheme;
-use ivf_sim::TrialMetrics;
 
 /// A paired comparison of scheme `b` against scheme `a` on one metric, over the trials both ran
 /// with the same (subject, trial), hence the same operator and noise. The unit of analysis is
@@ -40,17 +40,17 @@ pub struct Paired {
 }
 
 /// Pair the trials of `a` and `b` by (subject, trial) and compare `metric`.
-pub fn paired(rows: &[TrialMetrics], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
+pub fn paired(rows: &[TrialRow], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
     paired_where(rows, a, b, metric, |_| true)
 }
 
 /// [`paired`] over the pairs whose trials both satisfy `keep` (the rest counted as dropped).
 pub fn paired_where(
-    rows: &[TrialMetrics],
+    rows: &[TrialRow],
     a: Scheme,
     b: Scheme,
     metric: Metric,
-    keep: fn(&TrialMetrics) -> bool,
+    keep: fn(&TrialRow) -> bool,
 ) -> Option<Paired> {
     use std::collections::BTreeMap;
     let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
@@ -108,8 +108,8 @@ pub fn paired_of(
 
 /// `other - ivf` on `metric` as the summary tables compare it: a trial's own time is censored
 /// by its time-out, so a pair with a time-out is dropped from the time (and only there).
-pub fn against_ivf(rows: &[TrialMetrics], other: Scheme, metric: Metric) -> Option<Paired> {
-    let keep: fn(&TrialMetrics) -> bool = if metric == Metric::TimeS {
+pub fn against_ivf(rows: &[TrialRow], other: Scheme, metric: Metric) -> Option<Paired> {
+    let keep: fn(&TrialRow) -> bool = if metric == Metric::TimeS {
         |m| !m.timed_out
     } else {
         |_| true

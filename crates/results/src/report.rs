@@ -1,12 +1,12 @@
 //! Experiment statistics and reporting: median and IQR, mean and sd, the summary table per
 //! scheme, and the rows of the compute-time and trajectory CSV files.
 
+use crate::design::Design;
 use crate::metric::Metric;
 pub use crate::paired::{against_ivf, paired, paired_of, paired_where, Paired};
-pub use crate::rows::{profile_rows, trajectory_header, trajectory_record, ProfileRow, TimingRow};
+pub use crate::rows::{trajectory_header, trajectory_record, ProfileRow, TimingRow};
+use crate::TrialRow;
 use ivf_control::Scheme;
-use ivf_sim::experiment::Experiment;
-use ivf_sim::trial::TrialMetrics;
 use serde::Serialize;
 
 pub use crate::stats::{mean_sd, median_iqr};
@@ -76,7 +76,7 @@ impl std::fmt::Display for HeldWarning {
 }
 
 /// The schemes of `rows` over the held-step share.
-pub fn held_warnings(rows: &[TrialMetrics]) -> Vec<HeldWarning> {
+pub fn held_warnings(rows: &[TrialRow]) -> Vec<HeldWarning> {
     let mut out: Vec<HeldWarning> = Vec::new();
     for m in rows {
         let i = match out.iter().position(|w| w.scheme == m.scheme) {
@@ -98,12 +98,12 @@ pub fn held_warnings(rows: &[TrialMetrics]) -> Vec<HeldWarning> {
 }
 
 /// The trials of one scheme.
-pub fn of_scheme(rows: &[TrialMetrics], scheme: Scheme) -> Vec<&TrialMetrics> {
+pub fn of_scheme(rows: &[TrialRow], scheme: Scheme) -> Vec<&TrialRow> {
     rows.iter().filter(|m| m.scheme == scheme).collect()
 }
 
 /// Median of one metric over the trials of a scheme.
-pub fn scheme_median(rows: &[TrialMetrics], scheme: Scheme, metric: Metric) -> f64 {
+pub fn scheme_median(rows: &[TrialRow], scheme: Scheme, metric: Metric) -> f64 {
     let v: Vec<f64> = of_scheme(rows, scheme)
         .into_iter()
         .map(|m| metric.value(m))
@@ -112,7 +112,7 @@ pub fn scheme_median(rows: &[TrialMetrics], scheme: Scheme, metric: Metric) -> f
 }
 
 /// A scheme's times as censored observations: a timed-out trial is censored at its time.
-pub fn timed(rows: &[TrialMetrics], scheme: Scheme) -> Vec<crate::survival::Timed> {
+pub fn timed(rows: &[TrialRow], scheme: Scheme) -> Vec<crate::survival::Timed> {
     of_scheme(rows, scheme)
         .into_iter()
         .map(|m| crate::survival::Timed {
@@ -147,7 +147,7 @@ pub fn what_it_tests(other: Scheme) -> &'static str {
 }
 
 /// The paired comparisons the summary prints: I-VF against every other scheme of the experiment.
-pub fn paired_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
+pub fn paired_table(e: &Design, rows: &[TrialRow]) -> String {
     let mut s = String::new();
     if !e.schemes.contains(&Scheme::Ivf) {
         return s;
@@ -189,7 +189,7 @@ pub const CLAIM_ALPHA: f64 = 0.05;
 
 /// The experiment's claims judged on this run alone (subject level); whether a verdict holds
 /// across seeds and parameters is `ivf sweep verdicts`' question.
-pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
+pub fn claims_table(e: &Design, rows: &[TrialRow]) -> String {
     if e.claims.is_empty() {
         return String::new();
     }
@@ -239,49 +239,24 @@ pub fn claims_table(e: &Experiment, rows: &[TrialMetrics]) -> String {
     s
 }
 
-/// The beta range the cone allows (deg): the null-space motion moves the TCP only inside the
-/// cone, so `eta_g` stays within phi of the cone axis and beta within `beta0 +- phi` (for a
-/// target rotation axis that stays put; rotating the tool about another axis moves it).
-pub fn reachable_beta(e: &Experiment) -> (f64, f64) {
-    let (b0, phi) = (e.target.beta0_deg, e.guidance.cone_half_angle_deg);
-    ((b0 - phi).max(0.0), (b0 + phi).min(180.0))
-}
-
 /// The summary table of one experiment: the reachable beta range, per scheme successes and
 /// median \[IQR\] of every metric, failures and clipping, the paired differences and the
 /// paper's figures.
-pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
+pub fn summary(e: &Design, rows: &[TrialRow]) -> String {
     let mut s = format!(
         "\n== {} ({}): {} subjects x {} trials, simulated operators\n",
         e.name, e.description, e.subjects, e.trials
     );
-    let (lo, hi) = reachable_beta(e);
-    s += &format!(
-        "cone phi = {} deg, beta0 = {} deg, beta rule {}, mu rule {}: inside the cone beta stays in [{lo:.0}, {hi:.0}] deg{}\n",
-        e.guidance.cone_half_angle_deg,
-        e.target.beta0_deg,
-        e.beta.rule,
-        e.beta.mu_rule,
-        if (lo..=hi).contains(&90.0) { "" } else { " (90 deg is not reachable)" }
-    );
-    let op = &e.operator;
-    let r = op.grip_offset.map(|x| x.mean * 1e3);
-    s += &format!(
-        "operator: grip {} (r_grip mean ({:.0}, {:.0}, {:.0}) mm in the TCP frame, compensation {}), push {}, S-VF rotation mode {}\n",
-        op.grip,
-        r[0],
-        r[1],
-        r[2],
-        op.grip_compensation.mean,
-        op.push,
-        e.guidance.svf_rotate
-    );
+    for line in &e.settings {
+        s += line;
+        s += "\n";
+    }
     s += &format!("{:<26}", "median [IQR]");
     for sc in &e.schemes {
         s += &format!(" {:>24}", sc.name());
     }
     s += "\n";
-    let by: Vec<Vec<&TrialMetrics>> = e.schemes.iter().map(|&sc| of_scheme(rows, sc)).collect();
+    let by: Vec<Vec<&TrialRow>> = e.schemes.iter().map(|&sc| of_scheme(rows, sc)).collect();
     s += &format!("{:<26}", "success");
     for b in &by {
         let ok = b.iter().filter(|m| m.success).count();
@@ -358,47 +333,8 @@ pub fn summary(e: &Experiment, rows: &[TrialMetrics]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ivf_control::Backend;
-    use ivf_sim::trial::{StepTiming, TrajectoryRow};
-
-    fn metrics(scheme: Scheme, time_s: f64) -> TrialMetrics {
-        TrialMetrics {
-            scheme,
-            backend: Backend::QP_GOLDFARB_IDNANI,
-            subject: 0,
-            trial: 0,
-            seed: 0,
-            success: true,
-            timed_out: false,
-            time_s,
-            position_error_mm: 1.0,
-            orientation_error_deg: 1.0,
-            path_length_m: 0.5,
-            energy_j: 1.0,
-            effort_force_ns: 10.0,
-            effort_torque_nms: 1.0,
-            energy_approach_j: 1.0,
-            energy_contact_j: 0.0,
-            energy_in_place_j: 0.0,
-            rotation_to_do_at_50_deg: 30.0,
-            rotation_to_do_at_90_deg: 5.0,
-            infeasible_steps: 0,
-            settle_s: 0.0,
-            settle_timed_out: false,
-            mode_switches: 0,
-            beta_last10_mean_deg: 80.0,
-            beta_last10_sd_deg: 5.0,
-            beta_approach_mean_deg: 85.0,
-            beta_approach_abs_dev_deg: 5.0,
-            beta_approach_samples_excluded: 0,
-            beta_initial_deg: 54.0,
-            max_cone_violation_mm: 0.0,
-            joint_clipping_steps: 0,
-            solver_failures: 0,
-            tcp_limited_steps: 0,
-            timing: StepTiming::default(),
-        }
-    }
+    use crate::fixture::{design, metrics};
+    use crate::row::{StepTiming, TrajectoryRow};
 
     #[test]
     fn the_numeric_metrics_are_the_number_columns_of_the_rows() {
@@ -408,7 +344,7 @@ mod tests {
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let values: Vec<&str> = lines.next().unwrap().split(',').collect();
-        let numeric = ivf_sim::trial::NUMERIC_METRICS;
+        let numeric = crate::row::NUMERIC_METRICS;
         for (h, v) in header.iter().zip(&values) {
             let is_number = v.parse::<f64>().is_ok();
             let is_id = ["subject", "trial", "seed"].contains(h);
@@ -419,7 +355,7 @@ mod tests {
 
     #[test]
     fn a_scheme_held_on_more_than_one_step_in_a_hundred_is_warned_of() {
-        let with = |scheme, held, steps| TrialMetrics {
+        let with = |scheme, held, steps| TrialRow {
             solver_failures: held,
             timing: StepTiming {
                 steps,
@@ -505,7 +441,7 @@ mod tests {
         let km = crate::survival::kaplan_meier(&t);
         assert_eq!(km.median(), Some(33.0));
         // The summary prints the censored times and says what was dropped.
-        let e = ivf_sim::Experiment::load_with_robot("exp1").unwrap().0;
+        let e = design(&[Scheme::Ivf, Scheme::Svf]);
         let table = paired_table(&e, &rows);
         assert!(
             table.contains("(1 pairs with a time-out dropped)"),
@@ -537,8 +473,7 @@ mod tests {
 
     #[test]
     fn summary_groups_by_scheme_and_reports_the_time_ratio() {
-        let robot = ivf_kinematics::kuka_lbr_med7_r800();
-        let e = Experiment::load("exp1", &robot).unwrap();
+        let e = design(&[Scheme::Ivf, Scheme::Svf, Scheme::Adm]);
         let rows = [
             metrics(Scheme::Ivf, 10.0),
             metrics(Scheme::Ivf, 12.0),

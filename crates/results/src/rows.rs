@@ -2,10 +2,8 @@
 //! profiles (`profiles.csv`), sampled TCP paths (`paths.csv`), per-trial trajectories, and the
 //! fixture geometry the manifest records for the path figure.
 
+use crate::row::{TrajectoryRow, TrialRow};
 use ivf_control::{Backend, Scheme};
-use ivf_kinematics::{so3, Robot7};
-use ivf_sim::trial::{TrajectoryRow, TrialMetrics, TrialResult, PATH_SAMPLE_S};
-use ivf_sim::Experiment;
 use serde::{Deserialize, Serialize};
 
 /// One row of `<experiment>_timing.csv`: compute time of a trial's control steps.
@@ -31,8 +29,8 @@ pub struct TimingRow {
     pub steps: usize,
 }
 
-impl From<&TrialMetrics> for TimingRow {
-    fn from(m: &TrialMetrics) -> Self {
+impl From<&TrialRow> for TimingRow {
+    fn from(m: &TrialRow) -> Self {
         Self {
             scheme: m.scheme,
             backend: m.backend,
@@ -92,28 +90,6 @@ pub struct ProfileRow {
     pub beta_deg: Option<f64>,
 }
 
-/// Profile rows of every trial.
-pub fn profile_rows(results: &[ivf_sim::trial::TrialResult]) -> Vec<ProfileRow> {
-    let w = 1.0 / ivf_sim::trial::PROFILE_BINS as f64;
-    results
-        .iter()
-        .flat_map(|r| {
-            let m = &r.metrics;
-            r.beta_profile
-                .iter()
-                .enumerate()
-                .map(move |(k, &b)| ProfileRow {
-                    scheme: m.scheme.name().to_string(),
-                    subject: m.subject,
-                    trial: m.trial,
-                    progress_lo: k as f64 * w,
-                    progress_hi: (k + 1) as f64 * w,
-                    beta_deg: b.is_finite().then_some(b),
-                })
-        })
-        .collect()
-}
-
 /// One sample of a trial's TCP path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PathRow {
@@ -147,41 +123,4 @@ pub struct Geometry {
     pub target_rotation_vector: [f64; 3],
     /// Cone half-angle phi (deg).
     pub cone_half_angle_deg: f64,
-}
-
-/// Path rows of trial 0 of the first `per_scheme` subjects of every scheme.
-pub fn path_rows(results: &[TrialResult], per_scheme: usize) -> Vec<PathRow> {
-    results
-        .iter()
-        .filter(|r| r.metrics.trial == 0 && r.metrics.subject < per_scheme)
-        .flat_map(|r| {
-            let m = &r.metrics;
-            let n = r.tcp_path.len();
-            r.tcp_path.iter().enumerate().map(move |(k, p)| PathRow {
-                scheme: m.scheme.name().to_string(),
-                subject: m.subject,
-                trial: m.trial,
-                // The last sample is the final pose, not on the sampling grid.
-                t_s: if k + 1 == n {
-                    m.time_s
-                } else {
-                    k as f64 * PATH_SAMPLE_S
-                },
-                x: p[0],
-                y: p[1],
-                z: p[2],
-            })
-        })
-        .collect()
-}
-
-/// The fixture geometry of `e` on `robot` (for the manifest).
-pub fn geometry(e: &Experiment, robot: &Robot7) -> Geometry {
-    let t = e.target_pose(robot);
-    Geometry {
-        start: ivf_control::start_pose(robot, &e.q0()).translation.into(),
-        target: t.position.into(),
-        target_rotation_vector: so3::log(&t.rotation).into(),
-        cone_half_angle_deg: e.guidance.cone_half_angle_deg,
-    }
 }

@@ -4,12 +4,13 @@
 //! outcome on the run. Undefined statistics are `null`.
 
 use crate::claim::{evaluate, Outcome, TrialTable, Verdict};
+use crate::design::Design;
 use crate::metric::Metric;
 use crate::paired::against_ivf;
 use crate::report::{of_scheme, timed, CLAIM_ALPHA, PAIRED_METRICS, SUMMARY_METRICS};
 use crate::stats::median_iqr;
+use crate::TrialRow;
 use ivf_control::Scheme;
-use ivf_sim::{Experiment, TrialMetrics};
 use serde::{Deserialize, Serialize};
 
 /// The format marker of `summary.json`.
@@ -140,7 +141,7 @@ fn verdict_name(v: Verdict) -> String {
 
 impl Summary {
     /// The summary of experiment `e`'s rows.
-    pub fn of(e: &Experiment, rows: &[TrialMetrics]) -> Self {
+    pub fn of(e: &Design, rows: &[TrialRow]) -> Self {
         let schemes = e
             .schemes
             .iter()
@@ -260,25 +261,20 @@ impl Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixture::{design, metrics};
 
     #[test]
     fn the_summary_holds_the_texts_figures_and_reads_back() {
-        let (e, robot) = ivf_sim::Experiment::load_with_robot("exp1").unwrap();
-        let e = ivf_sim::Experiment {
-            subjects: 2,
-            trials: 1,
-            timeout_s: 3.0,
-            ..e
-        };
-        let results = ivf_sim::run_experiment(
-            &e,
-            &robot,
-            ivf_control::Backend::QP_GOLDFARB_IDNANI,
-            ivf_sim::Record::Metrics,
-            &|| {},
-        )
-        .unwrap();
-        let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
+        let e = design(&[Scheme::Ivf, Scheme::Svf]);
+        let mut rows = Vec::new();
+        for (subject, (ivf, svf)) in [(10.0, 13.0), (12.0, 18.0)].into_iter().enumerate() {
+            for (scheme, t) in [(Scheme::Ivf, ivf), (Scheme::Svf, svf)] {
+                rows.push(TrialRow {
+                    subject,
+                    ..metrics(scheme, t)
+                });
+            }
+        }
         let s = Summary::of(&e, &rows);
         assert_eq!(s.schemes.len(), e.schemes.len());
         // The medians are the summary table's.

@@ -3,13 +3,13 @@
 //! overrides of the operator population, guidance parameters and control settings (`[loop]`,
 //! `[safety]`, `[ik]`, `[beta]`, `[solver.*]`, as [`ControlSettings`]).
 
-pub use crate::invalid::Invalid;
 use crate::operator::Population;
 use ivf_control::Scheme;
 use ivf_control::{ControlSettings, SafetySettings, SolverSettings};
 use ivf_guidance::{GuidanceParams, Target};
 use ivf_ik::{BetaTermSettings, IkSettings, LoopSettings};
 use ivf_kinematics::{so3, Robot7, Q7};
+use ivf_results::{Design, Invalid};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -94,7 +94,7 @@ pub struct Experiment {
     /// The paper's claims as tests on the rows (`ivf sweep verdicts` judges them over seeds
     /// and parameter levels).
     #[serde(default)]
-    pub claims: Vec<crate::claim::Claim>,
+    pub claims: Vec<ivf_results::claim::Claim>,
     /// Operator population (defaults: `docs/operator-model.md`).
     #[serde(default)]
     pub operator: Population,
@@ -275,7 +275,7 @@ impl Experiment {
     /// Upper bound of the bytes that recording every trial's trajectory takes.
     pub fn trajectory_bytes_bound(&self) -> f64 {
         let trials = self.trial_count() as f64;
-        trials * self.steps_per_trial() * std::mem::size_of::<crate::trial::TrajectoryRow>() as f64
+        trials * self.steps_per_trial() * std::mem::size_of::<ivf_results::TrajectoryRow>() as f64
     }
 
     /// Check every field (also after command-line overrides); the error names the field.
@@ -440,6 +440,60 @@ impl Experiment {
             position: tcp.translation + eta * t.distance_m,
             rotation: so3::exp(&(axis * t.rotation_deg.to_radians())) * tcp.rotation,
         }
+    }
+
+    /// The beta range the cone allows (deg): the null-space motion moves the TCP only inside
+    /// the cone, so `eta_g` stays within phi of the cone axis and beta within `beta0 +- phi`
+    /// (for a target rotation axis that stays put; rotating the tool about another axis moves
+    /// it).
+    pub fn reachable_beta(&self) -> (f64, f64) {
+        let (b0, phi) = (self.target.beta0_deg, self.guidance.cone_half_angle_deg);
+        ((b0 - phi).max(0.0), (b0 + phi).min(180.0))
+    }
+
+    /// What the summaries need of this experiment, its settings described in a few lines.
+    pub fn design(&self) -> Design {
+        let (lo, hi) = self.reachable_beta();
+        let op = &self.operator;
+        let r = op.grip_offset.map(|x| x.mean * 1e3);
+        Design {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            subjects: self.subjects,
+            trials: self.trials,
+            seed: self.seed,
+            schemes: self.schemes.clone(),
+            timeout_s: self.timeout_s,
+            claims: self.claims.clone(),
+            paper: self.paper.clone(),
+            settings: vec![
+                format!(
+                    "cone phi = {} deg, beta0 = {} deg, beta rule {}, mu rule {}: inside the cone beta stays in [{lo:.0}, {hi:.0}] deg{}",
+                    self.guidance.cone_half_angle_deg,
+                    self.target.beta0_deg,
+                    self.beta.rule,
+                    self.beta.mu_rule,
+                    if (lo..=hi).contains(&90.0) { "" } else { " (90 deg is not reachable)" }
+                ),
+                format!(
+                    "operator: grip {} (r_grip mean ({:.0}, {:.0}, {:.0}) mm in the TCP frame, compensation {}), push {}, S-VF rotation mode {}",
+                    op.grip,
+                    r[0],
+                    r[1],
+                    r[2],
+                    op.grip_compensation.mean,
+                    op.push,
+                    self.guidance.svf_rotate
+                ),
+            ],
+        }
+    }
+}
+
+/// An experiment file refused is an input error of the command that read it.
+impl From<ExperimentError> for ivf_results::Error {
+    fn from(e: ExperimentError) -> Self {
+        ivf_results::Error::input(e.to_string())
     }
 }
 

@@ -3,10 +3,10 @@
 //! every scheme, and the torque `r_grip x f` of a hand that holds the handle at a fixed grip offset.
 //! Model and literature: `docs/operator-model.md`.
 
-use crate::invalid::Invalid;
 use ivf_control::{Scheme, SvfMode};
 use ivf_guidance::Target;
 use ivf_kinematics::{so3, Frame};
+use ivf_results::Invalid;
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};

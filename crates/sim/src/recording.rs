@@ -1,13 +1,9 @@
 //! What a trial records beside its metrics: the TCP path, sampled for figures, and on request
 //! the per-step trajectory. Both are allocated at set-up.
 
-use ivf_guidance::GuidanceOutput;
-use ivf_kinematics::{so3, Frame, Q7};
+use ivf_kinematics::Frame;
+use ivf_results::row::{TrajectoryRow, PATH_SAMPLE_S};
 use nalgebra::Vector3;
-use serde::Serialize;
-
-/// Sampling period of the recorded TCP path (s).
-pub const PATH_SAMPLE_S: f64 = 0.02;
 
 /// What a trial records beside its metrics.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,60 +12,6 @@ pub enum Record {
     Metrics,
     /// The metrics and the per-step trajectory.
     Trajectory,
-}
-
-/// One recorded step.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct TrajectoryRow {
-    /// Time (s).
-    pub t: f64,
-    /// Joint positions.
-    pub q: [f64; 7],
-    /// TCP position (m).
-    pub p: [f64; 3],
-    /// TCP orientation as a rotation vector (rad).
-    pub r: [f64; 3],
-    /// Force (N).
-    pub f: [f64; 3],
-    /// Torque (N m).
-    pub tau: [f64; 3],
-    /// Commanded linear velocity (m/s).
-    pub v: [f64; 3],
-    /// Commanded angular velocity (rad/s).
-    pub omega: [f64; 3],
-    /// beta (deg; NaN where undefined).
-    pub beta_deg: f64,
-    /// Cone radius at the TCP (m).
-    pub cone_radius: f64,
-    /// Distance to the cone axis (m).
-    pub dist_axis: f64,
-}
-
-impl TrajectoryRow {
-    /// The row of a step at time `t` (s) and joint positions `q` with TCP `tcp`, under the
-    /// wrench `(f, tau)`, commanded `out`, with beta (deg) before the step.
-    pub fn new(
-        t: f64,
-        q: &Q7,
-        tcp: &Frame,
-        (f, tau): (&Vector3<f64>, &Vector3<f64>),
-        out: &GuidanceOutput,
-        beta_deg: f64,
-    ) -> Self {
-        Self {
-            t,
-            q: (*q).into(),
-            p: tcp.translation.into(),
-            r: so3::log(&tcp.rotation).into(),
-            f: (*f).into(),
-            tau: (*tau).into(),
-            v: out.v.into(),
-            omega: out.omega.into(),
-            beta_deg,
-            cone_radius: out.frame.radius,
-            dist_axis: out.frame.dist_axis,
-        }
-    }
 }
 
 /// The recorder of one trial.

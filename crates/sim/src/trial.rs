@@ -13,12 +13,10 @@ use ivf_control::{Backend, ControlError, ControlSettings, Controller, Scheme, Sv
 use ivf_guidance::{beta, GuidanceParams, Target};
 use ivf_kinematics::{so3, KinematicsData, Robot7, Q7};
 use rand::Rng;
-use serde::Serialize;
 
-pub use crate::metrics::{
-    approach_beta, beta_profile, ApproachBeta, StepTiming, APPROACH_EXCLUDE_M, PROFILE_BINS,
-};
-pub use crate::recording::{Record, TrajectoryRow, PATH_SAMPLE_S};
+pub use crate::metrics::{approach_beta, beta_profile, ApproachBeta};
+pub use crate::recording::Record;
+use ivf_results::row::{TrajectoryRow, TrialRow, APPROACH_EXCLUDE_M, PROFILE_BINS};
 
 /// Everything a trial needs besides the subject.
 #[derive(Clone, Debug)]
@@ -43,126 +41,11 @@ pub struct TrialSetup {
     pub record: Record,
 }
 
-/// The columns of `trials.csv` that measure a trial by a number: what a claim may be judged on.
-/// The others identify the trial (`scheme`, `backend`, `subject`, `trial`, `seed`) or are flags
-/// (`success`, `timed_out`, `settle_timed_out`).
-pub const NUMERIC_METRICS: [&str; 25] = [
-    "time_s",
-    "position_error_mm",
-    "orientation_error_deg",
-    "path_length_m",
-    "energy_j",
-    "energy_approach_j",
-    "energy_contact_j",
-    "energy_in_place_j",
-    "effort_force_ns",
-    "effort_torque_nms",
-    "rotation_to_do_at_50_deg",
-    "rotation_to_do_at_90_deg",
-    "infeasible_steps",
-    "settle_s",
-    "mode_switches",
-    "beta_last10_mean_deg",
-    "beta_last10_sd_deg",
-    "beta_approach_mean_deg",
-    "beta_approach_abs_dev_deg",
-    "beta_approach_samples_excluded",
-    "beta_initial_deg",
-    "max_cone_violation_mm",
-    "joint_clipping_steps",
-    "solver_failures",
-    "tcp_limited_steps",
-];
-
-/// Per-trial metrics (one CSV row; columns documented in `docs/experiments.md`).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TrialMetrics {
-    /// Scheme.
-    pub scheme: Scheme,
-    /// Back-end.
-    pub backend: Backend,
-    /// Subject index.
-    pub subject: usize,
-    /// Trial index.
-    pub trial: usize,
-    /// Seed of the trial's noise (the same for every scheme: paired trials).
-    pub seed: u64,
-    /// Final errors within the thresholds, and no time-out.
-    pub success: bool,
-    /// The operator never judged the target reached.
-    pub timed_out: bool,
-    /// Time to the operator's stop (s).
-    pub time_s: f64,
-    /// Final position error (mm).
-    pub position_error_mm: f64,
-    /// Final orientation error (deg).
-    pub orientation_error_deg: f64,
-    /// TCP path length (m).
-    pub path_length_m: f64,
-    /// Work done by the operator's wrench on the robot (J).
-    pub energy_j: f64,
-    /// The part of `energy_j` done on the approach (J): neither of the two below.
-    pub energy_approach_j: f64,
-    /// The part of `energy_j` done in the contact phase (J).
-    pub energy_contact_j: f64,
-    /// The part of `energy_j` done turning in place (J): within [`APPROACH_EXCLUDE_M`] of the
-    /// target, or in an S-VF rotation.
-    pub energy_in_place_j: f64,
-    /// Effort: the integral of the operator's force magnitude over time (N s). (ours)
-    pub effort_force_ns: f64,
-    /// Effort: the integral of the operator's torque magnitude over time (N m s). (ours)
-    pub effort_torque_nms: f64,
-    /// True orientation error when the TCP first reached normalised progress `1 - dist/dist0`
-    /// of 0.5 (deg; NaN if it never did): the rotation still to do half-way, which the final
-    /// error (set by the operator's stop rule) hides. S-VF's is its initial rotation.
-    pub rotation_to_do_at_50_deg: f64,
-    /// The same at progress 0.9 (deg).
-    pub rotation_to_do_at_90_deg: f64,
-    /// Control steps whose QP was infeasible (the arm was held).
-    pub infeasible_steps: u64,
-    /// I-VF: how long the operator's contact phase lasted (s; 0 without one).
-    pub settle_s: f64,
-    /// I-VF: the contact phase ended at its limit, not by its criterion (the robot never stopped).
-    pub settle_timed_out: bool,
-    /// S-VF: mode switches made.
-    pub mode_switches: u32,
-    /// Mean beta over the steps of the last 10 % of the path (deg), equal weight per step: the
-    /// paper's wording read literally. The steps crowd where the TCP is slow, near the target,
-    /// where beta means nothing, so the summary shows the approach means instead; the column
-    /// stays for comparison with that reading.
-    pub beta_last10_mean_deg: f64,
-    /// Standard deviation of beta over the steps of the last 10 % of the path (deg).
-    pub beta_last10_sd_deg: f64,
-    /// beta over the approach (deg): samples with normalised progress `1 - dist/dist0` in
-    /// [0.9, 1), farther than [`APPROACH_EXCLUDE_M`] from the target, each weighted by the
-    /// progress made in its step (dwelling adds nothing).
-    pub beta_approach_mean_deg: f64,
-    /// `|90 deg - beta|` over the same samples and weights (deg): 60 and 120 deg are equally poor.
-    pub beta_approach_abs_dev_deg: f64,
-    /// Samples in the progress window left out: within [`APPROACH_EXCLUDE_M`] of the target, or
-    /// beta undefined.
-    pub beta_approach_samples_excluded: u64,
-    /// beta at the start (deg).
-    pub beta_initial_deg: f64,
-    /// Largest distance outside the cone (mm; 0 when never outside; NaN for Adm).
-    pub max_cone_violation_mm: f64,
-    /// Control steps in which a joint limit clipped the update.
-    pub joint_clipping_steps: u64,
-    /// Control steps whose solver did not return a solution, whose step was refused, or whose
-    /// output the controller held (the robot did not move).
-    pub solver_failures: u64,
-    /// Control steps scaled down by the hand-guiding TCP speed limits.
-    pub tcp_limited_steps: u64,
-    /// Compute time (wall clock, so not reproducible: kept out of the CSV of metrics).
-    #[serde(skip)]
-    pub timing: StepTiming,
-}
-
 /// A finished trial.
 #[derive(Clone, Debug)]
 pub struct TrialResult {
-    /// Metrics.
-    pub metrics: TrialMetrics,
+    /// Its row of `trials.csv`.
+    pub metrics: TrialRow,
     /// Per-step state, when recorded.
     pub trajectory: Vec<TrajectoryRow>,
     /// beta (deg) along normalised progress `1 - dist/dist0`: the mean of the steps whose
@@ -171,7 +54,8 @@ pub struct TrialResult {
     /// are left out, as in the approach metric: there `eta_g` points anywhere. The paper's
     /// Fig. 9 curve, per trial.
     pub beta_profile: [f64; PROFILE_BINS],
-    /// The TCP position (m, base frame) every [`PATH_SAMPLE_S`], for path figures.
+    /// The TCP position (m, base frame) every [`PATH_SAMPLE_S`](ivf_results::row::PATH_SAMPLE_S),
+    /// for path figures.
     pub tcp_path: Vec<[f64; 3]>,
 }
 
@@ -272,7 +156,7 @@ pub fn run_trial<R: Rng>(
     let pos_err = (target.position - kin.tcp.translation).norm();
     let ori_err = so3::angle_between(&kin.tcp.rotation, &target.rotation);
     let beta = betas.summary(work.path_m);
-    let metrics = TrialMetrics {
+    let metrics = TrialRow {
         scheme: setup.scheme,
         backend: setup.backend,
         subject: ids.0,

@@ -144,9 +144,9 @@ fn same_seed_same_rows_whatever_the_thread_count() {
         .collect::<Vec<_>>()
     };
     // Compute times are wall clock: the only columns allowed to differ (they are not in the CSV).
-    let untimed = |v: Vec<ivf_sim::TrialMetrics>| {
+    let untimed = |v: Vec<ivf_results::TrialRow>| {
         v.into_iter()
-            .map(|m| ivf_sim::TrialMetrics {
+            .map(|m| ivf_results::TrialRow {
                 timing: Default::default(),
                 ..m
             })
@@ -204,7 +204,7 @@ fn reordering_the_schemes_leaves_every_schemes_rows_unchanged() {
         )
         .unwrap()
         .into_iter()
-        .map(|r| ivf_sim::TrialMetrics {
+        .map(|r| ivf_results::TrialRow {
             timing: Default::default(),
             ..r.metrics
         })
@@ -214,7 +214,7 @@ fn reordering_the_schemes_leaves_every_schemes_rows_unchanged() {
     let b = rows(vec![Scheme::Vf, Scheme::Adm, Scheme::Ivf]);
     for scheme in [Scheme::Ivf, Scheme::Vf, Scheme::Adm] {
         // Compared as text: NaN (Adm's cone violation) is not equal to itself.
-        let of = |v: &[ivf_sim::TrialMetrics]| {
+        let of = |v: &[ivf_results::TrialRow]| {
             let rows: Vec<_> = v.iter().filter(|m| m.scheme == scheme).collect();
             format!("{rows:?}")
         };

@@ -10,7 +10,8 @@ use ivf_control::{Backend, Controller, Scheme, SvfMode};
 use ivf_guidance::beta;
 use ivf_ik::BetaRule;
 use ivf_kinematics::{kuka_lbr_med7_r800, KinematicsData};
-use ivf_sim::{run_experiment, Experiment, Record, TrialMetrics};
+use ivf_results::TrialRow;
+use ivf_sim::{run_experiment, Experiment, Record};
 use nalgebra::Vector3;
 
 /// Relative tolerance of the snapshot's numbers (bit-for-bit on this machine kind; the slack
@@ -117,7 +118,7 @@ fn in_closed_loop_ivf_holds_beta_near_90_on_the_approach_and_vf_does_not() {
     }
 }
 
-fn snapshot_rows(name: &str) -> Vec<TrialMetrics> {
+fn snapshot_rows(name: &str) -> Vec<TrialRow> {
     let robot = kuka_lbr_med7_r800();
     let mut e = Experiment::load(name, &robot).unwrap();
     e.subjects = 3;
@@ -135,7 +136,7 @@ fn snapshot_rows(name: &str) -> Vec<TrialMetrics> {
     .collect()
 }
 
-fn to_csv(rows: &[TrialMetrics]) -> String {
+fn to_csv(rows: &[TrialRow]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r).unwrap();

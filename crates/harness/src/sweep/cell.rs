@@ -8,11 +8,13 @@
 use super::cell_id::CellId;
 use super::plan::{Plan, PlannedCell};
 use super::spec::{BenchSpec, CellKind};
-use crate::output::{digest, write_csv, OutputDir, OutputOptions};
-use crate::{Error, Result};
 use ivf_control::Backend;
-use ivf_results::report::{profile_rows, TimingRow};
-use ivf_sim::{run_experiment, Experiment, Record, TrialMetrics};
+use ivf_results::output::{digest, write_csv, OutputDir, OutputOptions};
+use ivf_results::report::TimingRow;
+use ivf_results::TrialRow;
+use ivf_results::{Error, Result};
+use ivf_sim::rows::profile_rows;
+use ivf_sim::{run_experiment, Experiment, Record};
 use std::path::{Path, PathBuf};
 
 /// The kind of a cell's output folder.
@@ -122,12 +124,12 @@ pub fn state(dir: &Path, kind: CellKind, cell: &PlannedCell) -> CellState {
         }
         Ok(_) => {}
     }
-    let Some(manifest) = crate::output::read_manifest_value(&d) else {
+    let Some(manifest) = ivf_results::output::read_manifest_value(&d) else {
         return CellState::Broken(format!(
             "{shown}: no manifest of ours; a complete cell has one ({again})"
         ));
     };
-    let Some((found, listed)) = crate::output::kind_and_listing(&manifest) else {
+    let Some((found, listed)) = ivf_results::output::kind_and_listing(&manifest) else {
         return CellState::Broken(format!("{shown}: its manifest lists no files; {again}"));
     };
     if found != CELL_KIND {
@@ -167,7 +169,7 @@ pub fn verified_rows(dir: &Path, kind: CellKind, cell: &PlannedCell) -> Result<V
             p.display()
         ))
     };
-    let (_, listed) = crate::output::read_manifest(&d).ok_or_else(broken)?;
+    let (_, listed) = ivf_results::output::read_manifest(&d).ok_or_else(broken)?;
     let l = listed.iter().find(|l| l.path == f).ok_or_else(broken)?;
     if !p.symlink_metadata().is_ok_and(|m| m.is_file()) {
         return Err(broken());
@@ -249,7 +251,7 @@ pub fn run(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<Ran> {
                 "index": k,
                 "error": e.to_string(),
                 "host": host(),
-                "commit": crate::provenance::COMMIT,
+                "commit": ivf_results::provenance::COMMIT,
                 "slurm": slurm_ids(),
             });
             let failures = own_folder(dir, FAILURES)?;
@@ -304,7 +306,7 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             backend.require()?;
             let results = run_experiment(&e, &robot, backend, Record::Metrics, &|| {})?;
             let wall = t0.elapsed().as_secs_f64();
-            let rows: Vec<TrialMetrics> = results.iter().map(|r| r.metrics.clone()).collect();
+            let rows: Vec<TrialRow> = results.iter().map(|r| r.metrics.clone()).collect();
             out.write_with(ROWS, |p| write_csv(p, &rows))?;
             out.write_with("profiles.csv", |p| write_csv(p, profile_rows(&results)))?;
             out.write_with("timing.csv", |p| {
@@ -364,7 +366,7 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
         "levels": cell.levels,
         "shard": shard,
         "host": host(),
-        "cpu": ivf_sim::provenance::cpu_model(),
+        "cpu": ivf_results::provenance::cpu_model(),
         "threads": rayon::current_num_threads(),
         "slurm": slurm_ids(),
         "wall_time_s": wall,
@@ -379,6 +381,6 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
 
 /// The CPU model a complete cell ran on (from its manifest).
 pub fn cpu_of(dir: &Path, id: &CellId) -> Option<String> {
-    let v = crate::output::read_manifest_value(&cell_dir(dir, id))?;
+    let v = ivf_results::output::read_manifest_value(&cell_dir(dir, id))?;
     v.get("cpu")?.as_str().map(str::to_string)
 }

@@ -2,7 +2,7 @@
 //! It names the cell's folder (`cells/<id>/`) and its failure record (`failures/<id>.json`), so
 //! it is checked wherever it is read: a plan cannot name a path outside the sweep folder.
 
-use crate::{Error, Result};
+use ivf_results::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 

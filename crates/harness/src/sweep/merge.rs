@@ -7,8 +7,8 @@
 use super::cell::{self, CellState};
 use super::plan::Plan;
 use super::spec::CellKind;
-use crate::output::{csv_error, OutputDir, OutputOptions};
-use crate::{Error, Result};
+use ivf_results::output::{csv_error, OutputDir, OutputOptions};
+use ivf_results::{Error, Result};
 use std::path::Path;
 
 /// The kind of a merged output folder.
@@ -83,7 +83,7 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
             )));
         }
     }
-    crate::output::refuse_links_below(dir, out)?;
+    ivf_results::output::refuse_links_below(dir, out)?;
     let target = OutputDir::create(
         out,
         &OutputOptions::new(MERGE_KIND, true).protecting(&dir.join(cell::CELLS)),

@@ -3,8 +3,8 @@
 
 use super::cell_id::CellId;
 use super::spec::{show, typed_factors, Cell, CellKind, Sweep, SweepFile};
-use crate::output::{OutputDir, OutputOptions};
-use crate::{Error, Result};
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -96,7 +96,7 @@ impl Plan {
                     index: c.index,
                 })
                 .collect(),
-            ivf: crate::provenance::VERSION.into(),
+            ivf: ivf_results::provenance::VERSION.into(),
             rebuilt: std::sync::OnceLock::new(),
         }
     }
@@ -244,7 +244,7 @@ impl Plan {
             return Err(Error::input(format!(
                 "cell {}: this ivf ({}) resolves the cell differently from the ivf that planned it ({}); plan the sweep again with this ivf into a new folder",
                 c.id,
-                crate::provenance::VERSION,
+                ivf_results::provenance::VERSION,
                 self.ivf
             )));
         }
@@ -304,7 +304,7 @@ impl Plan {
 fn verify_listed(dir: &Path, bytes: &[u8]) -> Result<()> {
     use sha2::{Digest, Sha256};
     let shown = dir.join(PLAN);
-    let Some((kind, listed)) = crate::output::read_manifest(dir) else {
+    let Some((kind, listed)) = ivf_results::output::read_manifest(dir) else {
         return Err(Error::input(format!(
             "{}: its folder has no manifest of `ivf sweep plan`; expected a sweep folder made by it",
             shown.display()

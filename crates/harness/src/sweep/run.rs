@@ -3,7 +3,7 @@
 use super::cell::{self, CellState, Ran};
 use super::plan::Plan;
 use super::shard::Shard;
-use crate::{Error, Result};
+use ivf_results::{Error, Result};
 use rayon::prelude::*;
 use std::path::Path;
 

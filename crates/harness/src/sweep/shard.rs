@@ -2,7 +2,7 @@
 //! shard gets cells from the whole grid and a shard's cells do not depend on how far the
 //! others have come.
 
-use crate::{Error, Result};
+use ivf_results::{Error, Result};
 use std::fmt;
 use std::str::FromStr;
 

@@ -3,7 +3,7 @@
 
 use super::cell::write_atomic;
 use super::status::Status;
-use crate::{Error, Result};
+use ivf_results::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// The first line after the shebang of every job script we write (so a rewrite never replaces
@@ -51,8 +51,8 @@ fn check_word(opt: &str, v: &Option<String>) -> Result<()> {
 /// The job script for the sweep in `dir` (absolute), run by `ivf` at `binary` (absolute):
 /// `None` when `missing` leaves no shard to run.
 pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<String>> {
-    crate::error::check_count("tasks", o.tasks as u64, 1, super::shard::MAX_SHARDS as u64)?;
-    crate::error::check_count("cpus-per-task", o.cpus_per_task as u64, 1, 1024)?;
+    ivf_results::error::check_count("tasks", o.tasks as u64, 1, super::shard::MAX_SHARDS as u64)?;
+    ivf_results::error::check_count("cpus-per-task", o.cpus_per_task as u64, 1, 1024)?;
     check_word("partition", &o.partition)?;
     check_word("time", &o.time)?;
     check_word("mem", &o.mem)?;
@@ -83,7 +83,7 @@ pub fn script(dir: &Path, binary: &Path, o: &ArrayOptions) -> Result<Option<Stri
         format!("0-{}", o.tasks - 1)
     };
     if let Some(k) = o.max_parallel {
-        crate::error::check_count("max-parallel", k as u64, 1, o.tasks as u64)?;
+        ivf_results::error::check_count("max-parallel", k as u64, 1, o.tasks as u64)?;
         array += &format!("%{k}");
     }
     let sh = |what: &str, p: &Path| shell_word(what, p);

@@ -15,7 +15,7 @@
 //! name a value of the experiment schema, with that value's type, and every cell must pass the
 //! experiment's own checks. Cells are ordered by the factors (first slowest), seeds innermost.
 
-use crate::{Error, Result};
+use ivf_results::{Error, Result};
 use ivf_sim::Experiment;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
@@ -123,7 +123,7 @@ impl BenchSpec {
         for s in &self.settings {
             SettingsLevel::parse(s).map_err(|e| e.context("bench.settings"))?;
         }
-        crate::error::check_count("repeat", self.repeat, 1, MAX_REPEAT)
+        ivf_results::error::check_count("repeat", self.repeat, 1, MAX_REPEAT)
             .map_err(|e| e.context("bench"))?;
         for p in self.folders(dir) {
             if !p.is_dir() {

@@ -3,7 +3,7 @@
 use super::cell::{self, CellState};
 use super::plan::Plan;
 use super::shard::Shard;
-use crate::Result;
+use ivf_results::Result;
 use serde::Serialize;
 use std::path::Path;
 

@@ -11,10 +11,10 @@
 
 use super::cell::{cell_dir, ROWS};
 use super::plan::Plan;
-use crate::output::csv_error;
-use crate::{Error, Result};
 use ivf_results::claim::metric_value;
+use ivf_results::output::csv_error;
 use ivf_results::stats::median_iqr;
+use ivf_results::{Error, Result};
 use std::collections::HashMap;
 use std::path::Path;
 

@@ -8,10 +8,10 @@
 
 use super::cell::{self, CellState, ROWS};
 use super::plan::Plan;
-use crate::output::{OutputDir, OutputOptions};
-use crate::{Error, Result};
+use ivf_results::claim::Claim;
 use ivf_results::claim::{evaluate, robustness, Robustness, TrialTable, Verdict};
-use ivf_sim::claim::Claim;
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::{Error, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -279,8 +279,8 @@ pub fn judge(
 
 /// The commit in a cell's manifest.
 fn commit_of(cell_dir: &Path) -> Result<String> {
-    let p = cell_dir.join(crate::output::MANIFEST);
-    let v = crate::output::read_manifest_value(cell_dir)
+    let p = cell_dir.join(ivf_results::output::MANIFEST);
+    let v = ivf_results::output::read_manifest_value(cell_dir)
         .ok_or_else(|| Error::input(format!("{}: not a manifest of ours", p.display())))?;
     Ok(v.get("commit")
         .and_then(|c| c.as_str())
@@ -558,7 +558,7 @@ pub fn write(
         options = options.protecting(&d.join(cell::CELLS));
     }
     let target = OutputDir::create(out, &options)?;
-    target.write_with("verdicts.csv", |p| crate::output::write_csv(p, &rows))?;
+    target.write_with("verdicts.csv", |p| ivf_results::output::write_csv(p, &rows))?;
     let md = markdown(&rows, alpha);
     target.write(
         "verdicts.md",

@@ -1,11 +1,7 @@
 //! beta along a trial (eq. 8): at the start, over the last 10 % of the path, over the approach,
 //! and as a profile over normalised progress (the paper's Fig. 9, per trial).
 
-/// The final zone left out of the approach metric (m): within it `eta_g` points anywhere. (ours)
-pub const APPROACH_EXCLUDE_M: f64 = 0.005;
-
-/// Bins of normalised progress in a beta profile.
-pub const PROFILE_BINS: usize = 20;
+use ivf_results::row::{APPROACH_EXCLUDE_M, PROFILE_BINS};
 
 /// beta per step, recorded with the path length so far and the distance to the target; the
 /// summaries are computed at the end (no allocation after set-up).
@@ -58,7 +54,7 @@ impl BetaTrack {
         };
         BetaSummary {
             initial_deg: self.initial_deg,
-            last10: crate::stats::mean_sd(last),
+            last10: ivf_results::stats::mean_sd(last),
             approach: approach_beta(&self.records, self.dist0),
             profile: beta_profile(&self.records, self.dist0),
         }

@@ -10,8 +10,7 @@ pub mod timing;
 pub mod work;
 
 pub use beta::{approach_beta, beta_profile, ApproachBeta, BetaSummary, BetaTrack};
-pub use beta::{APPROACH_EXCLUDE_M, PROFILE_BINS};
 pub use counts::StepCounts;
 pub use geometry::{ConeViolation, RotationToDo, PROGRESS_MARKS};
-pub use timing::{StepTimes, StepTiming};
+pub use timing::StepTimes;
 pub use work::{TaskPhase, Work};

@@ -1,23 +1,7 @@
 //! Compute time of the control steps of a trial (wall clock: kept out of the metrics' CSV).
 
 use hdrhistogram::Histogram;
-use serde::Serialize;
-
-/// Compute time of the control steps of a trial, in microseconds: the FK and Jacobian at the
-/// step's `q` (timed by the trial) plus the controller step's own `compute_us`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct StepTiming {
-    /// Mean.
-    pub step_time_mean_us: f64,
-    /// Median.
-    pub step_time_p50_us: f64,
-    /// 99th percentile.
-    pub step_time_p99_us: f64,
-    /// Largest.
-    pub step_time_max_us: f64,
-    /// Control steps.
-    pub steps: usize,
-}
+use ivf_results::row::StepTiming;
 
 /// Step times (ns) in a histogram allocated at set-up, so recording does not allocate.
 #[derive(Clone, Debug)]
@@ -28,7 +12,7 @@ pub struct StepTimes {
 impl Default for StepTimes {
     fn default() -> Self {
         Self {
-            hist: crate::stats::new_histogram(),
+            hist: ivf_results::stats::new_histogram(),
         }
     }
 }

@@ -53,7 +53,7 @@ impl Provenance {
                 .map(|a| a.to_string_lossy().into_owned())
                 .collect(),
             commit: crate::provenance::COMMIT.to_string(),
-            machine: ivf_sim::provenance::machine(),
+            machine: crate::provenance::machine(),
         }
     }
 }

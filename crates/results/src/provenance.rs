@@ -1,4 +1,15 @@
-//! The machine a result was measured on, for the provenance columns of result files.
+//! Where a result came from: the commit the binary was built from and the machine it ran on.
+
+/// The commit of this build (`-dirty` if built from a modified work tree; `unknown` outside git).
+pub const COMMIT: &str = env!("IVF_COMMIT");
+
+/// The version with its commit, as `ivf --version` prints it.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("IVF_COMMIT"),
+    ")"
+);
 
 /// The CPU model (from `/proc/cpuinfo` where it exists, else the architecture).
 pub fn cpu_model() -> String {

@@ -120,7 +120,7 @@ input_errors!(
     ivf_control::Unavailable,
     ivf_qp::ProblemError,
     ivf_qp::io::FieldError,
-    ivf_sim::ExperimentError,
+    crate::Invalid,
     serde_json::Error,
     toml::de::Error,
     csv::Error,

@@ -1,8 +1,9 @@
 //! The paper's claims as the experiment file states them (`[[claims]]`): a metric (a numeric
 //! column of `trials.csv`), the schemes it compares and what the paper says of them, checked
-//! against the experiment when it loads. `ivf-results` judges them on a run's rows.
+//! against the experiment when it loads; [`super::evaluate`] judges them on a run's rows.
 
 use crate::invalid::Invalid;
+use crate::row::NUMERIC_METRICS;
 use ivf_control::Scheme;
 use serde::{Deserialize, Serialize};
 
@@ -77,11 +78,11 @@ impl Claim {
     /// Check the claim against the experiment's schemes; the error names the field.
     pub fn validate(&self, k: usize, schemes: &[Scheme]) -> Result<(), Invalid> {
         let at = |what: String| Invalid(format!("claims[{k}] ({:?}): {what}", self.paper));
-        if !crate::trial::NUMERIC_METRICS.contains(&self.metric.as_str()) {
+        if !NUMERIC_METRICS.contains(&self.metric.as_str()) {
             return Err(at(format!(
                 "metric = {:?}: expected a numeric column of trials.csv ({})",
                 ivf_kinematics::input_file::truncated(&self.metric, 40),
-                crate::trial::NUMERIC_METRICS.join(", ")
+                NUMERIC_METRICS.join(", ")
             )));
         }
         for s in std::iter::once(self.scheme).chain(self.against) {
@@ -163,18 +164,7 @@ impl Claim {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn claim(expect: Expect) -> Claim {
-        Claim {
-            paper: "S-VF takes longer".into(),
-            metric: "time_s".into(),
-            scheme: Scheme::Svf,
-            against: Some(Scheme::Ivf),
-            expect,
-            margin: (expect == Expect::Equivalent).then_some(0.1),
-            range: None,
-        }
-    }
+    use crate::fixture::claim;
 
     #[test]
     fn claims_are_checked_field_by_field_when_they_load() {
