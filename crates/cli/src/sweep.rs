@@ -150,30 +150,8 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
                 }
                 Err(e) => eprintln!("cell {id}: failed: {e}"),
             })?;
-            let mut text = format!(
-                "shard {shard}: {} cells, {} complete before, {} run now, {} failed",
-                r.cells,
-                r.skipped,
-                r.ran.len(),
-                r.failed.len()
-            );
-            if !r.elsewhere.is_empty() {
-                text += &format!(", {} taken by another run", r.elsewhere.len());
-            }
-            if r.skipped == r.cells && r.broken.is_empty() {
-                text += "; nothing to do";
-            }
-            for (id, e) in &r.failed {
-                text += &format!("\nfailed {id}: {e}");
-            }
-            if !r.broken.is_empty() {
-                return Err(Error::input(format!(
-                    "{text}\n{} cell folders do not match their manifests (left untouched):\n{}",
-                    r.broken.len(),
-                    r.broken.join("\n")
-                )));
-            }
-            Ok((text, r.failed.is_empty()))
+            let ok = r.failed.is_empty();
+            Ok((r.text(*shard)?, ok))
         }
         SweepCommand::Status { dir, shards, json } => {
             let n = match shards {
@@ -195,25 +173,7 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
                     true,
                 ));
             }
-            let mut text = format!(
-                "{}: {} cells, {} done, {} missing ({} failed, {} broken)",
-                dir.display(),
-                s.cells,
-                s.done,
-                s.missing,
-                s.failed.len(),
-                s.broken.len()
-            );
-            for sh in &s.shards {
-                text += &format!("\nshard {}/{n}: {}/{} done", sh.shard, sh.done, sh.cells);
-            }
-            for f in &s.failed {
-                text += &format!("\nfailed {} (shard {}): {}", f.cell, f.shard, f.message);
-            }
-            for b in &s.broken {
-                text += &format!("\nbroken: {b}");
-            }
-            Ok((text, true))
+            Ok((s.text(dir, n), true))
         }
         SweepCommand::Merge {
             dir,
@@ -223,27 +183,7 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
         } => {
             let out = out.clone().unwrap_or_else(|| dir.join("merged"));
             let m = merge::merge(dir, &out, *partial, *mix_hosts)?;
-            let mut text = format!(
-                "merged {} cells ({} rows) into {}",
-                m.cells,
-                m.rows,
-                out.join("sweep.csv").display()
-            );
-            if !m.broken.is_empty() {
-                text += &format!(
-                    "\nleft out {} cells that do not match their manifests:\n{}",
-                    m.broken.len(),
-                    m.broken.join("\n")
-                );
-            }
-            if !m.missing.is_empty() {
-                text += &format!(
-                    "\nleft out {} missing cells: {}",
-                    m.missing.len(),
-                    m.missing.join(", ")
-                );
-            }
-            Ok((text, true))
+            Ok((m.text(&out), true))
         }
         SweepCommand::Verdicts {
             dirs,
@@ -253,20 +193,7 @@ pub fn run(args: &SweepArgs) -> Result<(String, bool), Error> {
             force,
         } => {
             let w = sweep::verdict::write(dirs, out, *alpha, *partial, *force)?;
-            let mut text = format!(
-                "{}verdicts: {} claim judgements in {} (verdicts.csv, verdicts.md)",
-                w.markdown,
-                w.rows.len(),
-                out.display()
-            );
-            if !w.left_out.is_empty() {
-                text += &format!(
-                    "\nleft out {} cells that do not match their manifests (never judged):\n{}",
-                    w.left_out.len(),
-                    w.left_out.join("\n")
-                );
-            }
-            Ok((text, true))
+            Ok((w.text(out), true))
         }
         SweepCommand::Slurm {
             dir,

@@ -3,7 +3,8 @@
 //! `a -> b` is a path `crate::b...` or `super::b...` in `a` that names module `b` (the longest
 //! module prefix of the path). Paths to a parent module's own items (its re-exports) and the
 //! `lib.rs`/`mod.rs` files themselves, which only declare and re-export, are left out; so are
-//! comments.
+//! comments and a file's unit tests (its `#[cfg(test)] mod tests`, last in the file by our
+//! convention: a test may use a test fixture that imports the module under test).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -67,6 +68,20 @@ fn code_of(text: &str) -> String {
     out
 }
 
+/// `code` up to its unit-test module (`#[cfg(test)]` then `mod tests`).
+fn without_tests(code: &str) -> String {
+    let mut at = 0;
+    while let Some(i) = code[at..].find("#[cfg(test)]") {
+        let i = at + i;
+        let after = code[i + "#[cfg(test)]".len()..].trim_start();
+        if after.starts_with("mod tests") {
+            return code[..i].to_string();
+        }
+        at = i + 1;
+    }
+    code.to_string()
+}
+
 /// The paths after `prefix::` in `code`: `a::b` for `prefix::a::b::Item`, and each member of a
 /// `prefix::{a, b::c}` group.
 fn paths_after(code: &str, prefix: &str) -> Vec<Vec<String>> {
@@ -118,7 +133,9 @@ pub fn graph(src: &Path) -> Graph {
         if is_root(f) && f.file_name().is_some_and(|n| n == "mod.rs") {
             continue;
         }
-        let code = code_of(&std::fs::read_to_string(src.join(f)).unwrap_or_default());
+        let code = without_tests(&code_of(
+            &std::fs::read_to_string(src.join(f)).unwrap_or_default(),
+        ));
         let parent: Vec<&str> = m.split("::").collect();
         let parent = &parent[..parent.len() - 1];
         let mut add = |path: Vec<String>| {
@@ -226,6 +243,20 @@ mod tests {
             c.contains(&"sub::leaf -> sub::other -> sub::leaf".to_string()),
             "{c:?}"
         );
+        // A unit test of c using a fixture that imports c is no cycle; the same import above
+        // the tests is.
+        std::fs::write(root.join("sub/other.rs"), "pub struct Y;\n").unwrap();
+        std::fs::write(root.join("fixture.rs"), "use crate::c::C;\n").unwrap();
+        let tested = "pub struct C;\n#[cfg(test)]\nmod tests {\n    use crate::fixture::F;\n}\n";
+        std::fs::write(root.join("c.rs"), tested).unwrap();
+        assert!(
+            cycles(&graph(&root)).is_empty(),
+            "{:?}",
+            cycles(&graph(&root))
+        );
+        std::fs::write(root.join("c.rs"), "use crate::fixture::F;\npub struct C;\n").unwrap();
+        let c = cycles(&graph(&root));
+        assert!(c.contains(&"c -> fixture -> c".to_string()), "{c:?}");
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

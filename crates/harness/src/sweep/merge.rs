@@ -27,6 +27,33 @@ pub struct Merged {
     pub broken: Vec<String>,
 }
 
+impl Merged {
+    /// The merge into `out` as text: what was merged, and what was left out and why.
+    pub fn text(&self, out: &Path) -> String {
+        let mut text = format!(
+            "merged {} cells ({} rows) into {}",
+            self.cells,
+            self.rows,
+            out.join("sweep.csv").display()
+        );
+        if !self.broken.is_empty() {
+            text += &format!(
+                "\nleft out {} cells that do not match their manifests:\n{}",
+                self.broken.len(),
+                self.broken.join("\n")
+            );
+        }
+        if !self.missing.is_empty() {
+            text += &format!(
+                "\nleft out {} missing cells: {}",
+                self.missing.len(),
+                self.missing.join(", ")
+            );
+        }
+        text
+    }
+}
+
 /// Merge the sweep in `dir` into `out` (written whole; an earlier merge of ours there is
 /// replaced). Missing cells are refused unless `partial`, which lists them in the manifest.
 /// Timing cells measured on different CPU models are refused unless `mix_hosts` (their wall

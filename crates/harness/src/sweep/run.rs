@@ -24,6 +24,37 @@ pub struct RunReport {
     pub broken: Vec<String>,
 }
 
+impl RunReport {
+    /// The run of `shard` as text: its counts, then each failure. Cell folders that do not
+    /// match their manifests make it an input error (they were left untouched).
+    pub fn text(&self, shard: Shard) -> Result<String> {
+        let mut text = format!(
+            "shard {shard}: {} cells, {} complete before, {} run now, {} failed",
+            self.cells,
+            self.skipped,
+            self.ran.len(),
+            self.failed.len()
+        );
+        if !self.elsewhere.is_empty() {
+            text += &format!(", {} taken by another run", self.elsewhere.len());
+        }
+        if self.skipped == self.cells && self.broken.is_empty() {
+            text += "; nothing to do";
+        }
+        for (id, e) in &self.failed {
+            text += &format!("\nfailed {id}: {e}");
+        }
+        if !self.broken.is_empty() {
+            return Err(Error::input(format!(
+                "{text}\n{} cell folders do not match their manifests (left untouched):\n{}",
+                self.broken.len(),
+                self.broken.join("\n")
+            )));
+        }
+        Ok(text)
+    }
+}
+
 /// Run the missing cells of `shard` of the plan in `dir` with `threads` threads (cells and
 /// their trials share the pool); `progress` gets each finished cell's id and outcome.
 pub fn run_shard(

@@ -48,6 +48,30 @@ pub struct Status {
 }
 
 impl Status {
+    /// The status of the sweep in `dir` over `n` shards as text: the counts, each shard's,
+    /// each failure and each broken cell.
+    pub fn text(&self, dir: &Path, n: usize) -> String {
+        let mut text = format!(
+            "{}: {} cells, {} done, {} missing ({} failed, {} broken)",
+            dir.display(),
+            self.cells,
+            self.done,
+            self.missing,
+            self.failed.len(),
+            self.broken.len()
+        );
+        for sh in &self.shards {
+            text += &format!("\nshard {}/{n}: {}/{} done", sh.shard, sh.done, sh.cells);
+        }
+        for f in &self.failed {
+            text += &format!("\nfailed {} (shard {}): {}", f.cell, f.shard, f.message);
+        }
+        for b in &self.broken {
+            text += &format!("\nbroken: {b}");
+        }
+        text
+    }
+
     /// The status of the sweep in `dir` over `shard_count` shards.
     pub fn of(dir: &Path, shard_count: usize) -> Result<Self> {
         Ok(Self::of_plan(dir, &Plan::load(dir)?, shard_count))

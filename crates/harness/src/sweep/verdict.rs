@@ -537,6 +537,27 @@ pub struct Written {
     pub left_out: Vec<String>,
 }
 
+impl Written {
+    /// The verdicts written into `out` as text: the summary tables, the count, the cells left
+    /// out.
+    pub fn text(&self, out: &Path) -> String {
+        let mut text = format!(
+            "{}verdicts: {} claim judgements in {} (verdicts.csv, verdicts.md)",
+            self.markdown,
+            self.rows.len(),
+            out.display()
+        );
+        if !self.left_out.is_empty() {
+            text += &format!(
+                "\nleft out {} cells that do not match their manifests (never judged):\n{}",
+                self.left_out.len(),
+                self.left_out.join("\n")
+            );
+        }
+        text
+    }
+}
+
 /// Judge the sweeps in `dirs` and write `verdicts.csv` and `verdicts.md` into `out`, whole (an
 /// earlier verdicts output of ours there is replaced only with `force`).
 pub fn write(
