@@ -25,6 +25,7 @@ pub mod clock;
 pub mod controller;
 #[cfg(feature = "fault-injection")]
 pub mod fault;
+pub mod inspect;
 pub mod report;
 pub mod safety;
 pub mod scheme;
