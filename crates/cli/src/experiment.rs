@@ -80,22 +80,7 @@ pub fn run(args: &ExperimentArgs) -> Result<String, Error> {
     bar.finish_and_clear();
     let mut text = outcome.text;
     if let Some(dir) = figures_dir {
-        // The figures of what is in --out now (this run's experiments and any earlier ones).
-        let (e1, e2) = match outcome.names.as_slice() {
-            [a, b] => (a.clone(), b.clone()),
-            [a] if a.starts_with("exp1") => (a.clone(), "exp2".into()),
-            [a] => ("exp1".into(), a.clone()),
-            _ => ("exp1".into(), "exp2".into()),
-        };
-        let figures = args.out.join("figures");
-        let c = ivf_figures::collect(&args.out, &e1, &e2)?;
-        ivf_figures::write(&c, &args.out, &figures, ivf_figures::Format::Svg, dir)?;
-        let names: Vec<&str> = c.figures.iter().map(|f| f.file).collect();
-        text += &format!(
-            "figures: {} ({}) and report.html\n",
-            figures.display(),
-            names.join(", ")
-        );
+        text += &ivf_figures::after_experiments(&args.out, &outcome.names, dir)?;
     }
     Ok(text)
 }

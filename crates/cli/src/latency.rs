@@ -7,7 +7,6 @@ use ivf_control::Backend;
 use ivf_guidance::GradientMethod;
 use ivf_harness::latency_run::{self, Request};
 use ivf_ik::Hessian;
-use ivf_results::provenance::COMMIT;
 use ivf_results::Error;
 use std::path::PathBuf;
 
@@ -81,43 +80,5 @@ pub fn run(args: &LatencyArgs) -> Result<String, Error> {
     if args.json {
         return Ok(serde_json::to_string(&o.rows).expect("rows serialise"));
     }
-    let (name, len) = &o.workload;
-    let mut t = format!(
-        "workload {name} ({len} steps a pass), {} timed steps after {} warm-up per row; clock pair {:.0} ns (included); pinned: {}; {}; commit {COMMIT}\n",
-        args.steps,
-        args.warmup,
-        o.rows.first().map_or(f64::NAN, |r| r.clock_overhead_ns),
-        o.pinned,
-        o.machine
-    );
-    t += &format!(
-        "{:<38} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}\n",
-        "backend / gradient / hessian",
-        "mean",
-        "p50",
-        "p90",
-        "p99",
-        "p99.9",
-        "p99.99",
-        "max",
-        ">budget",
-        ">10us"
-    );
-    for r in &o.rows {
-        t += &format!(
-            "{:<38} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>9.3} {:>9.1} {:>8} {:>8}\n",
-            format!("{} / {} / {}", r.backend, r.gradient, r.hessian),
-            r.mean_us,
-            r.p50_us,
-            r.p90_us,
-            r.p99_us,
-            r.p999_us,
-            r.p9999_us,
-            r.max_us,
-            r.over_budget,
-            r.over_10us
-        );
-    }
-    t += &format!("(us) written to {}", args.out.display());
-    Ok(t)
+    Ok(o.text(&request))
 }

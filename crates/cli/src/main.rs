@@ -85,7 +85,7 @@ fn main() -> ExitCode {
         Command::Fk(a) => fk::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Step(a) => step::run(a),
-        Command::Backends => Ok(step::backends()),
+        Command::Backends => Ok(ivf_control::Backend::listing()),
         Command::ExportProblems(a) => export::run(a),
         Command::Experiment(a) => experiment::run(a),
         Command::Latency(a) => latency::run(a),

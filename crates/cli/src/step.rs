@@ -125,48 +125,6 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
         args.scheme.name(),
         vec_text(&o.qdot)
     );
-    t += &format!(
-        "beta before: {}\n",
-        d.beta_before
-            .map_or("undefined".into(), |b| format!("{:.4} deg", b.to_degrees()))
-    );
-    t += &format!("beta term: {}", d.beta_term.name());
-    if let ivf_ik::BetaTermState::Undefined(e) = d.beta_term {
-        t += &format!(" ({e})");
-    }
-    t += &format!(
-        "\nstatus: {}  iterations: {}  solve time: {:.2} us\n",
-        d.status.name(),
-        d.iterations,
-        d.solve_time.as_secs_f64() * 1e6
-    );
-    t += &format!(
-        "equality residual: {:.3e}  delta/h bound margin: {:.3e}  mu: {:.4}\n",
-        d.equality_residual, d.bound_margin, d.mu
-    );
-    t += &format!(
-        "convexified: {}  pinv lambda^2: {:.3e}  velocity scale: {:.4}",
-        d.convexification.clipped, d.pinv_lambda_sq, d.velocity_scale
-    );
+    t += &ivf_control::report::diagnostics_text(d);
     Ok(t)
-}
-
-/// Run `ivf backends`: every back-end, whether this build has it and how to get it.
-pub fn backends() -> String {
-    Backend::ALL
-        .iter()
-        .map(|k| {
-            let help = k.description();
-            let have = if k.available() {
-                String::new()
-            } else {
-                format!(
-                    " [not in this build: cargo build --release -p ivf-cli --features {}]",
-                    k.feature().unwrap_or("?")
-                )
-            };
-            format!("{:<20} {help}{have}", k.name())
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
 }

@@ -118,6 +118,26 @@ impl Backend {
         }
     }
 
+    /// Every back-end a line: its name, what it is, and if this build lacks it, the build that
+    /// has it (`ivf backends`).
+    pub fn listing() -> String {
+        Backend::ALL
+            .iter()
+            .map(|k| {
+                let have = match k.feature() {
+                    Some(f) if !k.available() => {
+                        format!(
+                            " [not in this build: cargo build --release -p ivf-cli --features {f}]"
+                        )
+                    }
+                    _ => String::new(),
+                };
+                format!("{:<20} {}{have}", k.name(), k.description())
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
     /// Whether it solves the I-VF QP (and so has a QP to show).
     pub fn is_qp(self) -> bool {
         self != Backend::Classical

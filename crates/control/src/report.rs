@@ -20,6 +20,35 @@ pub enum ReportValue {
     Missing,
 }
 
+/// The diagnostics of a step as text, for a person: beta and its term, the solve, the
+/// residuals, the convexification and the velocity scale.
+pub fn diagnostics_text(d: &StepDiagnostics) -> String {
+    let mut t = format!(
+        "beta before: {}\n",
+        d.beta_before
+            .map_or("undefined".into(), |b| format!("{:.4} deg", b.to_degrees()))
+    );
+    t += &format!("beta term: {}", d.beta_term.name());
+    if let BetaTermState::Undefined(e) = d.beta_term {
+        t += &format!(" ({e})");
+    }
+    t += &format!(
+        "\nstatus: {}  iterations: {}  solve time: {:.2} us\n",
+        d.status.name(),
+        d.iterations,
+        d.solve_time.as_secs_f64() * 1e6
+    );
+    t += &format!(
+        "equality residual: {:.3e}  delta/h bound margin: {:.3e}  mu: {:.4}\n",
+        d.equality_residual, d.bound_margin, d.mu
+    );
+    t += &format!(
+        "convexified: {}  pinv lambda^2: {:.3e}  velocity scale: {:.4}",
+        d.convexification.clipped, d.pinv_lambda_sq, d.velocity_scale
+    );
+    t
+}
+
 /// The diagnostics of one control step, in a fixed order of names.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepReport {

@@ -223,6 +223,27 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
     Ok(c)
 }
 
+/// The figures of what the results folder `out` holds after experiments `names` ran (this
+/// run's and any earlier ones: the two named, or the one named with the other paper
+/// experiment), written into `dir` (claimed as `out/figures`); the line to print.
+pub fn after_experiments(out: &Path, names: &[String], dir: OutputDir) -> Result<String, Error> {
+    let (e1, e2) = match names {
+        [a, b] => (a.clone(), b.clone()),
+        [a] if a.starts_with("exp1") => (a.clone(), "exp2".into()),
+        [a] => ("exp1".into(), a.clone()),
+        _ => ("exp1".into(), "exp2".into()),
+    };
+    let figures = out.join("figures");
+    let c = collect(out, &e1, &e2)?;
+    write(&c, out, &figures, Format::Svg, dir)?;
+    let drawn: Vec<&str> = c.figures.iter().map(|f| f.file).collect();
+    Ok(format!(
+        "figures: {} ({}) and report.html\n",
+        figures.display(),
+        drawn.join(", ")
+    ))
+}
+
 /// Write the figures and `report.html` into `out`, whole or not at all.
 /// Returns the files written and any warnings.
 pub fn write(

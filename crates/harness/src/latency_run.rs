@@ -58,6 +58,52 @@ pub struct Outcome {
     pub machine: String,
 }
 
+impl Outcome {
+    /// The rows of `request` as a table (us): the workload and clock first, then one line a
+    /// variant with its percentiles and the steps over the budget.
+    pub fn text(&self, request: &Request) -> String {
+        let (name, len) = &self.workload;
+        let mut t = format!(
+            "workload {name} ({len} steps a pass), {} timed steps after {} warm-up per row; clock pair {:.0} ns (included); pinned: {}; {}; commit {COMMIT}\n",
+            request.steps,
+            request.warmup,
+            self.rows.first().map_or(f64::NAN, |r| r.clock_overhead_ns),
+            self.pinned,
+            self.machine
+        );
+        t += &format!(
+            "{:<38} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}\n",
+            "backend / gradient / hessian",
+            "mean",
+            "p50",
+            "p90",
+            "p99",
+            "p99.9",
+            "p99.99",
+            "max",
+            ">budget",
+            ">10us"
+        );
+        for r in &self.rows {
+            t += &format!(
+                "{:<38} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>9.3} {:>9.1} {:>8} {:>8}\n",
+                format!("{} / {} / {}", r.backend, r.gradient, r.hessian),
+                r.mean_us,
+                r.p50_us,
+                r.p90_us,
+                r.p99_us,
+                r.p999_us,
+                r.p9999_us,
+                r.max_us,
+                r.over_budget,
+                r.over_10us
+            );
+        }
+        t += &format!("(us) written to {}", request.out.display());
+        t
+    }
+}
+
 fn pin(core: Option<usize>) -> Result<String> {
     let Some(core) = core else {
         return Ok("no".into());

@@ -20,6 +20,7 @@ mod frame;
 pub mod input_file;
 mod num;
 pub mod placement;
+pub mod pose_report;
 mod robot;
 pub mod so3;
 pub mod strict;
