@@ -1,6 +1,6 @@
 //! What the summaries of a run need of its experiment: its name and size, its schemes, its
 //! time-out, the paper's claims and statements, and a description of its settings. The
-//! simulator's experiment gives it ([`ivf_sim::Experiment::design`] there); this crate reads no
+//! simulator's experiment gives it (`ivf_sim::Experiment::design`); this crate reads no
 //! experiment file.
 
 use crate::claim::Claim;

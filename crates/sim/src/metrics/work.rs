@@ -14,7 +14,7 @@ pub enum TaskPhase {
     /// Turning the tool at the target: the TCP within [`APPROACH_EXCLUDE_M`] of it, or an
     /// S-VF rotation.
     ///
-    /// [`APPROACH_EXCLUDE_M`]: crate::metrics::APPROACH_EXCLUDE_M
+    /// [`APPROACH_EXCLUDE_M`]: ivf_results::row::APPROACH_EXCLUDE_M
     InPlace,
 }
 
