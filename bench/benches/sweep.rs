@@ -58,7 +58,8 @@ fn write_cell(target: &Path, files: &[(&str, Vec<u8>)]) {
     for (f, bytes) in files {
         out.write(f, bytes).unwrap();
     }
-    out.finish_with(serde_json::json!({})).unwrap();
+    out.finish_with(&ivf_results::manifest::NoDetails {})
+        .unwrap();
 }
 
 fn bench(c: &mut Criterion) {

@@ -4,8 +4,6 @@ use crate::state::StateArgs;
 use ivf_control::inspect::Inspection;
 use ivf_results::Error;
 
-pub use ivf_harness::json::mat_json;
-
 /// Format a vector for text output.
 pub fn vec_text<R: nalgebra::Dim, S: nalgebra::RawStorage<f64, R>>(
     v: &nalgebra::Vector<f64, R, S>,

@@ -1,7 +1,7 @@
 //! `ivf step` (one control step through a chosen back-end) and `ivf backends`.
 
 use crate::input::Switch;
-use crate::inspect::{mat_json, vec_text};
+use crate::inspect::vec_text;
 use crate::state::StateArgs;
 use clap::Args;
 use ivf_control::ControlSettings;
@@ -113,7 +113,7 @@ pub fn run(args: &StepArgs) -> Result<String, Error> {
             "backend": kind.name(),
             "scheme": args.scheme.name(),
             "solver": ws.solver_name(),
-            "qdot": mat_json(&o.qdot),
+            "qdot": o.qdot.as_slice(),
             "diagnostics": ivf_control::StepReport::of(d),
             "qp": ws.last_problem().map(ivf_qp::io::to_json),
         });

@@ -1,6 +1,6 @@
-//! The data the figures are drawn from, as `ivf experiment` writes it and `ivf report` reads it:
-//! per-trial beta profiles (`NAME_profiles.csv`), sampled TCP paths (`NAME_paths.csv`) and the
-//! fixture geometry (in `NAME_manifest.json`).
+//! The data the figures are drawn from, as `ivf experiment` writes it and `ivf report` reads it
+//! (through [`ivf_results::run::ExperimentFolder`]): per-trial beta profiles (`profiles.csv`),
+//! sampled TCP paths (`paths.csv`) and the fixture geometry (in the manifest).
 
 use ivf_results::Error;
 use std::path::Path;
@@ -51,23 +51,3 @@ pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, E
 
 /// Largest magnitude of a value drawn in a figure.
 pub const MAX_FIGURE_VALUE: f64 = 1e9;
-
-/// The `geometry` of an experiment manifest.
-pub fn read_geometry(manifest: &Path) -> Result<Geometry, Error> {
-    let text = std::fs::read_to_string(manifest)
-        .map_err(|e| Error::input(format!("cannot read {}: {e}", manifest.display())))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::input(format!("{}: not JSON: {e}", manifest.display())))?;
-    let g = v.get("geometry").ok_or_else(|| {
-        Error::input(format!(
-            "{}: no geometry (written by ivf experiment of this version; rerun it)",
-            manifest.display()
-        ))
-    })?;
-    serde_json::from_value(g.clone()).map_err(|e| {
-        Error::input(format!(
-            "{}: geometry is malformed: {e}",
-            manifest.display()
-        ))
-    })
-}

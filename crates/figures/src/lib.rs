@@ -17,9 +17,11 @@ pub mod latency;
 pub mod plot;
 pub mod solvers;
 
-use ivf_results::output::OutputDir;
+use ivf_results::output::{OutputDir, MANIFEST};
+use ivf_results::run::{
+    ExperimentFolder, Standalone, PATHS_CSV, PROFILES_CSV, SUMMARY_TXT, TRIALS_CSV,
+};
 use ivf_results::Error;
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// A drawn figure.
@@ -96,9 +98,22 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
             format!("{} is missing; `{cmd}` writes it", need.display()),
         ))
     };
-    let rows1 = from.join(exp1).join("trials.csv");
-    if exists(&rows1) {
-        let rows: Vec<fig7::TrialRow> = figure_data::read_csv(&rows1)?;
+    // An experiment's files are read through its manifest only, each checked against the
+    // SHA-256 it lists; a folder without one is an experiment not run.
+    let open = |exp: &str| -> Result<Option<ExperimentFolder<Standalone>>, Error> {
+        let d = from.join(exp);
+        match d.join(MANIFEST).symlink_metadata() {
+            Ok(_) => ExperimentFolder::open(&d).map(Some),
+            Err(_) => Ok(None),
+        }
+    };
+    let (run1, run2) = (open(exp1)?, open(exp2)?);
+    let listed = |run: &Option<ExperimentFolder<Standalone>>, file: &str| {
+        run.as_ref().and_then(|r| r.file(file).ok())
+    };
+    let rows1 = from.join(exp1).join(TRIALS_CSV);
+    if let Some(p) = listed(&run1, TRIALS_CSV) {
+        let rows: Vec<fig7::TrialRow> = figure_data::read_csv(&p)?;
         c.figures.push(fig7::draw(&rows)?);
     } else {
         skip(
@@ -109,31 +124,24 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
         );
     }
     let cmd2 = format!("ivf experiment {exp2} --out {}", from.display());
-    let (paths, manifest) = (
-        from.join(exp2).join("paths.csv"),
-        from.join(exp2).join("manifest.json"),
-    );
-    match (exists(&paths), exists(&manifest)) {
-        (true, true) => {
-            let g = figure_data::read_geometry(&manifest)?;
+    let need = |file: &str| from.join(exp2).join(file);
+    match (&run2, listed(&run2, PATHS_CSV)) {
+        (Some(run), Some(paths)) => {
             let p: Vec<figure_data::PathRow> = figure_data::read_csv(&paths)?;
-            c.figures.push(fig8::draw(&p, &g)?);
+            c.figures
+                .push(fig8::draw(&p, &run.manifest.details.geometry)?);
         }
-        (false, _) => skip(&mut c, "fig8.svg", &paths, &cmd2),
-        (_, false) => skip(&mut c, "fig8.svg", &manifest, &cmd2),
+        (None, _) => skip(&mut c, "fig8.svg", &need(MANIFEST), &cmd2),
+        (_, None) => skip(&mut c, "fig8.svg", &need(PATHS_CSV), &cmd2),
     }
-    let (profiles, rows2) = (
-        from.join(exp2).join("profiles.csv"),
-        from.join(exp2).join("trials.csv"),
-    );
-    match (exists(&profiles), exists(&rows2)) {
-        (true, true) => {
+    match (listed(&run2, PROFILES_CSV), listed(&run2, TRIALS_CSV)) {
+        (Some(profiles), Some(rows2)) => {
             let p: Vec<figure_data::ProfileRow> = figure_data::read_csv(&profiles)?;
             let r: Vec<fig7::TrialRow> = figure_data::read_csv(&rows2)?;
             c.figures.push(fig9::draw(&p, &r)?);
         }
-        (false, _) => skip(&mut c, "fig9.svg", &profiles, &cmd2),
-        (_, false) => skip(&mut c, "fig9.svg", &rows2, &cmd2),
+        (None, _) => skip(&mut c, "fig9.svg", &need(PROFILES_CSV), &cmd2),
+        (_, None) => skip(&mut c, "fig9.svg", &need(TRIALS_CSV), &cmd2),
     }
     // Rust rows, qpbenchmark's results of problems/ivf_testset.py, DAQP by its own timers.
     let solver_files: Vec<PathBuf> = [
@@ -197,15 +205,11 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
         c.figures.push(latency::draw(&curves)?);
     }
     // Tables and provenance.
-    for exp in [exp1, exp2] {
-        let s = from.join(exp).join("summary.txt");
-        if exists(&s) {
+    for run in [&run1, &run2].into_iter().flatten() {
+        if let Ok(s) = run.file(SUMMARY_TXT) {
             c.tables.push(html::Table::text(&s)?);
         }
-        let m = from.join(exp).join("manifest.json");
-        if exists(&m) {
-            c.provenance.push(html::manifest(&m)?);
-        }
+        c.provenance.push(html::manifest(&run.dir.join(MANIFEST))?);
     }
     for csv in [
         lat_dir.join("latency.csv"),
@@ -244,6 +248,30 @@ pub fn after_experiments(out: &Path, names: &[String], dir: OutputDir) -> Result
     ))
 }
 
+/// A figure left out of a report, and why.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Skipped {
+    /// The figure's file.
+    pub figure: String,
+    /// What it lacked.
+    pub why: String,
+}
+
+/// What a report folder's manifest records.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReportDetails {
+    /// The results folder it was drawn from.
+    pub from: String,
+    /// The files written.
+    pub files: Vec<String>,
+    /// The figures left out.
+    pub skipped: Vec<Skipped>,
+}
+
+impl ivf_results::manifest::Details for ReportDetails {
+    const SCHEMA: &'static str = "ivf-report/1";
+}
+
 /// Write the figures and `report.html` into `out`, whole or not at all.
 /// Returns the files written and any warnings.
 pub fn write(
@@ -279,11 +307,18 @@ pub fn write(
     let html = html::page(c, from, out, format);
     dir.write("report.html", &html)?;
     files.push("report.html".into());
-    dir.finish_with(json!({
-        "from": from.display().to_string(),
-        "files": files,
-        "skipped": c.skipped.iter().map(|(f, why)| json!({"figure": f, "why": why})).collect::<Vec<_>>(),
-    }))?;
+    dir.finish_with(&ReportDetails {
+        from: from.display().to_string(),
+        files: files.clone(),
+        skipped: c
+            .skipped
+            .iter()
+            .map(|(figure, why)| Skipped {
+                figure: figure.clone(),
+                why: why.clone(),
+            })
+            .collect(),
+    })?;
     Ok((files, warnings))
 }
 

@@ -467,15 +467,35 @@ pub fn run(args: &BenchConfig) -> Result<String, Error> {
     Ok(text)
 }
 
+/// How `bench-problems` times a solve.
+const RUNTIME: &str = "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers; the dense solver without KKT residuals, as in the control loop), best of repeat; residual columns computed afterwards for every solver; cold = reset() before each solve, warm = after solving the previous problem of the folder (the first after the last)";
+
+/// What a `bench-problems` folder's manifest records.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BenchDetails {
+    /// The problem folders.
+    pub dirs: Vec<String>,
+    /// Solves per problem and solver (the best is kept).
+    pub repeat: u64,
+    /// Rows of `results.csv`.
+    pub rows: usize,
+    /// What the runtime column measures.
+    pub runtime: String,
+}
+
+impl ivf_results::manifest::Details for BenchDetails {
+    const SCHEMA: &'static str = "ivf-bench-problems/1";
+}
+
 /// Write the rows and the manifest into the output folder, whole.
 fn write_rows(out: OutputDir, rows: &[ResultRow], args: &BenchConfig) -> Result<(), Error> {
     out.write_with("results.csv", |p| ivf_results::output::write_csv(p, rows))?;
-    out.finish_with(serde_json::json!({
-        "dirs": args.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
-        "repeat": args.repeat,
-        "rows": rows.len(),
-        "runtime": "wall time of QpSolver::solve() (validation, factorisation, solve, multipliers; the dense solver without KKT residuals, as in the control loop), best of repeat; residual columns computed afterwards for every solver; cold = reset() before each solve, warm = after solving the previous problem of the folder (the first after the last)",
-    }))?;
+    out.finish_with(&BenchDetails {
+        dirs: args.dirs.iter().map(|d| d.display().to_string()).collect(),
+        repeat: args.repeat,
+        rows: rows.len(),
+        runtime: RUNTIME.into(),
+    })?;
     Ok(())
 }
 

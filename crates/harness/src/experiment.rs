@@ -5,16 +5,13 @@
 
 use ivf_control::Backend;
 use ivf_kinematics::Robot7;
-use ivf_results::output::{csv_error, write_csv, OutputDir, OutputOptions};
-use ivf_results::report;
-use ivf_results::rows::TimingRow;
-use ivf_results::summary::{Summary, SUMMARY_JSON};
+use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::run::{ExperimentRun, RunFacts, Standalone, Written};
 use ivf_results::TrialRow;
 use ivf_results::{Error, Result};
 use ivf_sim::rows::{geometry, path_rows, profile_rows};
-use ivf_sim::{run_experiment, Experiment, Record, TrialResult};
-use serde_json::json;
-use std::path::{Path, PathBuf};
+use ivf_sim::{run_experiment, Experiment, Record};
+use std::path::PathBuf;
 
 /// What to run.
 #[derive(Clone, Debug, Default)]
@@ -126,18 +123,6 @@ pub fn prepare(request: &Request) -> Result<Prepared> {
     })
 }
 
-/// A trajectory as CSV (the csv crate does not flatten arrays with headers).
-fn trajectory_csv(path: &Path, r: &TrialResult) -> Result<()> {
-    let err = csv_error(path);
-    let mut w = csv::Writer::from_path(path).map_err(&err)?;
-    w.write_record(report::trajectory_header()).map_err(&err)?;
-    for s in &r.trajectory {
-        w.write_record(report::trajectory_record(s).iter().map(|x| x.to_string()))
-            .map_err(&err)?;
-    }
-    w.flush().map_err(|e| Error::io("write", path, e))
-}
-
 /// Run the prepared experiments and write each folder whole; `progress` is called once per
 /// finished trial.
 pub fn run(prepared: Prepared, progress: &(dyn Fn() + Sync)) -> Result<Outcome> {
@@ -151,51 +136,37 @@ pub fn run(prepared: Prepared, progress: &(dyn Fn() + Sync)) -> Result<Outcome> 
         };
         let results = run_experiment(&e, &robot, backend, record, progress)?;
         let rows: Vec<TrialRow> = results.iter().map(|r| r.metrics.clone()).collect();
-        dir.write_with("trials.csv", |p| write_csv(p, &rows))?;
-        dir.write_with("timing.csv", |p| {
-            write_csv(p, rows.iter().map(TimingRow::from))
-        })?;
         let profiles = profile_rows(&results);
-        dir.write_with("profiles.csv", |p| write_csv(p, &profiles))?;
         let paths = path_rows(&results, request.paths);
-        dir.write_with("paths.csv", |p| write_csv(p, &paths))?;
-        let mut files = vec![
-            json!({"file": "trials.csv", "rows": rows.len()}),
-            json!({"file": "timing.csv", "rows": rows.len()}),
-            json!({"file": "profiles.csv", "rows": profiles.len()}),
-            json!({"file": "paths.csv", "rows": paths.len()}),
-        ];
-        if request.trajectories {
-            let traj = dir.create_dir("trajectories")?;
-            for r in &results {
-                let m = &r.metrics;
-                let name = format!("{}_s{:02}_t{:02}.csv", m.scheme, m.subject, m.trial);
-                trajectory_csv(&traj.join(&name), r)?;
-                files.push(
-                    json!({"file": format!("trajectories/{name}"), "rows": r.trajectory.len()}),
-                );
-            }
-        }
-        let design = e.design();
-        let summary = report::summary(&design, &rows);
-        dir.write("summary.txt", &summary)?;
-        dir.write(SUMMARY_JSON, Summary::of(&design, &rows).to_json())?;
-        let warnings = report::held_warnings(&rows);
-        let experiment = toml::to_string(&e)
-            .map_err(|err| Error::input(format!("cannot describe experiment {}: {err}", e.name)))?;
-        dir.finish_with(json!({
-            "experiment_name": e.name,
-            "seed": e.seed,
-            "subjects": e.subjects,
-            "trials": e.trials,
-            "backend": backend.name(),
-            "robot": robot.name,
-            "geometry": geometry(&e, &robot),
-            "files": files,
-            "experiment": experiment,
-            "warnings": warnings,
-            "safety_opt_outs": e.safety.opt_outs(),
-        }))?;
+        let trajectories = if request.trajectories {
+            results
+                .iter()
+                .map(|r| {
+                    let m = &r.metrics;
+                    let name = format!("{}_s{:02}_t{:02}.csv", m.scheme, m.subject, m.trial);
+                    (name, r.trajectory.as_slice())
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let run = ExperimentRun {
+            design: e.design(),
+            rows: &rows,
+            profiles: &profiles,
+            paths: &paths,
+            trajectories,
+        };
+        let facts = RunFacts {
+            backend: backend.name().into(),
+            robot: robot.name.clone(),
+            geometry: geometry(&e, &robot),
+            experiment: toml::to_string(&e).map_err(|err| {
+                Error::input(format!("cannot describe experiment {}: {err}", e.name))
+            })?,
+            safety_opt_outs: e.safety.opt_outs().iter().map(|s| s.to_string()).collect(),
+        };
+        let Written { summary, warnings } = run.write(dir, facts, Standalone {})?;
         text += &summary;
         for w in &warnings {
             text += &format!("{w}\n");

@@ -1,7 +1,6 @@
 //! The problem exporter: QP instances from the I-VF pipeline, as JSON (our schema, with metadata
 //! and every Rust solver's solution) and as qpsolvers `.npz` files, in one output folder.
 
-use crate::json::mat_json;
 use crate::states::{random_state, IvfState, StateKind};
 use ivf_control::{Backend, ControlSettings, Controller, Scheme, SvfMode};
 use ivf_guidance::{beta, GradientMethod, GuidanceParams};
@@ -11,8 +10,34 @@ use ivf_qp::{ClarabelSettings, ClarabelSolver, GoldfarbIdnani, QpProblem, QpSolv
 use ivf_results::output::{OutputDir, OutputOptions};
 use ivf_results::Error;
 use rand::SeedableRng;
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 use std::path::PathBuf;
+
+/// What an exported problem folder's manifest records.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ExportDetails {
+    /// Seed of the random states.
+    pub seed: u64,
+    /// The problem family.
+    pub family: String,
+    /// Problems of one family.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub problems: Option<usize>,
+    /// The mixed set's random problems.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random_problems: Option<usize>,
+    /// The mixed set's closed-loop problems.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop_problems: Option<usize>,
+    /// How the options vary over the problems.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub options: Option<String>,
+}
+
+impl ivf_results::manifest::Details for ExportDetails {
+    const SCHEMA: &'static str = "ivf-problems/1";
+}
 
 /// What to export.
 #[derive(Clone, Debug)]
@@ -154,18 +179,113 @@ fn options(k: usize) -> ControlSettings {
     })
 }
 
-fn solution_json<const N: usize, const M: usize>(s: &ivf_qp::QpSolution<N, M>) -> Value {
-    let solved = s.status.is_solved();
-    json!({
-        "status": s.status.name(),
-        "x": solved.then(|| mat_json(&s.x)),
-        "y": solved.then(|| mat_json(&s.y)),
-        "z": solved.then(|| mat_json(&s.z)),
-        "iterations": s.iterations,
-        "solve_time_us": s.solve_time.as_secs_f64() * 1e6,
-        "primal_residual": s.residuals.primal,
-        "dual_residual": s.residuals.dual,
-    })
+/// One solver's answer to an exported problem (the solution only when solved).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SolutionRecord {
+    /// The solver's status.
+    pub status: String,
+    /// Primal solution.
+    pub x: Option<Vec<f64>>,
+    /// Multipliers of `l <= A x <= u`.
+    pub y: Option<Vec<f64>>,
+    /// Multipliers of `lb <= x <= ub`.
+    pub z: Option<Vec<f64>>,
+    /// Iterations.
+    pub iterations: u32,
+    /// Solve time (us).
+    pub solve_time_us: f64,
+    /// Primal residual.
+    pub primal_residual: f64,
+    /// Dual residual.
+    pub dual_residual: f64,
+}
+
+impl SolutionRecord {
+    fn of<const N: usize, const M: usize>(s: &ivf_qp::QpSolution<N, M>) -> Self {
+        let solved = s.status.is_solved();
+        let list = |v: &[f64]| solved.then(|| v.to_vec());
+        SolutionRecord {
+            status: s.status.name().into(),
+            x: list(s.x.as_slice()),
+            y: list(s.y.as_slice()),
+            z: list(s.z.as_slice()),
+            iterations: s.iterations,
+            solve_time_us: s.solve_time.as_secs_f64() * 1e6,
+            primal_residual: s.residuals.primal,
+            dual_residual: s.residuals.dual,
+        }
+    }
+}
+
+/// The target of an exported problem's state.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TargetRecord {
+    /// Position (m).
+    pub position: [f64; 3],
+    /// Orientation as a rotation vector (rad).
+    pub rotation_vector: [f64; 3],
+}
+
+/// The settings an exported problem was built with.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OptionsRecord {
+    /// Gradient method of beta.
+    pub gradient: String,
+    /// Hessian of beta in the cost.
+    pub hessian: bool,
+    /// Joint limits as bounds.
+    pub joint_limits: bool,
+    /// mu rule of eq. (13).
+    pub mu_rule: String,
+    /// Gain of the beta term.
+    pub k: f64,
+    /// Control period (s).
+    pub period: f64,
+    /// Speed of the beta term's TCP motion (m/s).
+    pub xdot_dmax: f64,
+}
+
+/// Where an exported problem came from: the robot state, fixture, wrench and settings.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ProblemMetadata {
+    /// The robot.
+    pub robot: String,
+    /// `random` or `closed_loop`.
+    pub source: String,
+    /// The kind of state.
+    pub kind: String,
+    /// Joint positions (rad).
+    pub q: [f64; 7],
+    /// Fixture start (m).
+    pub start: [f64; 3],
+    /// Target pose.
+    pub target: TargetRecord,
+    /// Operator force (N).
+    pub force: [f64; 3],
+    /// Operator torque (N m).
+    pub torque: [f64; 3],
+    /// beta at the state (deg).
+    pub beta_deg: Option<f64>,
+    /// The beta term's state.
+    pub beta_term: String,
+    /// The settings.
+    pub options: OptionsRecord,
+}
+
+/// An exported problem file (schema `ivf-qp/1`, documented in `problems/README.md`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ProblemDocument {
+    /// `ivf-qp/1`.
+    pub schema: &'static str,
+    /// The problem's name (its file stem).
+    pub name: String,
+    /// The QP.
+    #[serde(flatten)]
+    pub qp: ivf_qp::io::QpJson,
+    /// Where it came from.
+    pub metadata: ProblemMetadata,
+    /// Each Rust solver's answer, by name.
+    pub solutions: std::collections::BTreeMap<String, SolutionRecord>,
 }
 
 /// The JSON document of one problem.
@@ -178,7 +298,6 @@ pub fn problem_document(
     beta_deg: Option<f64>,
     beta_term: &str,
 ) -> Value {
-    let mut doc = ivf_qp::io::to_json(qp);
     // Keyed by solver name. A `Vec` for OSQP's row in builds with it (without, clippy would
     // have an array).
     #[allow(unused_mut, clippy::useless_vec)]
@@ -197,39 +316,41 @@ pub fn problem_document(
         "osqp",
         ivf_qp::OsqpSolver::<7, 6>::new(ivf_qp::OsqpSettings::validation()).solve(qp),
     ));
-    let solutions: serde_json::Map<String, Value> = sols
-        .iter()
-        .map(|(n, s)| (n.to_string(), solution_json(s)))
-        .collect();
-    let obj = doc.as_object_mut().expect("to_json returns an object");
-    obj.insert("schema".into(), json!("ivf-qp/1"));
-    obj.insert("name".into(), json!(name));
-    obj.insert(
-        "metadata".into(),
-        json!({
-            "robot": "KUKA LBR Med 7 R800",
-            "source": source,
-            "kind": state.kind.name(),
-            "q": mat_json(&state.q),
-            "start": mat_json(&state.start),
-            "target": { "position": mat_json(&state.target.position), "rotation_vector": mat_json(&so3::log(&state.target.rotation)) },
-            "force": mat_json(&state.force),
-            "torque": mat_json(&state.torque),
-            "beta_deg": beta_deg,
-            "beta_term": beta_term,
-            "options": {
-                "gradient": settings.beta.gradient.name(),
-                "hessian": settings.ik.hessian.is_on(),
-                "joint_limits": settings.ik.joint_limits,
-                "mu_rule": settings.beta.mu_rule.name(),
-                "k": settings.beta.k,
-                "period": settings.control_loop.period,
-                "xdot_dmax": settings.beta.xdot_dmax,
+    let doc = ProblemDocument {
+        schema: "ivf-qp/1",
+        name: name.into(),
+        qp: ivf_qp::io::QpJson::of(qp),
+        metadata: ProblemMetadata {
+            robot: "KUKA LBR Med 7 R800".into(),
+            source: source.into(),
+            kind: state.kind.name().into(),
+            q: state.q.into(),
+            start: state.start.into(),
+            target: TargetRecord {
+                position: state.target.position.into(),
+                rotation_vector: so3::log(&state.target.rotation).into(),
             },
-        }),
-    );
-    obj.insert("solutions".into(), Value::Object(solutions));
-    doc
+            force: state.force.into(),
+            torque: state.torque.into(),
+            beta_deg,
+            beta_term: beta_term.into(),
+            options: OptionsRecord {
+                gradient: settings.beta.gradient.name().into(),
+                hessian: settings.ik.hessian.is_on(),
+                joint_limits: settings.ik.joint_limits,
+                mu_rule: settings.beta.mu_rule.name().into(),
+                k: settings.beta.k,
+                period: settings.control_loop.period,
+                xdot_dmax: settings.beta.xdot_dmax,
+            },
+        },
+        solutions: sols
+            .iter()
+            .map(|(n, s)| (n.to_string(), SolutionRecord::of(s)))
+            .collect(),
+    };
+    // Through a JSON value: its keys in order, as the committed problem files have them.
+    serde_json::to_value(doc).expect("a problem document serialises")
 }
 
 /// The QP of one control step at `state` with `settings` (the Goldfarb-Idnani back-end builds
@@ -303,12 +424,15 @@ pub fn run(args: &ExportConfig) -> Result<String, Error> {
             let doc = problem_document(&name, state, "closed_loop", settings, &qp, beta_deg, term);
             write(&dir, &name, &doc, &qp)?;
         }
-        out.finish_with(json!({
-            "seed": args.seed,
-            "family": args.family.name(),
-            "problems": states.len(),
-            "options": "each experiment's own IK settings; consecutive control steps per scheme",
-        }))?;
+        out.finish_with(&ExportDetails {
+            seed: args.seed,
+            family: args.family.name().into(),
+            problems: Some(states.len()),
+            options: Some(
+                "each experiment's own IK settings; consecutive control steps per scheme".into(),
+            ),
+            ..ExportDetails::default()
+        })?;
         return Ok(format!(
             "wrote {} closed-loop problems to {} (JSON) and {}/npz",
             states.len(),
@@ -328,11 +452,12 @@ pub fn run(args: &ExportConfig) -> Result<String, Error> {
             let doc = problem_document(&name, &state, "random", &settings, &qp, beta_deg, term);
             write(&dir, &name, &doc, &qp)?;
         }
-        out.finish_with(json!({
-            "seed": args.seed,
-            "family": args.family.name(),
-            "problems": args.count,
-        }))?;
+        out.finish_with(&ExportDetails {
+            seed: args.seed,
+            family: args.family.name().into(),
+            problems: Some(args.count),
+            ..ExportDetails::default()
+        })?;
         return Ok(format!(
             "wrote {} {} problems to {} (JSON) and {}/npz",
             args.count,
@@ -357,13 +482,14 @@ pub fn run(args: &ExportConfig) -> Result<String, Error> {
         let doc = problem_document(&name, state, "closed_loop", &settings, &qp, beta_deg, term);
         write(&dir, &name, &doc, &qp)?;
     }
-    out.finish_with(json!({
-        "seed": args.seed,
-        "family": "mixed",
-        "random_problems": args.count,
-        "closed_loop_problems": closed.len(),
-        "options": "problem k cycles: gradient analytic/numeric, hessian off/on, joint limits off/on, mu rule symmetric/one-sided (k / 4 for random, k for closed-loop)",
-    }))?;
+    out.finish_with(&ExportDetails {
+        seed: args.seed,
+        family: "mixed".into(),
+        random_problems: Some(args.count),
+        closed_loop_problems: Some(closed.len()),
+        options: Some("problem k cycles: gradient analytic/numeric, hessian off/on, joint limits off/on, mu rule symmetric/one-sided (k / 4 for random, k for closed-loop)".into()),
+        ..ExportDetails::default()
+    })?;
     Ok(format!(
         "wrote {} random and {} closed-loop problems to {} (JSON) and {}/npz (qpsolvers .npz)",
         args.count,

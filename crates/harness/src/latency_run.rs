@@ -13,7 +13,6 @@ use ivf_results::error::check_count;
 use ivf_results::output::{write_csv, OutputDir, OutputOptions, Provenance};
 use ivf_results::provenance::COMMIT;
 use ivf_results::{Error, Result};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// Most timed steps per row (a histogram takes them all; the bound keeps a typo from running for
@@ -43,6 +42,25 @@ pub struct Request {
     pub out: PathBuf,
     /// Replace an earlier output of ours.
     pub force: bool,
+}
+
+/// What a latency folder's manifest records.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LatencyDetails {
+    /// The workload.
+    pub workload: String,
+    /// Timed steps per row.
+    pub steps: u64,
+    /// Warm-up steps per row.
+    pub warmup: u64,
+    /// The control period's budget (us).
+    pub budget_us: f64,
+    /// How the thread was pinned.
+    pub pinned: String,
+}
+
+impl ivf_results::manifest::Details for LatencyDetails {
+    const SCHEMA: &'static str = "ivf-latency/1";
 }
 
 /// What was measured.
@@ -215,13 +233,13 @@ pub fn run(request: &Request, progress: &dyn Fn(u64, u64)) -> Result<Outcome> {
     out.write_with("latency.csv", |p| write_csv(p, &rows))?;
     out.finish(
         &provenance,
-        json!({
-            "workload": w.name,
-            "steps": request.steps,
-            "warmup": request.warmup,
-            "budget_us": request.budget_us,
-            "pinned": pinned,
-        }),
+        &LatencyDetails {
+            workload: w.name.clone(),
+            steps: request.steps,
+            warmup: request.warmup,
+            budget_us: request.budget_us,
+            pinned: pinned.clone(),
+        },
     )?;
     Ok(Outcome {
         rows,

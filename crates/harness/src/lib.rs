@@ -7,7 +7,6 @@
 pub mod bench_problems;
 pub mod experiment;
 pub mod export;
-pub mod json;
 pub mod latency;
 pub mod latency_run;
 pub mod states;

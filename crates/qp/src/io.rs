@@ -4,36 +4,60 @@
 
 use crate::problem::QpProblem;
 use nalgebra::{SMatrix, SVector};
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-fn matrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Value {
-    json!((0..R)
-        .map(|i| (0..C).map(|j| m[(i, j)]).collect::<Vec<f64>>())
-        .collect::<Vec<_>>())
+/// A QP in its JSON form: matrices as lists of rows, bounds as lists with `null` for an
+/// unbounded entry, `null` for a vector with no bound at all.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct QpJson {
+    /// Cost Hessian.
+    #[serde(rename = "P")]
+    pub p: Vec<Vec<f64>>,
+    /// Cost vector.
+    pub q: Vec<f64>,
+    /// Constraint matrix.
+    #[serde(rename = "A")]
+    pub a: Vec<Vec<f64>>,
+    /// Lower bounds of `A x`.
+    pub l: Option<Vec<Option<f64>>>,
+    /// Upper bounds of `A x`.
+    pub u: Option<Vec<Option<f64>>>,
+    /// Lower bounds of `x`.
+    pub lb: Option<Vec<Option<f64>>>,
+    /// Upper bounds of `x`.
+    pub ub: Option<Vec<Option<f64>>>,
 }
 
-fn bounds<const R: usize>(v: &SVector<f64, R>) -> Value {
-    if v.iter().all(|x| x.is_infinite()) {
-        Value::Null
-    } else {
-        json!(v
-            .iter()
-            .map(|x| if x.is_finite() { json!(x) } else { Value::Null })
-            .collect::<Vec<_>>())
+fn matrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+fn bounds<const R: usize>(v: &SVector<f64, R>) -> Option<Vec<Option<f64>>> {
+    (!v.iter().all(|x| x.is_infinite()))
+        .then(|| v.iter().map(|x| x.is_finite().then_some(*x)).collect())
+}
+
+impl QpJson {
+    /// The JSON form of `p`.
+    pub fn of<const N: usize, const M: usize>(p: &QpProblem<N, M>) -> Self {
+        QpJson {
+            p: matrix(&p.p),
+            q: p.q.iter().copied().collect(),
+            a: matrix(&p.a),
+            l: bounds(&p.l),
+            u: bounds(&p.u),
+            lb: bounds(&p.lb),
+            ub: bounds(&p.ub),
+        }
     }
 }
 
 /// The problem as a JSON object.
 pub fn to_json<const N: usize, const M: usize>(p: &QpProblem<N, M>) -> Value {
-    json!({
-        "P": matrix(&p.p),
-        "q": p.q.iter().copied().collect::<Vec<f64>>(),
-        "A": matrix(&p.a),
-        "l": bounds(&p.l),
-        "u": bounds(&p.u),
-        "lb": bounds(&p.lb),
-        "ub": bounds(&p.ub),
-    })
+    serde_json::to_value(QpJson::of(p)).expect("a problem serialises")
 }
 
 /// A field of a problem file is missing or malformed.
@@ -118,6 +142,7 @@ pub fn from_json<const N: usize, const M: usize>(v: &Value) -> Result<QpProblem<
 mod tests {
     use super::*;
     use nalgebra::{Matrix2, Vector2};
+    use serde_json::json;
 
     #[test]
     fn round_trip_and_errors() {

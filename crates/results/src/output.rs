@@ -24,10 +24,8 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
-/// The format marker of our manifests.
-pub const FORMAT: &str = "ivf-output/1";
-/// The manifest's file name inside an output folder.
-pub const MANIFEST: &str = "manifest.json";
+use crate::manifest::{Details, Head, Manifest};
+pub use crate::manifest::{FORMAT, MANIFEST};
 /// The marker file of a folder being staged (removed just before it is moved into place).
 const STAGING_MARKER: &str = ".ivf-staging";
 /// Deepest folder nesting walked inside an output folder.
@@ -622,23 +620,23 @@ impl OutputDir {
         f(&self.path(name))
     }
 
-    /// Write the manifest (with `extra` fields: seed, counts, options) and put the folder in
-    /// place of the target, whole.
-    pub fn finish(self, provenance: &Provenance, extra: serde_json::Value) -> Result<Finished> {
-        self.finish_until(provenance, extra, None)
+    /// Write the manifest (the head, `details` of this kind of output, the listing) and put
+    /// the folder in place of the target, whole.
+    pub fn finish<D: Details>(self, provenance: &Provenance, details: &D) -> Result<Finished> {
+        self.finish_until(provenance, details, None)
     }
 
     /// [`Self::finish`] with the provenance of this process.
-    pub fn finish_with(self, extra: serde_json::Value) -> Result<Finished> {
-        self.finish(&Provenance::of_this_process(), extra)
+    pub fn finish_with<D: Details>(self, details: &D) -> Result<Finished> {
+        self.finish(&Provenance::of_this_process(), details)
     }
 
     /// [`Self::finish`], stopped after `stop` as if the process were killed there (the tests).
     #[doc(hidden)]
-    pub fn finish_until(
+    pub fn finish_until<D: Details>(
         mut self,
         provenance: &Provenance,
-        extra: serde_json::Value,
+        details: &D,
         stop: Option<FinishStep>,
     ) -> Result<Finished> {
         let die = |s: &mut Self, at: FinishStep| {
@@ -664,26 +662,25 @@ impl OutputDir {
                 sha256,
             });
         }
-        let mut manifest = serde_json::json!({
-            "format": FORMAT,
-            "kind": self.kind,
-            "command": provenance.command,
-            "version": env!("CARGO_PKG_VERSION"),
-            "commit": provenance.commit,
-            "machine": provenance.machine,
-            "unix_time_s": std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs()),
-        });
-        if let (Some(m), Some(e)) = (manifest.as_object_mut(), extra.as_object()) {
-            for (k, v) in e {
-                m.entry(k.clone()).or_insert_with(|| v.clone());
-            }
-        }
-        manifest["listing"] = serde_json::to_value(&listing).expect("serialisable");
+        let manifest = Manifest {
+            head: Head {
+                format: FORMAT.into(),
+                kind: self.kind.clone(),
+                schema: D::SCHEMA.into(),
+                command: provenance.command.clone(),
+                version: env!("CARGO_PKG_VERSION").into(),
+                commit: provenance.commit.clone(),
+                machine: provenance.machine.clone(),
+                unix_time_s: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_secs()),
+            },
+            details,
+            listing,
+        };
         let mpath = self.stage.join(MANIFEST);
         let mut f = File::create(&mpath).map_err(io("write", &mpath))?;
-        f.write_all(format!("{manifest:#}\n").as_bytes())
+        f.write_all(manifest_text(&manifest).as_bytes())
             .and_then(|()| f.sync_all())
             .map_err(io("write", &mpath))?;
         if die(&mut self, FinishStep::Manifest) {
@@ -750,6 +747,12 @@ impl Drop for OutputDir {
             let _ = remove_staged(&self.stage);
         }
     }
+}
+
+/// The text of a manifest whose details are borrowed (the folder's writer keeps them).
+fn manifest_text<D: Details>(m: &Manifest<&D>) -> String {
+    let v = serde_json::to_value(m).expect("a manifest serialises");
+    format!("{v:#}\n")
 }
 
 /// The error of a CSV write to `path`: the machine's (I/O) apart from the data's.

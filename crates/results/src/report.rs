@@ -51,7 +51,7 @@ pub const HELD_WARNING_SHARE: f64 = 0.01;
 
 /// A scheme whose steps were refused, infeasible or held on more than [`HELD_WARNING_SHARE`]
 /// of its steps: its results say more about the settings than about the scheme.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct HeldWarning {
     /// The scheme.
     pub scheme: Scheme,

@@ -1,6 +1,7 @@
 //! One cell on disk: `DIR/cells/<id>/` written whole (an output folder of ours, kind
-//! [`CELL_KIND`]) with, for an experiment cell, its rows (`trials.csv`, no wall-clock columns),
-//! beta profiles (`profiles.csv`) and compute times (`timing.csv`), for a timing cell its rows
+//! [`CELL_KIND`]) with, for an experiment cell, an experiment's folder
+//! ([`ExperimentRun`]: rows, compute times, beta profiles, an empty `paths.csv`, the summary),
+//! for a timing cell its rows
 //! (`results.csv`, `ivf bench-problems`' columns), and a manifest with the command, commit,
 //! host, CPU model, SLURM ids and wall time. A cell that failed leaves `DIR/failures/<id>.json` with the
 //! message instead (replaced by the next attempt, removed when the cell completes).
@@ -10,10 +11,14 @@ use super::plan::{Plan, PlannedCell};
 use super::spec::{BenchSpec, CellKind};
 use ivf_control::Backend;
 use ivf_results::output::{digest, write_csv, OutputDir, OutputOptions};
-use ivf_results::report::TimingRow;
+use ivf_results::run::{
+    ExperimentRun, RunFacts, SlurmIds, SweepCell, PATHS_CSV, PROFILES_CSV, SUMMARY_TXT, TIMING_CSV,
+    TRIALS_CSV,
+};
+use ivf_results::summary::SUMMARY_JSON;
 use ivf_results::TrialRow;
 use ivf_results::{Error, Result};
-use ivf_sim::rows::profile_rows;
+use ivf_sim::rows::{geometry, profile_rows};
 use ivf_sim::{run_experiment, Experiment, Record};
 use std::path::{Path, PathBuf};
 
@@ -24,9 +29,16 @@ pub const CELLS: &str = "cells";
 /// The failures' folder in a sweep folder.
 pub const FAILURES: &str = "failures";
 /// An experiment cell's rows.
-pub const ROWS: &str = "trials.csv";
-/// The files of a complete experiment cell.
-pub const CELL_FILES: [&str; 3] = [ROWS, "profiles.csv", "timing.csv"];
+pub const ROWS: &str = TRIALS_CSV;
+/// The files of a complete experiment cell (an experiment folder without paths).
+pub const CELL_FILES: [&str; 6] = [
+    ROWS,
+    TIMING_CSV,
+    PROFILES_CSV,
+    PATHS_CSV,
+    SUMMARY_TXT,
+    SUMMARY_JSON,
+];
 /// A timing cell's rows (`ivf bench-problems`' columns).
 pub const BENCH_ROWS: &str = "results.csv";
 
@@ -185,18 +197,21 @@ pub fn verified_rows(dir: &Path, kind: CellKind, cell: &PlannedCell) -> Result<V
     Ok(bytes)
 }
 
-/// The SLURM ids of this process, when it runs as a SLURM job.
-fn slurm_ids() -> serde_json::Value {
-    let var = |k: &str| std::env::var(k).ok();
-    match var("SLURM_JOB_ID") {
-        None => serde_json::Value::Null,
-        Some(job) => serde_json::json!({
-            "job_id": job,
-            "array_job_id": var("SLURM_ARRAY_JOB_ID"),
-            "array_task_id": var("SLURM_ARRAY_TASK_ID"),
-            "node": var("SLURMD_NODENAME"),
-        }),
-    }
+/// What `DIR/failures/<id>.json` records of a cell's last failed attempt.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FailureRecord {
+    /// The cell's id.
+    pub cell: String,
+    /// Its index in the plan.
+    pub index: usize,
+    /// What went wrong.
+    pub error: String,
+    /// The host it ran on.
+    pub host: String,
+    /// The commit of the binary.
+    pub commit: String,
+    /// The SLURM job, if it ran as one.
+    pub slurm: Option<SlurmIds>,
 }
 
 /// This machine's host name.
@@ -246,18 +261,19 @@ pub fn run(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<Ran> {
             Ok(Ran::Elsewhere)
         }
         Err(e) => {
-            let text = serde_json::json!({
-                "cell": cell.id,
-                "index": k,
-                "error": e.to_string(),
-                "host": host(),
-                "commit": ivf_results::provenance::COMMIT,
-                "slurm": slurm_ids(),
-            });
+            let record = FailureRecord {
+                cell: cell.id.to_string(),
+                index: k,
+                error: e.to_string(),
+                host: host(),
+                commit: ivf_results::provenance::COMMIT.into(),
+                slurm: SlurmIds::of_this_process(),
+            };
+            let text = serde_json::to_string_pretty(&record).expect("a failure record serialises");
             let failures = own_folder(dir, FAILURES)?;
             write_atomic(
                 &failures.join(format!("{}.json", cell.id)),
-                format!("{text:#}\n").as_bytes(),
+                format!("{text}\n").as_bytes(),
             )?;
             Err(e)
         }
@@ -294,10 +310,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
     let cell = &plan.cells[k];
-    let kind = plan.cell_kind();
     own_folder(dir, CELLS)?;
     let target = cell_dir(dir, &cell.id);
-    let (out, wall, extra) = match kind {
+    let origin = |wall_time_s| SweepCell {
+        cell: cell.id.to_string(),
+        index: k,
+        factors: plan.factors.clone(),
+        levels: cell.levels.clone(),
+        shard: shard.into(),
+        host: host(),
+        cpu: ivf_results::provenance::cpu_model(),
+        threads: rayon::current_num_threads(),
+        slurm: SlurmIds::of_this_process(),
+        wall_time_s,
+    };
+    match plan.cell_kind() {
         CellKind::Experiment => {
             let (e, robot, text) = experiment(plan, k)?;
             let out = OutputDir::create(&target, &OutputOptions::new(CELL_KIND, false))?;
@@ -307,19 +334,22 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             let results = run_experiment(&e, &robot, backend, Record::Metrics, &|| {})?;
             let wall = t0.elapsed().as_secs_f64();
             let rows: Vec<TrialRow> = results.iter().map(|r| r.metrics.clone()).collect();
-            out.write_with(ROWS, |p| write_csv(p, &rows))?;
-            out.write_with("profiles.csv", |p| write_csv(p, profile_rows(&results)))?;
-            out.write_with("timing.csv", |p| {
-                write_csv(p, rows.iter().map(TimingRow::from))
-            })?;
-            let extra = serde_json::json!({
-                "backend": backend.name(),
-                "trials": rows.len(),
-                "experiment": text,
-                "warnings": ivf_results::report::held_warnings(&rows),
-                "safety_opt_outs": e.safety.opt_outs(),
-            });
-            (out, wall, extra)
+            let run = ExperimentRun {
+                design: e.design(),
+                rows: &rows,
+                profiles: &profile_rows(&results),
+                paths: &[],
+                trajectories: Vec::new(),
+            };
+            let facts = RunFacts {
+                backend: backend.name().into(),
+                robot: robot.name.clone(),
+                geometry: geometry(&e, &robot),
+                experiment: text,
+                safety_opt_outs: e.safety.opt_outs().iter().map(|s| s.to_string()).collect(),
+            };
+            run.write(out, facts, origin(wall))?;
+            Ok(wall)
         }
         CellKind::BenchProblems => {
             use crate::bench_problems::{bench, load, SettingsLevel, SolverName};
@@ -351,32 +381,30 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             }
             let wall = t0.elapsed().as_secs_f64();
             out.write_with(BENCH_ROWS, |p| write_csv(p, &rows))?;
-            (
-                out,
-                wall,
-                serde_json::json!({"rows": rows.len(), "experiment": text}),
-            )
+            out.finish_with(&BenchCellDetails {
+                rows: rows.len(),
+                experiment: text,
+                origin: origin(wall),
+            })?;
+            Ok(wall)
         }
-    };
-    let mut manifest = serde_json::json!({
-        "cell": cell.id,
-        "index": k,
-        "seed": cell.seed,
-        "factors": plan.factors,
-        "levels": cell.levels,
-        "shard": shard,
-        "host": host(),
-        "cpu": ivf_results::provenance::cpu_model(),
-        "threads": rayon::current_num_threads(),
-        "slurm": slurm_ids(),
-        "wall_time_s": wall,
-        "kind": kind.name(),
-    });
-    if let (Some(m), Some(e)) = (manifest.as_object_mut(), extra.as_object()) {
-        m.extend(e.clone());
     }
-    out.finish_with(manifest)?;
-    Ok(wall)
+}
+
+/// What a timing cell's manifest records: its rows, its workload (TOML) and where it ran.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BenchCellDetails {
+    /// Rows of `results.csv`.
+    pub rows: usize,
+    /// The cell's `bench-problems` workload (TOML).
+    pub experiment: String,
+    /// Which cell, where it ran.
+    #[serde(flatten)]
+    pub origin: SweepCell,
+}
+
+impl ivf_results::manifest::Details for BenchCellDetails {
+    const SCHEMA: &'static str = "ivf-sweep-bench-cell/1";
 }
 
 /// The CPU model a complete cell ran on (from its manifest).

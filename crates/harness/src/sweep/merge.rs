@@ -7,6 +7,7 @@
 use super::cell::{self, CellState};
 use super::plan::Plan;
 use super::spec::CellKind;
+use ivf_results::manifest::FileRows;
 use ivf_results::output::{csv_error, OutputDir, OutputOptions};
 use ivf_results::{Error, Result};
 use std::path::Path;
@@ -52,6 +53,35 @@ impl Merged {
         }
         text
     }
+}
+
+/// What a merged folder's manifest records.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MergeDetails {
+    /// The sweep folder merged.
+    pub sweep: String,
+    /// Its sweep file.
+    pub sweep_file: String,
+    /// Its factors.
+    pub factors: Vec<String>,
+    /// Cells merged.
+    pub cells: usize,
+    /// Rows of `sweep.csv`.
+    pub rows: usize,
+    /// Cells missing (left out with `--partial`).
+    pub missing: Vec<String>,
+    /// Cells that did not match their manifests (left out with `--partial`).
+    pub broken: Vec<String>,
+    /// What the cells hold (`experiment`, `bench-problems`).
+    pub cell_kind: String,
+    /// The CPU models of timing cells.
+    pub cpus: Vec<String>,
+    /// The files with their rows.
+    pub files: Vec<FileRows>,
+}
+
+impl ivf_results::manifest::Details for MergeDetails {
+    const SCHEMA: &'static str = "ivf-sweep-merge/1";
 }
 
 /// Merge the sweep in `dir` into `out` (written whole; an earlier merge of ours there is
@@ -178,24 +208,28 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
             &target.path("summary.csv"),
         )?)
     };
-    target.finish_with(serde_json::json!({
-        "sweep": dir.display().to_string(),
-        "sweep_file": plan.sweep_file,
-        "factors": plan.factors,
-        "cells": cells,
-        "rows": rows,
-        "missing": missing,
-        "broken": broken,
-        "kind": kind.name(),
-        "cpus": if timing { cpus.iter().collect::<std::collections::BTreeSet<_>>().into_iter().collect::<Vec<_>>() } else { Vec::new() },
-        "files": match summary_rows {
-            Some(n) => serde_json::json!([
-                {"file": "sweep.csv", "rows": rows},
-                {"file": "summary.csv", "rows": n},
-            ]),
-            None => serde_json::json!([{"file": "sweep.csv", "rows": rows}]),
+    let mut files = vec![FileRows::new("sweep.csv", rows)];
+    files.extend(summary_rows.map(|n| FileRows::new("summary.csv", n)));
+    target.finish_with(&MergeDetails {
+        sweep: dir.display().to_string(),
+        sweep_file: plan.sweep_file.clone(),
+        factors: plan.factors.clone(),
+        cells,
+        rows,
+        missing: missing.clone(),
+        broken: broken.clone(),
+        cell_kind: kind.name().into(),
+        cpus: if timing {
+            cpus.iter()
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .cloned()
+                .collect()
+        } else {
+            Vec::new()
         },
-    }))?;
+        files,
+    })?;
     Ok(Merged {
         cells,
         rows,

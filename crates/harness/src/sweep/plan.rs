@@ -290,13 +290,28 @@ impl Plan {
         let out = OutputDir::create(dir, &OutputOptions::new("sweep plan", false))?;
         let text = serde_json::to_string_pretty(self).expect("a plan serialises");
         out.write(PLAN, text + "\n")?;
-        out.finish_with(serde_json::json!({
-            "cells": self.cells.len(),
-            "factors": self.factors,
-            "seeds": self.seeds,
-        }))?;
+        out.finish_with(&PlanDetails {
+            cells: self.cells.len(),
+            factors: self.factors.clone(),
+            seeds: self.seeds.clone(),
+        })?;
         Ok(true)
     }
+}
+
+/// What a sweep folder's manifest (of `ivf sweep plan`) records beside `plan.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanDetails {
+    /// Cells of the grid.
+    pub cells: usize,
+    /// Its factors.
+    pub factors: Vec<String>,
+    /// Its seeds.
+    pub seeds: Vec<u64>,
+}
+
+impl ivf_results::manifest::Details for PlanDetails {
+    const SCHEMA: &'static str = "ivf-sweep-plan/1";
 }
 
 /// `plan.json`'s bytes against the SHA-256 the sweep folder's manifest (of `ivf sweep plan`)

@@ -10,6 +10,7 @@ use super::cell::{self, CellState, ROWS};
 use super::plan::Plan;
 use ivf_results::claim::Claim;
 use ivf_results::claim::{evaluate, robustness, Robustness, TrialTable, Verdict};
+use ivf_results::manifest::FileRows;
 use ivf_results::output::{OutputDir, OutputOptions};
 use ivf_results::{Error, Result};
 use serde::Serialize;
@@ -558,6 +559,27 @@ impl Written {
     }
 }
 
+/// What a verdicts folder's manifest records.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct VerdictsDetails {
+    /// The sweep folders judged.
+    pub sweeps: Vec<String>,
+    /// Significance level of each cell's test.
+    pub alpha: f64,
+    /// The commit the cells were run by.
+    pub cells_commit: String,
+    /// Rows of `verdicts.csv`.
+    pub rows: usize,
+    /// Cells left out (with `--partial`) that did not match their manifests.
+    pub broken_left_out: Vec<String>,
+    /// The files with their rows.
+    pub files: Vec<FileRows>,
+}
+
+impl ivf_results::manifest::Details for VerdictsDetails {
+    const SCHEMA: &'static str = "ivf-sweep-verdicts/1";
+}
+
 /// Judge the sweeps in `dirs` and write `verdicts.csv` and `verdicts.md` into `out`, whole (an
 /// earlier verdicts output of ours there is replaced only with `force`).
 pub fn write(
@@ -588,14 +610,20 @@ pub fn write(
             detail_markdown(&rows)
         ),
     )?;
-    target.finish_with(serde_json::json!({
-        "sweeps": dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
-        "alpha": alpha,
-        "cells_commit": rows[0].commit,
-        "rows": rows.len(),
-        "broken_left_out": left_out,
-        "files": [{"file": "verdicts.csv", "rows": rows.len()}, {"file": "verdicts.md"}],
-    }))?;
+    target.finish_with(&VerdictsDetails {
+        sweeps: dirs.iter().map(|d| d.display().to_string()).collect(),
+        alpha,
+        cells_commit: rows[0].commit.clone(),
+        rows: rows.len(),
+        broken_left_out: left_out.clone(),
+        files: vec![
+            FileRows::new("verdicts.csv", rows.len()),
+            FileRows {
+                file: "verdicts.md".into(),
+                rows: None,
+            },
+        ],
+    })?;
     Ok(Written {
         rows,
         markdown: md,

@@ -32,7 +32,17 @@ fn ours(out: &Path, files: &[(&str, &str)], force: bool) -> Result<Finished> {
         }
         o.write(name, text)?;
     }
-    o.finish(&prov(), serde_json::json!({"seed": 7}))
+    o.finish(&prov(), &Seeded { seed: 7 })
+}
+
+/// The details of the test's outputs.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Seeded {
+    seed: u64,
+}
+
+impl crate::manifest::Details for Seeded {
+    const SCHEMA: &'static str = "ivf-test/1";
 }
 
 /// Names in `dir`, sorted.
@@ -58,6 +68,8 @@ fn a_new_folder_is_written_whole_with_its_listing() {
     assert_eq!(listed[0].bytes, 4);
     let m = std::fs::read_to_string(out.join(MANIFEST)).unwrap();
     assert!(m.contains("\"seed\": 7") && m.contains("c0ffee"), "{m}");
+    let typed = crate::manifest::Manifest::<Seeded>::read(&out).unwrap();
+    assert_eq!((typed.details.seed, typed.listing), (7, listed));
     // Only the output is left beside it: no staging folder, no lock file.
     assert_eq!(names(&d), ["res"]);
     let _ = std::fs::remove_dir_all(&d);
@@ -196,7 +208,9 @@ fn a_second_writer_of_the_same_folder_is_refused() {
     let e = OutputDir::create(&out, &opts(true)).err().unwrap();
     assert!(e.to_string().contains("another ivf run"), "{e}");
     first.write("a.csv", "a").unwrap();
-    first.finish(&prov(), serde_json::json!({})).unwrap();
+    first
+        .finish(&prov(), &crate::manifest::NoDetails {})
+        .unwrap();
     assert_eq!(names(&d), ["res"]);
     let _ = std::fs::remove_dir_all(&d);
 }
@@ -247,7 +261,7 @@ fn a_run_killed_at_any_step_leaves_the_old_set_or_the_new_set() {
         for (n, t) in new {
             o.write(n, t).unwrap();
         }
-        o.finish_until(&prov(), serde_json::json!({}), Some(stop))
+        o.finish_until(&prov(), &crate::manifest::NoDetails {}, Some(stop))
             .unwrap();
         let (is_old, is_new) = (holds(&out, &old), holds(&out, &new));
         assert!(is_old != is_new, "{stop:?}: {:?}", names(&out));
