@@ -24,6 +24,7 @@ the version of every solver. Exit 2 on a missing or malformed input file.
 import argparse
 import csv
 import importlib.metadata
+import importlib.util
 import json
 import os
 import re
@@ -72,13 +73,11 @@ def read_rows(path, timer, rename=None):
 
 
 def tolerances():
-    """The test set's tolerances per settings level (problems/ivf_testset.py)."""
-    sys.path.insert(0, os.path.join(ROOT, "problems"))
-    import ivf_testset
-
-    ts = ivf_testset.IvfTestset.__new__(ivf_testset.IvfTestset)
-    ts.define_tolerances()
-    return ts.tolerances
+    """The test set's tolerances per settings level (problems/ivf_testset.py, built as qpbenchmark builds it)."""
+    spec = importlib.util.spec_from_file_location("ivf_testset", os.path.join(ROOT, "problems", "ivf_testset.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.IvfTestset().tolerances
 
 
 def summarise(rows, tols):

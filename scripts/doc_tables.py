@@ -196,8 +196,7 @@ def speed(results):
 
 def ablations(results):
     import glob
-    sys.path.insert(0, os.path.join(ROOT, "scripts"))
-    import sweep_table
+    import sweep_table  # beside this script, on its path
     folders = sorted(glob.glob(os.path.join(results, "sweeps", "*", "merged")))
     if not folders:
         raise Missing(os.path.join(results, "sweeps", "*", "merged"))

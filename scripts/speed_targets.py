@@ -43,7 +43,6 @@ import subprocess
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 try:
     from ivfscripts import ROOT, commit, machine  # noqa: E402
 except ImportError as e:

@@ -101,11 +101,10 @@ impl BackendArgs {
 /// Run `ivf step`.
 pub fn run(args: &StepArgs) -> Result<String, Error> {
     let s = args.state.parse()?;
-    let (kind, mut settings) = args.backend.parse()?;
-    // One step, read by a person: report the solve's own time too.
-    settings.time_solve = true;
+    let (kind, settings) = args.backend.parse()?;
     let c = Controller::new(&s.robot, s.guidance.clone(), args.scheme, kind, settings)?;
-    let mut ws = c.workspace();
+    // One step, read by a person: report the solve's own time too.
+    let mut ws = c.timed_workspace();
     let o = c.step(&mut ws, &s.q, &s.force, &s.torque, args.svf_mode)?;
     let d = &o.diagnostics;
     if args.state.json {

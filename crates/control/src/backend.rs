@@ -156,17 +156,20 @@ impl Backend {
     }
 
     /// Build it for `robot` with validated `settings`; the QP solver takes its settings from
-    /// `solver`, timing its solve when `settings.time_solve` is on.
+    /// `solver`. With `time_solve` the back-end times its solve on its own (instrumentation,
+    /// `StepDiagnostics::solve_time`; Clarabel and OSQP report their own timers regardless).
     pub fn build(
         self,
         robot: &Robot7,
         settings: BackendSettings,
         solver: &SolverSettings,
+        time_solve: bool,
     ) -> Result<Box<dyn IkBackend>, Unavailable> {
         self.require()?;
-        let time_solve = settings.time_solve;
         Ok(match self {
-            Backend::Classical => Box::new(Classical::new(robot, settings)),
+            Backend::Classical => {
+                Box::new(Classical::new(robot, settings).timing_solves(time_solve))
+            }
             Backend::Qp(QpSolverKind::GoldfarbIdnani) => Box::new(QpBackend::new(
                 robot,
                 settings,
@@ -281,6 +284,7 @@ mod tests {
                 &robot,
                 BackendSettings::default(),
                 &SolverSettings::default(),
+                false,
             ) {
                 Ok(b) => {
                     assert!(k.available(), "{k} built without its feature");

@@ -200,7 +200,13 @@ impl Controller {
 
     /// A fresh workspace for this controller (allocates; call once per run).
     pub fn workspace(&self) -> Workspace {
-        self.workspace_around(self.build_backend())
+        self.workspace_around(self.build_backend(false))
+    }
+
+    /// A fresh workspace whose back-end also times its solve on its own
+    /// (`StepDiagnostics::solve_time`): for a step read by a person (`ivf step`), not the loop.
+    pub fn timed_workspace(&self) -> Workspace {
+        self.workspace_around(self.build_backend(true))
     }
 
     /// A fresh workspace whose back-end is wrapped by `wrap` (fault injection, `ivf stress`).
@@ -209,15 +215,16 @@ impl Controller {
         &self,
         wrap: impl FnOnce(Box<dyn IkBackend>) -> Box<dyn IkBackend>,
     ) -> Workspace {
-        self.workspace_around(wrap(self.build_backend()))
+        self.workspace_around(wrap(self.build_backend(false)))
     }
 
-    fn build_backend(&self) -> Box<dyn IkBackend> {
+    fn build_backend(&self, time_solve: bool) -> Box<dyn IkBackend> {
         self.backend
             .build(
                 &self.robot,
                 self.settings.backend_settings(),
                 &self.settings.solver,
+                time_solve,
             )
             .unwrap_or_else(|e| panic!("checked by Controller::new: {e}"))
     }

@@ -23,10 +23,6 @@ pub struct ControlSettings {
     pub beta: BetaTermSettings,
     /// The QP solvers' settings.
     pub solver: SolverSettings,
-    /// Time the back-end's solve on its own ([`BackendSettings::time_solve`]); instrumentation,
-    /// not read from files.
-    #[serde(skip)]
-    pub time_solve: bool,
 }
 
 impl ControlSettings {
@@ -50,7 +46,6 @@ impl ControlSettings {
             control_loop: self.control_loop.clone(),
             ik: self.ik.clone(),
             beta: self.beta.clone(),
-            time_solve: self.time_solve,
         }
     }
 

@@ -78,6 +78,8 @@ pub struct Classical {
     /// The beta term and task rows of the last step (written in place).
     term: BetaTerm,
     rows: TaskRows,
+    /// Time the projector's solve on its own ([`Classical::timing_solves`]).
+    time_solve: bool,
 }
 
 impl Classical {
@@ -89,7 +91,16 @@ impl Classical {
             term: BetaTerm::inactive(BetaTermState::Disabled, None),
             rows: TaskRows::zeros(),
             settings,
+            time_solve: false,
         }
+    }
+
+    /// The same back-end timing its solve on its own (`StepDiagnostics::solve_time`; two clock
+    /// reads, about 45 ns here): instrumentation, off in the control loop, which times the
+    /// whole step either way.
+    pub fn timing_solves(mut self, on: bool) -> Self {
+        self.time_solve = on;
+        self
     }
 }
 
@@ -103,7 +114,7 @@ impl IkBackend for Classical {
         let (term, rows) = (&mut self.term, &mut self.rows);
         prepare(s, &self.robot, input, &mut self.scratch, term, rows);
         let mut diag = StepDiagnostics::new(term, rows);
-        let t0 = s.time_solve.then(Instant::now);
+        let t0 = self.time_solve.then(Instant::now);
         let raw = classical_qdot(
             &s.ik,
             &input.pose.kin().jacobian,

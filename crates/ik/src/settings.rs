@@ -156,11 +156,6 @@ pub struct BackendSettings {
     pub ik: IkSettings,
     /// The beta term.
     pub beta: BetaTermSettings,
-    /// Time the back-end's solve on its own (`StepDiagnostics::solve_time`; two clock reads,
-    /// about 45 ns here). Off, `solve_time` is zero: the control loop does not read it, and the
-    /// controller times the whole step either way. Clarabel and OSQP report their own timers
-    /// regardless. Instrumentation, not a file setting. (ours: off; `ivf step` turns it on)
-    pub time_solve: bool,
 }
 
 /// Largest beta gain `k` accepted (ours: fifty times the default; the term's TCP speed stays

@@ -258,7 +258,6 @@ impl Experiment {
             ik: self.ik.clone(),
             beta: self.beta.clone(),
             solver: self.solver.clone(),
-            time_solve: false,
         }
     }
 
