@@ -99,27 +99,12 @@ fn sweep(root: &Path) -> PathBuf {
 /// `plan.json` rewritten by `edit`, with its manifest entry updated to match (as a forger
 /// would), so that what is tested is the check of the content, not only the hash.
 fn forge_plan(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
-    use sha2::{Digest, Sha256};
     let p = dir.join("plan.json");
     let mut plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
     edit(&mut plan);
     let text = serde_json::to_string_pretty(&plan).unwrap() + "\n";
-    std::fs::write(&p, &text).unwrap();
-    let m = dir.join("manifest.json");
-    let mut manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
-    for l in manifest["listing"].as_array_mut().unwrap() {
-        if l["path"] == "plan.json" {
-            l["bytes"] = text.len().into();
-            l["sha256"] = Sha256::digest(text.as_bytes())
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect::<String>()
-                .into();
-        }
-    }
-    std::fs::write(&m, serde_json::to_string_pretty(&manifest).unwrap()).unwrap();
+    ivf_testkit::fs::relist(dir, "plan.json", text.as_bytes());
 }
 
 fn first_cell(dir: &Path) -> String {

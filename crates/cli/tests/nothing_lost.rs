@@ -439,14 +439,22 @@ fn accepted_input_never_hangs_or_aborts() {
     let mut cells: Vec<String> = lines[1].split(',').map(String::from).collect();
     cells[3] = "1e308".into();
     lines[1] = cells.join(",");
-    std::fs::write(d.join("r/exp2/profiles.csv"), lines.join("\n") + "\n").unwrap();
-    ivf()
-        .current_dir(&d)
-        .args(["report", "--from", "r", "--out", "rep"])
-        .timeout(std::time::Duration::from_secs(20))
-        .assert()
-        .code(2)
-        .stderr(contains("= 1e308: expected at most 1e9"));
+    let text = lines.join("\n") + "\n";
+    std::fs::write(d.join("r/exp2/profiles.csv"), &text).unwrap();
+    let report = || {
+        ivf()
+            .current_dir(&d)
+            .args(["report", "--from", "r", "--out", "rep"])
+            .timeout(std::time::Duration::from_secs(20))
+            .assert()
+            .code(2)
+    };
+    // Changed behind its manifest's back: refused as such; listed anew (forged): the value is.
+    report().stderr(contains(
+        "profiles.csv: changed since its manifest was written",
+    ));
+    ivf_testkit::fs::relist(&d.join("r/exp2"), "profiles.csv", text.as_bytes());
+    report().stderr(contains("= 1e308: expected at most 1e9"));
     let _ = std::fs::remove_dir_all(&d);
 }
 

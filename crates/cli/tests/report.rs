@@ -114,16 +114,26 @@ fn experiment_and_report_draw_the_figures() {
     let r = ivf(&["report", "--from", o, "--out", o, "--force"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("reads"));
-    // A malformed input: exit 2 naming the file and row.
-    std::fs::write(out.join("exp1/trials.csv"), "scheme,subject\nivf,x\n").unwrap();
-    let r = ivf(&[
-        "report",
-        "--from",
-        o,
-        "--out",
-        figs.to_str().unwrap(),
-        "--force",
-    ]);
+    // A changed input: refused as changed; a malformed one (listed anew, as a forger would):
+    // exit 2 naming the file and row.
+    let malformed = "scheme,subject\nivf,x\n";
+    std::fs::write(out.join("exp1/trials.csv"), malformed).unwrap();
+    let report = || {
+        ivf(&[
+            "report",
+            "--from",
+            o,
+            "--out",
+            figs.to_str().unwrap(),
+            "--force",
+        ])
+    };
+    let r = report();
+    assert_eq!(r.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("trials.csv: changed since its manifest"), "{e}");
+    ivf_testkit::fs::relist(&out.join("exp1"), "trials.csv", malformed.as_bytes());
+    let r = report();
     assert_eq!(r.status.code(), Some(2));
     let e = String::from_utf8_lossy(&r.stderr);
     assert!(e.contains("trials.csv") && e.contains("row 1"), "{e}");

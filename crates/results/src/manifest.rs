@@ -5,7 +5,6 @@
 //! its format, schema and fields checked (a field no type knows is refused, as a manifest of
 //! another version would be).
 
-use crate::output::ListedFile;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -40,6 +39,17 @@ pub struct Head {
     pub machine: String,
     /// When it was finished (s since the Unix epoch).
     pub unix_time_s: u64,
+}
+
+/// A file listed in a manifest.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ListedFile {
+    /// Path relative to the output folder, `/`-separated.
+    pub path: String,
+    /// Size in bytes.
+    pub bytes: u64,
+    /// SHA-256, hex.
+    pub sha256: String,
 }
 
 /// A manifest: the head, the details of its kind, the files it lists.

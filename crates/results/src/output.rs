@@ -25,7 +25,7 @@ use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
 use crate::manifest::{Details, Head, Manifest};
-pub use crate::manifest::{FORMAT, MANIFEST};
+pub use crate::manifest::{ListedFile, FORMAT, MANIFEST};
 /// The marker file of a folder being staged (removed just before it is moved into place).
 const STAGING_MARKER: &str = ".ivf-staging";
 /// Deepest folder nesting walked inside an output folder.
@@ -83,17 +83,6 @@ impl<'a> OutputOptions<'a> {
         self.protect.push(dir.to_path_buf());
         self
     }
-}
-
-/// A file listed in a manifest.
-#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct ListedFile {
-    /// Path relative to the output folder, `/`-separated.
-    pub path: String,
-    /// Size in bytes.
-    pub bytes: u64,
-    /// SHA-256, hex.
-    pub sha256: String,
 }
 
 /// What finishing an output did.

@@ -1,5 +1,6 @@
-//! Folders in tests: a copy of a tree, and a snapshot of everything under a folder but one
-//! sub-folder (to assert that a command wrote nothing outside the folder it was given).
+//! Folders in tests: a copy of a tree, a snapshot of everything under a folder but one
+//! sub-folder (to assert that a command wrote nothing outside the folder it was given), and a
+//! file's entry in its folder's manifest brought up to date (as a forger would).
 
 use std::path::{Path, PathBuf};
 
@@ -70,4 +71,28 @@ mod tests {
         assert_eq!(std::fs::read(root.join("copy/deep/b")).unwrap(), b"2");
         std::fs::remove_dir_all(&root).unwrap();
     }
+}
+
+/// Write `text` to `dir/file` and update its entry in `dir/manifest.json` (size and SHA-256),
+/// as a forger would: what a test then checks is the content, not only the hash.
+pub fn relist(dir: &Path, file: &str, text: &[u8]) {
+    use sha2::{Digest, Sha256};
+    std::fs::write(dir.join(file), text).unwrap();
+    let m = dir.join("manifest.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+    let mut found = false;
+    for l in manifest["listing"].as_array_mut().unwrap() {
+        if l["path"] == file {
+            l["bytes"] = text.len().into();
+            l["sha256"] = Sha256::digest(text)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect::<String>()
+                .into();
+            found = true;
+        }
+    }
+    assert!(found, "{file} is not listed in {}", m.display());
+    std::fs::write(&m, serde_json::to_string_pretty(&manifest).unwrap()).unwrap();
 }
