@@ -51,28 +51,6 @@ pub fn snapshot(root: &Path, skip: &Path) -> Vec<Entry> {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_snapshot_sees_every_change_outside_the_skipped_folder() {
-        let root = std::env::temp_dir().join(format!("ivf-testkit-fs-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&root);
-        std::fs::create_dir_all(root.join("in/deep")).unwrap();
-        std::fs::create_dir_all(root.join("out")).unwrap();
-        std::fs::write(root.join("out/a"), "1").unwrap();
-        let before = snapshot(&root, &root.join("in"));
-        std::fs::write(root.join("in/deep/b"), "2").unwrap();
-        assert_eq!(snapshot(&root, &root.join("in")), before);
-        std::fs::write(root.join("out/a"), "2").unwrap();
-        assert_ne!(snapshot(&root, &root.join("in")), before);
-        copy_tree(&root.join("in"), &root.join("copy"));
-        assert_eq!(std::fs::read(root.join("copy/deep/b")).unwrap(), b"2");
-        std::fs::remove_dir_all(&root).unwrap();
-    }
-}
-
 /// Write `text` to `dir/file` and update its entry in `dir/manifest.json` (size and SHA-256),
 /// as a forger would: what a test then checks is the content, not only the hash.
 pub fn relist(dir: &Path, file: &str, text: &[u8]) {
@@ -95,4 +73,26 @@ pub fn relist(dir: &Path, file: &str, text: &[u8]) {
     }
     assert!(found, "{file} is not listed in {}", m.display());
     std::fs::write(&m, serde_json::to_string_pretty(&manifest).unwrap()).unwrap();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_snapshot_sees_every_change_outside_the_skipped_folder() {
+        let root = std::env::temp_dir().join(format!("ivf-testkit-fs-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(root.join("in/deep")).unwrap();
+        std::fs::create_dir_all(root.join("out")).unwrap();
+        std::fs::write(root.join("out/a"), "1").unwrap();
+        let before = snapshot(&root, &root.join("in"));
+        std::fs::write(root.join("in/deep/b"), "2").unwrap();
+        assert_eq!(snapshot(&root, &root.join("in")), before);
+        std::fs::write(root.join("out/a"), "2").unwrap();
+        assert_ne!(snapshot(&root, &root.join("in")), before);
+        copy_tree(&root.join("in"), &root.join("copy"));
+        assert_eq!(std::fs::read(root.join("copy/deep/b")).unwrap(), b"2");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 }

@@ -412,3 +412,54 @@ pub fn cpu_of(dir: &Path, id: &CellId) -> Option<String> {
     let v = ivf_results::output::read_manifest_value(&cell_dir(dir, id))?;
     v.get("cpu")?.as_str().map(str::to_string)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::fixture::{planned, SMALL};
+    use ivf_results::run::ExperimentFolder;
+
+    #[test]
+    fn a_cell_is_written_whole_once_and_a_changed_file_breaks_it() {
+        let p = planned(SMALL);
+        let (kind, cell) = (p.plan.cell_kind(), &p.plan.cells[0]);
+        assert_eq!(state(&p.dir, kind, cell), CellState::Missing(None));
+        assert!(matches!(
+            run(&p.dir, &p.plan, 0, "0/1").unwrap(),
+            Ran::Now(_)
+        ));
+        assert_eq!(state(&p.dir, kind, cell), CellState::Done);
+        // An experiment's folder with where it ran: the same writer as `ivf experiment`.
+        let f = ExperimentFolder::<SweepCell>::open(&cell_dir(&p.dir, &cell.id)).unwrap();
+        let d = &f.manifest.details;
+        assert_eq!(
+            (d.origin.cell.as_str(), d.origin.index),
+            (cell.id.as_str(), 0)
+        );
+        assert_eq!(d.origin.levels, cell.levels);
+        assert_eq!(d.origin.shard, "0/1");
+        for file in CELL_FILES {
+            assert!(f.file(file).is_ok(), "{file}");
+        }
+        // The other cell is still missing; a changed row breaks this one, never overwritten.
+        assert_eq!(
+            state(&p.dir, kind, &p.plan.cells[1]),
+            CellState::Missing(None)
+        );
+        let rows = cell_dir(&p.dir, &cell.id).join(ROWS);
+        std::fs::write(&rows, "scheme\n").unwrap();
+        assert!(matches!(state(&p.dir, kind, cell), CellState::Broken(m) if m.contains(ROWS)));
+        assert!(verified_rows(&p.dir, kind, cell).is_err());
+    }
+
+    #[test]
+    fn a_file_is_replaced_whole() {
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("f.json");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        let names: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+        assert_eq!(names.len(), 1, "no temporary file is left");
+    }
+}

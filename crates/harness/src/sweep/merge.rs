@@ -237,3 +237,44 @@ pub fn merge(dir: &Path, out: &Path, partial: bool, mix_hosts: bool) -> Result<M
         broken,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::fixture::{planned, SMALL};
+    use ivf_results::manifest::Manifest;
+
+    #[test]
+    fn a_merge_needs_every_cell_unless_partial_and_is_the_same_bytes_twice() {
+        let p = planned(SMALL);
+        let out = p.tmp.path().join("merged");
+        cell::run(&p.dir, &p.plan, 0, "0/1").unwrap();
+        let e = merge(&p.dir, &out, false, false).unwrap_err().to_string();
+        assert!(e.contains("missing"), "{e}");
+        let m = merge(&p.dir, &out, true, false).unwrap();
+        assert_eq!((m.cells, m.missing.len()), (1, 1));
+        assert!(m.text(&out).contains("left out 1 missing cells"));
+        cell::run(&p.dir, &p.plan, 1, "0/1").unwrap();
+        let m = merge(&p.dir, &out, false, false).unwrap();
+        let first = std::fs::read(out.join("sweep.csv")).unwrap();
+        // One header, then each cell's rows behind its id, seed and levels.
+        let per_cell: usize = p
+            .plan
+            .cells
+            .iter()
+            .map(|c| {
+                let rows = cell::cell_dir(&p.dir, &c.id).join(cell::ROWS);
+                std::fs::read_to_string(rows).unwrap().lines().count() - 1
+            })
+            .sum();
+        assert_eq!((m.cells, m.rows), (2, per_cell));
+        assert_eq!(
+            String::from_utf8_lossy(&first).lines().count(),
+            per_cell + 1
+        );
+        let typed = Manifest::<MergeDetails>::read(&out).unwrap();
+        assert_eq!((typed.details.cells, typed.details.rows), (2, per_cell));
+        merge(&p.dir, &out, false, false).unwrap();
+        assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), first);
+    }
+}

@@ -16,6 +16,8 @@
 
 pub mod cell;
 pub mod cell_id;
+#[cfg(test)]
+mod fixture;
 pub mod merge;
 pub mod plan;
 pub mod run;

@@ -101,3 +101,26 @@ pub fn run_shard(
     }
     Ok(report)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::fixture::{planned, SMALL};
+
+    #[test]
+    fn a_shard_runs_its_cells_once_and_a_rerun_skips_them() {
+        let p = planned(SMALL);
+        let shard: Shard = "0/2".parse().unwrap();
+        let r = run_shard(&p.dir, shard, 1, &|_, _| {}).unwrap();
+        assert_eq!((r.cells, r.skipped, r.ran.len()), (1, 0, 1));
+        assert_eq!(r.ran[0].0, p.plan.cells[0].id.as_str());
+        assert!(r.failed.is_empty() && r.broken.is_empty());
+        assert!(r
+            .text(shard)
+            .unwrap()
+            .starts_with("shard 0/2: 1 cells, 0 complete before, 1 run now"));
+        let again = run_shard(&p.dir, shard, 1, &|_, _| {}).unwrap();
+        assert_eq!((again.skipped, again.ran.len()), (1, 0));
+        assert!(again.text(shard).unwrap().ends_with("; nothing to do"));
+    }
+}

@@ -297,3 +297,49 @@ pub fn submit(script: &Path) -> Result<String> {
     // `--parsable` prints `jobid[;cluster]`.
     Ok(text.trim().split(';').next().unwrap_or("").to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::fixture::{planned, SMALL};
+
+    fn options(tasks: usize) -> ArrayOptions {
+        ArrayOptions {
+            tasks,
+            partition: Some("short".into()),
+            time: Some("0:10:00".into()),
+            cpus_per_task: 2,
+            mem: None,
+            max_parallel: Some(1),
+            missing: false,
+        }
+    }
+
+    #[test]
+    fn the_job_script_is_one_task_per_shard() {
+        let p = planned(SMALL);
+        let text = script(&p.dir, Path::new("/opt/ivf it's/ivf"), &options(2))
+            .unwrap()
+            .unwrap();
+        let shown = text.replace(p.dir.to_str().unwrap(), "SWEEP");
+        insta::assert_snapshot!(shown);
+        let path = write(&p.dir, &text, 2).unwrap();
+        assert_eq!(recorded_shards(&p.dir).unwrap(), 2);
+        // Our own script is replaced; a file of someone else's in its place is not.
+        write(&p.dir, &text, 2).unwrap();
+        std::fs::write(&path, "#!/bin/bash\necho mine\n").unwrap();
+        let e = write(&p.dir, &text, 2).unwrap_err().to_string();
+        assert!(e.contains("sweep.sbatch"), "{e}");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "#!/bin/bash\necho mine\n"
+        );
+        // More tasks than cells, and a --time sbatch would misread, are refused.
+        assert!(script(&p.dir, Path::new("/ivf"), &options(3)).is_err());
+        let bad = ArrayOptions {
+            time: Some("1:00 #x".into()),
+            ..options(2)
+        };
+        assert!(script(&p.dir, Path::new("/ivf"), &bad).is_err());
+    }
+}

@@ -129,3 +129,30 @@ impl Status {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::fixture::{planned, SMALL};
+
+    #[test]
+    fn status_counts_cells_per_shard_and_lists_the_broken() {
+        let p = planned(SMALL);
+        let s = Status::of(&p.dir, 2).unwrap();
+        assert_eq!((s.cells, s.done, s.missing), (2, 0, 2));
+        assert_eq!(s.unfinished_shards(), [0, 1]);
+        cell::run(&p.dir, &p.plan, 1, "1/2").unwrap();
+        let s = Status::of(&p.dir, 2).unwrap();
+        assert_eq!((s.done, s.missing), (1, 1));
+        assert_eq!((s.shards[0].done, s.shards[1].done), (0, 1));
+        assert_eq!(s.unfinished_shards(), [0]);
+        assert!(s
+            .text(&p.dir, 2)
+            .contains("2 cells, 1 done, 1 missing (0 failed, 0 broken)"));
+        let rows = cell::cell_dir(&p.dir, &p.plan.cells[1].id).join(cell::ROWS);
+        std::fs::write(rows, "x\n").unwrap();
+        let s = Status::of(&p.dir, 2).unwrap();
+        assert_eq!((s.done, s.broken.len()), (0, 1));
+        assert!(s.text(&p.dir, 2).contains("\nbroken: cells/"));
+    }
+}

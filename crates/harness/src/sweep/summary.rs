@@ -206,3 +206,41 @@ pub fn write(dir: &Path, plan: &Plan, included: &[bool], out: &Path) -> Result<u
     w.flush().map_err(|e| Error::io("write", out, e))?;
     Ok(rows)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::fixture::{planned, SMALL};
+
+    #[test]
+    fn the_summary_has_a_row_per_level_scheme_and_metric() {
+        let p = planned(SMALL);
+        for k in 0..p.plan.cells.len() {
+            crate::sweep::cell::run(&p.dir, &p.plan, k, "0/1").unwrap();
+        }
+        let out = p.tmp.path().join("summary.csv");
+        let rows = write(&p.dir, &p.plan, &[true, true], &out).unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let body: Vec<&str> = lines.collect();
+        assert_eq!(body.len(), rows);
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (level, scheme, metric) = (col("level"), col("scheme"), col("metric"));
+        // Both levels of beta.k, each with every scheme of exp2 and its time.
+        for k in ["0.0", "0.2"] {
+            let at: Vec<Vec<&str>> = body
+                .iter()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .filter(|r| r[level] == k)
+                .collect();
+            assert!(!at.is_empty(), "level {k}");
+            assert!(at
+                .iter()
+                .any(|r| r[scheme] == "ivf" && r[metric] == "time_s"));
+        }
+        // Left out, a cell contributes nothing.
+        let fewer = write(&p.dir, &p.plan, &[true, false], &out).unwrap();
+        assert!(fewer < rows);
+    }
+}
