@@ -2,7 +2,8 @@
 //! command line.
 
 use clap::Args;
-use ivf_harness::bench_problems::{self, BenchConfig, SettingsLevel, SolverName};
+use ivf_harness::bench_problems::{self, BenchConfig, SettingsLevel};
+use ivf_qp::SolverKind;
 use ivf_results::Error;
 use std::path::PathBuf;
 
@@ -42,7 +43,10 @@ pub fn run(args: &BenchProblemsArgs) -> Result<String, Error> {
         solvers: args
             .solver
             .iter()
-            .map(|s| SolverName::parse(s))
+            .map(|s| {
+                s.parse::<SolverKind>()
+                    .map_err(|e| Error::input(e.to_string()))
+            })
             .collect::<Result<_, _>>()?,
         settings: args
             .settings

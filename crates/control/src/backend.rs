@@ -4,18 +4,7 @@
 use crate::solver_settings::SolverSettings;
 use ivf_ik::{BackendSettings, Classical, IkBackend, QpBackend};
 use ivf_kinematics::Robot7;
-use ivf_qp::{GoldfarbIdnani, LinearSolver};
-
-/// The QP solver of a QP back-end.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum QpSolverKind {
-    /// Our dense Goldfarb-Idnani dual active-set solver, warm-started.
-    GoldfarbIdnani,
-    /// Clarabel (interior point), data updated in place, with its linear solver.
-    Clarabel(LinearSolver),
-    /// OSQP (ADMM), updated and warm-started.
-    Osqp,
-}
+use ivf_qp::{GoldfarbIdnani, LinearSolver, SolverKind};
 
 /// An IK back-end: the method and, for the QP, its solver. Named on the command line and in
 /// result rows as `classical`, `qp-goldfarb-idnani`, `qp-clarabel`, `qp-clarabel-faer`,
@@ -25,7 +14,7 @@ pub enum Backend {
     /// Null-space projector: qdot = J+ xdot + (I - pinv(J'm) J'm) k grad beta (eq. 7).
     Classical,
     /// The I-VF QP (eq. 14-16) with a solver.
-    Qp(QpSolverKind),
+    Qp(SolverKind),
 }
 
 /// A back-end that this build does not have.
@@ -47,13 +36,13 @@ impl Backend {
     /// The classical projector.
     pub const CLASSICAL: Backend = Backend::Classical;
     /// The QP with our Goldfarb-Idnani solver.
-    pub const QP_GOLDFARB_IDNANI: Backend = Backend::Qp(QpSolverKind::GoldfarbIdnani);
+    pub const QP_GOLDFARB_IDNANI: Backend = Backend::Qp(SolverKind::GoldfarbIdnani);
     /// The QP with Clarabel and QDLDL.
-    pub const QP_CLARABEL: Backend = Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl));
+    pub const QP_CLARABEL: Backend = Backend::Qp(SolverKind::Clarabel(LinearSolver::Qdldl));
     /// The QP with Clarabel and faer's LDL' (feature `faer`).
-    pub const QP_CLARABEL_FAER: Backend = Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer));
+    pub const QP_CLARABEL_FAER: Backend = Backend::Qp(SolverKind::Clarabel(LinearSolver::Faer));
     /// The QP with OSQP (feature `osqp`).
-    pub const QP_OSQP: Backend = Backend::Qp(QpSolverKind::Osqp);
+    pub const QP_OSQP: Backend = Backend::Qp(SolverKind::Osqp);
 
     /// Every back-end, in the order `ivf backends` lists them.
     pub const ALL: [Backend; 5] = [
@@ -68,10 +57,10 @@ impl Backend {
     pub fn name(self) -> &'static str {
         match self {
             Backend::Classical => "classical",
-            Backend::Qp(QpSolverKind::GoldfarbIdnani) => "qp-goldfarb-idnani",
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => "qp-clarabel",
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => "qp-clarabel-faer",
-            Backend::Qp(QpSolverKind::Osqp) => "qp-osqp",
+            Backend::Qp(SolverKind::GoldfarbIdnani) => "qp-goldfarb-idnani",
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Qdldl)) => "qp-clarabel",
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Faer)) => "qp-clarabel-faer",
+            Backend::Qp(SolverKind::Osqp) => "qp-osqp",
         }
     }
 
@@ -81,16 +70,16 @@ impl Backend {
             Backend::Classical => {
                 "Null-space projector: qdot = J+ xdot + (I - pinv(J'm) J'm) k grad beta (eq. 7)"
             }
-            Backend::Qp(QpSolverKind::GoldfarbIdnani) => {
+            Backend::Qp(SolverKind::GoldfarbIdnani) => {
                 "I-VF QP (eq. 14-16), our dense Goldfarb-Idnani dual active-set solver, warm-started"
             }
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => {
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Qdldl)) => {
                 "I-VF QP with Clarabel (interior point, qdldl), data updated in place"
             }
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => {
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Faer)) => {
                 "I-VF QP with Clarabel and its faer linear solver"
             }
-            Backend::Qp(QpSolverKind::Osqp) => {
+            Backend::Qp(SolverKind::Osqp) => {
                 "I-VF QP with OSQP (ADMM, eps 1e-9, polished), updated and warm-started"
             }
         }
@@ -99,9 +88,9 @@ impl Backend {
     /// The cargo feature a back-end needs, if any.
     pub fn feature(self) -> Option<&'static str> {
         match self {
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => Some("clarabel"),
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => Some("faer"),
-            Backend::Qp(QpSolverKind::Osqp) => Some("osqp"),
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Qdldl)) => Some("clarabel"),
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Faer)) => Some("faer"),
+            Backend::Qp(SolverKind::Osqp) => Some("osqp"),
             _ => None,
         }
     }
@@ -111,9 +100,9 @@ impl Backend {
     #[allow(clippy::match_like_matches_macro)]
     pub fn available(self) -> bool {
         match self {
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Qdldl)) => cfg!(feature = "clarabel"),
-            Backend::Qp(QpSolverKind::Clarabel(LinearSolver::Faer)) => cfg!(feature = "faer"),
-            Backend::Qp(QpSolverKind::Osqp) => cfg!(feature = "osqp"),
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Qdldl)) => cfg!(feature = "clarabel"),
+            Backend::Qp(SolverKind::Clarabel(LinearSolver::Faer)) => cfg!(feature = "faer"),
+            Backend::Qp(SolverKind::Osqp) => cfg!(feature = "osqp"),
             _ => true,
         }
     }
@@ -170,15 +159,15 @@ impl Backend {
             Backend::Classical => {
                 Box::new(Classical::new(robot, settings).timing_solves(time_solve))
             }
-            Backend::Qp(QpSolverKind::GoldfarbIdnani) => Box::new(QpBackend::new(
+            Backend::Qp(SolverKind::GoldfarbIdnani) => Box::new(QpBackend::new(
                 robot,
                 settings,
                 GoldfarbIdnani::new(solver.goldfarb_idnani.measure_time(time_solve)),
             )),
-            Backend::Qp(QpSolverKind::Clarabel(linear_solver)) => {
+            Backend::Qp(SolverKind::Clarabel(linear_solver)) => {
                 clarabel_backend(robot, settings, solver, linear_solver)
             }
-            Backend::Qp(QpSolverKind::Osqp) => osqp_backend(robot, settings, solver),
+            Backend::Qp(SolverKind::Osqp) => osqp_backend(robot, settings, solver),
         })
     }
 }

@@ -32,7 +32,7 @@ pub mod scheme;
 pub mod settings;
 pub mod solver_settings;
 
-pub use backend::{Backend, QpSolverKind, Unavailable, UnknownBackend};
+pub use backend::{Backend, Unavailable, UnknownBackend};
 pub use clock::{Reading, StepClock};
 pub use controller::{
     start_pose, ControlError, ControlOutput, Controller, SafetyReport, StepError, Workspace,

@@ -7,8 +7,8 @@
 //! results columns, so one file holds Rust and Python solvers.
 
 use ivf_qp::{
-    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings, QpProblem,
-    QpSolution, QpSolver,
+    ClarabelSettings, ClarabelSolver, GoldfarbIdnani, GoldfarbIdnaniSettings, LinearSolver,
+    QpProblem, QpSolution, QpSolver, SolverKind,
 };
 use ivf_results::output::{OutputDir, OutputOptions};
 use ivf_results::Error;
@@ -16,18 +16,6 @@ use serde::Serialize;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Rust solvers of the comparison.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SolverName {
-    /// Our dense Goldfarb-Idnani active-set solver (`goldfarb-idnani`; the old name `dense` is
-    /// accepted).
-    GoldfarbIdnani,
-    /// Clarabel (interior point), Rust.
-    Clarabel,
-    /// OSQP (ADMM), C through osqp-sys (feature `osqp`).
-    Osqp,
-}
 
 /// Accuracy levels, as qpbenchmark names them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,20 +26,6 @@ pub enum SettingsLevel {
     HighAccuracy,
     /// Absolute tolerances 1e-3, relative 0 (qpbenchmark's low_accuracy).
     LowAccuracy,
-}
-
-impl SolverName {
-    /// The solver named `s` on the command line.
-    pub fn parse(s: &str) -> Result<Self, Error> {
-        match s {
-            "goldfarb-idnani" => Ok(SolverName::GoldfarbIdnani),
-            "clarabel" => Ok(SolverName::Clarabel),
-            "osqp" => Ok(SolverName::Osqp),
-            other => Err(Error::input(format!(
-                "--solver {other:?}: expected goldfarb-idnani, clarabel or osqp"
-            ))),
-        }
-    }
 }
 
 impl SettingsLevel {
@@ -83,7 +57,7 @@ pub struct BenchConfig {
     /// Folders of exported problems; warm starts run within a folder.
     pub dirs: Vec<PathBuf>,
     /// Solvers.
-    pub solvers: Vec<SolverName>,
+    pub solvers: Vec<SolverKind>,
     /// Accuracy levels.
     pub settings: Vec<SettingsLevel>,
     /// Solves per problem and mode.
@@ -206,28 +180,37 @@ fn load_files(dir: &Path, files: &[PathBuf]) -> Result<Vec<Loaded>, Error> {
 }
 
 /// A solver at a settings level.
-fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 6>>, Error> {
+fn make(solver: SolverKind, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 6>>, Error> {
     // qpbenchmark's levels: an absolute tolerance, relative tolerances 0.
     let abs = match level {
         SettingsLevel::Default => None,
         SettingsLevel::HighAccuracy => Some(1e-9),
         SettingsLevel::LowAccuracy => Some(1e-3),
     };
+    if !solver.available() {
+        return Err(Error::input(format!(
+            "--solver {solver}: not in this build (rebuild with -p ivf-cli --features {})",
+            solver.feature().unwrap_or("?")
+        )));
+    }
     Ok(match solver {
         // As in the control loop (residuals are computed after the timing, for every solver);
         // at high accuracy with the closed-form refinement, which makes the multipliers exact.
-        SolverName::GoldfarbIdnani => Box::new(GoldfarbIdnani::<7, 6>::new(
+        SolverKind::GoldfarbIdnani => Box::new(GoldfarbIdnani::<7, 6>::new(
             GoldfarbIdnaniSettings::control_loop().refine(level == SettingsLevel::HighAccuracy),
         )),
-        SolverName::Clarabel => {
-            let mut s = ClarabelSettings::default();
+        SolverKind::Clarabel(linear_solver) => {
+            let mut s = ClarabelSettings {
+                linear_solver,
+                ..ClarabelSettings::default()
+            };
             if let Some(t) = abs {
                 s.tol = t;
             }
             Box::new(ClarabelSolver::<7, 6>::new(s))
         }
         #[cfg(feature = "osqp")]
-        SolverName::Osqp => {
+        SolverKind::Osqp => {
             let mut s = ivf_qp::OsqpSettings::default();
             if let Some(a) = abs {
                 s.eps_abs = a;
@@ -236,25 +219,21 @@ fn make(solver: SolverName, level: SettingsLevel) -> Result<Box<dyn QpSolver<7, 
             Box::new(ivf_qp::OsqpSolver::<7, 6>::new(s))
         }
         #[cfg(not(feature = "osqp"))]
-        SolverName::Osqp => {
+        SolverKind::Osqp => {
             return Err(Error::input(
-                "--solver osqp: not in this build (rebuild with -p ivf-cli --features osqp)",
+                "--solver osqp: not in this build of the harness (rebuild with -p ivf-cli --features osqp)",
             ))
         }
     })
 }
 
-fn row_name(solver: SolverName) -> &'static str {
+fn row_name(solver: SolverKind) -> &'static str {
     match solver {
-        SolverName::GoldfarbIdnani => "goldfarb-idnani",
-        SolverName::Clarabel => "clarabel-rust",
-        SolverName::Osqp => "osqp-rust",
+        SolverKind::GoldfarbIdnani => "goldfarb-idnani",
+        SolverKind::Clarabel(LinearSolver::Qdldl) => "clarabel-rust",
+        SolverKind::Clarabel(LinearSolver::Faer) => "clarabel-faer-rust",
+        SolverKind::Osqp => "osqp-rust",
     }
-}
-
-/// Whether a solver keeps state that warm-starts the next solve.
-fn warm_starts(solver: SolverName) -> bool {
-    matches!(solver, SolverName::GoldfarbIdnani | SolverName::Osqp)
 }
 
 /// Time `repeat` solves of `p` after `before` (reset first; `before` solved untimed).
@@ -337,7 +316,7 @@ fn median_p90(v: &mut [f64]) -> (f64, f64) {
 /// Solve everything; rows in problem order within each (level, solver, start).
 pub fn bench(
     problems: &[Loaded],
-    solvers: &[SolverName],
+    solvers: &[SolverKind],
     levels: &[SettingsLevel],
     repeat: u64,
     warm: bool,
@@ -358,7 +337,7 @@ pub fn bench(
                     &times,
                     &sol,
                 ));
-                if warm && warm_starts(solver) && problems.len() > 1 {
+                if warm && SolverKind::warm_starts(solver) && problems.len() > 1 {
                     // The previous problem of the folder; the first problem follows the last.
                     let prev = &problems[(k + problems.len() - 1) % problems.len()].problem;
                     let (times, sol) = time_solves(s.as_mut(), &l.problem, Some(prev), repeat);
@@ -513,7 +492,10 @@ mod tests {
         let p = committed();
         let rows = bench(
             &p,
-            &[SolverName::GoldfarbIdnani, SolverName::Clarabel],
+            &[
+                SolverKind::GoldfarbIdnani,
+                SolverKind::Clarabel(LinearSolver::Qdldl),
+            ],
             &[SettingsLevel::Default],
             3,
             true,

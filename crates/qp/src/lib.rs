@@ -16,6 +16,7 @@ mod convex;
 pub mod goldfarb_idnani;
 #[cfg(feature = "io")]
 pub mod io;
+pub mod kind;
 #[cfg(feature = "io")]
 pub mod npz;
 #[cfg(feature = "osqp")]
@@ -26,6 +27,7 @@ pub mod settings;
 #[cfg(feature = "clarabel")]
 pub use clarabel_qp::ClarabelSolver;
 pub use goldfarb_idnani::{GoldfarbIdnani, GoldfarbIdnaniSettings};
+pub use kind::{SolverKind, UnknownSolver};
 #[cfg(feature = "osqp")]
 pub use osqp_qp::OsqpSolver;
 pub use problem::{ProblemError, QpProblem, QpSolution, QpSolver, QpStatus, Residuals};

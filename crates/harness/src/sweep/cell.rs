@@ -352,7 +352,8 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             Ok(wall)
         }
         CellKind::BenchProblems => {
-            use crate::bench_problems::{bench, load, SettingsLevel, SolverName};
+            use crate::bench_problems::{bench, load, SettingsLevel};
+            use ivf_qp::SolverKind;
             let text = plan.config(k)?;
             // Checked (solvers, levels, folders) when `config` resolved it.
             let b: BenchSpec = toml::from_str(&text)
@@ -360,7 +361,10 @@ fn run_inner(dir: &Path, plan: &Plan, k: usize, shard: &str) -> Result<f64> {
             let solvers = b
                 .solvers
                 .iter()
-                .map(|s| SolverName::parse(s))
+                .map(|s| {
+                    s.parse::<SolverKind>()
+                        .map_err(|e| Error::input(e.to_string()))
+                })
                 .collect::<Result<Vec<_>>>()?;
             let levels = b
                 .settings

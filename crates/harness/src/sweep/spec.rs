@@ -111,14 +111,17 @@ impl BenchSpec {
     /// Check a resolved timing cell: solvers and levels by name, repeat in range, problem folders
     /// present (relative ones from `dir`).
     pub fn check(&self, dir: Option<&Path>) -> Result<()> {
-        use crate::bench_problems::{SettingsLevel, SolverName, MAX_REPEAT};
+        use crate::bench_problems::{SettingsLevel, MAX_REPEAT};
+        use ivf_qp::SolverKind;
         if self.problems.is_empty() || self.solvers.is_empty() || self.settings.is_empty() {
             return Err(input(
                 "bench: problems, solvers and settings must each list at least one".into(),
             ));
         }
         for s in &self.solvers {
-            SolverName::parse(s).map_err(|e| e.context("bench.solvers"))?;
+            s.parse::<SolverKind>()
+                .map_err(|e| Error::input(e.to_string()))
+                .map_err(|e| e.context("bench.solvers"))?;
         }
         for s in &self.settings {
             SettingsLevel::parse(s).map_err(|e| e.context("bench.settings"))?;
