@@ -13,6 +13,19 @@ pub enum Error {
         /// What is wrong and what was expected.
         what: String,
     },
+    /// A lower crate refused its input (a robot file, a setting, a state, a problem file, a
+    /// value of an experiment): the cause, kept as it is.
+    #[error(transparent)]
+    Refused(#[from] Refused),
+    /// What an error happened in: `context: cause`, the cause kept.
+    #[error("{context}: {source}")]
+    Context {
+        /// Where (an option, a file, a field).
+        context: String,
+        /// The cause.
+        #[source]
+        source: Box<Error>,
+    },
     /// Another run holds the output folder's lock (exit code 2, as an input error: choose
     /// another folder or wait); a sweep run counts such a cell as taken, not failed.
     #[error("{what}")]
@@ -40,6 +53,48 @@ pub enum Error {
     },
 }
 
+/// The input errors of the crates below, by crate and kind: each an input error of the command
+/// (exit code 2) whose cause a caller can match.
+#[derive(Debug, thiserror::Error)]
+#[allow(missing_docs)] // Each variant is its cause's type, documented there.
+pub enum Refused {
+    #[error(transparent)]
+    Model(#[from] ivf_kinematics::ModelError),
+    #[error(transparent)]
+    Guidance(#[from] ivf_guidance::GuidanceError),
+    #[error(transparent)]
+    Params(#[from] ivf_guidance::params::ParamError),
+    #[error(transparent)]
+    Cone(#[from] ivf_guidance::cone::ConeError),
+    #[error(transparent)]
+    Settings(#[from] ivf_ik::SettingsError),
+    #[error(transparent)]
+    Pinv(#[from] ivf_ik::classical::PinvError),
+    #[error(transparent)]
+    Control(#[from] ivf_control::ControlError),
+    #[error(transparent)]
+    Step(#[from] ivf_control::StepError),
+    #[error(transparent)]
+    Unavailable(#[from] ivf_control::Unavailable),
+    #[error(transparent)]
+    Problem(#[from] ivf_qp::ProblemError),
+    #[error(transparent)]
+    ProblemField(#[from] ivf_qp::io::FieldError),
+    #[error(transparent)]
+    Solver(#[from] ivf_qp::UnknownSolver),
+    #[error(transparent)]
+    Invalid(#[from] crate::Invalid),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Toml(#[from] toml::de::Error),
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// A crate above this one (the simulator's experiment files).
+    #[error(transparent)]
+    Above(Box<dyn std::error::Error + Send + Sync>),
+}
+
 impl Error {
     /// An input error.
     pub fn input(what: impl Into<String>) -> Self {
@@ -58,20 +113,30 @@ impl Error {
     /// The process exit code of this error: 2 for input, 1 for I/O.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Input { .. } | Error::Busy { .. } => 2,
+            Error::Input { .. } | Error::Refused(_) | Error::Busy { .. } => 2,
+            Error::Context { source, .. } => source.exit_code(),
             Error::Io { .. } | Error::Failed { .. } => 1,
         }
     }
 
-    /// The same error with `context: ` before an input error's text (I/O errors name their
-    /// path already).
+    /// The same error with `context: ` before it, its cause kept (I/O errors name their path
+    /// already and are left as they are).
     pub fn context(self, context: impl std::fmt::Display) -> Self {
         match self {
             Error::Input { what } => Error::Input {
                 what: format!("{context}: {what}"),
             },
-            io => io,
+            io @ Error::Io { .. } => io,
+            e => Error::Context {
+                context: context.to_string(),
+                source: Box::new(e),
+            },
         }
+    }
+
+    /// An input error of a crate above this one, its cause kept.
+    pub fn refused_above(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Error::Refused(Refused::Above(Box::new(e)))
     }
 }
 
@@ -98,17 +163,17 @@ pub fn require_backend(b: ivf_control::Backend) -> Result<()> {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// The lower crates' errors are all about their input (a robot file, a setting, a state).
-macro_rules! input_errors {
+macro_rules! refused {
     ($($t:ty),* $(,)?) => {$(
         impl From<$t> for Error {
             fn from(e: $t) -> Self {
-                Error::input(e.to_string())
+                Error::Refused(Refused::from(e))
             }
         }
     )*};
 }
 
-input_errors!(
+refused!(
     ivf_kinematics::ModelError,
     ivf_guidance::GuidanceError,
     ivf_guidance::params::ParamError,
@@ -120,18 +185,12 @@ input_errors!(
     ivf_control::Unavailable,
     ivf_qp::ProblemError,
     ivf_qp::io::FieldError,
+    ivf_qp::UnknownSolver,
     crate::Invalid,
     serde_json::Error,
     toml::de::Error,
     csv::Error,
-    String,
 );
-
-impl From<&str> for Error {
-    fn from(e: &str) -> Self {
-        Error::input(e)
-    }
-}
 
 #[cfg(test)]
 mod tests {
@@ -149,6 +208,30 @@ mod tests {
             Error::input("bad").context("file f").to_string(),
             "file f: bad"
         );
+    }
+
+    #[test]
+    fn a_lower_crates_error_keeps_its_cause_through_a_context() {
+        let e: Error = serde_json::from_str::<u8>("x").unwrap_err().into();
+        assert!(matches!(e, Error::Refused(Refused::Json(_))), "{e:?}");
+        assert_eq!(e.exit_code(), 2);
+        let shown = e.to_string();
+        let c = e.context("manifest.json");
+        assert_eq!(c.to_string(), format!("manifest.json: {shown}"));
+        assert_eq!(c.exit_code(), 2);
+        let source = std::error::Error::source(&c).expect("the cause is kept");
+        assert_eq!(source.to_string(), shown);
+        assert!(matches!(
+            source.downcast_ref::<Box<Error>>().map(|b| &**b),
+            Some(Error::Refused(Refused::Json(_)))
+        ));
+        // A full disk under a context stays an I/O error (exit 1).
+        let full = Error::io(
+            "write",
+            Path::new("/o"),
+            std::io::Error::from_raw_os_error(28),
+        );
+        assert_eq!(full.context("x").exit_code(), 1);
     }
 
     #[test]

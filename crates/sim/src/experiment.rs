@@ -492,7 +492,7 @@ impl Experiment {
 /// An experiment file refused is an input error of the command that read it.
 impl From<ExperimentError> for ivf_results::Error {
     fn from(e: ExperimentError) -> Self {
-        ivf_results::Error::input(e.to_string())
+        ivf_results::Error::refused_above(e)
     }
 }
 
