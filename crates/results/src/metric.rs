@@ -46,8 +46,16 @@ pub enum Metric {
     RotationToDoAt90Deg,
     /// `infeasible_steps`: infeasible steps.
     InfeasibleSteps,
-    /// `settle_s`: contact phase (s).
-    SettleS,
+    /// `contact_phase_s`: contact phase (s).
+    ContactPhaseS,
+    /// `time_after_contact_s`: time after the contact phase (s).
+    TimeAfterContactS,
+    /// `energy_after_contact_j`: energy after the contact phase (J).
+    EnergyAfterContactJ,
+    /// `work_per_metre_j_per_m`: work per metre of path on the approach (J/m).
+    WorkPerMetreJPerM,
+    /// `beta_term_speed_mm_s`: median speed of the TCP's own motion in the contact phase (mm/s).
+    BetaTermSpeedMmS,
     /// `mode_switches`: mode switches.
     ModeSwitches,
     /// `beta_last10_mean_deg`: beta last 10 % mean (deg).
@@ -76,7 +84,7 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order of `trials.csv` (the compute time last).
-    pub const ALL: [Metric; 26] = [
+    pub const ALL: [Metric; 30] = [
         Metric::TimeS,
         Metric::PositionErrorMm,
         Metric::OrientationErrorDeg,
@@ -90,7 +98,11 @@ impl Metric {
         Metric::RotationToDoAt50Deg,
         Metric::RotationToDoAt90Deg,
         Metric::InfeasibleSteps,
-        Metric::SettleS,
+        Metric::ContactPhaseS,
+        Metric::TimeAfterContactS,
+        Metric::EnergyAfterContactJ,
+        Metric::WorkPerMetreJPerM,
+        Metric::BetaTermSpeedMmS,
         Metric::ModeSwitches,
         Metric::BetaLast10MeanDeg,
         Metric::BetaLast10SdDeg,
@@ -121,7 +133,11 @@ impl Metric {
             Metric::RotationToDoAt50Deg => "rotation_to_do_at_50_deg",
             Metric::RotationToDoAt90Deg => "rotation_to_do_at_90_deg",
             Metric::InfeasibleSteps => "infeasible_steps",
-            Metric::SettleS => "settle_s",
+            Metric::ContactPhaseS => "contact_phase_s",
+            Metric::TimeAfterContactS => "time_after_contact_s",
+            Metric::EnergyAfterContactJ => "energy_after_contact_j",
+            Metric::WorkPerMetreJPerM => "work_per_metre_j_per_m",
+            Metric::BetaTermSpeedMmS => "beta_term_speed_mm_s",
             Metric::ModeSwitches => "mode_switches",
             Metric::BetaLast10MeanDeg => "beta_last10_mean_deg",
             Metric::BetaLast10SdDeg => "beta_last10_sd_deg",
@@ -153,7 +169,11 @@ impl Metric {
             Metric::RotationToDoAt50Deg => "rotation to do @0.5 (deg)",
             Metric::RotationToDoAt90Deg => "rotation to do @0.9 (deg)",
             Metric::InfeasibleSteps => "infeasible steps",
-            Metric::SettleS => "contact phase (s)",
+            Metric::ContactPhaseS => "contact phase (s)",
+            Metric::TimeAfterContactS => "time after contact (s)",
+            Metric::EnergyAfterContactJ => "energy after contact (J)",
+            Metric::WorkPerMetreJPerM => "approach work (J/m)",
+            Metric::BetaTermSpeedMmS => "beta term speed (mm/s)",
             Metric::ModeSwitches => "mode switches",
             Metric::BetaLast10MeanDeg => "beta last 10 % mean (deg)",
             Metric::BetaLast10SdDeg => "beta last 10 % sd (deg)",
@@ -185,7 +205,11 @@ impl Metric {
             Metric::RotationToDoAt50Deg => "deg",
             Metric::RotationToDoAt90Deg => "deg",
             Metric::InfeasibleSteps => "steps",
-            Metric::SettleS => "s",
+            Metric::ContactPhaseS => "s",
+            Metric::TimeAfterContactS => "s",
+            Metric::EnergyAfterContactJ => "J",
+            Metric::WorkPerMetreJPerM => "J/m",
+            Metric::BetaTermSpeedMmS => "mm/s",
             Metric::ModeSwitches => "switches",
             Metric::BetaLast10MeanDeg => "deg",
             Metric::BetaLast10SdDeg => "deg",
@@ -218,7 +242,11 @@ impl Metric {
             Metric::RotationToDoAt50Deg => None,
             Metric::RotationToDoAt90Deg => None,
             Metric::InfeasibleSteps => None,
-            Metric::SettleS => Some("settle_timed_out"),
+            Metric::ContactPhaseS => Some("contact_timed_out"),
+            Metric::TimeAfterContactS => Some("timed_out"),
+            Metric::EnergyAfterContactJ => None,
+            Metric::WorkPerMetreJPerM => None,
+            Metric::BetaTermSpeedMmS => None,
             Metric::ModeSwitches => None,
             Metric::BetaLast10MeanDeg => None,
             Metric::BetaLast10SdDeg => None,
@@ -255,7 +283,11 @@ impl Metric {
             Metric::RotationToDoAt50Deg => Better::Lower,
             Metric::RotationToDoAt90Deg => Better::Lower,
             Metric::InfeasibleSteps => Better::Lower,
-            Metric::SettleS => Better::Lower,
+            Metric::ContactPhaseS => Better::Lower,
+            Metric::TimeAfterContactS => Better::Lower,
+            Metric::EnergyAfterContactJ => Better::Lower,
+            Metric::WorkPerMetreJPerM => Better::Lower,
+            Metric::BetaTermSpeedMmS => Better::Neither,
             Metric::ModeSwitches => Better::Lower,
             Metric::BetaLast10MeanDeg => Better::Neither,
             Metric::BetaLast10SdDeg => Better::Lower,
@@ -293,7 +325,11 @@ impl Metric {
             Metric::RotationToDoAt50Deg => m.rotation_to_do_at_50_deg,
             Metric::RotationToDoAt90Deg => m.rotation_to_do_at_90_deg,
             Metric::InfeasibleSteps => m.infeasible_steps as f64,
-            Metric::SettleS => m.settle_s,
+            Metric::ContactPhaseS => m.contact_phase_s,
+            Metric::TimeAfterContactS => m.time_after_contact_s,
+            Metric::EnergyAfterContactJ => m.energy_after_contact_j,
+            Metric::WorkPerMetreJPerM => m.work_per_metre_j_per_m,
+            Metric::BetaTermSpeedMmS => m.beta_term_speed_mm_s,
             Metric::ModeSwitches => f64::from(m.mode_switches),
             Metric::BetaLast10MeanDeg => m.beta_last10_mean_deg,
             Metric::BetaLast10SdDeg => m.beta_last10_sd_deg,
@@ -337,6 +373,16 @@ mod tests {
     use super::*;
 
     #[test]
+    fn every_summary_label_fits_the_tables_label_column() {
+        let shown = crate::report::SUMMARY_METRICS
+            .iter()
+            .chain(&crate::report::PAIRED_METRICS);
+        for &m in shown {
+            assert!(m.label().len() <= 26, "{m}: {:?}", m.label());
+        }
+    }
+
+    #[test]
     fn the_columns_are_the_numeric_columns_of_the_rows_in_their_order() {
         let columns: Vec<&str> = Metric::ALL
             .iter()
@@ -354,7 +400,7 @@ mod tests {
             assert_eq!(m.to_string(), m.column());
         }
         assert_eq!(Metric::from_column("scheme"), None);
-        assert!(Metric::TimeS.is_censorable_time() && Metric::SettleS.is_censorable_time());
+        assert!(Metric::TimeS.is_censorable_time() && Metric::ContactPhaseS.is_censorable_time());
         assert!(!Metric::EnergyJ.is_censorable_time());
         assert_eq!(Metric::TimeS.better(), Better::Lower);
     }

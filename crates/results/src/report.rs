@@ -12,7 +12,7 @@ use serde::Serialize;
 pub use crate::stats::{mean_sd, median_iqr};
 
 /// The metrics of the summary table, in its order.
-pub const SUMMARY_METRICS: [Metric; 16] = [
+pub const SUMMARY_METRICS: [Metric; 19] = [
     Metric::TimeS,
     Metric::PositionErrorMm,
     Metric::OrientationErrorDeg,
@@ -27,18 +27,23 @@ pub const SUMMARY_METRICS: [Metric; 16] = [
     Metric::BetaApproachMeanDeg,
     Metric::BetaApproachAbsDevDeg,
     Metric::MaxConeViolationMm,
-    Metric::SettleS,
+    Metric::ContactPhaseS,
+    Metric::TimeAfterContactS,
+    Metric::EnergyAfterContactJ,
+    Metric::BetaTermSpeedMmS,
     Metric::StepTimeP50Us,
 ];
 
 /// The metrics the paired table compares.
-pub const PAIRED_METRICS: [Metric; 10] = [
+pub const PAIRED_METRICS: [Metric; 12] = [
     Metric::TimeS,
+    Metric::TimeAfterContactS,
     Metric::PositionErrorMm,
     Metric::OrientationErrorDeg,
     Metric::RotationToDoAt50Deg,
     Metric::RotationToDoAt90Deg,
     Metric::EnergyJ,
+    Metric::EnergyAfterContactJ,
     Metric::EnergyApproachJ,
     Metric::EnergyContactJ,
     Metric::EnergyInPlaceJ,
@@ -297,7 +302,7 @@ pub fn summary(e: &Design, rows: &[TrialRow]) -> String {
     s += "\n";
     s += &format!("{:<26}", "contact time-outs / switch");
     for b in &by {
-        let t = b.iter().filter(|m| m.settle_timed_out).count();
+        let t = b.iter().filter(|m| m.contact_timed_out).count();
         let w: u32 = b.iter().map(|m| m.mode_switches).sum();
         s += &format!(" {:>24}", format!("{t} / {w}"));
     }

@@ -17,8 +17,8 @@ pub const PROFILE_BINS: usize = 20;
 
 /// The columns of `trials.csv` that measure a trial by a number: what a claim may be judged on.
 /// The others identify the trial (`scheme`, `backend`, `subject`, `trial`, `seed`) or are flags
-/// (`success`, `timed_out`, `settle_timed_out`).
-pub const NUMERIC_METRICS: [&str; 25] = [
+/// (`success`, `timed_out`, `contact_timed_out`).
+pub const NUMERIC_METRICS: [&str; 29] = [
     "time_s",
     "position_error_mm",
     "orientation_error_deg",
@@ -32,7 +32,11 @@ pub const NUMERIC_METRICS: [&str; 25] = [
     "rotation_to_do_at_50_deg",
     "rotation_to_do_at_90_deg",
     "infeasible_steps",
-    "settle_s",
+    "contact_phase_s",
+    "time_after_contact_s",
+    "energy_after_contact_j",
+    "work_per_metre_j_per_m",
+    "beta_term_speed_mm_s",
     "mode_switches",
     "beta_last10_mean_deg",
     "beta_last10_sd_deg",
@@ -92,10 +96,23 @@ pub struct TrialRow {
     pub rotation_to_do_at_90_deg: f64,
     /// Control steps whose QP was infeasible (the arm was held).
     pub infeasible_steps: u64,
-    /// I-VF: how long the operator's contact phase lasted (s; 0 without one).
-    pub settle_s: f64,
-    /// I-VF: the contact phase ended at its limit, not by its criterion (the robot never stopped).
-    pub settle_timed_out: bool,
+    /// How long the contact phase lasted (s; 0 for schemes without one): I-VF's and
+    /// `ivf-nobeta`'s gentle contact while the robot moves by itself, ended by its criterion or
+    /// the subject's patience; for `ivf-nobeta-wait` its partner's.
+    pub contact_phase_s: f64,
+    /// The contact phase ended at its limit, not by its criterion (the robot never stopped).
+    pub contact_timed_out: bool,
+    /// `time_s - contact_phase_s` (s): the time the method takes once the wait is over
+    /// (censored like `time_s` by a time-out).
+    pub time_after_contact_s: f64,
+    /// `energy_j - energy_contact_j` (J): the work once the wait is over.
+    pub energy_after_contact_j: f64,
+    /// The approach's work per metre of TCP path on it (J/m; NaN without an approach).
+    pub work_per_metre_j_per_m: f64,
+    /// The median speed (mm/s) of the TCP's own motion, apart from what the fixture commands,
+    /// over the contact phase: what the beta term moves the robot by while the subject waits
+    /// (NaN without a contact phase).
+    pub beta_term_speed_mm_s: f64,
     /// S-VF: mode switches made.
     pub mode_switches: u32,
     /// Mean beta over the steps of the last 10 % of the path (deg), equal weight per step: the

@@ -92,6 +92,8 @@ pub fn run_trial<R: Rng>(
         (Work::default(), StepCounts::default(), StepTimes::default());
     let (mut cone, mut to_do) = (ConeViolation::default(), RotationToDo::new(dist0));
     let mut recorder = Recorder::new(setup.record, max_steps, dt);
+    // The TCP's own speed (mm/s) at each contact-phase step, for its median at the end.
+    let mut own_speeds: Vec<f64> = Vec::with_capacity(max_steps);
     let mut q = setup.q0;
     let mut felt = Felt::default();
     let mut steps = 0usize;
@@ -137,6 +139,9 @@ pub fn run_trial<R: Rng>(
             TaskPhase::Approach
         };
         work.push_motion((&f, &tau), (&motion.v, &motion.w), dt, phase);
+        if phase == TaskPhase::Contact {
+            own_speeds.push(felt.own_velocity.norm() * 1e3);
+        }
         let b = step
             .diagnostics
             .beta_before
@@ -177,8 +182,19 @@ pub fn run_trial<R: Rng>(
         rotation_to_do_at_50_deg: to_do.at_deg[0],
         rotation_to_do_at_90_deg: to_do.at_deg[1],
         infeasible_steps: counts.infeasible,
-        settle_s: op.settle_s,
-        settle_timed_out: op.settle_timed_out,
+        contact_phase_s: op.settle_s,
+        contact_timed_out: op.settle_timed_out,
+        time_after_contact_s: steps as f64 * dt - op.settle_s,
+        energy_after_contact_j: work.energy_j - work.energy_by_phase_j[TaskPhase::Contact as usize],
+        work_per_metre_j_per_m: {
+            let path = work.path_by_phase_m[TaskPhase::Approach as usize];
+            if path > 0.0 {
+                work.energy_by_phase_j[TaskPhase::Approach as usize] / path
+            } else {
+                f64::NAN
+            }
+        },
+        beta_term_speed_mm_s: ivf_results::stats::median_iqr(&own_speeds).0,
         mode_switches: op.mode_switches,
         beta_last10_mean_deg: beta.last10.0,
         beta_last10_sd_deg: beta.last10.1,

@@ -143,18 +143,16 @@ fn same_seed_same_rows_whatever_the_thread_count() {
         .map(|r| r.metrics)
         .collect::<Vec<_>>()
     };
-    // Compute times are wall clock: the only columns allowed to differ (they are not in the CSV).
-    let untimed = |v: Vec<ivf_results::TrialRow>| {
-        v.into_iter()
-            .map(|m| ivf_results::TrialRow {
-                timing: Default::default(),
-                ..m
-            })
-            .collect::<Vec<_>>()
+    // Compute times are wall clock: the only columns allowed to differ (they are not in the
+    // CSV). The rows are compared as written (NaN, undefined, is equal to itself there).
+    let written = |v: &[ivf_results::TrialRow]| {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        v.iter().for_each(|m| w.serialize(m).unwrap());
+        String::from_utf8(w.into_inner().unwrap()).unwrap()
     };
-    let (one, two) = (untimed(run(1)), untimed(run(2)));
+    let (one, two) = (run(1), run(2));
     assert_eq!(one.len(), 18);
-    assert_eq!(one, two);
+    assert_eq!(written(&one), written(&two));
     // And the subjects differ from each other (the seed is used).
     assert_ne!(one[0].time_s, one[2].time_s);
 }
@@ -290,10 +288,10 @@ fn without_the_beta_term_the_contact_phase_ends_by_its_criterion_at_once() {
                     .unwrap()
                     .metrics;
                 assert!(
-                    m.settle_s > 0.0 && m.settle_s <= 0.5 && !m.settle_timed_out,
+                    m.contact_phase_s > 0.0 && m.contact_phase_s <= 0.5 && !m.contact_timed_out,
                     "{name}, gentle force {level} N, subject {k}: contact phase {} s (timed out: {})",
-                    m.settle_s,
-                    m.settle_timed_out
+                    m.contact_phase_s,
+                    m.contact_timed_out
                 );
             }
         }

@@ -23,6 +23,8 @@ pub enum TaskPhase {
 pub struct Work {
     /// TCP path length (m).
     pub path_m: f64,
+    /// The same path by [`TaskPhase`] (m; they sum to `path_m`).
+    pub path_by_phase_m: [f64; 3],
     /// Work done by the operator's wrench on the robot (J).
     pub energy_j: f64,
     /// The same work by [`TaskPhase`]: approach, contact, in place (J; they sum to `energy_j`).
@@ -49,6 +51,7 @@ impl Work {
         phase: TaskPhase,
     ) {
         self.path_m += v.norm() * dt;
+        self.path_by_phase_m[phase as usize] += v.norm() * dt;
         let e = (f.dot(v) + tau.dot(w)) * dt;
         self.energy_j += e;
         self.energy_by_phase_j[phase as usize] += e;
@@ -91,5 +94,7 @@ mod tests {
         assert!((w.energy_by_phase_j[0] - 0.3).abs() < 1e-15);
         assert!((w.energy_by_phase_j[2] - 0.4).abs() < 1e-15);
         assert!((w.energy_by_phase_j.iter().sum::<f64>() - w.energy_j).abs() < 1e-15);
+        assert_eq!(w.path_by_phase_m, [0.1, 0.05, 0.1]);
+        assert!((w.path_by_phase_m.iter().sum::<f64>() - w.path_m).abs() < 1e-15);
     }
 }
