@@ -82,7 +82,7 @@ def spread(summary, scheme, metric):
 
 
 def experiment(results, name):
-    """An experiment folder's summary.json (schema ivf-summary/1) and manifest."""
+    """An experiment folder's summary.json (schema ivf-summary/2) and manifest."""
     d = os.path.join(results, name)
     path = os.path.join(d, "summary.json")
     try:
@@ -90,8 +90,8 @@ def experiment(results, name):
             summary = json.load(f)
     except FileNotFoundError:
         raise Missing(f"{path}: missing; run the main job (`cargo run --release --bin ivf -- experiment paper`)")
-    if summary.get("schema") != "ivf-summary/1":
-        raise Missing(f"{path}: schema {summary.get('schema')!r}, expected 'ivf-summary/1'")
+    if summary.get("schema") != "ivf-summary/2":
+        raise Missing(f"{path}: schema {summary.get('schema')!r}, expected 'ivf-summary/2'")
     return summary, manifest(os.path.join(d, "manifest.json"))
 
 

@@ -4,7 +4,7 @@
 //! over many runs (seeds and parameter levels, `ivf sweep verdicts`) the outcomes combine into
 //! a [`Robustness`].
 
-use crate::paired::{paired_of, Paired};
+use crate::paired::{censored_difference, paired_of, Paired};
 use crate::row::TrialRow;
 use crate::Invalid;
 use ivf_control::Scheme;
@@ -67,8 +67,8 @@ pub struct ClaimRow {
     pub subject: usize,
     /// Trial.
     pub trial: usize,
-    /// The trial timed out (its time is censored).
-    pub timed_out: bool,
+    /// Its value is censored (a lower bound: a time that ran into its time-out).
+    pub censored: bool,
     /// The claim's metric (NaN when undefined).
     pub value: f64,
 }
@@ -89,8 +89,8 @@ pub fn metric_value(field: &str) -> f64 {
 pub struct TrialTable {
     header: csv::StringRecord,
     records: Vec<csv::StringRecord>,
-    /// Scheme, subject, trial and timed_out of each record.
-    keys: Vec<(Scheme, usize, usize, bool)>,
+    /// Scheme, subject and trial of each record.
+    keys: Vec<(Scheme, usize, usize)>,
 }
 
 impl TrialTable {
@@ -106,11 +106,10 @@ impl TrialTable {
             records: Vec::new(),
             keys: Vec::new(),
         };
-        let (sc, su, tr, to) = (
+        let (sc, su, tr) = (
             table.column("scheme")?,
             table.column("subject")?,
             table.column("trial")?,
-            table.column("timed_out")?,
         );
         for (line, rec) in r.records().enumerate() {
             let rec = rec.map_err(|e| Invalid(format!("row {}: {e}", line + 1)))?;
@@ -118,9 +117,7 @@ impl TrialTable {
             let scheme = rec[sc].parse().map_err(|_| bad("scheme", &rec[sc]))?;
             let subject = rec[su].parse().map_err(|_| bad("subject", &rec[su]))?;
             let trial = rec[tr].parse().map_err(|_| bad("trial", &rec[tr]))?;
-            table
-                .keys
-                .push((scheme, subject, trial, &rec[to] == "true"));
+            table.keys.push((scheme, subject, trial));
             table.records.push(rec);
         }
         Ok(table)
@@ -148,18 +145,23 @@ impl TrialTable {
         })
     }
 
-    /// The rows for the claim metric `metric` (a column's name).
+    /// The rows for the claim metric `metric` (a column's name), each censored by the
+    /// metric's flag column (`timed_out` for a time) where it has one.
     pub fn rows(&self, metric: &str) -> Result<Vec<ClaimRow>, Invalid> {
         let m = self.column(metric)?;
+        let flag = match crate::Metric::from_column(metric).and_then(|m| m.censored_by()) {
+            Some(f) => Some(self.column(f)?),
+            None => None,
+        };
         Ok(self
             .keys
             .iter()
             .zip(&self.records)
-            .map(|(&(scheme, subject, trial, timed_out), rec)| ClaimRow {
+            .map(|(&(scheme, subject, trial), rec)| ClaimRow {
                 scheme,
                 subject,
                 trial,
-                timed_out,
+                censored: flag.is_some_and(|f| &rec[f] == "true"),
                 value: metric_value(&rec[m]),
             })
             .collect())
@@ -173,8 +175,10 @@ pub struct Outcome {
     pub subjects: usize,
     /// Trials (or pairs) kept.
     pub n: usize,
-    /// Pairs left out because a trial timed out (time metrics only).
-    pub dropped: usize,
+    /// Pairs (or trials) with a censored value: kept, as bounds ([`censored_difference`]).
+    pub censored: usize,
+    /// Of those pairs, the ones whose sign is unknown, counted as ties.
+    pub ties: usize,
     /// The effect: the median over subjects of each subject's mean `scheme - against`
     /// ([`Expect::Within`]: of `scheme`'s value).
     pub effect: f64,
@@ -191,12 +195,11 @@ pub struct Outcome {
 /// The claim's outcome on one run's rows at significance `alpha` (inconclusive, with no
 /// subjects, when no trial or pair is usable: every pair's time censored, say).
 pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
-    let time = claim.metric == "time_s";
     let Some(against) = claim.against else {
         return evaluate_within(claim, rows);
     };
     let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    let mut dropped = 0;
+    let (mut censored, mut ties) = (0, 0);
     for b in rows.iter().filter(|r| r.scheme == against) {
         let Some(a) = rows
             .iter()
@@ -204,24 +207,20 @@ pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
         else {
             continue;
         };
-        // A time-out censors the time: that pair's difference is unknown.
-        if time && (a.timed_out || b.timed_out) {
-            dropped += 1;
-            continue;
-        }
         if a.value.is_finite() && b.value.is_finite() {
-            by_subject
-                .entry(a.subject)
-                .or_default()
-                .push(a.value - b.value);
+            // A time-out is a censored time in its pair, never dropped.
+            let (d, c) = censored_difference((b.value, b.censored), (a.value, a.censored));
+            censored += usize::from(c.censored);
+            ties += usize::from(c.tie);
+            by_subject.entry(a.subject).or_default().push(d);
         }
     }
-    let Some(p): Option<Paired> = paired_of(by_subject, dropped) else {
-        return Outcome::nothing(dropped);
+    let Some(p): Option<Paired> = paired_of(by_subject, censored, ties) else {
+        return Outcome::nothing(censored, ties);
     };
     let base: Vec<f64> = rows
         .iter()
-        .filter(|r| r.scheme == against && !(time && r.timed_out))
+        .filter(|r| r.scheme == against)
         .map(|r| r.value)
         .collect();
     let margin = claim.margin.unwrap_or(f64::NAN) * crate::stats::median_iqr(&base).0.abs();
@@ -250,22 +249,21 @@ pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
         }
         Expect::Within => unreachable!("within has no comparison scheme (validated)"),
     };
-    Outcome::of(&p, dropped, p.wilcoxon_p, margin, verdict)
+    Outcome::of(&p, p.wilcoxon_p, margin, verdict)
 }
 
 fn evaluate_within(claim: &Claim, rows: &[ClaimRow]) -> Outcome {
-    let time = claim.metric == "time_s";
+    // A censored value stays in as the lower bound it is.
     let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    let mut dropped = 0;
+    let mut censored = 0;
     for r in rows.iter().filter(|r| r.scheme == claim.scheme) {
-        if time && r.timed_out {
-            dropped += 1;
-        } else if r.value.is_finite() {
+        if r.value.is_finite() {
+            censored += usize::from(r.censored);
             by_subject.entry(r.subject).or_default().push(r.value);
         }
     }
-    let Some(p) = paired_of(by_subject, dropped) else {
-        return Outcome::nothing(dropped);
+    let Some(p) = paired_of(by_subject, censored, 0) else {
+        return Outcome::nothing(censored, 0);
     };
     let [lo, hi] = claim.range.unwrap_or([f64::NAN; 2]);
     let verdict = if p.ci.0 >= lo && p.ci.1 <= hi {
@@ -275,16 +273,17 @@ fn evaluate_within(claim: &Claim, rows: &[ClaimRow]) -> Outcome {
     } else {
         Verdict::Inconclusive
     };
-    Outcome::of(&p, dropped, f64::NAN, f64::NAN, verdict)
+    Outcome::of(&p, f64::NAN, f64::NAN, verdict)
 }
 
 impl Outcome {
     /// The outcome of a subject-level comparison `c` (its p as `p`, for claims that test one).
-    fn of(c: &Paired, dropped: usize, p: f64, margin: f64, verdict: Verdict) -> Self {
+    fn of(c: &Paired, p: f64, margin: f64, verdict: Verdict) -> Self {
         Outcome {
             subjects: c.subjects,
             n: c.n,
-            dropped,
+            censored: c.censored,
+            ties: c.ties,
             effect: c.median_diff,
             ci: c.ci,
             p,
@@ -294,11 +293,12 @@ impl Outcome {
     }
 
     /// No usable trial or pair: nothing supports or contradicts the claim.
-    fn nothing(dropped: usize) -> Self {
+    fn nothing(censored: usize, ties: usize) -> Self {
         Outcome {
             subjects: 0,
             n: 0,
-            dropped,
+            censored,
+            ties,
             effect: f64::NAN,
             ci: (f64::NAN, f64::NAN),
             p: f64::NAN,
@@ -338,7 +338,7 @@ mod tests {
                     scheme,
                     subject: s,
                     trial: t,
-                    timed_out: false,
+                    censored: false,
                     value,
                 };
                 v.push(row(Scheme::Ivf, base));
@@ -353,7 +353,7 @@ mod tests {
         // Ten subjects, every one 1 s slower with S-VF: the smallest exact p, 2 / 2^10.
         let r = rows(10, 3, |s| 1.0 + 0.01 * s as f64);
         let o = evaluate(&claim(Expect::Higher), &r, 0.05);
-        assert_eq!((o.subjects, o.n, o.dropped), (10, 30, 0));
+        assert_eq!((o.subjects, o.n, o.censored), (10, 30, 0));
         assert!((o.p - 2.0 / 1024.0).abs() < 1e-12, "{}", o.p);
         assert!((o.effect - 1.045).abs() < 1e-9 && o.ci.0 > 0.0, "{o:?}");
         assert_eq!(o.verdict, Verdict::Supported);
@@ -377,25 +377,31 @@ mod tests {
     }
 
     #[test]
-    fn time_outs_drop_their_pairs_from_time_claims_only() {
+    fn time_outs_are_censored_times_in_their_pairs_never_dropped() {
         let mut r = rows(10, 1, |_| 1.0);
-        r[1].timed_out = true;
-        r[2].timed_out = true;
+        // S-VF timed out in subject 0, its bound above I-VF's time: the sign is known.
+        r[1].censored = true;
+        // I-VF timed out in subject 1 below S-VF's time: the sign is unknown, a tie.
+        r[2].censored = true;
         let o = evaluate(&claim(Expect::Higher), &r, 0.05);
-        assert_eq!((o.subjects, o.dropped), (8, 2));
-        let other = Claim {
-            metric: "energy_j".into(),
-            ..claim(Expect::Higher)
-        };
-        assert_eq!(evaluate(&other, &r, 0.05).dropped, 0);
-        // Every pair censored: nothing to judge, said as such.
-        r.iter_mut().for_each(|x| x.timed_out = true);
+        assert_eq!((o.subjects, o.n, o.censored, o.ties), (10, 10, 2, 1));
+        assert_eq!(o.verdict, Verdict::Supported);
+        // Every time censored on both sides: all ties, nothing for or against the claim.
+        r.iter_mut().for_each(|x| x.censored = true);
         let o = evaluate(&claim(Expect::Higher), &r, 0.05);
-        assert_eq!(
-            (o.subjects, o.dropped, o.verdict),
-            (0, 10, Verdict::Inconclusive)
-        );
-        assert!(o.effect.is_nan());
+        assert_eq!((o.subjects, o.ties), (10, 10));
+        assert_eq!((o.effect, o.verdict), (0.0, Verdict::Inconclusive));
+    }
+
+    #[test]
+    fn a_metric_is_censored_by_its_own_flag_only() {
+        let mut t = crate::fixture::metrics(Scheme::Ivf, 60.0);
+        t.timed_out = true;
+        let table = TrialTable::of(&[t]).unwrap();
+        assert!(table.rows("time_s").unwrap()[0].censored);
+        assert!(table.rows("time_after_contact_s").unwrap()[0].censored);
+        assert!(!table.rows("energy_j").unwrap()[0].censored);
+        assert!(!table.rows("contact_phase_s").unwrap()[0].censored);
     }
 
     #[test]

@@ -262,6 +262,16 @@ impl Metric {
         }
     }
 
+    /// Whether trial `m`'s value of it is censored (a lower bound: its time ran into a
+    /// time-out).
+    pub fn is_censored(self, m: &TrialRow) -> bool {
+        match self.censored_by() {
+            Some("timed_out") => m.timed_out,
+            Some("contact_timed_out") => m.contact_timed_out,
+            _ => false,
+        }
+    }
+
     /// Whether a time-out censors it.
     pub fn is_censorable_time(self) -> bool {
         self.censored_by().is_some()

@@ -34,50 +34,71 @@ pub struct Paired {
     pub trial_wilcoxon_p: f64,
     /// ICC(1) of the pairs' differences by subject (NaN with one trial per subject).
     pub icc: f64,
-    /// Pairs left out because a trial of either scheme was not kept (for times: it timed out,
-    /// so its time is censored and the difference unknown).
-    pub dropped: usize,
+    /// Pairs with a right-censored value on either side (a time that ran into its time-out:
+    /// a lower bound). None is left out: each counts by [`censored_difference`].
+    pub censored: usize,
+    /// Of those, the pairs whose difference has no known sign, counted as ties (zero).
+    pub ties: usize,
 }
 
-/// Pair the trials of `a` and `b` by (subject, trial) and compare `metric`.
+/// What censoring left of a pair's difference `y - x`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Censoring {
+    /// A side was censored.
+    pub censored: bool,
+    /// The sign is unknown: the difference was set to zero (a tie).
+    pub tie: bool,
+}
+
+/// The difference `y - x` of a pair whose values may be right-censored (a censored value is a
+/// lower bound: a time that ran into its time-out). Known when neither is; when the censored
+/// side is already the larger, `y - x` bounds the difference and its sign is known (a time-out
+/// against a finish is worse than every finish); otherwise the sign is unknown and the pair is
+/// a tie, zero (Gehan's rule). Never dropped.
+pub fn censored_difference(
+    (x, x_censored): (f64, bool),
+    (y, y_censored): (f64, bool),
+) -> (f64, Censoring) {
+    let (d, tie) = match (x_censored, y_censored) {
+        (false, false) => (y - x, false),
+        (false, true) if y >= x => (y - x, false),
+        (true, false) if y <= x => (y - x, false),
+        _ => (0.0, true),
+    };
+    let censored = x_censored || y_censored;
+    (d, Censoring { censored, tie })
+}
+
+/// Pair the trials of `a` and `b` by (subject, trial) and compare `metric` (a censored value,
+/// for a time that ran into its time-out, counts by [`censored_difference`]).
 pub fn paired(rows: &[TrialRow], a: Scheme, b: Scheme, metric: Metric) -> Option<Paired> {
-    paired_where(rows, a, b, metric, |_| true)
-}
-
-/// [`paired`] over the pairs whose trials both satisfy `keep` (the rest counted as dropped).
-pub fn paired_where(
-    rows: &[TrialRow],
-    a: Scheme,
-    b: Scheme,
-    metric: Metric,
-    keep: fn(&TrialRow) -> bool,
-) -> Option<Paired> {
     use std::collections::BTreeMap;
     let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    let mut dropped = 0;
+    let (mut censored, mut ties) = (0, 0);
     for ra in rows.iter().filter(|m| m.scheme == a) {
         if let Some(rb) = rows
             .iter()
             .find(|m| m.scheme == b && (m.subject, m.trial) == (ra.subject, ra.trial))
         {
-            if !(keep(ra) && keep(rb)) {
-                dropped += 1;
-                continue;
-            }
             let (x, y) = (metric.value(ra), metric.value(rb));
             if x.is_finite() && y.is_finite() {
-                by_subject.entry(ra.subject).or_default().push(y - x);
+                let (d, c) =
+                    censored_difference((x, metric.is_censored(ra)), (y, metric.is_censored(rb)));
+                censored += usize::from(c.censored);
+                ties += usize::from(c.tie);
+                by_subject.entry(ra.subject).or_default().push(d);
             }
         }
     }
-    paired_of(by_subject, dropped)
+    paired_of(by_subject, censored, ties)
 }
 
-/// The subject-level comparison of differences grouped by subject (`dropped`: the pairs left
-/// out before); `None` without any.
+/// The subject-level comparison of differences grouped by subject (`censored` and `ties`:
+/// how censoring counted in them); `None` without any.
 pub fn paired_of(
     by_subject: std::collections::BTreeMap<usize, Vec<f64>>,
-    dropped: usize,
+    censored: usize,
+    ties: usize,
 ) -> Option<Paired> {
     if by_subject.is_empty() {
         return None;
@@ -102,17 +123,63 @@ pub fn paired_of(
         trial_median_diff: median(&d),
         trial_wilcoxon_p: crate::stats::wilcoxon_p(&d),
         icc: crate::stats::icc1(&groups),
-        dropped,
+        censored,
+        ties,
     })
 }
 
-/// `other - ivf` on `metric` as the summary tables compare it: a trial's own time is censored
-/// by its time-out, so a pair with a time-out is dropped from the time (and only there).
+/// `other - ivf` on `metric`, as the summary tables compare it.
 pub fn against_ivf(rows: &[TrialRow], other: Scheme, metric: Metric) -> Option<Paired> {
-    let keep: fn(&TrialRow) -> bool = if metric == Metric::TimeS {
-        |m| !m.timed_out
-    } else {
-        |_| true
-    };
-    paired_where(rows, Scheme::Ivf, other, metric, keep)
+    paired(rows, Scheme::Ivf, other, metric)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_censored_difference_is_a_bound_of_known_sign_or_a_tie() {
+        let known = |d: f64| {
+            (
+                d,
+                Censoring {
+                    censored: false,
+                    tie: false,
+                },
+            )
+        };
+        assert_eq!(
+            censored_difference((10.0, false), (12.0, false)),
+            known(2.0)
+        );
+        // A time-out above the other's finish: at least that much worse.
+        let bound = |d: f64| {
+            (
+                d,
+                Censoring {
+                    censored: true,
+                    tie: false,
+                },
+            )
+        };
+        assert_eq!(
+            censored_difference((10.0, false), (60.0, true)),
+            bound(50.0)
+        );
+        assert_eq!(
+            censored_difference((60.0, true), (10.0, false)),
+            bound(-50.0)
+        );
+        // Below it, or both censored: the sign is unknown.
+        let tie = (
+            0.0,
+            Censoring {
+                censored: true,
+                tie: true,
+            },
+        );
+        assert_eq!(censored_difference((10.0, false), (5.0, true)), tie);
+        assert_eq!(censored_difference((5.0, true), (10.0, false)), tie);
+        assert_eq!(censored_difference((60.0, true), (60.0, true)), tie);
+    }
 }

@@ -3,7 +3,7 @@
 
 use crate::design::Design;
 use crate::metric::Metric;
-pub use crate::paired::{against_ivf, paired, paired_of, paired_where, Paired};
+pub use crate::paired::{against_ivf, paired, paired_of, Paired};
 pub use crate::rows::{trajectory_header, trajectory_record, ProfileRow, TimingRow};
 use crate::TrialRow;
 use ivf_control::Scheme;
@@ -165,11 +165,7 @@ pub fn paired_table(e: &Design, rows: &[TrialRow]) -> String {
         for f in PAIRED_METRICS {
             let name = f.label();
             if let Some(p) = against_ivf(rows, other, f) {
-                let dropped = if p.dropped > 0 {
-                    format!(" ({} pairs with a time-out dropped)", p.dropped)
-                } else {
-                    String::new()
-                };
+                let dropped = censoring_note(p.censored, p.ties);
                 s += &format!(
                     "  {name:<24} median {:+.3} [95% CI {:+.3}, {:+.3}] over {} subjects, exact p {}, ivf lower in {:.0}% of {} pairs{dropped}; trials: median {:+.3}, p {}, ICC {:.2}\n",
                     p.median_diff,
@@ -187,6 +183,17 @@ pub fn paired_table(e: &Design, rows: &[TrialRow]) -> String {
         }
     }
     s
+}
+
+/// What censoring did to a comparison, as a note (empty when nothing was censored).
+fn censoring_note(censored: usize, ties: usize) -> String {
+    match (censored, ties) {
+        (0, _) => String::new(),
+        (c, 0) => format!(" ({c} with a time-out, counted as at least its limit)"),
+        (c, t) => format!(
+            " ({c} with a time-out, counted as at least its limit; {t} of unknown sign as ties)"
+        ),
+    }
 }
 
 /// Significance level of the claims' verdicts. (ours)
@@ -209,10 +216,7 @@ pub fn claims_table(e: &Design, rows: &[TrialRow]) -> String {
             .and_then(|t| t.rows(&c.metric))
             .map(|r| crate::claim::evaluate(c, &r, CLAIM_ALPHA));
         let shown = match outcome {
-            Ok(o) if o.subjects == 0 => format!(
-                "no usable trials ({} pairs dropped): inconclusive",
-                o.dropped
-            ),
+            Ok(o) if o.subjects == 0 => "no usable trials: inconclusive".to_string(),
             Ok(o) => format!(
                 "{:+.3} [{:+.3}, {:+.3}], p {}, {} subjects{}: {}",
                 o.effect,
@@ -224,11 +228,7 @@ pub fn claims_table(e: &Design, rows: &[TrialRow]) -> String {
                     show_p(o.p)
                 },
                 o.subjects,
-                if o.dropped > 0 {
-                    format!(" ({} pairs with a time-out dropped)", o.dropped)
-                } else {
-                    String::new()
-                },
+                censoring_note(o.censored, o.ties),
                 o.verdict
             ),
             Err(err) => format!("not judged: {}", err.0),
@@ -420,7 +420,7 @@ mod tests {
     }
 
     #[test]
-    fn a_time_out_drops_its_pair_from_the_time_comparison_and_is_censored() {
+    fn a_time_out_is_a_censored_time_in_its_pair_and_in_the_survival_table() {
         let mut rows = Vec::new();
         for (s, (a, b, out)) in [(10.0, 12.0, false), (20.0, 60.0, true), (30.0, 33.0, false)]
             .into_iter()
@@ -433,23 +433,22 @@ mod tests {
             rows.push(x);
             rows.push(y);
         }
+        // The time-out stays in as at least its limit: differences 2, >= 40, 3.
         let all = paired(&rows, Scheme::Ivf, Scheme::Svf, Metric::TimeS).unwrap();
-        assert_eq!((all.n, all.dropped), (3, 0));
-        let finished = paired_where(&rows, Scheme::Ivf, Scheme::Svf, Metric::TimeS, |m| {
-            !m.timed_out
-        })
-        .unwrap();
-        assert_eq!((finished.n, finished.dropped, finished.subjects), (2, 1, 2));
-        assert_eq!(finished.median_diff, 2.5); // 2 and 3
+        assert_eq!((all.n, all.censored, all.ties), (3, 1, 0));
+        assert_eq!(all.median_diff, 3.0);
+        // Not censored by it: the energy.
+        let energy = paired(&rows, Scheme::Ivf, Scheme::Svf, Metric::EnergyJ).unwrap();
+        assert_eq!(energy.censored, 0);
         let t = timed(&rows, Scheme::Svf);
         assert_eq!(t.iter().filter(|o| !o.arrived).count(), 1);
         let km = crate::survival::kaplan_meier(&t);
         assert_eq!(km.median(), Some(33.0));
-        // The summary prints the censored times and says what was dropped.
+        // The summary prints the censored times and says how they were counted.
         let e = design(&[Scheme::Ivf, Scheme::Svf]);
         let table = paired_table(&e, &rows);
         assert!(
-            table.contains("(1 pairs with a time-out dropped)"),
+            table.contains("(1 with a time-out, counted as at least its limit)"),
             "{table}"
         );
         let sum = summary(&e, &rows);

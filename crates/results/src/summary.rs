@@ -14,7 +14,7 @@ use ivf_control::Scheme;
 use serde::{Deserialize, Serialize};
 
 /// The format marker of `summary.json`.
-pub const SUMMARY_SCHEMA: &str = "ivf-summary/1";
+pub const SUMMARY_SCHEMA: &str = "ivf-summary/2";
 /// Its file name in an experiment folder.
 pub const SUMMARY_JSON: &str = "summary.json";
 
@@ -73,8 +73,10 @@ pub struct PairedSummary {
     pub subjects: usize,
     /// Pairs.
     pub n: usize,
-    /// Pairs left out (a time-out on either side, for the time).
-    pub dropped: usize,
+    /// Pairs with a time-out (kept as bounds).
+    pub censored: usize,
+    /// Of those, pairs of unknown sign, counted as ties.
+    pub ties: usize,
     /// Median over subjects of the subject's mean difference.
     pub median_diff: Maybe,
     /// Lower end of its subject bootstrap 95 % interval.
@@ -182,7 +184,8 @@ impl Summary {
                             metric: m.column().into(),
                             subjects: p.subjects,
                             n: p.n,
-                            dropped: p.dropped,
+                            censored: p.censored,
+                            ties: p.ties,
                             median_diff: defined(p.median_diff),
                             ci_lo: defined(p.ci.0),
                             ci_hi: defined(p.ci.1),

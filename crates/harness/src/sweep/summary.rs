@@ -3,8 +3,8 @@
 //! subject and trial of the same cell, other scheme minus I-VF) the median, IQR and the share
 //! above zero, in long form: one row per factor, level, scheme and metric. Booleans count as
 //! 0/1 (the mean is the share of true); undefined values (empty, NaN) are left out and `n`
-//! counts the rest (NaN statistics when none is left). A time-out censors a trial's time: a
-//! pair with a time-out on either side has no known `time_s` difference and is left out of it.
+//! counts the rest (NaN statistics when none is left). A time-out censors a trial's time: in a
+//! pair it counts as at least its limit, a tie where its sign is unknown, never left out.
 //!
 //! Memory: the groups are summarised one factor level at a time, each from its cells' files, so
 //! what is held is one level's values, not the sweep's.
@@ -13,6 +13,7 @@ use super::cell::{cell_dir, ROWS};
 use super::plan::Plan;
 use ivf_results::claim::metric_value;
 use ivf_results::output::csv_error;
+use ivf_results::paired::censored_difference;
 use ivf_results::stats::median_iqr;
 use ivf_results::{Error, Result};
 use std::collections::HashMap;
@@ -58,13 +59,19 @@ impl Level {
         }
         let col = |name: &str| header.iter().position(|h| h == name).expect("checked");
         let (sc, su, tr) = (col("scheme"), col("subject"), col("trial"));
-        let censored = header.iter().position(|h| h == "timed_out");
-        let time = metrics.iter().position(|(_, m)| m == "time_s");
-        let mut ivf: HashMap<(String, String), Vec<f64>> = HashMap::new();
+        // Each metric's censoring flag column (a time's `timed_out`), where it has one.
+        let flags: Vec<Option<usize>> = metrics
+            .iter()
+            .map(|(_, m)| {
+                let flag = ivf_results::Metric::from_column(m).and_then(|m| m.censored_by());
+                flag.and_then(|f| header.iter().position(|h| h == f))
+            })
+            .collect();
+        let mut ivf: HashMap<(String, String), (Vec<f64>, Vec<bool>)> = HashMap::new();
         let mut others = Vec::new();
         for rec in r.records() {
             let rec = rec.map_err(&err)?;
-            let mut v: Vec<f64> = metrics
+            let v: Vec<f64> = metrics
                 .iter()
                 .map(|(i, _)| metric_value(&rec[*i]))
                 .collect();
@@ -73,23 +80,26 @@ impl Level {
                 self.values[s][m].push(*x);
             }
             let key = (rec[su].to_string(), rec[tr].to_string());
-            // Kept for the trial's own statistics above; the difference of a censored time is
-            // unknown (NaN, which the paired statistics leave out).
-            if let (Some(c), Some(t)) = (censored, time) {
-                if &rec[c] == "true" {
-                    v[t] = f64::NAN;
-                }
-            }
+            let c: Vec<bool> = flags
+                .iter()
+                .map(|f| f.is_some_and(|i| &rec[i] == "true"))
+                .collect();
             if &rec[sc] == "ivf" {
-                ivf.insert(key, v);
+                ivf.insert(key, (v, c));
             } else {
-                others.push((s, key, v));
+                others.push((s, key, (v, c)));
             }
         }
-        for (s, key, v) in others {
-            if let Some(base) = ivf.get(&key) {
-                for (m, (x, b)) in v.iter().zip(base).enumerate() {
-                    self.diffs[s][m].push(x - b);
+        // A censored time is a bound in its pair, never dropped (censored_difference).
+        for (s, key, (v, c)) in others {
+            if let Some((base, base_c)) = ivf.get(&key) {
+                for m in 0..v.len() {
+                    let (d, _) = censored_difference((base[m], base_c[m]), (v[m], c[m]));
+                    self.diffs[s][m].push(if v[m].is_finite() && base[m].is_finite() {
+                        d
+                    } else {
+                        f64::NAN
+                    });
                 }
             }
         }

@@ -49,8 +49,10 @@ pub struct VerdictRow {
     pub subjects: usize,
     /// Trials or pairs kept.
     pub n: usize,
-    /// Pairs dropped because a trial timed out (time claims).
-    pub dropped: usize,
+    /// Pairs (or trials) with a time-out, kept as bounds.
+    pub censored: usize,
+    /// Of those pairs, the ones of unknown sign, counted as ties.
+    pub ties: usize,
     /// The effect: median over subjects (of the paired difference, or of the value).
     pub effect: f64,
     /// Subject bootstrap 95 % interval of the effect.
@@ -236,7 +238,8 @@ pub fn judge(
                     expect: claim.expectation(),
                     subjects: o.subjects,
                     n: o.n,
-                    dropped: o.dropped,
+                    censored: o.censored,
+                    ties: o.ties,
                     effect: o.effect,
                     ci_lo: o.ci.0,
                     ci_hi: o.ci.1,
@@ -650,7 +653,8 @@ mod tests {
             expect: "> 0".into(),
             subjects: 10,
             n: 30,
-            dropped: 0,
+            censored: 0,
+            ties: 0,
             effect,
             ci_lo: effect - 0.5,
             ci_hi: effect + 0.5,
