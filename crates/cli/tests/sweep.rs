@@ -189,13 +189,12 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
     );
     let above = diffs.iter().filter(|d| **d > 0.0).count() as f64 / 4.0;
     assert_eq!(f[13].parse::<f64>().unwrap(), above, "{line}");
-    // A time-out censors a time: the paired time differences leave such pairs out.
+    // A time-out censors a time, but its pair stays in (as a bound or a tie): every pair counts.
     let out = col("timed_out");
     for scheme in ["vf", "adm"] {
-        let kept = at(scheme)
-            .iter()
-            .filter(|r| r[out] == "false" && partner(r)[out] == "false")
-            .count();
+        let pairs = at(scheme);
+        let kept = pairs.len();
+        assert!(pairs.iter().all(|r| !partner(r)[out].is_empty()));
         let prefix = format!("beta.k,0.2,{scheme},time_s,");
         let line = summary.lines().find(|l| l.starts_with(&prefix)).unwrap();
         assert_eq!(line.split(',').nth(9).unwrap(), kept.to_string(), "{line}");
