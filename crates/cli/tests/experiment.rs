@@ -53,7 +53,11 @@ fn reruns_replace_their_own_files() {
     let m = std::fs::read_to_string(exp.join("manifest.json")).unwrap();
     assert!(m.contains("\"seed\": 7"), "{m}");
     let csv = std::fs::read_to_string(exp.join("trials.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 4, "header + ivf + svf + ivf-nobeta");
+    assert_eq!(
+        csv.lines().count(),
+        5,
+        "header + ivf + svf + ivf-nobeta + ivf-nobeta-wait"
+    );
     // No staging folder or lock is left behind.
     let hidden = std::fs::read_dir(&out)
         .unwrap()

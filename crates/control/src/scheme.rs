@@ -18,8 +18,12 @@ ivf_guidance::option_enum! {
         /// Adm: isotropic admittance, constant damping `d_min`, no cone.
         Adm,
         /// I-VF with the beta term off (ours): the command of VF, met by the operator strategy
-        /// of I-VF, so that a difference to I-VF is the beta term's.
+        /// of I-VF, so that a difference to I-VF is the beta term's and its wait's together.
         IvfNobeta,
+        /// `ivf-nobeta` whose contact phase lasts exactly as long as its I-VF partner's (same
+        /// subject, trial and noise; ours): `ivf-nobeta-wait - ivf` is the beta term's effect at
+        /// equal waiting, `ivf-nobeta - ivf-nobeta-wait` the wait's.
+        IvfNobetaWait,
     }
 }
 
@@ -43,7 +47,15 @@ impl Scheme {
 
     /// Whether the operator uses I-VF's strategy (a gentle contact phase first, then the push).
     pub fn ivf_strategy(&self) -> bool {
-        matches!(self, Scheme::Ivf | Scheme::IvfNobeta)
+        matches!(
+            self,
+            Scheme::Ivf | Scheme::IvfNobeta | Scheme::IvfNobetaWait
+        )
+    }
+
+    /// Whether its operator's contact phase lasts as long as its I-VF partner's.
+    pub fn waits_as_ivf(&self) -> bool {
+        *self == Scheme::IvfNobetaWait
     }
 
     /// Whether the cone constrains the motion.
@@ -61,7 +73,7 @@ impl Scheme {
         torque: &Vector3<f64>,
     ) {
         match self {
-            Scheme::Ivf | Scheme::Vf | Scheme::IvfNobeta => {}
+            Scheme::Ivf | Scheme::Vf | Scheme::IvfNobeta | Scheme::IvfNobetaWait => {}
             Scheme::Svf => match mode {
                 SvfMode::Translate => out.omega = Vector3::zeros(),
                 SvfMode::Rotate => {

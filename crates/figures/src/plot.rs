@@ -98,6 +98,7 @@ pub fn scheme_color(scheme: &str) -> RGBColor {
         "vf" => RGBColor(44, 160, 44),
         "adm" => RGBColor(214, 39, 40),
         "ivf-nobeta" => RGBColor(148, 103, 189),
+        "ivf-nobeta-wait" => RGBColor(140, 86, 75),
         _ => RGBColor(110, 110, 110),
     }
 }
@@ -138,6 +139,7 @@ pub fn scheme_label(scheme: &str) -> String {
         "vf" => "VF".into(),
         "adm" => "Adm".into(),
         "ivf-nobeta" => "I-VF, no beta".into(),
+        "ivf-nobeta-wait" => "I-VF, no beta, I-VF's wait".into(),
         other => other.into(),
     }
 }

@@ -139,7 +139,12 @@ fn show_p(p: f64) -> String {
 /// isolates the beta term; the others compare whole schemes.
 pub fn what_it_tests(other: Scheme) -> &'static str {
     match other {
-        Scheme::IvfNobeta => "the beta term alone (the same strategy and command, the term off)",
+        Scheme::IvfNobeta => {
+            "the beta term and its wait (the same strategy and command, the term off)"
+        }
+        Scheme::IvfNobetaWait => {
+            "the beta term alone: the term off, the contact phase as long as I-VF's"
+        }
         Scheme::Svf => {
             "moving and turning at once against one at a time, the beta term included (its share: ivf-nobeta - ivf)"
         }

@@ -304,7 +304,7 @@ impl Experiment {
         }
         if self.schemes.is_empty() {
             return Err(Invalid(
-                "schemes = []: expected at least one of ivf, svf, vf, adm, ivf-nobeta".into(),
+                "schemes = []: expected at least one of ivf, svf, vf, adm, ivf-nobeta, ivf-nobeta-wait".into(),
             ));
         }
         for (i, sc) in self.schemes.iter().enumerate() {
@@ -313,6 +313,11 @@ impl Experiment {
                     "schemes: {sc} is listed twice; expected each scheme at most once"
                 )));
             }
+        }
+        if self.schemes.iter().any(Scheme::waits_as_ivf) && !self.schemes.contains(&Scheme::Ivf) {
+            return Err(Invalid(
+                "schemes: ivf-nobeta-wait waits as long as its I-VF partner; expected ivf among the schemes too".into(),
+            ));
         }
         for (k, c) in self.claims.iter().enumerate() {
             c.validate(k, &self.schemes)?;
@@ -423,6 +428,7 @@ impl Experiment {
                 self.success.orientation_deg.to_radians(),
             ),
             record,
+            contact_duration: None,
         }
     }
 

@@ -578,6 +578,8 @@ pub struct Operator {
     pub settle_s: f64,
     /// Whether the contact phase ended at the subject's patience rather than by its criterion.
     pub settle_timed_out: bool,
+    /// A contact phase of a given length (s) instead of the subject's own end of it.
+    contact_duration: Option<f64>,
     /// S-VF mode switches made.
     pub mode_switches: u32,
 }
@@ -648,8 +650,16 @@ impl Operator {
             reached_time: 0.0,
             settle_s: 0.0,
             settle_timed_out: false,
+            contact_duration: None,
             mode_switches: 0,
         }
+    }
+
+    /// The same operator holding its contact phase for exactly `seconds` (its partner's), by
+    /// neither its criterion nor its patience: the wait-matched arm `ivf-nobeta-wait`.
+    pub fn with_contact_duration(mut self, seconds: f64) -> Self {
+        self.contact_duration = Some(seconds);
+        self
     }
 
     /// The task's tolerance, position (m) and orientation (rad), which the subject accepts a
@@ -792,9 +802,15 @@ impl Operator {
                 // The robot stops moving by itself once beta has settled (with the beta term
                 // off, at once).
                 let settled = self.settle_time > SETTLE_MIN_S && self.still_time > SETTLE_HOLD_S;
-                if settled || self.settle_time > s.contact_patience {
+                let ends = match self.contact_duration {
+                    // The partner's phase ended at the step whose time summed to `d`: the same
+                    // sum of the same steps here (half a step of slack for the rounding).
+                    Some(d) => self.settle_time >= d - 0.5 * dt,
+                    None => settled || self.settle_time > s.contact_patience,
+                };
+                if ends {
                     self.settle_s = self.settle_time;
-                    self.settle_timed_out = !settled;
+                    self.settle_timed_out = self.contact_duration.is_none() && !settled;
                     self.phase = Phase::Push;
                 }
             }

@@ -39,6 +39,9 @@ pub struct TrialSetup {
     pub success: (f64, f64),
     /// What is recorded.
     pub record: Record,
+    /// The contact phase's length (s) when it is its partner's (`ivf-nobeta-wait`), else the
+    /// subject ends it.
+    pub contact_duration: Option<f64>,
 }
 
 /// A finished trial.
@@ -99,6 +102,9 @@ pub fn run_trial<R: Rng>(
     let mut kin = KinematicsData::new(robot);
     let mut op = Operator::new(subject, setup.scheme, dt, rng)
         .with_tolerance(setup.success.0, setup.success.1);
+    if let Some(d) = setup.contact_duration {
+        op = op.with_contact_duration(d);
+    }
     let max_steps = (setup.timeout_s / dt).ceil() as usize;
     let target = &setup.target;
     let beta_initial = beta::beta(&start, target).map_or(f64::NAN, |b| b.beta.to_degrees());

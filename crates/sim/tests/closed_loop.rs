@@ -297,3 +297,55 @@ fn without_the_beta_term_the_contact_phase_ends_by_its_criterion_at_once() {
         }
     }
 }
+
+#[test]
+fn the_wait_matched_arm_waits_exactly_as_long_as_its_ivf_partner() {
+    let robot = kuka_lbr_med7_r800();
+    let mut e = Experiment::load("exp2", &robot).unwrap();
+    e.schemes = vec![Scheme::IvfNobetaWait, Scheme::Ivf, Scheme::IvfNobeta];
+    e.claims.clear();
+    (e.subjects, e.trials, e.timeout_s) = (2, 2, 20.0);
+    e.validate(&robot).unwrap();
+    let rows: Vec<ivf_results::TrialRow> = run_experiment(
+        &e,
+        &robot,
+        Backend::QP_GOLDFARB_IDNANI,
+        ivf_sim::Record::Metrics,
+        &|| {},
+    )
+    .unwrap()
+    .into_iter()
+    .map(|r| r.metrics)
+    .collect();
+    // In the order the schemes are listed.
+    assert_eq!(rows.len(), 12);
+    assert!(rows[..4].iter().all(|m| m.scheme == Scheme::IvfNobetaWait));
+    let of = |sc: Scheme, s: usize, t: usize| {
+        rows.iter()
+            .find(|m| m.scheme == sc && (m.subject, m.trial) == (s, t))
+            .unwrap()
+    };
+    for (s, t) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+        let (wait, ivf, nobeta) = (
+            of(Scheme::IvfNobetaWait, s, t),
+            of(Scheme::Ivf, s, t),
+            of(Scheme::IvfNobeta, s, t),
+        );
+        assert_eq!(
+            wait.contact_phase_s, ivf.contact_phase_s,
+            "subject {s} trial {t}"
+        );
+        assert!(!wait.contact_timed_out);
+        // The plain beta-off arm ends its contact at once (nothing moves the robot by itself).
+        assert!(
+            nobeta.contact_phase_s < ivf.contact_phase_s,
+            "{}",
+            nobeta.contact_phase_s
+        );
+        assert_eq!(wait.seed, ivf.seed);
+    }
+    // Without I-VF among the schemes there is no partner to wait for.
+    e.schemes = vec![Scheme::IvfNobetaWait];
+    let err = e.validate(&robot).unwrap_err().to_string();
+    assert!(err.contains("expected ivf among the schemes"), "{err}");
+}
