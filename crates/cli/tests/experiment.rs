@@ -35,11 +35,11 @@ fn reruns_replace_their_own_files() {
     let exp = out.join("exp1");
     assert_eq!(
         std::fs::read_dir(exp.join("trajectories")).unwrap().count(),
-        3
+        4
     );
     let m = std::fs::read_to_string(exp.join("manifest.json")).unwrap();
     assert!(
-        m.contains("\"seed\": 6") && m.contains("\"rows\": 3"),
+        m.contains("\"seed\": 6") && m.contains("\"rows\": 4"),
         "{m}"
     );
     // A rerun is refused without --force, before any trial runs.

@@ -119,12 +119,12 @@ fn shards_in_any_order_and_thread_count_merge_to_the_same_bytes() {
         header.starts_with("cell,experiment_seed,operator.contact_patience_s.mean,beta.k,scheme,"),
         "{header}"
     );
-    // 8 cells x 4 schemes x 1 subject x 1 trial, in plan order (factors first slowest, seeds
+    // 8 cells x 5 schemes x 1 subject x 1 trial, in plan order (factors first slowest, seeds
     // innermost).
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 32);
+    assert_eq!(rows.len(), 40);
     let lead: Vec<(&str, &str, &str)> =
-        rows.iter().step_by(4).map(|r| (r[1], r[2], r[3])).collect();
+        rows.iter().step_by(5).map(|r| (r[1], r[2], r[3])).collect();
     assert_eq!(lead[0], ("1", "1.0", "0.0"));
     assert_eq!(lead[1], ("2", "1.0", "0.0"));
     assert_eq!(lead[2], ("1", "1.0", "0.2"));
@@ -516,8 +516,8 @@ fn the_backend_is_a_factor_like_any_other() {
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    // The factor column and the rows' own backend column agree (2 cells x 4 schemes).
-    assert_eq!(rows.len(), 8);
+    // The factor column and the rows' own backend column agree (2 cells x 5 schemes).
+    assert_eq!(rows.len(), 10);
     for r in &rows {
         assert_eq!(r[2], r[4], "{r:?}");
     }

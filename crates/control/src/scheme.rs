@@ -99,7 +99,10 @@ mod tests {
     fn names_agree_on_the_command_line_and_in_files() {
         ivf_guidance::options::assert_serde_names::<Scheme>();
         let names: Vec<&str> = Scheme::VARIANTS.iter().map(Scheme::name).collect();
-        assert_eq!(names, ["ivf", "svf", "vf", "adm", "ivf-nobeta"]);
+        assert_eq!(
+            names,
+            ["ivf", "svf", "vf", "adm", "ivf-nobeta", "ivf-nobeta-wait"]
+        );
     }
 
     #[test]
