@@ -553,7 +553,7 @@ mod tests {
             ),
             ("timeout_s = 60.0", "timeout_s = 60.0\nbogus = 1", "bogus"),
             (
-                "schemes = [\"ivf\", \"vf\", \"adm\", \"ivf-nobeta\"]",
+                "schemes = [\"ivf\", \"vf\", \"adm\", \"ivf-nobeta\", \"ivf-nobeta-wait\"]",
                 "schemes = [\"ivf\", \"magic\"]",
                 "magic",
             ),
@@ -567,7 +567,7 @@ mod tests {
             ("name = \"exp2\"", "name = \"\"", "name = \"\""),
             ("name = \"exp2\"", "name = \"a/b\"", "name = \"a/b\""),
             (
-                "schemes = [\"ivf\", \"vf\", \"adm\", \"ivf-nobeta\"]",
+                "schemes = [\"ivf\", \"vf\", \"adm\", \"ivf-nobeta\", \"ivf-nobeta-wait\"]",
                 "schemes = [\"ivf\", \"ivf\"]",
                 "ivf is listed twice",
             ),
@@ -584,7 +584,7 @@ mod tests {
                 "subjects = 1000000000000",
                 "subjects = 1000000000000",
             ),
-            ("trials = 3", "trials = 10000", "trials = 400000 trials"),
+            ("trials = 3", "trials = 10000", "trials = 500000 trials"),
             (
                 "scheme = \"adm\"\nagainst = \"ivf\"\nexpect = \"higher\"",
                 "scheme = \"svf\"\nagainst = \"ivf\"\nexpect = \"higher\"",

@@ -151,7 +151,7 @@ fn same_seed_same_rows_whatever_the_thread_count() {
         String::from_utf8(w.into_inner().unwrap()).unwrap()
     };
     let (one, two) = (run(1), run(2));
-    assert_eq!(one.len(), 18);
+    assert_eq!(one.len(), 24);
     assert_eq!(written(&one), written(&two));
     // And the subjects differ from each other (the seed is used).
     assert_ne!(one[0].time_s, one[2].time_s);
