@@ -599,7 +599,8 @@ timeout_s = 30.0
     assert_eq!(rows.len(), 16, "{csv}");
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     for row in &rows {
-        assert!(["supported", "contradicted", "inconclusive"].contains(&&row[col("verdict")]));
+        // Three subjects a cell: too few for any verdict.
+        assert_eq!(&row[col("verdict")], "underpowered", "{row:?}");
         assert_eq!(&row[col("subjects")], "3", "{row:?}");
         assert!(row[col("level")].starts_with("operator.mode_switch_s.mean = "));
     }

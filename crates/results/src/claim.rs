@@ -24,7 +24,14 @@ pub enum Verdict {
     Contradicted,
     /// Neither.
     Inconclusive,
+    /// Fewer subjects than [`MIN_SUBJECTS`]: too few for any verdict (a two-subject bootstrap
+    /// interval covers the true median half the time; the smallest exact p of 7 subjects is
+    /// 2/2^7 = 0.016), whatever the effect.
+    Underpowered,
 }
+
+/// Fewer subjects than this and a run gives no verdict on a claim. (ours)
+pub const MIN_SUBJECTS: usize = 8;
 
 /// A claim over many runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -44,6 +51,7 @@ impl std::fmt::Display for Verdict {
             Verdict::Supported => "supported",
             Verdict::Contradicted => "contradicted",
             Verdict::Inconclusive => "inconclusive",
+            Verdict::Underpowered => "underpowered",
         })
     }
 }
@@ -249,7 +257,7 @@ pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
         }
         Expect::Within => unreachable!("within has no comparison scheme (validated)"),
     };
-    Outcome::of(&p, p.wilcoxon_p, margin, verdict)
+    Outcome::of(&p, p.wilcoxon_p, margin, powered(&p, verdict))
 }
 
 fn evaluate_within(claim: &Claim, rows: &[ClaimRow]) -> Outcome {
@@ -273,7 +281,16 @@ fn evaluate_within(claim: &Claim, rows: &[ClaimRow]) -> Outcome {
     } else {
         Verdict::Inconclusive
     };
-    Outcome::of(&p, f64::NAN, f64::NAN, verdict)
+    Outcome::of(&p, f64::NAN, f64::NAN, powered(&p, verdict))
+}
+
+/// `verdict`, or [`Verdict::Underpowered`] when `p` stands on fewer than [`MIN_SUBJECTS`].
+fn powered(p: &Paired, verdict: Verdict) -> Verdict {
+    if p.subjects < MIN_SUBJECTS {
+        Verdict::Underpowered
+    } else {
+        verdict
+    }
 }
 
 impl Outcome {
@@ -366,6 +383,32 @@ mod tests {
             evaluate(&claim(Expect::Higher), &r, 0.001).verdict,
             Verdict::Inconclusive
         );
+    }
+
+    #[test]
+    fn fewer_than_eight_subjects_give_no_verdict() {
+        // Seven subjects all 1 s slower: the sign is plain, the design too small to say so.
+        for expect in [Expect::Higher, Expect::Lower, Expect::Equivalent] {
+            let o = evaluate(&claim(expect), &rows(7, 3, |_| 1.0), 0.05);
+            assert_eq!(
+                (o.subjects, o.verdict),
+                (7, Verdict::Underpowered),
+                "{expect:?}"
+            );
+        }
+        let o = evaluate(&claim(Expect::Higher), &rows(8, 3, |_| 1.0), 0.05);
+        assert_eq!((o.subjects, o.verdict), (8, Verdict::Supported));
+        let level = Claim {
+            against: None,
+            expect: Expect::Within,
+            range: Some([0.0, 100.0]),
+            ..claim(Expect::Within)
+        };
+        assert_eq!(
+            evaluate(&level, &rows(7, 1, |_| 0.0), 0.05).verdict,
+            Verdict::Underpowered
+        );
+        assert_eq!(Verdict::Underpowered.to_string(), "underpowered");
     }
 
     #[test]

@@ -82,8 +82,8 @@ pub struct ClaimSummary {
     pub comparison: String,
     /// What the paper says of it.
     pub expect: String,
-    /// Supported, contradicted, inconclusive cells.
-    pub counts: [usize; 3],
+    /// Supported, contradicted, inconclusive and underpowered cells.
+    pub counts: [usize; 4],
     /// The smallest, median and largest effect over the cells.
     pub effect: (f64, f64, f64),
     /// The seeds judged.
@@ -292,17 +292,21 @@ fn commit_of(cell_dir: &Path) -> Result<String> {
         .to_string())
 }
 
+/// The verdicts by [`verdict_index`].
+const VERDICT_NAMES: [&str; 4] = ["supported", "contradicted", "inconclusive", "underpowered"];
+
 fn verdict_index(v: Verdict) -> usize {
     match v {
         Verdict::Supported => 0,
         Verdict::Contradicted => 1,
         Verdict::Inconclusive => 2,
+        Verdict::Underpowered => 3,
     }
 }
 
-fn counts_text(c: [usize; 3]) -> String {
+fn counts_text(c: [usize; 4]) -> String {
     let mut parts = Vec::new();
-    for (n, what) in c.iter().zip(["supported", "contradicted", "inconclusive"]) {
+    for (n, what) in c.iter().zip(VERDICT_NAMES) {
         if *n > 0 {
             parts.push(format!("{n} {what}"));
         }
@@ -325,11 +329,11 @@ pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
                 .iter()
                 .filter(|r| r.experiment == experiment && r.claim == claim)
                 .collect();
-            let mut counts = [0; 3];
+            let mut counts = [0; 4];
             for r in &of {
                 counts[verdict_index(r.verdict)] += 1;
             }
-            let common = (0..3).max_by_key(|&i| (counts[i], 3 - i)).unwrap_or(0);
+            let common = (0..4).max_by_key(|&i| (counts[i], 4 - i)).unwrap_or(0);
             let mut effects: Vec<f64> = of.iter().map(|r| r.effect).collect();
             effects.sort_by(f64::total_cmp);
             let mid = ivf_results::stats::median_iqr(&effects).0;
@@ -349,23 +353,19 @@ pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
             let mut exceptions = Vec::new();
             let mut seed_dependent = 0;
             for (sweep, level) in &levels {
-                let mut c = [0; 3];
+                let mut c = [0; 4];
                 for r in of.iter().filter(|r| &r.sweep == sweep && &r.level == level) {
                     c[verdict_index(r.verdict)] += 1;
                 }
                 let n: usize = c.iter().sum();
-                let top = (0..3).max_by_key(|&i| (c[i], 3 - i)).unwrap_or(0);
+                let top = (0..4).max_by_key(|&i| (c[i], 4 - i)).unwrap_or(0);
                 if top != common && 2 * c[top] > n {
                     let at = if level.is_empty() {
                         sweep.clone()
                     } else {
                         short_key(level)
                     };
-                    exceptions.push(format!(
-                        "{at}: {} of {n} {}",
-                        c[top],
-                        ["supported", "contradicted", "inconclusive"][top]
-                    ));
+                    exceptions.push(format!("{at}: {} of {n} {}", c[top], VERDICT_NAMES[top]));
                 } else if c[common] != n {
                     seed_dependent += 1;
                 }
@@ -409,6 +409,7 @@ fn letter(v: Verdict) -> &'static str {
         Verdict::Supported => "S",
         Verdict::Contradicted => "C",
         Verdict::Inconclusive => "I",
+        Verdict::Underpowered => "U",
     }
 }
 
@@ -609,7 +610,7 @@ pub fn write(
     target.write(
         "verdicts.md",
         format!(
-            "# Verdicts\n\n{md}## Per level and seed\n\nEach cell: the effect [95 % CI] p, and S(upported), C(ontradicted) or I(nconclusive).\n\n{}",
+            "# Verdicts\n\n{md}## Per level and seed\n\nEach cell: the effect [95 % CI] p, and S(upported), C(ontradicted), I(nconclusive) or U(nderpowered: fewer than 8 subjects).\n\n{}",
             detail_markdown(&rows)
         ),
     )?;
@@ -682,12 +683,12 @@ mod tests {
         let s = summarise(&rows);
         assert_eq!(s.len(), 2);
         assert_eq!(s[0].robustness, Robustness::Supported);
-        assert_eq!(s[0].counts, [10, 0, 0]);
+        assert_eq!(s[0].counts, [10, 0, 0, 0]);
         assert_eq!(s[0].effect, (2.0, 4.0, 6.0));
         assert_eq!(s[0].seeds, vec![1, 2, 3, 4, 5]);
         assert!(s[0].exceptions.is_empty());
         assert_eq!(s[1].robustness, Robustness::NotRobust);
-        assert_eq!(s[1].counts, [9, 4, 2]);
+        assert_eq!(s[1].counts, [9, 4, 2, 0]);
         assert_eq!(
             s[1].exceptions,
             vec![
