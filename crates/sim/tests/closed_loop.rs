@@ -118,6 +118,21 @@ fn no_contact_no_motion_in_closed_loop() {
     }
 }
 
+/// The rows of every trial of `e` on `robot` (qp-goldfarb-idnani, metrics only).
+fn rows_of(e: &Experiment, robot: &ivf_kinematics::Robot7) -> Vec<ivf_results::TrialRow> {
+    run_experiment(
+        e,
+        robot,
+        Backend::QP_GOLDFARB_IDNANI,
+        ivf_sim::Record::Metrics,
+        &|| {},
+    )
+    .unwrap()
+    .into_iter()
+    .map(|r| r.metrics)
+    .collect()
+}
+
 #[test]
 fn same_seed_same_rows_whatever_the_thread_count() {
     let robot = kuka_lbr_med7_r800();
@@ -129,19 +144,7 @@ fn same_seed_same_rows_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| {
-            run_experiment(
-                &e,
-                &robot,
-                Backend::QP_GOLDFARB_IDNANI,
-                ivf_sim::Record::Metrics,
-                &|| {},
-            )
-            .unwrap()
-        })
-        .into_iter()
-        .map(|r| r.metrics)
-        .collect::<Vec<_>>()
+        pool.install(|| rows_of(&e, &robot))
     };
     // Compute times are wall clock: the only columns allowed to differ (they are not in the
     // CSV). The rows are compared as written (NaN, undefined, is equal to itself there).
@@ -306,17 +309,7 @@ fn the_wait_matched_arm_waits_exactly_as_long_as_its_ivf_partner() {
     e.claims.clear();
     (e.subjects, e.trials, e.timeout_s) = (2, 2, 20.0);
     e.validate(&robot).unwrap();
-    let rows: Vec<ivf_results::TrialRow> = run_experiment(
-        &e,
-        &robot,
-        Backend::QP_GOLDFARB_IDNANI,
-        ivf_sim::Record::Metrics,
-        &|| {},
-    )
-    .unwrap()
-    .into_iter()
-    .map(|r| r.metrics)
-    .collect();
+    let rows = rows_of(&e, &robot);
     // In the order the schemes are listed.
     assert_eq!(rows.len(), 12);
     assert!(rows[..4].iter().all(|m| m.scheme == Scheme::IvfNobetaWait));
