@@ -586,7 +586,10 @@ timeout_s = 30.0
     );
     ok(&["sweep", "run", &s(&a), "--shard", "1/2"]);
     let text = ok(&["sweep", "verdicts", &s(&a), "--out", &s(&out)]);
-    assert!(text.contains("**exp1**: 4 cells (seeds 1, 2;"), "{text}");
+    assert!(
+        text.contains("**exp1**: 4 distinct cells (seeds 1, 2;"),
+        "{text}"
+    );
     assert!(
         text.contains("| S-VF takes longer than I-VF (about 1.5x) | `time_s` | svf - ivf > 0 |"),
         "{text}"

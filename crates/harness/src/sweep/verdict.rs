@@ -65,6 +65,26 @@ pub struct VerdictRow {
     pub margin: f64,
     /// The cell's verdict.
     pub verdict: Verdict,
+    /// The other sweeps and levels whose cell runs the same resolved experiment (judged once,
+    /// here), `sweep [level]` joined by `; `.
+    pub also_at: String,
+    /// The same, as `(sweep, level)` pairs.
+    #[serde(skip)]
+    pub also: Vec<(String, String)>,
+}
+
+impl VerdictRow {
+    /// Whether this row stands for the cell at `level` of `sweep` (its own or a duplicate's).
+    pub fn at(&self, sweep: &str, level: &str) -> bool {
+        (self.sweep == sweep && self.level == level)
+            || self.also.iter().any(|(s, l)| s == sweep && l == level)
+    }
+
+    /// Every `(sweep, level)` this row stands for, its own first.
+    pub fn places(&self) -> impl Iterator<Item = (&str, &str)> {
+        std::iter::once((self.sweep.as_str(), self.level.as_str()))
+            .chain(self.also.iter().map(|(s, l)| (s.as_str(), l.as_str())))
+    }
 }
 
 /// One claim over all the cells that judged it.
@@ -186,7 +206,11 @@ pub fn judge(
         }
         seen.push(canonical);
     }
-    let mut out = Vec::new();
+    let mut out: Vec<VerdictRow> = Vec::new();
+    // A cell is judged once: the rows of each distinct resolved experiment (every default
+    // written out), by its SHA-256.
+    let mut judged: std::collections::HashMap<String, std::ops::Range<usize>> =
+        std::collections::HashMap::new();
     for dir in dirs {
         let plan = Plan::load(dir)?;
         let (experiment, claims) = claims_of(&plan, dir)?;
@@ -206,12 +230,6 @@ pub fn judge(
                     continue;
                 }
             }
-            let commit = commit_of(&cell::cell_dir(dir, &c.id))?;
-            let path = cell::cell_dir(dir, &c.id).join(ROWS);
-            // The bytes judged are the bytes checked against the manifest.
-            let text = cell::verified_rows(dir, plan.cell_kind(), c)?;
-            let table = TrialTable::from_csv(&text[..])
-                .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
             let level = plan
                 .factors
                 .iter()
@@ -219,6 +237,38 @@ pub fn judge(
                 .map(|(k, l)| format!("{k} = {}", short_level(l)))
                 .collect::<Vec<_>>()
                 .join("; ");
+            let k = plan
+                .cells
+                .iter()
+                .position(|x| x.id == c.id)
+                .expect("a cell of the plan");
+            let (e, _, _) = cell::experiment(&plan, k)?;
+            let resolved =
+                toml::to_string(&e).map_err(|err| Error::input(format!("cell {}: {err}", c.id)))?;
+            let key = sha256_hex(resolved.as_bytes());
+            if let Some(rows) = judged.get(&key) {
+                for r in &mut out[rows.clone()] {
+                    let at = if level.is_empty() {
+                        sweep.clone()
+                    } else {
+                        format!("{sweep} [{level}]")
+                    };
+                    r.also_at = if r.also_at.is_empty() {
+                        at
+                    } else {
+                        format!("{}; {at}", r.also_at)
+                    };
+                    r.also.push((sweep.clone(), level.clone()));
+                }
+                continue;
+            }
+            let first = out.len();
+            let commit = commit_of(&cell::cell_dir(dir, &c.id))?;
+            let path = cell::cell_dir(dir, &c.id).join(ROWS);
+            // The bytes judged are the bytes checked against the manifest.
+            let text = cell::verified_rows(dir, plan.cell_kind(), c)?;
+            let table = TrialTable::from_csv(&text[..])
+                .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
             for (k, claim) in claims.iter().enumerate() {
                 let rows = table
                     .rows(&claim.metric)
@@ -246,8 +296,11 @@ pub fn judge(
                     p: o.p,
                     margin: o.margin,
                     verdict: o.verdict,
+                    also_at: String::new(),
+                    also: Vec::new(),
                 });
             }
+            judged.insert(key, first..out.len());
         }
         if !broken.is_empty() {
             if !partial {
@@ -290,6 +343,15 @@ fn commit_of(cell_dir: &Path) -> Result<String> {
         .and_then(|c| c.as_str())
         .unwrap_or("unknown")
         .to_string())
+}
+
+/// SHA-256 of `bytes`, hex.
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// The verdicts by [`verdict_index`].
@@ -342,8 +404,8 @@ pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
             seeds.dedup();
             // Levels (over their seeds) that do not all say the most common verdict.
             let mut levels: Vec<(String, String)> = Vec::new();
-            for r in &of {
-                let k = (r.sweep.clone(), r.level.clone());
+            for (sweep, level) in of.iter().flat_map(|r| r.places()) {
+                let k = (sweep.to_string(), level.to_string());
                 if !levels.contains(&k) {
                     levels.push(k);
                 }
@@ -354,7 +416,7 @@ pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
             let mut seed_dependent = 0;
             for (sweep, level) in &levels {
                 let mut c = [0; 4];
-                for r in of.iter().filter(|r| &r.sweep == sweep && &r.level == level) {
+                for r in of.iter().filter(|r| r.at(sweep, level)) {
                     c[verdict_index(r.verdict)] += 1;
                 }
                 let n: usize = c.iter().sum();
@@ -430,7 +492,7 @@ pub fn markdown(rows: &[VerdictRow], alpha: f64) -> String {
         let cells = of[0].counts.iter().sum::<usize>();
         let _ = writeln!(
             s,
-            "**{e}**: {cells} cells (seeds {}; every level of every sweep), alpha {alpha}, subjects as the unit.\n",
+            "**{e}**: {cells} distinct cells (seeds {}; every level of every sweep, a cell two levels share counted once), alpha {alpha}, subjects as the unit.\n",
             seeds
                 .iter()
                 .map(u64::to_string)
@@ -493,8 +555,8 @@ pub fn detail_markdown(rows: &[VerdictRow]) -> String {
         s += &" --- |".repeat(c.seeds.len());
         s += "\n";
         let mut levels: Vec<(String, String)> = Vec::new();
-        for r in &of {
-            let k = (r.sweep.clone(), r.level.clone());
+        for (sweep, level) in of.iter().flat_map(|r| r.places()) {
+            let k = (sweep.to_string(), level.to_string());
             if !levels.contains(&k) {
                 levels.push(k);
             }
@@ -502,9 +564,7 @@ pub fn detail_markdown(rows: &[VerdictRow]) -> String {
         for (sweep, level) in levels {
             let _ = write!(s, "| {} |", if level.is_empty() { &sweep } else { &level });
             for seed in &c.seeds {
-                let cell = of
-                    .iter()
-                    .find(|r| r.sweep == sweep && r.level == level && r.seed == *seed);
+                let cell = of.iter().find(|r| r.at(&sweep, &level) && r.seed == *seed);
                 match cell {
                     Some(r) => {
                         let p = if r.p.is_nan() {
@@ -662,6 +722,8 @@ mod tests {
             p: 0.002,
             margin: f64::NAN,
             verdict,
+            also_at: String::new(),
+            also: Vec::new(),
         }
     }
 
@@ -717,5 +779,47 @@ mod tests {
             "gentle_force.mean = 0.4; k = 0.2"
         );
         assert_eq!(short_key("x = 1.5"), "x = 1.5");
+    }
+
+    #[test]
+    fn a_cell_two_sweeps_share_is_judged_and_counted_once() {
+        use crate::sweep::fixture::{planned, SMALL};
+        // beta.k 0.2 is exp2's default, as gentle_force.mean 0.8 is: the sweeps share a cell.
+        let a = planned(SMALL);
+        let other = SMALL.replace(
+            "beta.k = [0.0, 0.2]",
+            "\"operator.gentle_force.mean\" = [0.8, 1.4]",
+        );
+        let b = planned(&other);
+        for p in [&a, &b] {
+            for k in 0..p.plan.cells.len() {
+                cell::run(&p.dir, &p.plan, k, "0/1").unwrap();
+            }
+        }
+        let mut left = Vec::new();
+        let rows = judge(&[a.dir.clone(), b.dir.clone()], 0.05, false, &mut left).unwrap();
+        let claims = rows.iter().map(|r| r.claim).max().unwrap() + 1;
+        // Four cells planned, three distinct.
+        assert_eq!(rows.len(), 3 * claims);
+        let shared: Vec<&VerdictRow> = rows.iter().filter(|r| !r.also.is_empty()).collect();
+        assert_eq!(shared.len(), claims);
+        for r in &shared {
+            assert_eq!(r.level, "beta.k = 0.2");
+            assert!(r.at("small", "beta.k = 0.2"));
+            assert!(
+                r.also_at.contains("operator.gentle_force.mean = 0.8"),
+                "{}",
+                r.also_at
+            );
+            assert_eq!(r.places().count(), 2);
+        }
+        // The summary counts distinct cells; the shared one is at both its levels.
+        let s = summarise(&rows);
+        assert_eq!(s[0].counts.iter().sum::<usize>(), 3);
+        let md = detail_markdown(&rows);
+        assert!(
+            md.contains("| beta.k = 0.2 |") && md.contains("| operator.gentle_force.mean = 0.8 |"),
+            "{md}"
+        );
     }
 }
