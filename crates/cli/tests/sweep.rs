@@ -594,12 +594,12 @@ timeout_s = 30.0
         text.contains("| S-VF takes longer than I-VF (about 1.5x) | `time_s` | svf - ivf > 0 |"),
         "{text}"
     );
-    // One row per claim (exp1 has four) and cell, each traced to its cell and commit.
+    // One row per claim (exp1 has six) and cell, each traced to its cell and commit.
     let csv = std::fs::read_to_string(out.join("verdicts.csv")).unwrap();
     let mut r = csv::Reader::from_reader(csv.as_bytes());
     let h = r.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 16, "{csv}");
+    assert_eq!(rows.len(), 24, "{csv}");
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     for row in &rows {
         // Three subjects a cell: too few for any verdict.
