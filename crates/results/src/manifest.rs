@@ -95,13 +95,15 @@ impl FileRows {
     }
 }
 
-impl<D: Details> Manifest<D> {
-    /// The manifest as the text of `manifest.json`.
+impl<D: Serialize> Manifest<D> {
+    /// The manifest as the text of `manifest.json` (its details owned or borrowed).
     pub fn to_json(&self) -> String {
         let v = serde_json::to_value(self).expect("a manifest serialises");
         format!("{v:#}\n")
     }
+}
 
+impl<D: Details> Manifest<D> {
     /// A manifest from the text of `manifest.json`; the error says what is wrong: another
     /// format or schema, a missing field, a field no type of this version knows.
     pub fn from_json(text: &str) -> Result<Self, String> {

@@ -285,8 +285,16 @@ pub fn digest(path: &Path) -> Result<(u64, String)> {
     let mut f = File::open(path).map_err(io("read", path))?;
     let mut h = Sha256::new();
     let bytes = std::io::copy(&mut f, &mut h).map_err(io("read", path))?;
-    let d = h.finalize();
-    Ok((bytes, d.iter().map(|b| format!("{b:02x}")).collect()))
+    Ok((bytes, hex(&h.finalize())))
+}
+
+fn hex(d: &[u8]) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The SHA-256 of `bytes`, in hex, as manifests list it.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
 }
 
 /// Every entry under `dir`: `(relative path, is a regular file)`; folders after their contents.
@@ -669,7 +677,7 @@ impl OutputDir {
         };
         let mpath = self.stage.join(MANIFEST);
         let mut f = File::create(&mpath).map_err(io("write", &mpath))?;
-        f.write_all(manifest_text(&manifest).as_bytes())
+        f.write_all(manifest.to_json().as_bytes())
             .and_then(|()| f.sync_all())
             .map_err(io("write", &mpath))?;
         if die(&mut self, FinishStep::Manifest) {
@@ -736,12 +744,6 @@ impl Drop for OutputDir {
             let _ = remove_staged(&self.stage);
         }
     }
-}
-
-/// The text of a manifest whose details are borrowed (the folder's writer keeps them).
-fn manifest_text<D: Details>(m: &Manifest<&D>) -> String {
-    let v = serde_json::to_value(m).expect("a manifest serialises");
-    format!("{v:#}\n")
 }
 
 /// The error of a CSV write to `path`: the machine's (I/O) apart from the data's.

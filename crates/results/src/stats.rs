@@ -10,16 +10,24 @@ pub fn median_iqr(values: &[f64]) -> (f64, f64, f64) {
         return (f64::NAN, f64::NAN, f64::NAN);
     }
     v.sort_by(|a, b| a.total_cmp(b));
-    let q = |p: f64| {
-        let x = p * (v.len() - 1) as f64;
-        let (i, f) = (x.floor() as usize, x.fract());
-        if i + 1 < v.len() {
-            v[i] * (1.0 - f) + v[i + 1] * f
-        } else {
-            v[i]
-        }
-    };
+    let q = |p| quantile_sorted(&v, p);
     (q(0.5), q(0.25), q(0.75))
+}
+
+/// The `p`-quantile of values sorted ascending, by linear interpolation between order
+/// statistics as [`median_iqr`] takes them (NaN when there are none): for a caller that sorts
+/// its own buffer instead of letting `median_iqr` copy it.
+pub fn quantile_sorted(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let x = p * (v.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x.fract());
+    if i + 1 < v.len() {
+        v[i] * (1.0 - f) + v[i + 1] * f
+    } else {
+        v[i]
+    }
 }
 
 /// Mean and sample standard deviation of the values an iterator yields (NaN when none), in

@@ -62,22 +62,6 @@ pub struct TrialResult {
     pub tcp_path: Vec<[f64; 3]>,
 }
 
-/// The median of `v` (NaN when empty), sorting it in place: the trial's own buffer, so the
-/// end of a trial allocates no more for a longer trial (`median_iqr` collects a copy).
-fn median_in_place(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_unstable_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        // As median_iqr interpolates.
-        v[n / 2 - 1] * 0.5 + v[n / 2] * 0.5
-    }
-}
-
 /// Run a trial. `rng` drives the operator's noise.
 pub fn run_trial<R: Rng>(
     robot: &Robot7,
@@ -216,7 +200,11 @@ pub fn run_trial<R: Rng>(
                 f64::NAN
             }
         },
-        beta_term_speed_mm_s: median_in_place(&mut own_speeds),
+        // Sorted in the trial's own buffer: a longer trial allocates no more at its end.
+        beta_term_speed_mm_s: {
+            own_speeds.sort_unstable_by(f64::total_cmp);
+            ivf_results::stats::quantile_sorted(&own_speeds, 0.5)
+        },
         mode_switches: op.mode_switches,
         beta_last10_mean_deg: beta.last10.0,
         beta_last10_sd_deg: beta.last10.1,

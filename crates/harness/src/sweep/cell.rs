@@ -171,7 +171,6 @@ pub fn state(dir: &Path, kind: CellKind, cell: &PlannedCell) -> CellState {
 /// The rows file of a complete cell, read once and checked against its manifest's SHA-256 (so
 /// what is judged is what was checked).
 pub fn verified_rows(dir: &Path, kind: CellKind, cell: &PlannedCell) -> Result<Vec<u8>> {
-    use sha2::{Digest, Sha256};
     let d = cell_dir(dir, &cell.id);
     let f = rows_file(kind);
     let p = d.join(f);
@@ -187,10 +186,7 @@ pub fn verified_rows(dir: &Path, kind: CellKind, cell: &PlannedCell) -> Result<V
         return Err(broken());
     }
     let bytes = ivf_kinematics::input_file::read_bytes(&p).map_err(|_| broken())?;
-    let sha: String = Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let sha = ivf_results::output::sha256_hex(&bytes);
     if bytes.len() as u64 != l.bytes || sha != l.sha256 {
         return Err(broken());
     }

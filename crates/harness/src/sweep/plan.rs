@@ -317,7 +317,6 @@ impl ivf_results::manifest::Details for PlanDetails {
 /// `plan.json`'s bytes against the SHA-256 the sweep folder's manifest (of `ivf sweep plan`)
 /// lists for it.
 fn verify_listed(dir: &Path, bytes: &[u8]) -> Result<()> {
-    use sha2::{Digest, Sha256};
     let shown = dir.join(PLAN);
     let Some((kind, listed)) = ivf_results::output::read_manifest(dir) else {
         return Err(Error::input(format!(
@@ -325,10 +324,7 @@ fn verify_listed(dir: &Path, bytes: &[u8]) -> Result<()> {
             shown.display()
         )));
     };
-    let sha: String = Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let sha = ivf_results::output::sha256_hex(bytes);
     let ok = kind == "sweep plan"
         && listed
             .iter()

@@ -3,6 +3,7 @@
 
 use super::cell::write_atomic;
 use super::status::Status;
+use ivf_results::output::sha256_hex;
 use ivf_results::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -173,14 +174,6 @@ pub struct SlurmRecord {
     pub tasks: usize,
     /// SHA-256 of `sweep.sbatch` as written.
     pub script_sha256: String,
-}
-
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::{Digest, Sha256};
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// What stands at `p`: `None` when nothing, the bytes of a regular file, or an error naming

@@ -11,7 +11,7 @@ use super::plan::Plan;
 use ivf_results::claim::Claim;
 use ivf_results::claim::{evaluate, robustness, Robustness, TrialTable, Verdict};
 use ivf_results::manifest::FileRows;
-use ivf_results::output::{OutputDir, OutputOptions};
+use ivf_results::output::{sha256_hex, OutputDir, OutputOptions};
 use ivf_results::{Error, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -218,7 +218,7 @@ pub fn judge(
             .file_stem()
             .map_or_else(|| plan.sweep_file.clone(), |s| s.to_string_lossy().into());
         let (mut missing, mut broken) = (0, Vec::new());
-        for c in &plan.cells {
+        for (k, c) in plan.cells.iter().enumerate() {
             match cell::state(dir, plan.cell_kind(), c) {
                 CellState::Done => {}
                 CellState::Missing(_) => {
@@ -237,11 +237,6 @@ pub fn judge(
                 .map(|(k, l)| format!("{k} = {}", short_level(l)))
                 .collect::<Vec<_>>()
                 .join("; ");
-            let k = plan
-                .cells
-                .iter()
-                .position(|x| x.id == c.id)
-                .expect("a cell of the plan");
             let (e, _, _) = cell::experiment(&plan, k)?;
             let resolved =
                 toml::to_string(&e).map_err(|err| Error::input(format!("cell {}: {err}", c.id)))?;
@@ -343,15 +338,6 @@ fn commit_of(cell_dir: &Path) -> Result<String> {
         .and_then(|c| c.as_str())
         .unwrap_or("unknown")
         .to_string())
-}
-
-/// SHA-256 of `bytes`, hex.
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::{Digest, Sha256};
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// The verdicts by [`verdict_index`].
