@@ -87,11 +87,10 @@ impl Backend {
 
     /// The cargo feature a back-end needs, if any.
     pub fn feature(self) -> Option<&'static str> {
+        // This crate's features carry the solver crate's names.
         match self {
-            Backend::Qp(SolverKind::Clarabel(LinearSolver::Qdldl)) => Some("clarabel"),
-            Backend::Qp(SolverKind::Clarabel(LinearSolver::Faer)) => Some("faer"),
-            Backend::Qp(SolverKind::Osqp) => Some("osqp"),
-            _ => None,
+            Backend::Classical => None,
+            Backend::Qp(k) => k.feature(),
         }
     }
 
