@@ -4,7 +4,7 @@
 # `ivf sweep verdicts` judges every claim on every cell (OUT/tables: verdicts.csv, verdicts.md)
 # and the summary table of experiments/README.md is regenerated from it (scripts/doc_tables.py).
 # Rerunning computes only what is missing; a folder whose cells another build of ivf ran is
-# refused by the verdicts step (plan into a new OUT). About 6 minutes on 2 cores (190 cells).
+# refused by the verdicts step (plan into a new OUT). About 20 minutes on 2 cores (about 330 cells).
 #   bash scripts/verdicts.sh [OUT] [IVF]     (defaults: results/verdicts, target/release/ivf)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -59,6 +59,14 @@ ivf_guidance::option_enum! {
         /// `min(comfortable_speed, distance / braking_time)`: the force then depends on the damping
         /// the scheme presents, so effort and work can differ between schemes.
         ComfortableSpeed,
+        /// The [`Distance`](Self::Distance) push and the twist paced so that translation and
+        /// rotation progress together (people pace a hand-held object's transport so that its
+        /// orientation arrives with it): whichever of the two is ahead, by the remaining
+        /// fractions of the perceived distance and angle since the push began, is scaled down by
+        /// their ratio, the one behind goes at full size. Where the scheme turns the tool along
+        /// with the push, the subject's twist shrinks: it lets the scheme do the turning.
+        /// (S-VF moves one at a time: its push is the distance push.)
+        Coordinated,
     }
 }
 
@@ -562,6 +570,9 @@ pub struct Operator {
     incidental_dir: Vector3<f64>,
     /// Size of the push under [`PushStrategy::ComfortableSpeed`] (N).
     push_size: f64,
+    /// [`PushStrategy::Coordinated`]: the perceived distance (m) and angle (rad) when the push
+    /// began, from which translation and rotation progress count.
+    push_start: Option<(f64, f64)>,
     /// The sensed own motion: [`Felt::own_velocity`] averaged over [`MOTION_SENSE_S`].
     motion: Vector3<f64>,
     still_time: f64,
@@ -640,6 +651,7 @@ impl Operator {
             tremor,
             incidental_dir,
             push_size: subject.gentle_force,
+            push_start: None,
             motion: Vector3::zeros(),
             still_time: 0.0,
             tolerance: (subject.stop_position, subject.stop_orientation),
@@ -855,8 +867,18 @@ impl Operator {
             _ => {
                 let rotating_only = self.phase == Phase::Rotate;
                 let translating_only = self.scheme == Scheme::Svf && !rotating_only;
+                // The distance and angle the push and the twist aim at: the whole of each,
+                // unless the subject paces the one ahead (`PushStrategy::Coordinated`).
+                let (aim_distance, aim_angle) = if self.scheme == Scheme::Svf {
+                    (p.distance, p.angle)
+                } else {
+                    self.pace(&p)
+                };
                 let f = if rotating_only || reached_p {
                     self.push_size = s.gentle_force;
+                    Vector3::zeros()
+                } else if aim_distance == 0.0 {
+                    // Held back, below the gentle force too, while the rotation catches up.
                     Vector3::zeros()
                 } else {
                     p.direction * self.push_size(&p, tcp_velocity, dt)
@@ -864,7 +886,7 @@ impl Operator {
                 let want = if translating_only || reached_o {
                     Vector3::zeros()
                 } else {
-                    p.axis * (s.twist_gain * p.angle).min(s.max_torque)
+                    p.axis * (s.twist_gain * aim_angle).min(s.max_torque)
                 };
                 let wrist = match s.grip {
                     GripModel::FixedOffset => {
@@ -898,11 +920,35 @@ impl Operator {
         (f, tau)
     }
 
+    /// [`PushStrategy::Coordinated`]: the distance (m) and angle (rad) the push and the twist
+    /// aim at, the perceived ones under the other strategies. Progress counts as the remaining
+    /// fraction of each since the push began; the one ahead (the smaller fraction) aims at
+    /// nothing, it waits until the one behind has caught up, and the one behind aims at the whole.
+    fn pace(&mut self, p: &Perceived) -> (f64, f64) {
+        if self.subject.push != PushStrategy::Coordinated {
+            return (p.distance, p.angle);
+        }
+        let (d0, a0) = *self.push_start.get_or_insert((p.distance, p.angle));
+        // Nothing to pace when either was already within the subject's own stop threshold.
+        if d0 <= self.subject.stop_position || a0 <= self.subject.stop_orientation {
+            return (p.distance, p.angle);
+        }
+        if p.distance / d0 < p.angle / a0 {
+            (0.0, p.angle)
+        } else if p.angle / a0 < p.distance / d0 {
+            (p.distance, 0.0)
+        } else {
+            (p.distance, p.angle)
+        }
+    }
+
     /// The size of the push (N) under the subject's [`PushStrategy`].
     fn push_size(&mut self, p: &Perceived, tcp_velocity: &Vector3<f64>, dt: f64) -> f64 {
         let s = &self.subject;
         match s.push {
-            PushStrategy::Distance => (s.push_gain * p.distance).clamp(s.gentle_force, s.max_force),
+            PushStrategy::Distance | PushStrategy::Coordinated => {
+                (s.push_gain * p.distance).clamp(s.gentle_force, s.max_force)
+            }
             PushStrategy::ComfortableSpeed => {
                 let want = s.comfortable_speed.min(p.distance / s.braking_time);
                 let along = tcp_velocity.dot(&p.direction);
@@ -1256,6 +1302,91 @@ mod tests {
                 "D = {damping}: {f} N"
             );
         }
+    }
+
+    /// Remaining fractions of distance and angle `(rp, ro)` at each step of `s` guiding a plant
+    /// that moves the TCP by `f / 100` and turns it by `tau / 2` (rotation slower than
+    /// translation), 0.3 m and 90 deg from the target.
+    fn progress(s: Subject, steps: usize) -> Vec<(f64, f64)> {
+        let target = Target {
+            position: Vector3::new(0.3, 0.0, 0.0),
+            rotation: so3::exp(&Vector3::new(0.0, 0.0, PI / 2.0)),
+        };
+        let mut op = Operator::new(s, Scheme::Vf, 1e-3, &mut ChaCha8Rng::seed_from_u64(1));
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (mut tcp, mut felt) = (Frame::identity(), Felt::default());
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let (f, tau) = op.step(k as f64 * 1e-3, 1e-3, &tcp, &felt, &target, &mut rng);
+            let v = f / 100.0;
+            tcp.translation += v * 1e-3;
+            tcp.rotation = so3::exp(&(tau / 2.0 * 1e-3)) * tcp.rotation;
+            felt = Felt {
+                tcp_velocity: v,
+                own_velocity: Vector3::zeros(),
+            };
+            out.push((
+                (target.position - tcp.translation).norm() / 0.3,
+                so3::angle_between(&target.rotation, &tcp.rotation) / (PI / 2.0),
+            ));
+        }
+        out
+    }
+
+    #[test]
+    fn a_coordinating_subject_keeps_translation_and_rotation_progress_together() {
+        let base = Subject {
+            grip_compensation: 1.0,
+            incidental_force: 0.0,
+            ..mean_subject()
+        };
+        let gap = |push| {
+            let p = progress(Subject { push, ..base }, 6000);
+            // The largest lead of translation over rotation while both are under way.
+            p.iter()
+                .filter(|(rp, ro)| *rp > 0.05 && *ro > 0.05)
+                .map(|(rp, ro)| ro - rp)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let (distance, coordinated) = (gap(PushStrategy::Distance), gap(PushStrategy::Coordinated));
+        // Pushing by distance, the TCP arrives well before the tool has turned; paced, the
+        // translation waits for the rotation, ahead by what the reaction delay and the muscle
+        // lag let it overshoot.
+        assert!(distance > 0.4, "distance push: lead {distance}");
+        assert!(coordinated < 0.2, "coordinated push: lead {coordinated}");
+        // Where the plant turns the tool ahead of the push, it is the twist that eases.
+        let mut op = Operator::new(
+            Subject {
+                push: PushStrategy::Coordinated,
+                ..base
+            },
+            Scheme::Vf,
+            1e-3,
+            &mut ChaCha8Rng::seed_from_u64(1),
+        );
+        op.push_start = Some((0.3, PI / 2.0));
+        let p = Perceived {
+            direction: Vector3::x(),
+            distance: 0.24,
+            axis: Vector3::z(),
+            angle: 0.5 * PI / 2.0,
+        };
+        // Rotation half done, translation a fifth: the twist waits, the push aims at the whole.
+        assert_eq!(op.pace(&p), (0.24, 0.0));
+        // Rotation a tenth done, translation 0.3 of the way: the push waits.
+        let behind = Perceived {
+            distance: 0.21,
+            angle: 0.9 * PI / 2.0,
+            ..p
+        };
+        assert_eq!(op.pace(&behind), (0.0, behind.angle));
+        // Level: both go on.
+        let level = Perceived {
+            distance: 0.15,
+            angle: 0.5 * PI / 2.0,
+            ..p
+        };
+        assert_eq!(op.pace(&level), (0.15, level.angle));
     }
 
     #[test]
