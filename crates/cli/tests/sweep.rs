@@ -587,25 +587,40 @@ timeout_s = 30.0
     ok(&["sweep", "run", &s(&a), "--shard", "1/2"]);
     let text = ok(&["sweep", "verdicts", &s(&a), "--out", &s(&out)]);
     assert!(
-        text.contains("**exp1**: 4 distinct cells (seeds 1, 2;"),
+        text.contains("**exp1**: 4 distinct cells at 2 levels (seeds 1, 2;"),
         "{text}"
     );
     assert!(
-        text.contains("| S-VF takes longer than I-VF (about 1.5x) | `time_s` | svf - ivf > 0 |"),
+        text.contains("| S-VF takes longer than I-VF | `time_s` | svf - ivf > 0 | **underpowered** |"),
         "{text}"
     );
-    // One row per claim (exp1 has six) and cell, each traced to its cell and commit.
+    // One row per claim (exp1 has seven) and cell, each traced to its cell and commit.
     let csv = std::fs::read_to_string(out.join("verdicts.csv")).unwrap();
     let mut r = csv::Reader::from_reader(csv.as_bytes());
     let h = r.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 24, "{csv}");
+    assert_eq!(rows.len(), 28, "{csv}");
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     for row in &rows {
         // Three subjects a cell: too few for any verdict.
         assert_eq!(&row[col("verdict")], "underpowered", "{row:?}");
         assert_eq!(&row[col("subjects")], "3", "{row:?}");
         assert!(row[col("level")].starts_with("operator.mode_switch_s.mean = "));
+    }
+    // One row per claim and level, the level's two seeds pooled (still too few subjects).
+    let levels = std::fs::read_to_string(out.join("levels.csv")).unwrap();
+    let mut r = csv::Reader::from_reader(levels.as_bytes());
+    let h = r.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 14, "{levels}");
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    for row in &rows {
+        assert_eq!(
+            (&row[col("cells")], &row[col("seeds")], &row[col("subjects")]),
+            ("2", "1 2", "6"),
+            "{row:?}"
+        );
+        assert_eq!(&row[col("verdict")], "underpowered", "{row:?}");
     }
     let md = std::fs::read_to_string(out.join("verdicts.md")).unwrap();
     assert!(

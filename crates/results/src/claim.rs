@@ -1,18 +1,18 @@
 //! The paper's claims as tests on a run's rows: each claim of an experiment file
 //! ([`Claim`]) gives, on one run, an [`Outcome`] at the subject level (each
 //! subject's mean over its paired trials, the exact signed-rank p and a subject bootstrap CI);
-//! over many runs (seeds and parameter levels, `ivf sweep verdicts`) the outcomes combine into
-//! a [`Robustness`].
+//! over many runs the subjects of a factor level's seeds are pooled ([`pool`]) and the levels'
+//! verdicts make the claim's [`label::Label`] (`ivf sweep verdicts`).
 
-use crate::paired::{censored_difference, paired_of, Paired};
 use crate::row::TrialRow;
 use crate::Invalid;
 use ivf_control::Scheme;
 
+pub mod label;
+pub mod pool;
 mod schema;
 pub use schema::{Claim, Expect};
 use serde::Serialize;
-use std::collections::BTreeMap;
 
 /// The verdict of one claim on one run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -33,18 +33,6 @@ pub enum Verdict {
 /// Fewer subjects than this and a run gives no verdict on a claim. (ours)
 pub const MIN_SUBJECTS: usize = 8;
 
-/// A claim over many runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Robustness {
-    /// Supported in every run.
-    Supported,
-    /// Contradicted in every run.
-    Contradicted,
-    /// Anything else: what holds depends on the seed or a parameter.
-    NotRobust,
-}
-
 impl std::fmt::Display for Verdict {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
@@ -52,16 +40,6 @@ impl std::fmt::Display for Verdict {
             Verdict::Contradicted => "contradicted",
             Verdict::Inconclusive => "inconclusive",
             Verdict::Underpowered => "underpowered",
-        })
-    }
-}
-
-impl std::fmt::Display for Robustness {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Robustness::Supported => "supported",
-            Robustness::Contradicted => "contradicted",
-            Robustness::NotRobust => "not robust",
         })
     }
 }
@@ -201,38 +179,14 @@ pub struct Outcome {
 }
 
 /// The claim's outcome on one run's rows at significance `alpha` (inconclusive, with no
-/// subjects, when no trial or pair is usable: every pair's time censored, say).
+/// subjects, when no trial or pair is usable: every pair's time censored, say). A difference
+/// is judged by its exact signed-rank test; the other claims by where the interval lies
+/// ([`pool::interval_verdict`]).
 pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
-    let Some(against) = claim.against else {
-        return evaluate_within(claim, rows);
+    let data = pool::data(claim, rows);
+    let Some(t) = pool::test(claim, &[&data]) else {
+        return Outcome::nothing(data.censored, data.ties);
     };
-    let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    let (mut censored, mut ties) = (0, 0);
-    for b in rows.iter().filter(|r| r.scheme == against) {
-        let Some(a) = rows
-            .iter()
-            .find(|r| r.scheme == claim.scheme && (r.subject, r.trial) == (b.subject, b.trial))
-        else {
-            continue;
-        };
-        if a.value.is_finite() && b.value.is_finite() {
-            // A time-out is a censored time in its pair, never dropped.
-            let (d, c) = censored_difference((b.value, b.censored), (a.value, a.censored));
-            censored += usize::from(c.censored);
-            ties += usize::from(c.tie);
-            by_subject.entry(a.subject).or_default().push(d);
-        }
-    }
-    let Some(p): Option<Paired> = paired_of(by_subject, censored, ties) else {
-        return Outcome::nothing(censored, ties);
-    };
-    let base: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.scheme == against)
-        .map(|r| r.value)
-        .collect();
-    let margin = claim.margin.unwrap_or(f64::NAN) * crate::stats::median_iqr(&base).0.abs();
-    let significant = p.wilcoxon_p < alpha;
     let verdict = match claim.expect {
         Expect::Higher | Expect::Lower => {
             let sign = if claim.expect == Expect::Higher {
@@ -240,75 +194,33 @@ pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
             } else {
                 -1.0
             };
-            match (significant, p.median_diff * sign) {
+            match (t.p < alpha, t.effect * sign) {
                 (true, e) if e > 0.0 => Verdict::Supported,
                 (true, e) if e < 0.0 => Verdict::Contradicted,
                 _ => Verdict::Inconclusive,
             }
         }
-        Expect::Equivalent => {
-            if p.ci.0 > -margin && p.ci.1 < margin {
-                Verdict::Supported
-            } else if p.ci.0 > margin || p.ci.1 < -margin {
-                Verdict::Contradicted
-            } else {
-                Verdict::Inconclusive
-            }
-        }
-        Expect::Within => unreachable!("within has no comparison scheme (validated)"),
+        _ => pool::interval_verdict(claim, &t),
     };
-    Outcome::of(&p, p.wilcoxon_p, margin, powered(&p, verdict))
-}
-
-fn evaluate_within(claim: &Claim, rows: &[ClaimRow]) -> Outcome {
-    // A censored value stays in as the lower bound it is.
-    let mut by_subject: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    let mut censored = 0;
-    for r in rows.iter().filter(|r| r.scheme == claim.scheme) {
-        if r.value.is_finite() {
-            censored += usize::from(r.censored);
-            by_subject.entry(r.subject).or_default().push(r.value);
-        }
-    }
-    let Some(p) = paired_of(by_subject, censored, 0) else {
-        return Outcome::nothing(censored, 0);
-    };
-    let [lo, hi] = claim.range.unwrap_or([f64::NAN; 2]);
-    let verdict = if p.ci.0 >= lo && p.ci.1 <= hi {
-        Verdict::Supported
-    } else if p.ci.1 < lo || p.ci.0 > hi {
-        Verdict::Contradicted
-    } else {
-        Verdict::Inconclusive
-    };
-    Outcome::of(&p, f64::NAN, f64::NAN, powered(&p, verdict))
-}
-
-/// `verdict`, or [`Verdict::Underpowered`] when `p` stands on fewer than [`MIN_SUBJECTS`].
-fn powered(p: &Paired, verdict: Verdict) -> Verdict {
-    if p.subjects < MIN_SUBJECTS {
+    let verdict = if t.subjects < MIN_SUBJECTS {
         Verdict::Underpowered
     } else {
         verdict
+    };
+    Outcome {
+        subjects: t.subjects,
+        n: t.n,
+        censored: t.censored,
+        ties: t.ties,
+        effect: t.effect,
+        ci: t.ci,
+        p: t.p,
+        margin: t.margin,
+        verdict,
     }
 }
 
 impl Outcome {
-    /// The outcome of a subject-level comparison `c` (its p as `p`, for claims that test one).
-    fn of(c: &Paired, p: f64, margin: f64, verdict: Verdict) -> Self {
-        Outcome {
-            subjects: c.subjects,
-            n: c.n,
-            censored: c.censored,
-            ties: c.ties,
-            effect: c.median_diff,
-            ci: c.ci,
-            p,
-            margin,
-            verdict,
-        }
-    }
-
     /// No usable trial or pair: nothing supports or contradicts the claim.
     fn nothing(censored: usize, ties: usize) -> Self {
         Outcome {
@@ -322,21 +234,6 @@ impl Outcome {
             margin: f64::NAN,
             verdict: Verdict::Inconclusive,
         }
-    }
-}
-
-/// The verdicts of many runs combined: supported or contradicted only when every run says so.
-pub fn robustness(verdicts: impl IntoIterator<Item = Verdict>) -> Robustness {
-    let (mut all_s, mut all_c, mut any) = (true, true, false);
-    for v in verdicts {
-        any = true;
-        all_s &= v == Verdict::Supported;
-        all_c &= v == Verdict::Contradicted;
-    }
-    match (any, all_s, all_c) {
-        (true, true, _) => Robustness::Supported,
-        (true, _, true) => Robustness::Contradicted,
-        _ => Robustness::NotRobust,
     }
 }
 
@@ -489,18 +386,5 @@ mod tests {
             evaluate(&within([14.0, 15.0]), &r, 0.05).verdict,
             Verdict::Inconclusive
         );
-    }
-
-    #[test]
-    fn robustness_needs_every_run() {
-        use Verdict::*;
-        assert_eq!(robustness([Supported; 5]), Robustness::Supported);
-        assert_eq!(robustness([Contradicted; 5]), Robustness::Contradicted);
-        assert_eq!(
-            robustness([Supported, Supported, Inconclusive]),
-            Robustness::NotRobust
-        );
-        assert_eq!(robustness([Supported, Contradicted]), Robustness::NotRobust);
-        assert_eq!(robustness([]), Robustness::NotRobust);
     }
 }

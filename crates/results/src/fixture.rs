@@ -75,5 +75,8 @@ pub fn claim(expect: Expect) -> Claim {
         expect,
         margin: (expect == Expect::Equivalent).then_some(0.1),
         range: None,
+        ratio: (expect == Expect::Ratio).then_some(1.5),
+        tolerance: (expect == Expect::Ratio).then_some(0.2),
+        outside_model: None,
     }
 }

@@ -149,6 +149,58 @@ pub fn cluster_bootstrap_ci(
     Some((at(0.025), at(0.975)))
 }
 
+/// Percentile bootstrap 95 % interval of `stat` over `resamples` resamples in which each stratum
+/// (a seed's subjects) is resampled within itself, with replacement and at its own size (a
+/// stratified cluster bootstrap: subjects nested in seeds), from a ChaCha8 stream seeded with
+/// `seed`. One stratum of one-value groups draws what [`cluster_bootstrap_ci`] draws. `None`
+/// without units.
+pub fn stratified_bootstrap_ci<T>(
+    strata: &[Vec<&T>],
+    mut stat: impl FnMut(&[&T]) -> f64,
+    resamples: usize,
+    seed: u64,
+) -> Option<(f64, f64)> {
+    use rand::{Rng, SeedableRng};
+    if strata.iter().all(Vec::is_empty) || resamples == 0 {
+        return None;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut sample: Vec<&T> = Vec::new();
+    let mut boot: Vec<f64> = (0..resamples)
+        .map(|_| {
+            sample.clear();
+            for units in strata.iter().filter(|u| !u.is_empty()) {
+                for _ in 0..units.len() {
+                    sample.push(units[rng.random_range(0..units.len())]);
+                }
+            }
+            stat(&sample)
+        })
+        .collect();
+    boot.sort_by(|a, b| a.total_cmp(b));
+    let at = |p: f64| boot[((p * resamples as f64) as usize).min(resamples - 1)];
+    Some((at(0.025), at(0.975)))
+}
+
+/// The smallest true effect a test at two-sided 5 % detects with 80 % power, from the width of
+/// its 95 % interval: `(z_0.975 + z_0.8) se` with `se = width / (2 z_0.975)` (the normal
+/// approximation; ours).
+pub fn detectable_effect(ci: (f64, f64)) -> f64 {
+    const Z_975: f64 = 1.959_963_984_540_054;
+    const Z_80: f64 = 0.841_621_233_572_914_3;
+    (Z_975 + Z_80) * (ci.1 - ci.0) / (2.0 * Z_975)
+}
+
+/// Sample standard deviation of the finite values (NaN with fewer than two).
+pub fn sd(values: impl Iterator<Item = f64> + Clone) -> f64 {
+    let finite = values.filter(|x| x.is_finite());
+    let n = finite.clone().count();
+    if n < 2 {
+        return f64::NAN;
+    }
+    mean_sd(|| finite.clone()).1
+}
+
 /// One-way random-effects intra-class correlation ICC(1) of values grouped by cluster (e.g. a
 /// subject's trials): the share of the variance between clusters. Groups of unequal size use
 /// the usual `n0` adjustment; NaN with fewer than two groups or no within-group spread to
@@ -180,6 +232,38 @@ pub fn icc1(groups: &[Vec<f64>]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_stratified_bootstrap_of_one_stratum_is_the_cluster_bootstrap() {
+        let groups: Vec<Vec<f64>> = (0..10).map(|k| vec![(k * k) as f64 * 0.3 - 4.0]).collect();
+        let median = |v: &[f64]| median_iqr(v).0;
+        let one = cluster_bootstrap_ci(&groups, median, 2000, 9).unwrap();
+        let units: Vec<&f64> = groups.iter().map(|g| &g[0]).collect();
+        let stat = |v: &[&f64]| median(&v.iter().map(|x| **x).collect::<Vec<_>>());
+        let strat = stratified_bootstrap_ci(&[units.clone()], stat, 2000, 9).unwrap();
+        assert_eq!(one, strat);
+        // Two strata of very different levels: every resample keeps five of each, so the
+        // interval of the mean stays at their midpoint; pooled as one, it would wander.
+        let low: Vec<f64> = (0..5).map(|k| k as f64 * 0.01).collect();
+        let high: Vec<f64> = (0..5).map(|k| 10.0 + k as f64 * 0.01).collect();
+        let mean = |v: &[&f64]| v.iter().map(|x| **x).sum::<f64>() / v.len() as f64;
+        let strata = [low.iter().collect::<Vec<_>>(), high.iter().collect()];
+        let (lo, hi) = stratified_bootstrap_ci(&strata, mean, 2000, 9).unwrap();
+        assert!(lo > 4.99 && hi < 5.05, "[{lo}, {hi}]");
+        let pooled: Vec<&f64> = low.iter().chain(&high).collect();
+        let (plo, phi) = stratified_bootstrap_ci(&[pooled], mean, 2000, 9).unwrap();
+        assert!(plo < 3.5 && phi > 6.5, "[{plo}, {phi}]");
+        assert!(stratified_bootstrap_ci::<f64>(&[vec![], vec![]], mean, 10, 1).is_none());
+    }
+
+    #[test]
+    fn the_detectable_effect_is_2_8_standard_errors() {
+        // A 95 % interval of half-width 1.96 is one standard error each way.
+        let d = detectable_effect((-1.959_963_984_540_054, 1.959_963_984_540_054));
+        assert!((d - 2.801_585_218).abs() < 1e-8, "{d}");
+        assert_eq!(sd([1.0, f64::NAN].into_iter()).is_nan(), true);
+        assert!((sd([1.0, 3.0, f64::INFINITY].into_iter()) - 2f64.sqrt()).abs() < 1e-12);
+    }
+
     use super::*;
 
     #[test]

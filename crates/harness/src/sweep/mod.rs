@@ -8,7 +8,7 @@
 //! - [`cell`]: one cell on disk, written whole;
 //! - [`run`], [`status`], [`merge`] (with its [`summary`]): the commands' work;
 //! - [`slurm`]: the job array;
-//! - [`verdict`]: the paper's claims judged on every cell, and their robustness.
+//! - [`verdict`]: the paper's claims judged on every cell, pooled per level, and labelled across levels.
 //!
 //! Every cell is deterministic (its rows depend on its experiment and seed only), idempotent (a
 //! complete cell is skipped) and mergeable (the merge reads cells in plan order), so shards may

@@ -1,15 +1,19 @@
 //! `ivf sweep verdicts`: the paper's claims (the base experiment's `[[claims]]`) judged on every
-//! cell of one or more sweeps, each cell a seed and a parameter level, at the subject level
-//! ([`ivf_results::claim`]). A claim is `supported` or `contradicted` only when every cell says so,
-//! otherwise `not robust`; the tables say at which levels and seeds it fails to hold.
+//! distinct cell of one or more sweeps, each cell a seed and a parameter level, at the subject
+//! level ([`ivf_results::claim`]); then per factor level with the subjects of all its seeds
+//! pooled ([`ivf_results::claim::pool`]), and across levels with a label that says why a claim
+//! does not hold where it does not ([`ivf_results::claim::label`]).
 //!
-//! Output (written whole): `verdicts.csv`, one row per claim and cell, and `verdicts.md`, the
-//! summary table per experiment and the effect with its CI per seed and parameter level.
+//! Output (written whole): `verdicts.csv`, one row per claim and distinct cell; `levels.csv`,
+//! one row per claim and level (the pooled effect, its interval and verdict); `verdicts.md`, the
+//! summary table per experiment, then per claim its levels and their seeds.
 
 use super::cell::{self, CellState, ROWS};
 use super::plan::Plan;
+use ivf_results::claim::label::{self, Label};
+use ivf_results::claim::pool::{self, ClaimData};
 use ivf_results::claim::Claim;
-use ivf_results::claim::{evaluate, robustness, Robustness, TrialTable, Verdict};
+use ivf_results::claim::{evaluate, TrialTable, Verdict};
 use ivf_results::manifest::FileRows;
 use ivf_results::output::{sha256_hex, OutputDir, OutputOptions};
 use ivf_results::{Error, Result};
@@ -33,6 +37,8 @@ pub struct VerdictRow {
     pub seed: u64,
     /// The cell's id.
     pub cell: String,
+    /// The operator's push strategy in the cell.
+    pub push: String,
     /// The commit of the `ivf` that ran the cell.
     pub commit: String,
     /// The claim's place in the experiment's `[[claims]]`.
@@ -71,6 +77,64 @@ pub struct VerdictRow {
     /// The same, as `(sweep, level)` pairs.
     #[serde(skip)]
     pub also: Vec<(String, String)>,
+    /// The claim as the experiment states it.
+    #[serde(skip)]
+    pub spec: Claim,
+    /// The claim's data in the cell, subject by subject (pooled per level).
+    #[serde(skip)]
+    pub data: ClaimData,
+}
+
+/// One claim judged on one factor level, the subjects of all its seeds pooled (a row of
+/// `levels.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LevelRow {
+    /// The base experiment's name.
+    pub experiment: String,
+    /// The claim's place in the experiment's `[[claims]]`.
+    pub claim: usize,
+    /// The paper's statement.
+    pub paper: String,
+    /// The metric.
+    pub metric: String,
+    /// The comparison.
+    pub comparison: String,
+    /// What the paper says of it.
+    pub expect: String,
+    /// The sweep file's stem.
+    pub sweep: String,
+    /// The level's factor settings, `key = level` joined by `; `.
+    pub level: String,
+    /// The operator's push strategy at the level.
+    pub push: String,
+    /// Distinct cells pooled (one per seed).
+    pub cells: usize,
+    /// Their seeds, joined by a space.
+    pub seeds: String,
+    /// Subjects pooled.
+    pub subjects: usize,
+    /// The fewest subjects in one cell.
+    pub fewest: usize,
+    /// Pairs (or trials) pooled.
+    pub n: usize,
+    /// Pairs (or trials) with a time-out, kept as bounds.
+    pub censored: usize,
+    /// Of those, the ties.
+    pub ties: usize,
+    /// The pooled effect ([`pool::effect`]).
+    pub effect: f64,
+    /// Its 95 % interval, subjects resampled within their seed.
+    pub ci_lo: f64,
+    /// Upper end of that interval.
+    pub ci_hi: f64,
+    /// Signed-rank p over the pooled subjects (empty for claims that are not differences).
+    pub p: f64,
+    /// An equivalence claim's margin in the metric's unit.
+    pub margin: f64,
+    /// The smallest effect the level could detect ([`ivf_results::stats::detectable_effect`]).
+    pub detectable: f64,
+    /// The verdict of the interval ([`pool::interval_verdict`]).
+    pub verdict: Verdict,
 }
 
 impl VerdictRow {
@@ -87,7 +151,7 @@ impl VerdictRow {
     }
 }
 
-/// One claim over all the cells that judged it.
+/// One claim over all the levels and cells that judged it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClaimSummary {
     /// The base experiment's name.
@@ -98,21 +162,24 @@ pub struct ClaimSummary {
     pub paper: String,
     /// The metric.
     pub metric: String,
-    /// `scheme - against`, or the scheme alone.
+    /// The comparison.
     pub comparison: String,
     /// What the paper says of it.
     pub expect: String,
-    /// Supported, contradicted, inconclusive and underpowered cells.
+    /// Supported, contradicted, inconclusive and underpowered distinct cells.
     pub counts: [usize; 4],
-    /// The smallest, median and largest effect over the cells.
+    /// The same over the levels (pooled).
+    pub level_counts: [usize; 4],
+    /// The smallest, median and largest pooled effect over the levels.
     pub effect: (f64, f64, f64),
     /// The seeds judged.
     pub seeds: Vec<u64>,
-    /// Every cell supported (or contradicted), or not.
-    pub robustness: Robustness,
-    /// The levels (over their seeds) where most seeds say another verdict than the claim's most
-    /// common one, with their counts; and at how many levels the seed decides.
-    pub exceptions: Vec<String>,
+    /// The claim's label over every level.
+    pub label: Label,
+    /// The label over the levels of each push strategy.
+    pub by_push: Vec<(String, Label)>,
+    /// Where the levels do not say what most say, or why the label is what it is.
+    pub notes: Vec<String>,
 }
 
 /// A long factor level made short for tables: a list of spreads (the grip offset) by its means.
@@ -238,6 +305,7 @@ pub fn judge(
                 .collect::<Vec<_>>()
                 .join("; ");
             let (e, _, _) = cell::experiment(&plan, k)?;
+            let push = e.operator.push.name().to_string();
             let resolved =
                 toml::to_string(&e).map_err(|err| Error::input(format!("cell {}: {err}", c.id)))?;
             let key = sha256_hex(resolved.as_bytes());
@@ -269,12 +337,14 @@ pub fn judge(
                     .rows(&claim.metric)
                     .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
                 let o = evaluate(claim, &rows, alpha);
+                let data = pool::data(claim, &rows);
                 out.push(VerdictRow {
                     experiment: experiment.clone(),
                     sweep: sweep.clone(),
                     level: level.clone(),
                     seed: c.seed,
                     cell: c.id.to_string(),
+                    push: push.clone(),
                     commit: commit.clone(),
                     claim: k,
                     paper: claim.paper.clone(),
@@ -293,6 +363,8 @@ pub fn judge(
                     verdict: o.verdict,
                     also_at: String::new(),
                     also: Vec::new(),
+                    spec: claim.clone(),
+                    data,
                 });
             }
             judged.insert(key, first..out.len());
@@ -362,84 +434,207 @@ fn counts_text(c: [usize; 4]) -> String {
     parts.join(", ")
 }
 
-/// Each claim over its cells, in order of first appearance.
-pub fn summarise(rows: &[VerdictRow]) -> Vec<ClaimSummary> {
-    let mut keys: Vec<(String, usize)> = Vec::new();
+/// The claims of `rows` by (experiment, claim), in order of first appearance, with their rows.
+fn by_claim(rows: &[VerdictRow]) -> Vec<Vec<&VerdictRow>> {
+    let mut keys: Vec<(&str, usize)> = Vec::new();
     for r in rows {
-        let k = (r.experiment.clone(), r.claim);
-        if !keys.contains(&k) {
-            keys.push(k);
+        if !keys.contains(&(r.experiment.as_str(), r.claim)) {
+            keys.push((&r.experiment, r.claim));
         }
     }
     keys.into_iter()
-        .map(|(experiment, claim)| {
-            let of: Vec<&VerdictRow> = rows
-                .iter()
-                .filter(|r| r.experiment == experiment && r.claim == claim)
-                .collect();
+        .map(|(e, k)| {
+            rows.iter()
+                .filter(|r| r.experiment == e && r.claim == k)
+                .collect()
+        })
+        .collect()
+}
+
+/// Every `(sweep, level)` the rows stand for, in order of first appearance.
+fn places_of<'a>(of: &[&'a VerdictRow]) -> Vec<(&'a str, &'a str)> {
+    let mut places: Vec<(&str, &str)> = Vec::new();
+    for p in of.iter().flat_map(|r| r.places()) {
+        if !places.contains(&p) {
+            places.push(p);
+        }
+    }
+    places
+}
+
+/// Each claim at each level: the subjects of the level's distinct cells (its seeds) pooled,
+/// judged by their interval.
+pub fn levels(rows: &[VerdictRow]) -> Vec<LevelRow> {
+    let mut out = Vec::new();
+    for of in by_claim(rows) {
+        let first = of[0];
+        for (sweep, level) in places_of(&of) {
+            let cells: Vec<&VerdictRow> =
+                of.iter().copied().filter(|r| r.at(sweep, level)).collect();
+            let data: Vec<&ClaimData> = cells.iter().map(|r| &r.data).collect();
+            let mut seeds: Vec<u64> = cells.iter().map(|r| r.seed).collect();
+            seeds.sort_unstable();
+            let t = pool::test(&first.spec, &data);
+            let nan = f64::NAN;
+            let (effect, ci, p, margin) = t
+                .as_ref()
+                .map_or((nan, (nan, nan), nan, nan), |t| (t.effect, t.ci, t.p, t.margin));
+            let mut push: Vec<&str> = cells.iter().map(|r| r.push.as_str()).collect();
+            push.sort_unstable();
+            push.dedup();
+            out.push(LevelRow {
+                experiment: first.experiment.clone(),
+                claim: first.claim,
+                paper: first.paper.clone(),
+                metric: first.metric.clone(),
+                comparison: first.comparison.clone(),
+                expect: first.expect.clone(),
+                sweep: sweep.to_string(),
+                level: level.to_string(),
+                push: push.join(" "),
+                cells: cells.len(),
+                seeds: seeds
+                    .iter()
+                    .map(u64::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                subjects: t.as_ref().map_or(0, |t| t.subjects),
+                fewest: t.as_ref().map_or(0, |t| t.fewest),
+                n: t.as_ref().map_or(0, |t| t.n),
+                censored: cells.iter().map(|r| r.censored).sum(),
+                ties: cells.iter().map(|r| r.ties).sum(),
+                effect,
+                ci_lo: ci.0,
+                ci_hi: ci.1,
+                p,
+                margin,
+                detectable: ivf_results::stats::detectable_effect(ci),
+                verdict: t.as_ref().map_or(Verdict::Inconclusive, |t| {
+                    pool::interval_verdict(&first.spec, t)
+                }),
+            });
+        }
+    }
+    out
+}
+
+/// A level as the label sees it.
+fn labelled(l: &LevelRow) -> label::Level {
+    label::Level {
+        settings: label::settings(&l.level),
+        verdict: l.verdict,
+        detectable: l.detectable,
+    }
+}
+
+/// A level's name in a table: its settings, or the sweep's name without factors.
+fn level_name(l: &LevelRow) -> String {
+    if l.level.is_empty() {
+        l.sweep.clone()
+    } else {
+        short_key(&l.level)
+    }
+}
+
+/// Each claim over its cells and levels, in order of first appearance.
+pub fn summarise(rows: &[VerdictRow], levels: &[LevelRow]) -> Vec<ClaimSummary> {
+    by_claim(rows)
+        .into_iter()
+        .map(|of| {
+            let first = of[0];
             let mut counts = [0; 4];
             for r in &of {
                 counts[verdict_index(r.verdict)] += 1;
             }
-            let common = (0..4).max_by_key(|&i| (counts[i], 4 - i)).unwrap_or(0);
-            let mut effects: Vec<f64> = of.iter().map(|r| r.effect).collect();
+            let at: Vec<&LevelRow> = levels
+                .iter()
+                .filter(|l| l.experiment == first.experiment && l.claim == first.claim)
+                .collect();
+            let mut level_counts = [0; 4];
+            for l in &at {
+                level_counts[verdict_index(l.verdict)] += 1;
+            }
+            let mut effects: Vec<f64> = at
+                .iter()
+                .map(|l| l.effect)
+                .filter(|e| !e.is_nan())
+                .collect();
             effects.sort_by(f64::total_cmp);
-            let mid = ivf_results::stats::median_iqr(&effects).0;
+            let effect = if effects.is_empty() {
+                (f64::NAN, f64::NAN, f64::NAN)
+            } else {
+                let mid = ivf_results::stats::median_iqr(&effects).0;
+                (effects[0], mid, effects[effects.len() - 1])
+            };
             let mut seeds: Vec<u64> = of.iter().map(|r| r.seed).collect();
             seeds.sort_unstable();
             seeds.dedup();
-            // Levels (over their seeds) that do not all say the most common verdict.
-            let mut levels: Vec<(String, String)> = Vec::new();
-            for (sweep, level) in of.iter().flat_map(|r| r.places()) {
-                let k = (sweep.to_string(), level.to_string());
-                if !levels.contains(&k) {
-                    levels.push(k);
-                }
-            }
-            // A level whose seeds mostly say another verdict than the claim's most common one
-            // is where it fails to hold; a level with no such majority depends on the seed.
-            let mut exceptions = Vec::new();
-            let mut seed_dependent = 0;
-            for (sweep, level) in &levels {
-                let mut c = [0; 4];
-                for r in of.iter().filter(|r| r.at(sweep, level)) {
-                    c[verdict_index(r.verdict)] += 1;
-                }
-                let n: usize = c.iter().sum();
-                let top = (0..4).max_by_key(|&i| (c[i], 4 - i)).unwrap_or(0);
-                if top != common && 2 * c[top] > n {
-                    let at = if level.is_empty() {
-                        sweep.clone()
-                    } else {
-                        short_key(level)
-                    };
-                    exceptions.push(format!("{at}: {} of {n} {}", c[top], VERDICT_NAMES[top]));
-                } else if c[common] != n {
-                    seed_dependent += 1;
-                }
-            }
-            if seed_dependent > 0 {
-                exceptions.push(format!(
-                    "the seed decides at {seed_dependent} of {} levels",
-                    levels.len()
-                ));
-            }
-            let first = of[0];
+            let outside = first.spec.outside_model.as_deref();
+            let all: Vec<label::Level> = at.iter().map(|l| labelled(l)).collect();
+            let label = label::label(&all, outside);
+            let mut pushes: Vec<&str> = at.iter().map(|l| l.push.as_str()).collect();
+            pushes.sort_unstable();
+            pushes.dedup();
+            let by_push = pushes
+                .iter()
+                .map(|p| {
+                    let of: Vec<label::Level> = at
+                        .iter()
+                        .filter(|l| l.push == *p)
+                        .map(|l| labelled(l))
+                        .collect();
+                    (p.to_string(), label::label(&of, outside))
+                })
+                .collect();
             ClaimSummary {
-                experiment,
-                claim,
+                experiment: first.experiment.clone(),
+                claim: first.claim,
                 paper: first.paper.clone(),
                 metric: first.metric.clone(),
                 comparison: first.comparison.clone(),
                 expect: first.expect.clone(),
                 counts,
-                effect: (effects[0], mid, effects[effects.len() - 1]),
+                level_counts,
+                effect,
                 seeds,
-                robustness: robustness(of.iter().map(|r| r.verdict)),
-                exceptions,
+                notes: notes(&label, &at, level_counts),
+                label,
+                by_push,
             }
         })
         .collect()
+}
+
+/// What the table says beside a label: the levels that do not say what most say (at most four
+/// named), the detectable effect of an underpowered claim, the reason of one outside the model.
+fn notes(label: &Label, at: &[&LevelRow], counts: [usize; 4]) -> Vec<String> {
+    let mut notes = Vec::new();
+    match label {
+        Label::OutsideModel(why) => notes.push(why.clone()),
+        Label::Underpowered(d) if d.is_finite() => {
+            notes.push(format!("detectable at 80 % power: {}", signed(*d).trim_start_matches('+')))
+        }
+        _ => {}
+    }
+    let common = (0..4).max_by_key(|&i| (counts[i], 4 - i)).unwrap_or(0);
+    for (i, what) in VERDICT_NAMES.iter().enumerate() {
+        if i == common || counts[i] == 0 {
+            continue;
+        }
+        let names: Vec<String> = at
+            .iter()
+            .filter(|l| verdict_index(l.verdict) == i)
+            .map(|l| level_name(l))
+            .collect();
+        let shown = names.iter().take(4).cloned().collect::<Vec<_>>().join("; ");
+        let more = if names.len() > 4 {
+            format!("; +{} more", names.len() - 4)
+        } else {
+            String::new()
+        };
+        notes.push(format!("{what} at {} of {} levels: {shown}{more}", counts[i], at.len()));
+    }
+    notes
 }
 
 fn signed(x: f64) -> String {
@@ -461,10 +656,9 @@ fn letter(v: Verdict) -> &'static str {
     }
 }
 
-/// The markdown tables: per experiment the summary (one row per claim), then the effect with
-/// its CI and verdict per parameter level (rows) and seed (columns).
-pub fn markdown(rows: &[VerdictRow], alpha: f64) -> String {
-    let summaries = summarise(rows);
+/// The markdown tables: per experiment the summary, one row per claim.
+pub fn markdown(rows: &[VerdictRow], levels: &[LevelRow], alpha: f64) -> String {
+    let summaries = summarise(rows, levels);
     let mut s = String::new();
     let mut experiments: Vec<&str> = Vec::new();
     for c in &summaries {
@@ -476,36 +670,44 @@ pub fn markdown(rows: &[VerdictRow], alpha: f64) -> String {
         let of: Vec<&ClaimSummary> = summaries.iter().filter(|c| c.experiment == e).collect();
         let seeds = &of[0].seeds;
         let cells = of[0].counts.iter().sum::<usize>();
+        let at = of[0].level_counts.iter().sum::<usize>();
         let _ = writeln!(
             s,
-            "**{e}**: {cells} distinct cells (seeds {}; every level of every sweep, a cell two levels share counted once), alpha {alpha}, subjects as the unit.\n",
+            "**{e}**: {cells} distinct cells at {at} levels (seeds {}; a cell two levels share counted once), subjects as the unit; each level pools its seeds' subjects (resampled within their seed) and is judged by its 95 % interval; alpha {alpha} for the cells' own tests.\n",
             seeds
                 .iter()
                 .map(u64::to_string)
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        s += "| claim | metric | test | verdict | cells | effect over cells: min, median, max | where it does not hold |\n";
-        s += "| --- | --- | --- | --- | --- | --- | --- |\n";
+        s += "| claim | metric | test | label | levels | pooled effect over levels: min, median, max | by push strategy | where, or why |\n";
+        s += "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
         for c in &of {
-            let exceptions = if c.exceptions.is_empty() {
+            let notes = if c.notes.is_empty() {
                 "-".to_string()
             } else {
-                c.exceptions.join("; ")
+                c.notes.join("; ")
             };
+            let by_push = c
+                .by_push
+                .iter()
+                .map(|(p, l)| format!("{p}: {}", l.to_string()))
+                .collect::<Vec<_>>()
+                .join("; ");
             let _ = writeln!(
                 s,
-                "| {} | `{}` | {} {} | **{}** | {} | {}, {}, {} | {} |",
+                "| {} | `{}` | {} {} | **{}** | {} | {}, {}, {} | {} | {} |",
                 c.paper,
                 c.metric,
                 c.comparison,
                 c.expect,
-                c.robustness,
-                counts_text(c.counts),
+                c.label,
+                counts_text(c.level_counts),
                 signed(c.effect.0),
                 signed(c.effect.1),
                 signed(c.effect.2),
-                exceptions
+                by_push,
+                notes
             );
         }
         s += "\n";
@@ -513,11 +715,11 @@ pub fn markdown(rows: &[VerdictRow], alpha: f64) -> String {
     s
 }
 
-/// The effect with its CI and verdict per level and seed, one table per experiment (long:
-/// `verdicts.md` carries it, the README the summary).
-pub fn detail_markdown(rows: &[VerdictRow]) -> String {
+/// Per claim, each level's pooled effect with its interval and verdict, and its seeds' cells
+/// (long: `verdicts.md` carries it, the README the summary).
+pub fn detail_markdown(rows: &[VerdictRow], levels: &[LevelRow]) -> String {
     let mut s = String::new();
-    for c in summarise(rows) {
+    for c in summarise(rows, levels) {
         let of: Vec<&VerdictRow> = rows
             .iter()
             .filter(|r| r.experiment == c.experiment && r.claim == c.claim)
@@ -531,26 +733,33 @@ pub fn detail_markdown(rows: &[VerdictRow]) -> String {
             c.metric,
             c.comparison,
             c.expect,
-            c.robustness
+            c.label
         );
-        s += "| level |";
+        s += "| level | pooled: effect [95 % CI] subjects |";
         for seed in &c.seeds {
             let _ = write!(s, " seed {seed} |");
         }
-        s += "\n| --- |";
+        s += "\n| --- | --- |";
         s += &" --- |".repeat(c.seeds.len());
         s += "\n";
-        let mut levels: Vec<(String, String)> = Vec::new();
-        for (sweep, level) in of.iter().flat_map(|r| r.places()) {
-            let k = (sweep.to_string(), level.to_string());
-            if !levels.contains(&k) {
-                levels.push(k);
-            }
-        }
-        for (sweep, level) in levels {
-            let _ = write!(s, "| {} |", if level.is_empty() { &sweep } else { &level });
+        for l in levels
+            .iter()
+            .filter(|l| l.experiment == c.experiment && l.claim == c.claim)
+        {
+            let _ = write!(
+                s,
+                "| {} | {} [{}, {}] {} **{}** |",
+                level_name(l),
+                signed(l.effect),
+                signed(l.ci_lo),
+                signed(l.ci_hi),
+                l.subjects,
+                letter(l.verdict)
+            );
             for seed in &c.seeds {
-                let cell = of.iter().find(|r| r.at(&sweep, &level) && r.seed == *seed);
+                let cell = of
+                    .iter()
+                    .find(|r| r.at(&l.sweep, &l.level) && r.seed == *seed);
                 match cell {
                     Some(r) => {
                         let p = if r.p.is_nan() {
@@ -577,11 +786,16 @@ pub fn detail_markdown(rows: &[VerdictRow]) -> String {
     s
 }
 
+/// How to read the per-level tables.
+pub const DETAIL_KEY: &str = "Each level: the effect of its seeds' subjects pooled [95 % CI, subjects resampled within their seed], the subjects, and its verdict by the interval; each seed's cell: the effect [95 % CI] p and the cell's own verdict. S(upported), C(ontradicted), I(nconclusive), U(nderpowered: fewer than 8 subjects in a cell).";
+
 /// What [`write()`] wrote.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Written {
     /// The verdict rows.
     pub rows: Vec<VerdictRow>,
+    /// The pooled levels.
+    pub levels: Vec<LevelRow>,
     /// The summary tables (also at the top of `verdicts.md`).
     pub markdown: String,
     /// Cells left out (with `partial`) because they do not match their manifests.
@@ -593,9 +807,10 @@ impl Written {
     /// out.
     pub fn text(&self, out: &Path) -> String {
         let mut text = format!(
-            "{}verdicts: {} claim judgements in {} (verdicts.csv, verdicts.md)",
+            "{}verdicts: {} claim judgements on cells and {} on levels in {} (verdicts.csv, levels.csv, verdicts.md)",
             self.markdown,
             self.rows.len(),
+            self.levels.len(),
             out.display()
         );
         if !self.left_out.is_empty() {
@@ -627,7 +842,7 @@ pub struct VerdictsDetails {
 }
 
 impl ivf_results::manifest::Details for VerdictsDetails {
-    const SCHEMA: &'static str = "ivf-sweep-verdicts/1";
+    const SCHEMA: &'static str = "ivf-sweep-verdicts/2";
 }
 
 /// Judge the sweeps in `dirs` and write `verdicts.csv` and `verdicts.md` into `out`, whole (an
@@ -652,12 +867,14 @@ pub fn write(
     }
     let target = OutputDir::create(out, &options)?;
     target.write_with("verdicts.csv", |p| ivf_results::output::write_csv(p, &rows))?;
-    let md = markdown(&rows, alpha);
+    let at = levels(&rows);
+    target.write_with("levels.csv", |p| ivf_results::output::write_csv(p, &at))?;
+    let md = markdown(&rows, &at, alpha);
     target.write(
         "verdicts.md",
         format!(
-            "# Verdicts\n\n{md}## Per level and seed\n\nEach cell: the effect [95 % CI] p, and S(upported), C(ontradicted), I(nconclusive) or U(nderpowered: fewer than 8 subjects).\n\n{}",
-            detail_markdown(&rows)
+            "# Verdicts\n\n{md}## Per level and seed\n\n{DETAIL_KEY}\n\n{}",
+            detail_markdown(&rows, &at)
         ),
     )?;
     target.finish_with(&VerdictsDetails {
@@ -668,6 +885,7 @@ pub fn write(
         broken_left_out: left_out.clone(),
         files: vec![
             FileRows::new("verdicts.csv", rows.len()),
+            FileRows::new("levels.csv", at.len()),
             FileRows {
                 file: "verdicts.md".into(),
                 rows: None,
@@ -676,6 +894,7 @@ pub fn write(
     })?;
     Ok(Written {
         rows,
+        levels: at,
         markdown: md,
         left_out,
     })
@@ -685,13 +904,52 @@ pub fn write(
 mod tests {
     use super::*;
 
+    /// A cell of claim `claim` ("S-VF takes longer") at `level` and `seed` whose ten subjects'
+    /// differences are `effect` plus a spread of 0.1; its own verdict is `verdict`.
     fn row(level: &str, seed: u64, claim: usize, verdict: Verdict, effect: f64) -> VerdictRow {
+        spread_row(level, seed, claim, verdict, effect, 0.01)
+    }
+
+    /// [`row`] with the subjects' differences `effect + spread (k - 4.5)`, k = 0..9.
+    fn spread_row(
+        level: &str,
+        seed: u64,
+        claim: usize,
+        verdict: Verdict,
+        effect: f64,
+        spread: f64,
+    ) -> VerdictRow {
+        use ivf_results::claim::pool::SubjectShare;
+        let spec = Claim {
+            paper: format!("claim {claim}"),
+            metric: "time_s".into(),
+            scheme: ivf_control::Scheme::Svf,
+            against: Some(ivf_control::Scheme::Ivf),
+            expect: ivf_results::claim::Expect::Higher,
+            margin: None,
+            range: None,
+            ratio: None,
+            tolerance: None,
+            outside_model: None,
+        };
+        let data = ClaimData {
+            subjects: (0..10)
+                .map(|k| SubjectShare {
+                    diffs: vec![effect + spread * (k as f64 - 4.5) + 0.001 * seed as f64],
+                    values: vec![20.0 + effect],
+                    against: vec![20.0],
+                })
+                .collect(),
+            censored: 0,
+            ties: 0,
+        };
         VerdictRow {
             experiment: "exp1".into(),
             sweep: "exp1-patience".into(),
             level: level.into(),
             seed,
             cell: format!("c{seed}{level}"),
+            push: "distance".into(),
             commit: "abc".into(),
             claim,
             paper: format!("claim {claim}"),
@@ -710,45 +968,59 @@ mod tests {
             verdict,
             also_at: String::new(),
             also: Vec::new(),
+            spec,
+            data,
         }
     }
 
     #[test]
-    fn a_claim_is_robust_only_when_every_cell_agrees_and_the_exceptions_say_where() {
+    fn levels_pool_their_seeds_and_the_label_says_where_a_claim_fails() {
         use Verdict::*;
         let mut rows = Vec::new();
         for seed in 1..=5 {
-            for (level, v) in [("p = 1", Supported), ("p = 30", Supported)] {
-                rows.push(row(level, seed, 0, v, 1.0 + seed as f64));
+            // Claim 0 holds at both levels; claim 1 flips sign at p = 60 and, at p = 30, has
+            // an effect no interval can tell from zero.
+            for level in ["p = 1", "p = 30"] {
+                rows.push(row(level, seed, 0, Supported, 1.0 + seed as f64));
             }
-            // Claim 1 fails at one level for two seeds, and at another for four.
-            let v = if seed <= 2 { Inconclusive } else { Supported };
-            let w = if seed <= 4 { Contradicted } else { Supported };
             rows.push(row("p = 1", seed, 1, Supported, 1.0));
-            rows.push(row("p = 30", seed, 1, v, -1.0));
-            rows.push(row("operator.p = 60", seed, 1, w, -2.0));
+            rows.push(spread_row("p = 30", seed, 1, Inconclusive, 0.0, 1.0));
+            rows.push(row("p = 60", seed, 1, Contradicted, -2.0));
         }
-        let s = summarise(&rows);
+        let at = levels(&rows);
+        assert_eq!(at.len(), 5);
+        let l = &at[0];
+        assert_eq!((l.cells, l.subjects, l.fewest), (5, 50, 10));
+        assert_eq!(l.seeds, "1 2 3 4 5");
+        assert_eq!(l.verdict, Supported);
+        let v: Vec<Verdict> = at[2..].iter().map(|l| l.verdict).collect();
+        assert_eq!(v, vec![Supported, Inconclusive, Contradicted]);
+        let s = summarise(&rows, &at);
         assert_eq!(s.len(), 2);
-        assert_eq!(s[0].robustness, Robustness::Supported);
+        assert_eq!(s[0].label, Label::Supported);
         assert_eq!(s[0].counts, [10, 0, 0, 0]);
-        assert_eq!(s[0].effect, (2.0, 4.0, 6.0));
+        assert_eq!(s[0].level_counts, [2, 0, 0, 0]);
         assert_eq!(s[0].seeds, vec![1, 2, 3, 4, 5]);
-        assert!(s[0].exceptions.is_empty());
-        assert_eq!(s[1].robustness, Robustness::NotRobust);
-        assert_eq!(s[1].counts, [9, 4, 2, 0]);
+        assert!(s[0].notes.is_empty());
+        assert_eq!(s[1].label, Label::DependsOn(vec!["p".into()]));
+        assert_eq!(s[1].counts, [5, 5, 5, 0]);
         assert_eq!(
-            s[1].exceptions,
+            s[1].notes,
             vec![
-                "p = 60: 4 of 5 contradicted".to_string(),
-                "the seed decides at 1 of 3 levels".to_string()
+                "contradicted at 1 of 3 levels: p = 60".to_string(),
+                "inconclusive at 1 of 3 levels: p = 30".to_string()
             ]
         );
-        let md = markdown(&rows, 0.05);
-        assert!(md.contains("| claim 1 | `time_s` | svf - ivf > 0 | **not robust** | 9 supported, 4 contradicted, 2 inconclusive |"), "{md}");
-        let detail = detail_markdown(&rows);
+        assert_eq!(s[1].by_push, vec![("distance".to_string(), s[1].label.clone())]);
+        let md = markdown(&rows, &at, 0.05);
         assert!(
-            detail.contains("| p = 30 | -1.000 [-1.500, -0.500] p 0.002 I |"),
+            md.contains("| claim 1 | `time_s` | svf - ivf > 0 | **depends on p** | 1 supported, 1 contradicted, 1 inconclusive |"),
+            "{md}"
+        );
+        let detail = detail_markdown(&rows, &at);
+        assert!(detail.contains("| p = 60 | -1.997 [-2.011, -1.983] 50 **C** |"), "{detail}");
+        assert!(
+            detail.contains("-2.000 [-2.500, -1.500] p 0.002 C |"),
             "{detail}"
         );
     }
@@ -800,11 +1072,13 @@ mod tests {
             assert_eq!(r.places().count(), 2);
         }
         // The summary counts distinct cells; the shared one is at both its levels.
-        let s = summarise(&rows);
+        let at = levels(&rows);
+        let s = summarise(&rows, &at);
         assert_eq!(s[0].counts.iter().sum::<usize>(), 3);
-        let md = detail_markdown(&rows);
+        assert_eq!(s[0].level_counts.iter().sum::<usize>(), 4);
+        let md = detail_markdown(&rows, &at);
         assert!(
-            md.contains("| beta.k = 0.2 |") && md.contains("| operator.gentle_force.mean = 0.8 |"),
+            md.contains("| k = 0.2 |") && md.contains("| gentle_force.mean = 0.8 |"),
             "{md}"
         );
     }

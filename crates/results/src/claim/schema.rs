@@ -19,6 +19,12 @@ pub enum Expect {
     Equivalent,
     /// `scheme`'s metric (its median over subjects) within `range`.
     Within,
+    /// The ratio of the medians over subjects, `scheme / against`, within `tolerance` of the
+    /// paper's `ratio` ("about 1.5x").
+    Ratio,
+    /// `scheme`'s metric spread wider than `against`'s: the ratio of their standard deviations
+    /// over trials above 1 ("the largest spread").
+    Wider,
 }
 
 /// One claim of the paper about an experiment, as a test on its rows.
@@ -47,15 +53,37 @@ pub struct Claim {
         deserialize_with = "ivf_kinematics::strict::option_array"
     )]
     pub range: Option<[f64; 2]>,
+    /// [`Expect::Ratio`]: the paper's ratio `scheme / against`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio: Option<f64>,
+    /// [`Expect::Ratio`]: the largest relative departure from `ratio` that counts as it, a
+    /// fraction of it. (ours)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// Why the model cannot produce this outcome, where it cannot (the effect is still
+    /// computed and shown; the claim's label is `outside the model`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outside_model: Option<String>,
 }
 
 impl Claim {
     /// The comparison as text, e.g. `svf - ivf` or `ivf`.
     pub fn comparison(&self) -> String {
-        match self.against {
-            Some(a) => format!("{} - {}", self.scheme.name(), a.name()),
-            None => self.scheme.name().to_string(),
+        match (self.against, self.expect) {
+            (Some(a), Expect::Ratio) => format!("{} / {}", self.scheme.name(), a.name()),
+            (Some(a), Expect::Wider) => format!("sd {} / sd {}", self.scheme.name(), a.name()),
+            (Some(a), _) => format!("{} - {}", self.scheme.name(), a.name()),
+            (None, _) => self.scheme.name().to_string(),
         }
+    }
+
+    /// [`Expect::Ratio`]: the band of ratios that count as the paper's, `ratio (1 +- tolerance)`.
+    pub fn ratio_band(&self) -> [f64; 2] {
+        let (r, t) = (
+            self.ratio.unwrap_or(f64::NAN),
+            self.tolerance.unwrap_or(f64::NAN),
+        );
+        [r * (1.0 - t), r * (1.0 + t)]
     }
 
     /// What the paper expects, as text.
@@ -72,6 +100,14 @@ impl Claim {
                 let r = self.range.unwrap_or([f64::NAN; 2]);
                 format!("in [{}, {}]", r[0], r[1])
             }
+            Expect::Ratio => {
+                let [lo, hi] = self.ratio_band();
+                format!(
+                    "about {} (in [{lo:.3}, {hi:.3}])",
+                    ivf_kinematics::show(self.ratio.unwrap_or(f64::NAN))
+                )
+            }
+            Expect::Wider => "> 1".into(),
         }
     }
 
@@ -132,6 +168,33 @@ impl Claim {
                 "margin = {}: a margin belongs to expect = \"equivalent\" only",
                 ivf_kinematics::show(m)
             )));
+        }
+        match (self.expect, self.ratio, self.tolerance) {
+            (Expect::Ratio, Some(r), Some(t))
+                if r.is_finite() && r > 0.0 && t > 0.0 && t < 1.0 => {}
+            (Expect::Ratio, r, t) => {
+                return Err(at(format!(
+                    "ratio = {}, tolerance = {}: expect = \"ratio\" needs the paper's ratio (finite, > 0) and a tolerance in (0, 1) (a fraction of it)",
+                    r.map_or("none".into(), ivf_kinematics::show),
+                    t.map_or("none".into(), ivf_kinematics::show)
+                )))
+            }
+            (_, None, None) => {}
+            (_, r, t) => {
+                return Err(at(format!(
+                    "ratio = {}, tolerance = {}: a ratio and its tolerance belong to expect = \"ratio\" only",
+                    r.map_or("none".into(), ivf_kinematics::show),
+                    t.map_or("none".into(), ivf_kinematics::show)
+                )))
+            }
+        }
+        if let Some(why) = &self.outside_model {
+            if why.trim().is_empty() || why.len() > 400 {
+                return Err(at(format!(
+                    "outside_model = {:?}: expected the reason the model cannot produce the outcome, 1 to 400 characters",
+                    ivf_kinematics::input_file::truncated(why, 40)
+                )));
+            }
         }
         if self.expect != Expect::Within {
             if let Some([lo, hi]) = self.range {
@@ -203,6 +266,30 @@ mod tests {
                 "metric = \"time_s\"\nexpect = \"within\"\nrange = [2.0, 1.0]",
                 "range = [2, 1]",
             ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"ratio\"\nratio = 1.5",
+                "ratio = 1.5, tolerance = none: expect = \"ratio\" needs",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"ratio\"\nratio = -1.5\ntolerance = 0.2",
+                "ratio = -1.5",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"ratio\"\nratio = 1.5\ntolerance = 1.0",
+                "tolerance = 1:",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"higher\"\nratio = 1.5",
+                "belong to expect = \"ratio\" only",
+            ),
+            (
+                "metric = \"time_s\"\nexpect = \"wider\"",
+                "expect = Wider needs `against`",
+            ),
+            (
+                "metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"higher\"\noutside_model = \" \"",
+                "outside_model = \" \": expected the reason",
+            ),
         ];
         for (body, want) in cases {
             let text = format!("{base}{body}\n");
@@ -226,6 +313,13 @@ mod tests {
         ))
         .unwrap();
         ok.validate(0, &schemes).unwrap();
+        let ratio: Claim = toml::from_str(&format!(
+            "{base}metric = \"time_s\"\nagainst = \"ivf\"\nexpect = \"ratio\"\nratio = 1.5\ntolerance = 0.2\n"
+        ))
+        .unwrap();
+        ratio.validate(0, &schemes).unwrap();
+        assert_eq!(ratio.comparison(), "svf / ivf");
+        assert_eq!(ratio.expectation(), "about 1.5 (in [1.200, 1.800])");
     }
 
     #[test]
