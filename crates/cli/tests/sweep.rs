@@ -591,7 +591,9 @@ timeout_s = 30.0
         "{text}"
     );
     assert!(
-        text.contains("| S-VF takes longer than I-VF | `time_s` | svf - ivf > 0 | **underpowered** |"),
+        text.contains(
+            "| S-VF takes longer than I-VF | `time_s` | svf - ivf > 0 | **underpowered** |"
+        ),
         "{text}"
     );
     // One row per claim (exp1 has seven) and cell, each traced to its cell and commit.
@@ -616,7 +618,11 @@ timeout_s = 30.0
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     for row in &rows {
         assert_eq!(
-            (&row[col("cells")], &row[col("seeds")], &row[col("subjects")]),
+            (
+                &row[col("cells")],
+                &row[col("seeds")],
+                &row[col("subjects")]
+            ),
             ("2", "1 2", "6"),
             "{row:?}"
         );

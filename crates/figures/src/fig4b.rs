@@ -72,7 +72,7 @@ pub fn draw() -> Result<Figure, Error> {
         Ok(())
     })?;
     Ok(Figure {
-        file: "fig4b.svg",
+        file: "fig4b.svg".into(),
         title: "Fig. 4(b): omega_D and omega_nD against beta".into(),
         svg,
         caption: "From the guidance code (eq. 4) with c = 0.5, c_tau = 0.2 and |g| = 0.8 rad: \

@@ -180,7 +180,7 @@ pub fn draw(rows: &[TrialRow]) -> Result<Figure, Error> {
         Ok(())
     })?;
     Ok(Figure {
-        file: "fig7.svg",
+        file: "fig7.svg".into(),
         title: "Fig. 7: experiment 1, I-VF vs S-VF".into(),
         svg,
         caption: format!(

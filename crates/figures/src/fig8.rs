@@ -127,7 +127,7 @@ pub fn draw(paths: &[PathRow], g: &Geometry) -> Result<Figure, Error> {
     })?;
     let per_scheme = trials.len() / order.len().max(1);
     Ok(Figure {
-        file: "fig8.svg",
+        file: "fig8.svg".into(),
         title: "Experiment 2: TCP paths and the cone".into(),
         svg,
         caption: format!(

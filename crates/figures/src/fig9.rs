@@ -95,7 +95,7 @@ pub fn draw(profiles: &[ProfileRow], rows: &[TrialRow]) -> Result<Figure, Error>
         Ok(())
     })?;
     Ok(Figure {
-        file: "fig9.svg",
+        file: "fig9.svg".into(),
         title: "Fig. 9(a): beta by scheme".into(),
         svg,
         caption: "Left: per trial, the mean beta of the steps in each of 20 progress bins (the final 5 mm left out: there eta_g points anywhere); line: median over trials, band: IQR. Right: beta over the approach (progress 0.9-1, final 5 mm excluded, progress-weighted), one point per trial. Black: the paper's I-VF value (human subjects, real robot).".into(),

@@ -127,7 +127,7 @@ pub fn page(c: &Collected, _from: &Path, out: &Path, format: Format) -> String {
     for f in &c.figures {
         h += &format!(
             "<figure id=\"{}\"><h3>{}</h3>\n",
-            esc(f.file),
+            esc(&f.file),
             esc(&f.title)
         );
         match format {

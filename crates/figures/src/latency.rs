@@ -96,7 +96,7 @@ pub fn draw(curves: &[(String, Vec<(f64, f64)>)]) -> Result<Figure, Error> {
         Ok(())
     })?;
     Ok(Figure {
-        file: "latency.svg",
+        file: "latency.svg".into(),
         title: "Control-step latency".into(),
         svg,
         caption: format!(

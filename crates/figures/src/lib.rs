@@ -3,7 +3,8 @@
 //! wrote.
 //!
 //! One figure per file: `fig4b` (from the guidance code), `fig7` (exp1 boxes), `fig8` (exp2
-//! paths), `fig9` (exp2 beta), `solvers` (performance profile), `latency` (percentile curves).
+//! paths), `fig9` (exp2 beta), `solvers` (performance profile), `latency` (percentile curves),
+//! `forest-EXPERIMENT-K` (each claim's verdict levels, from `verdicts/tables/levels.csv`).
 //! A missing input skips its figure with the command that makes it; a malformed one is an
 //! error (exit 2) naming the file.
 
@@ -12,6 +13,7 @@ pub mod fig7;
 pub mod fig8;
 pub mod fig9;
 pub mod figure_data;
+pub mod forest;
 pub mod html;
 pub mod latency;
 pub mod plot;
@@ -27,7 +29,7 @@ use std::path::{Path, PathBuf};
 /// A drawn figure.
 pub struct Figure {
     /// File name (`fig7.svg`).
-    pub file: &'static str,
+    pub file: String,
     /// Heading in the report.
     pub title: String,
     /// The SVG document.
@@ -204,6 +206,23 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
         }
         c.figures.push(latency::draw(&curves)?);
     }
+    // The verdicts' levels, one forest plot per claim (`bash scripts/verdicts.sh` writes them).
+    let verdicts = from.join("verdicts").join("tables");
+    let levels = verdicts.join("levels.csv");
+    if exists(&levels) && exists(&verdicts.join(MANIFEST)) {
+        let rows: Vec<forest::LevelRow> = figure_data::read_csv(&levels)?;
+        for claim in forest::claims(&rows) {
+            c.figures.push(forest::draw(&claim)?);
+        }
+        c.provenance.push(html::manifest(&verdicts.join(MANIFEST))?);
+    } else {
+        skip(
+            &mut c,
+            "forest-*.svg",
+            &levels,
+            "bash scripts/verdicts.sh",
+        );
+    }
     // Tables and provenance.
     for run in [&run1, &run2].into_iter().flatten() {
         if let Ok(s) = run.file(SUMMARY_TXT) {
@@ -240,7 +259,7 @@ pub fn after_experiments(out: &Path, names: &[String], dir: OutputDir) -> Result
     let figures = out.join("figures");
     let c = collect(out, &e1, &e2)?;
     write(&c, out, &figures, Format::Svg, dir)?;
-    let drawn: Vec<&str> = c.figures.iter().map(|f| f.file).collect();
+    let drawn: Vec<&str> = c.figures.iter().map(|f| f.file.as_str()).collect();
     Ok(format!(
         "figures: {} ({}) and report.html\n",
         figures.display(),
@@ -286,7 +305,7 @@ pub fn write(
     for f in &c.figures {
         match format {
             Format::Svg => {
-                dir.write(f.file, &f.svg)?;
+                dir.write(&f.file, &f.svg)?;
                 files.push(f.file.to_string());
             }
             Format::Png => {

@@ -194,7 +194,7 @@ pub fn draw(rows: &[ResultRow], sources: &str) -> Result<Figure, Error> {
         Ok(())
     })?;
     Ok(Figure {
-        file: "solvers.svg",
+        file: "solvers.svg".into(),
         title: "Solver comparison".into(),
         svg,
         caption: format!(

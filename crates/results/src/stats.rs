@@ -239,7 +239,7 @@ mod tests {
         let one = cluster_bootstrap_ci(&groups, median, 2000, 9).unwrap();
         let units: Vec<&f64> = groups.iter().map(|g| &g[0]).collect();
         let stat = |v: &[&f64]| median(&v.iter().map(|x| **x).collect::<Vec<_>>());
-        let strat = stratified_bootstrap_ci(&[units.clone()], stat, 2000, 9).unwrap();
+        let strat = stratified_bootstrap_ci(std::slice::from_ref(&units), stat, 2000, 9).unwrap();
         assert_eq!(one, strat);
         // Two strata of very different levels: every resample keeps five of each, so the
         // interval of the mean stays at their midpoint; pooled as one, it would wander.
@@ -260,7 +260,7 @@ mod tests {
         // A 95 % interval of half-width 1.96 is one standard error each way.
         let d = detectable_effect((-1.959_963_984_540_054, 1.959_963_984_540_054));
         assert!((d - 2.801_585_218).abs() < 1e-8, "{d}");
-        assert_eq!(sd([1.0, f64::NAN].into_iter()).is_nan(), true);
+        assert!(sd([1.0, f64::NAN].into_iter()).is_nan());
         assert!((sd([1.0, 3.0, f64::INFINITY].into_iter()) - 2f64.sqrt()).abs() < 1e-12);
     }
 

@@ -133,6 +133,10 @@ pub struct LevelRow {
     pub margin: f64,
     /// The smallest effect the level could detect ([`ivf_results::stats::detectable_effect`]).
     pub detectable: f64,
+    /// What the effect is read against ([`Claim::reference`]): its lower end...
+    pub reference_lo: f64,
+    /// ...and its upper end.
+    pub reference_hi: f64,
     /// The verdict of the interval ([`pool::interval_verdict`]).
     pub verdict: Verdict,
 }
@@ -476,9 +480,9 @@ pub fn levels(rows: &[VerdictRow]) -> Vec<LevelRow> {
             seeds.sort_unstable();
             let t = pool::test(&first.spec, &data);
             let nan = f64::NAN;
-            let (effect, ci, p, margin) = t
-                .as_ref()
-                .map_or((nan, (nan, nan), nan, nan), |t| (t.effect, t.ci, t.p, t.margin));
+            let (effect, ci, p, margin) = t.as_ref().map_or((nan, (nan, nan), nan, nan), |t| {
+                (t.effect, t.ci, t.p, t.margin)
+            });
             let mut push: Vec<&str> = cells.iter().map(|r| r.push.as_str()).collect();
             push.sort_unstable();
             push.dedup();
@@ -509,6 +513,8 @@ pub fn levels(rows: &[VerdictRow]) -> Vec<LevelRow> {
                 p,
                 margin,
                 detectable: ivf_results::stats::detectable_effect(ci),
+                reference_lo: first.spec.reference(margin)[0],
+                reference_hi: first.spec.reference(margin)[1],
                 verdict: t.as_ref().map_or(Verdict::Inconclusive, |t| {
                     pool::interval_verdict(&first.spec, t)
                 }),
@@ -611,9 +617,10 @@ fn notes(label: &Label, at: &[&LevelRow], counts: [usize; 4]) -> Vec<String> {
     let mut notes = Vec::new();
     match label {
         Label::OutsideModel(why) => notes.push(why.clone()),
-        Label::Underpowered(d) if d.is_finite() => {
-            notes.push(format!("detectable at 80 % power: {}", signed(*d).trim_start_matches('+')))
-        }
+        Label::Underpowered(d) if d.is_finite() => notes.push(format!(
+            "detectable at 80 % power: {}",
+            signed(*d).trim_start_matches('+')
+        )),
         _ => {}
     }
     let common = (0..4).max_by_key(|&i| (counts[i], 4 - i)).unwrap_or(0);
@@ -632,7 +639,11 @@ fn notes(label: &Label, at: &[&LevelRow], counts: [usize; 4]) -> Vec<String> {
         } else {
             String::new()
         };
-        notes.push(format!("{what} at {} of {} levels: {shown}{more}", counts[i], at.len()));
+        notes.push(format!(
+            "{what} at {} of {} levels: {shown}{more}",
+            counts[i],
+            at.len()
+        ));
     }
     notes
 }
@@ -691,7 +702,7 @@ pub fn markdown(rows: &[VerdictRow], levels: &[LevelRow], alpha: f64) -> String 
             let by_push = c
                 .by_push
                 .iter()
-                .map(|(p, l)| format!("{p}: {}", l.to_string()))
+                .map(|(p, l)| format!("{p}: {l}"))
                 .collect::<Vec<_>>()
                 .join("; ");
             let _ = writeln!(
@@ -1011,14 +1022,20 @@ mod tests {
                 "inconclusive at 1 of 3 levels: p = 30".to_string()
             ]
         );
-        assert_eq!(s[1].by_push, vec![("distance".to_string(), s[1].label.clone())]);
+        assert_eq!(
+            s[1].by_push,
+            vec![("distance".to_string(), s[1].label.clone())]
+        );
         let md = markdown(&rows, &at, 0.05);
         assert!(
             md.contains("| claim 1 | `time_s` | svf - ivf > 0 | **depends on p** | 1 supported, 1 contradicted, 1 inconclusive |"),
             "{md}"
         );
         let detail = detail_markdown(&rows, &at);
-        assert!(detail.contains("| p = 60 | -1.997 [-2.011, -1.983] 50 **C** |"), "{detail}");
+        assert!(
+            detail.contains("| p = 60 | -1.997 [-2.011, -1.983] 50 **C** |"),
+            "{detail}"
+        );
         assert!(
             detail.contains("-2.000 [-2.500, -1.500] p 0.002 C |"),
             "{detail}"

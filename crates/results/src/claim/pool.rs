@@ -167,7 +167,13 @@ pub fn test(claim: &Claim, runs: &[&ClaimData]) -> Option<Test> {
         fewest: strata.iter().map(Vec::len).min().unwrap_or(0),
         n: all
             .iter()
-            .map(|s| if difference { s.diffs.len() } else { s.values.len() })
+            .map(|s| {
+                if difference {
+                    s.diffs.len()
+                } else {
+                    s.values.len()
+                }
+            })
             .sum(),
         censored: runs.iter().map(|d| d.censored).sum(),
         ties: runs.iter().map(|d| d.ties).sum(),
@@ -270,7 +276,14 @@ mod tests {
         let t = test(&c, &[&d]).unwrap();
         assert_eq!(interval_verdict(&c, &t), Verdict::Contradicted);
         assert_eq!(
-            interval_verdict(&claim(Expect::Higher), &test(&claim(Expect::Higher), &[&data(&claim(Expect::Higher), &rows(10, 3, 1.05, 0.0))]).unwrap()),
+            interval_verdict(
+                &claim(Expect::Higher),
+                &test(
+                    &claim(Expect::Higher),
+                    &[&data(&claim(Expect::Higher), &rows(10, 3, 1.05, 0.0))]
+                )
+                .unwrap()
+            ),
             Verdict::Supported
         );
     }

@@ -77,6 +77,19 @@ impl Claim {
         }
     }
 
+    /// What the effect is read against, `[lo, hi]`: 0 for a higher or lower difference, the
+    /// margin (`margin`, in the metric's unit) either side of 0, the range, the ratio's band, or
+    /// a spread ratio of 1.
+    pub fn reference(&self, margin: f64) -> [f64; 2] {
+        match self.expect {
+            Expect::Higher | Expect::Lower => [0.0, 0.0],
+            Expect::Equivalent => [-margin, margin],
+            Expect::Within => self.range.unwrap_or([f64::NAN; 2]),
+            Expect::Ratio => self.ratio_band(),
+            Expect::Wider => [1.0, 1.0],
+        }
+    }
+
     /// [`Expect::Ratio`]: the band of ratios that count as the paper's, `ratio (1 +- tolerance)`.
     pub fn ratio_band(&self) -> [f64; 2] {
         let (r, t) = (
