@@ -12,7 +12,7 @@ Each table stands between the markers ``<!-- doc_tables:NAME -->`` and
   latency   (docs/benchmarks.md) results/latency/latency.csv
   speed     (docs/benchmarks.md) results/speed_targets/summary.csv (``scripts/speed_targets.py``)
   verdicts  (experiments/README.md) results/verdicts/tables (``scripts/verdicts.sh``): the summary
-  verdicts_detail (experiments/verdicts.md) the same: every cell per level and seed
+  verdicts_detail (experiments/verdicts.md) the same: every level pooled, and its cells per seed
   ablations (experiments/README.md) results/sweeps/*/merged (``scripts/ablations.sh``)
 
 A table whose inputs are missing is left as it is (and said so): a partial measurement never
@@ -223,7 +223,7 @@ def verdicts_parts(results):
 
 def verdicts(results):
     line, head, _ = verdicts_parts(results)
-    return [line + " Every cell per level and seed, with its CI and p: [verdicts.md](verdicts.md).", ""] + head
+    return [line + " Every level pooled and its cells per seed, with their CIs: [verdicts.md](verdicts.md); the forest plots: `ivf report`.", ""] + head
 
 
 def verdicts_detail(results):

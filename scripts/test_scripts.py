@@ -177,7 +177,7 @@ def test_doc_tables(tmp):
     assert any(l.startswith("| S-VF takes longer than I-VF") for l in head), head
     assert not any("Per level and seed" in l or "seed 1 |" in l for l in head), head
     detail = doc_tables.verdicts_detail(results)
-    assert any(l.startswith("| level | seed 1 |") for l in detail), detail
+    assert any(l.startswith("| level | pooled: effect [95 % CI] subjects | seed 1 |") for l in detail), detail
     # A missing input keeps the table; --check writes nothing.
     try:
         doc_tables.verdicts(os.path.join(tmp, "nothing"))

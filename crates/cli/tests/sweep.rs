@@ -596,12 +596,12 @@ timeout_s = 30.0
         ),
         "{text}"
     );
-    // One row per claim (exp1 has seven) and cell, each traced to its cell and commit.
+    // One row per claim (exp1 has nine) and cell, each traced to its cell and commit.
     let csv = std::fs::read_to_string(out.join("verdicts.csv")).unwrap();
     let mut r = csv::Reader::from_reader(csv.as_bytes());
     let h = r.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 28, "{csv}");
+    assert_eq!(rows.len(), 36, "{csv}");
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     for row in &rows {
         // Three subjects a cell: too few for any verdict.
@@ -614,7 +614,7 @@ timeout_s = 30.0
     let mut r = csv::Reader::from_reader(levels.as_bytes());
     let h = r.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 14, "{levels}");
+    assert_eq!(rows.len(), 18, "{levels}");
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     for row in &rows {
         assert_eq!(
