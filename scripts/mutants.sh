@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Mutation testing (cargo-mutants) of the files that carry the paper's behaviour: every mutant of
-# those files should make a test of its crate fail. Outcomes go to results/mutants/mutants.out/
+# Mutation testing (cargo-mutants) of the files that carry the paper's behaviour, the verdicts'
+# statistics and claims, the trial metrics and the dense QP solver: every mutant of those files
+# should make a test of its crate fail. Outcomes go to results/mutants/mutants.out/
 # (cargo-mutants' own files); a whole-file run also regenerates docs/mutants.md
 # (scripts/mutants_summary.py: catch rate per file, every survivor, and the ones judged
 # equivalent in scripts/mutants-equivalent.txt with their reason).
@@ -20,6 +21,12 @@ files=(
     crates/guidance/src/damping.rs crates/guidance/src/force.rs
     crates/ik/src/beta_term.rs crates/ik/src/formulation.rs crates/ik/src/classical.rs
     crates/ik/src/safety.rs crates/control/src/controller.rs
+    crates/results/src/stats.rs crates/results/src/paired.rs crates/results/src/claim.rs
+    crates/results/src/claim/pool.rs crates/results/src/claim/label.rs
+    crates/results/src/claim/schema.rs
+    crates/sim/src/metrics/beta.rs crates/sim/src/metrics/work.rs
+    crates/sim/src/metrics/geometry.rs crates/sim/src/metrics/counts.rs
+    crates/qp/src/goldfarb_idnani.rs
 )
 if [ "$(cargo mutants --version 2>/dev/null | awk '{print $2}')" != "$version" ]; then
     echo "== installing cargo-mutants $version" >&2

@@ -194,7 +194,11 @@ mod tests {
     fn one_forest_plot_per_claim_with_every_level_named() {
         let rows = vec![
             row("operator.contact_patience_s.mean = 1.0", 2.0, "supported"),
-            row("operator.contact_patience_s.mean = 30.0", f64::NAN, "inconclusive"),
+            row(
+                "operator.contact_patience_s.mean = 30.0",
+                f64::NAN,
+                "inconclusive",
+            ),
             LevelRow {
                 claim: 1,
                 ..row("beta.k = 5.0", -1.0, "contradicted")

@@ -216,12 +216,7 @@ pub fn collect(from: &Path, exp1: &str, exp2: &str) -> Result<Collected, Error> 
         }
         c.provenance.push(html::manifest(&verdicts.join(MANIFEST))?);
     } else {
-        skip(
-            &mut c,
-            "forest-*.svg",
-            &levels,
-            "bash scripts/verdicts.sh",
-        );
+        skip(&mut c, "forest-*.svg", &levels, "bash scripts/verdicts.sh");
     }
     // Tables and provenance.
     for run in [&run1, &run2].into_iter().flatten() {

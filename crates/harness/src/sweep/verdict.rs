@@ -527,18 +527,20 @@ pub fn levels(rows: &[VerdictRow]) -> Vec<LevelRow> {
 /// A level as the label sees it.
 fn labelled(l: &LevelRow) -> label::Level {
     label::Level {
+        sweep: l.sweep.clone(),
         settings: label::settings(&l.level),
         verdict: l.verdict,
         detectable: l.detectable,
     }
 }
 
-/// A level's name in a table: its settings, or the sweep's name without factors.
+/// A level's name in a table: its settings without their sections, joined by `, `, or the
+/// sweep's name without factors.
 fn level_name(l: &LevelRow) -> String {
     if l.level.is_empty() {
         l.sweep.clone()
     } else {
-        short_key(&l.level)
+        short_key(&l.level).replace("; ", ", ")
     }
 }
 

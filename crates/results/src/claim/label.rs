@@ -35,9 +35,12 @@ impl std::fmt::Display for Label {
     }
 }
 
-/// One level of a claim: its factor settings (`key`, `value`) and its pooled verdict.
+/// One level of a claim: its sweep, its factor settings (`key`, `value`) and its pooled verdict.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Level {
+    /// The sweep the level belongs to: levels compare within their sweep, where a factor the
+    /// sweep does not vary is at its default.
+    pub sweep: String,
     /// The factor settings of the level (none for a sweep of seeds only).
     pub settings: Vec<(String, String)>,
     /// The verdict of the level's pooled interval.
@@ -55,12 +58,14 @@ pub fn settings(level: &str) -> Vec<(String, String)> {
         .collect()
 }
 
-/// The parameters whose values at the levels `a` differ from those at the levels `b` (each over
-/// the levels that set it), in order of first appearance; "the seed" when none does.
+/// The parameters that separate the levels `a` from the levels `b`: within each sweep that has
+/// levels of both, the factors whose values differ between the two; when no sweep has both, the
+/// factors of the sweeps either has. In order of first appearance; "the seed" when none does.
 fn separating(a: &[&Level], b: &[&Level]) -> Vec<String> {
-    fn values<'a>(of: &[&'a Level], key: &str) -> Vec<&'a str> {
+    fn values<'a>(of: &[&'a Level], sweep: &str, key: &str) -> Vec<&'a str> {
         let mut v: Vec<&str> = of
             .iter()
+            .filter(|l| l.sweep == sweep)
             .flat_map(|l| l.settings.iter())
             .filter(|(k, _)| k == key)
             .map(|(_, v)| v.as_str())
@@ -69,17 +74,27 @@ fn separating(a: &[&Level], b: &[&Level]) -> Vec<String> {
         v.dedup();
         v
     }
-    let mut keys: Vec<&str> = Vec::new();
-    for (k, _) in a.iter().chain(b).flat_map(|l| l.settings.iter()) {
-        if !keys.contains(&k.as_str()) {
-            keys.push(k);
+    let mut named: Vec<String> = Vec::new();
+    let mut add = |k: &str| {
+        if !named.iter().any(|n| n == k) {
+            named.push(k.to_string());
+        }
+    };
+    let both: Vec<&str> = a
+        .iter()
+        .map(|l| l.sweep.as_str())
+        .filter(|s| b.iter().any(|l| l.sweep == *s))
+        .collect();
+    for l in a.iter().chain(b) {
+        if !both.contains(&l.sweep.as_str()) && !both.is_empty() {
+            continue;
+        }
+        for (k, _) in &l.settings {
+            if both.is_empty() || values(a, &l.sweep, k) != values(b, &l.sweep, k) {
+                add(k);
+            }
         }
     }
-    let named: Vec<String> = keys
-        .into_iter()
-        .filter(|k| values(a, k) != values(b, k))
-        .map(str::to_string)
-        .collect();
     if named.is_empty() {
         vec!["the seed".into()]
     } else {
@@ -119,7 +134,9 @@ mod tests {
     use Verdict::*;
 
     fn level(text: &str, verdict: Verdict) -> Level {
+        let sweep = text.split(" = ").next().unwrap_or("").to_string();
         Level {
+            sweep,
             settings: settings(text),
             verdict,
             detectable: text.len() as f64 * 0.1,
@@ -174,6 +191,30 @@ mod tests {
         assert_eq!(
             label(&[level("", Supported), level("", Contradicted)], None).to_string(),
             "depends on the seed"
+        );
+        // A factor held at its default in another sweep does not separate anything: only the
+        // grip, whose sweep has levels of both kinds.
+        let sweeps = [
+            level("guidance.cone = 15", Supported),
+            level("guidance.cone = 60", Supported),
+            Level {
+                sweep: "grip".into(),
+                ..level("operator.grip = +z", Supported)
+            },
+            Level {
+                sweep: "grip".into(),
+                ..level("operator.grip = -x", Contradicted)
+            },
+        ];
+        assert_eq!(label(&sweeps, None).to_string(), "depends on operator.grip");
+        // Supported in one sweep, contradicted in another: both sweeps' factors.
+        let apart = [
+            level("guidance.cone = 15", Supported),
+            level("operator.grip = -x", Contradicted),
+        ];
+        assert_eq!(
+            label(&apart, None).to_string(),
+            "depends on guidance.cone, operator.grip"
         );
     }
 }
