@@ -309,6 +309,38 @@ mod tests {
     }
 
     #[test]
+    fn a_field_is_a_number_a_flag_or_undefined() {
+        assert_eq!(metric_value("2.5"), 2.5);
+        assert_eq!(metric_value("-3"), -3.0);
+        assert_eq!(metric_value("true"), 1.0);
+        assert_eq!(metric_value("false"), 0.0);
+        assert!(metric_value("").is_nan() && metric_value("n/a").is_nan());
+    }
+
+    #[test]
+    fn significance_is_strict_and_a_zero_effect_has_no_side() {
+        let r = rows(10, 3, |s| 1.0 + 0.01 * s as f64);
+        // p equal to alpha is not below it.
+        let smallest = 2.0 / 1024.0;
+        assert_eq!(
+            evaluate(&claim(Expect::Higher), &r, smallest).verdict,
+            Verdict::Inconclusive
+        );
+        assert_eq!(
+            evaluate(&claim(Expect::Higher), &r, smallest * 1.01).verdict,
+            Verdict::Supported
+        );
+        // Eleven subjects without a difference and ten slower: significant, but the median
+        // difference is 0, which says neither higher nor lower.
+        let r = rows(21, 1, |s| if s < 11 { 0.0 } else { 1.0 });
+        for expect in [Expect::Higher, Expect::Lower] {
+            let o = evaluate(&claim(expect), &r, 0.05);
+            assert!(o.p < 0.05 && o.effect == 0.0, "{o:?}");
+            assert_eq!(o.verdict, Verdict::Inconclusive, "{expect:?}");
+        }
+    }
+
+    #[test]
     fn a_difference_of_either_sign_is_inconclusive() {
         let r = rows(10, 2, |s| if s % 2 == 0 { 1.0 } else { -1.0 });
         let o = evaluate(&claim(Expect::Higher), &r, 0.05);

@@ -182,4 +182,34 @@ mod tests {
         assert_eq!(censored_difference((5.0, true), (10.0, false)), tie);
         assert_eq!(censored_difference((60.0, true), (60.0, true)), tie);
     }
+
+    #[test]
+    fn pairs_count_their_censoring_skip_undefined_values_and_ties_are_not_wins() {
+        use crate::fixture::metrics;
+        let row = |scheme, subject, trial, time: f64, timed_out| TrialRow {
+            subject,
+            trial,
+            timed_out,
+            ..metrics(scheme, time)
+        };
+        let rows = vec![
+            // Subject 0: S-VF 2 s slower, then a tie.
+            row(Scheme::Ivf, 0, 0, 10.0, false),
+            row(Scheme::Svf, 0, 0, 12.0, false),
+            row(Scheme::Ivf, 0, 1, 10.0, false),
+            row(Scheme::Svf, 0, 1, 10.0, false),
+            // Subject 1: S-VF timed out above I-VF's finish (a bound), then both timed out (a tie).
+            row(Scheme::Ivf, 1, 0, 10.0, false),
+            row(Scheme::Svf, 1, 0, 60.0, true),
+            row(Scheme::Ivf, 1, 1, 60.0, true),
+            row(Scheme::Svf, 1, 1, 60.0, true),
+            // Subject 2: an undefined value on one side leaves the pair out.
+            row(Scheme::Ivf, 2, 0, f64::NAN, false),
+            row(Scheme::Svf, 2, 0, 11.0, false),
+        ];
+        let p = paired(&rows, Scheme::Ivf, Scheme::Svf, Metric::TimeS).unwrap();
+        assert_eq!((p.subjects, p.n, p.censored, p.ties), (2, 4, 2, 1));
+        // Differences 2, 0, 50, 0: two of four pairs have S-VF above I-VF (a tie is no win).
+        assert_eq!(p.a_lower, 0.5);
+    }
 }

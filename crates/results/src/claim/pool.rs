@@ -194,15 +194,12 @@ pub fn interval_verdict(claim: &Claim, t: &Test) -> Verdict {
         return Verdict::Underpowered;
     }
     let (lo, hi) = t.ci;
-    // Above (or below) a bound, strictly: an interval that touches it says nothing.
-    let side = |bound: f64, sign: f64| {
-        if (lo - bound) * sign > 0.0 && (hi - bound) * sign > 0.0 {
-            Verdict::Supported
-        } else if (lo - bound) * sign < 0.0 && (hi - bound) * sign < 0.0 {
-            Verdict::Contradicted
-        } else {
-            Verdict::Inconclusive
-        }
+    // Wholly above or below a bound, strictly: an interval that touches it says nothing.
+    let beyond = |bound: f64, claimed_above: bool| match (lo > bound, hi < bound) {
+        (true, _) if claimed_above => Verdict::Supported,
+        (_, true) if !claimed_above => Verdict::Supported,
+        (true, _) | (_, true) => Verdict::Contradicted,
+        _ => Verdict::Inconclusive,
     };
     let inside = |a: f64, b: f64| {
         if lo >= a && hi <= b {
@@ -214,9 +211,9 @@ pub fn interval_verdict(claim: &Claim, t: &Test) -> Verdict {
         }
     };
     match claim.expect {
-        Expect::Higher => side(0.0, 1.0),
-        Expect::Lower => side(0.0, -1.0),
-        Expect::Wider => side(1.0, 1.0),
+        Expect::Higher => beyond(0.0, true),
+        Expect::Lower => beyond(0.0, false),
+        Expect::Wider => beyond(1.0, true),
         Expect::Equivalent => {
             // Inside the open margin supports it; wholly beyond it on one side contradicts.
             if lo > -t.margin && hi < t.margin {
@@ -324,5 +321,133 @@ mod tests {
         assert_eq!(t.fewest, 7);
         assert_eq!(interval_verdict(&c, &t), Verdict::Underpowered);
         assert!(test(&c, &[&ClaimData::default()]).is_none());
+    }
+
+    #[test]
+    fn an_interval_decides_only_wholly_on_one_side() {
+        use Verdict::*;
+        let t = |lo: f64, hi: f64, margin: f64| Test {
+            subjects: 10,
+            fewest: 10,
+            n: 30,
+            censored: 0,
+            ties: 0,
+            effect: 0.5 * (lo + hi),
+            ci: (lo, hi),
+            p: f64::NAN,
+            margin,
+        };
+        let within = Claim {
+            against: None,
+            range: Some([1.0, 2.0]),
+            ..claim(Expect::Within)
+        };
+        let wider = Claim {
+            expect: Expect::Wider,
+            ..claim(Expect::Higher)
+        };
+        let cases = [
+            (claim(Expect::Higher), (0.1, 0.5), Supported),
+            (claim(Expect::Higher), (-0.5, -0.1), Contradicted),
+            (claim(Expect::Higher), (-0.1, 0.5), Inconclusive),
+            (claim(Expect::Higher), (0.0, 0.5), Inconclusive),
+            (claim(Expect::Higher), (-0.5, 0.0), Inconclusive),
+            (claim(Expect::Lower), (-0.5, -0.1), Supported),
+            (claim(Expect::Lower), (0.1, 0.5), Contradicted),
+            (claim(Expect::Lower), (-0.5, 0.0), Inconclusive),
+            (wider.clone(), (1.1, 1.5), Supported),
+            (wider.clone(), (0.5, 0.8), Contradicted),
+            (wider.clone(), (0.5, 1.5), Inconclusive),
+            (wider.clone(), (1.0, 1.5), Inconclusive),
+            (within.clone(), (1.0, 2.0), Supported),
+            (within.clone(), (0.5, 0.9), Contradicted),
+            (within.clone(), (2.1, 3.0), Contradicted),
+            (within.clone(), (0.5, 1.5), Inconclusive),
+            (within.clone(), (1.5, 2.5), Inconclusive),
+            (claim(Expect::Ratio), (1.21, 1.79), Supported),
+            (claim(Expect::Ratio), (1.0, 1.19), Contradicted),
+            (claim(Expect::Ratio), (1.81, 2.0), Contradicted),
+            (claim(Expect::Ratio), (1.1, 1.5), Inconclusive),
+        ];
+        for (c, (lo, hi), want) in cases {
+            assert_eq!(
+                interval_verdict(&c, &t(lo, hi, f64::NAN)),
+                want,
+                "{:?} [{lo}, {hi}]",
+                c.expect
+            );
+        }
+        // An equivalence: inside the open margin, or wholly beyond it on either side.
+        let eq = claim(Expect::Equivalent);
+        for ((lo, hi), want) in [
+            ((-0.9, 0.9), Supported),
+            ((-1.0, 0.9), Inconclusive),
+            ((1.1, 2.0), Contradicted),
+            ((-2.0, -1.1), Contradicted),
+            ((0.5, 1.5), Inconclusive),
+        ] {
+            assert_eq!(interval_verdict(&eq, &t(lo, hi, 1.0)), want, "[{lo}, {hi}]");
+        }
+        let small = Test {
+            fewest: MIN_SUBJECTS - 1,
+            ..t(0.1, 0.5, f64::NAN)
+        };
+        assert_eq!(
+            interval_verdict(&claim(Expect::Higher), &small),
+            Underpowered
+        );
+        let enough = Test {
+            fewest: MIN_SUBJECTS,
+            ..small
+        };
+        assert_eq!(interval_verdict(&claim(Expect::Higher), &enough), Supported);
+    }
+
+    #[test]
+    fn the_data_keep_every_subject_and_count_censoring_by_claim() {
+        let row = |scheme, subject, trial, value: f64, censored| ClaimRow {
+            scheme,
+            subject,
+            trial,
+            censored,
+            value,
+        };
+        let rows = [
+            row(Scheme::Ivf, 0, 0, 10.0, false),
+            row(Scheme::Svf, 0, 0, 60.0, true),
+            row(Scheme::Ivf, 0, 1, 10.0, false),
+            row(Scheme::Svf, 0, 1, f64::NAN, false),
+            // Subject 1 has I-VF trials only; subject 2 S-VF only.
+            row(Scheme::Ivf, 1, 0, 12.0, false),
+            row(Scheme::Svf, 2, 0, 13.0, true),
+        ];
+        let c = claim(Expect::Higher);
+        let d = data(&c, &rows);
+        assert_eq!(d.subjects.len(), 3);
+        assert_eq!(d.subjects[0].diffs, vec![50.0]);
+        assert_eq!(d.subjects[0].values, vec![60.0]);
+        assert_eq!(d.subjects[0].against, vec![10.0, 10.0]);
+        assert_eq!((d.censored, d.ties), (1, 0));
+        // Only a subject with a pair counts for a difference.
+        let t = test(&c, &[&d]).unwrap();
+        assert_eq!((t.subjects, t.n), (1, 1));
+        // A ratio needs both schemes' values; a level claim the scheme's only, each censored
+        // value counted once.
+        let r = test(
+            &claim(Expect::Ratio),
+            &[&data(&claim(Expect::Ratio), &rows)],
+        )
+        .unwrap();
+        assert_eq!(r.subjects, 1);
+        assert!((r.effect - 6.0).abs() < 1e-12, "{r:?}");
+        let within = Claim {
+            against: None,
+            range: Some([0.0, 100.0]),
+            ..claim(Expect::Within)
+        };
+        let w = data(&within, &rows);
+        assert_eq!((w.censored, w.ties), (2, 0));
+        let t = test(&within, &[&w]).unwrap();
+        assert_eq!((t.subjects, t.n), (2, 2));
     }
 }
