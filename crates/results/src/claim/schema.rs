@@ -383,4 +383,53 @@ mod tests {
             assert!(e.contains(want) && e.starts_with("claims[3]"), "{e}");
         }
     }
+
+    #[test]
+    fn every_kind_of_claim_validates_at_its_edges_and_names_its_reference() {
+        let schemes = [Scheme::Ivf, Scheme::Svf];
+        for expect in [Expect::Higher, Expect::Lower, Expect::Equivalent, Expect::Ratio] {
+            claim(expect).validate(0, &schemes).unwrap();
+        }
+        let ok = |c: &Claim| c.validate(0, &schemes).is_ok();
+        // The margin's edges: (0, 1].
+        let margin = |m| Claim {
+            margin: Some(m),
+            ..claim(Expect::Equivalent)
+        };
+        assert!(ok(&margin(1.0)) && !ok(&margin(0.0)) && !ok(&margin(1.0 + 1e-12)));
+        // A ratio above 0, a tolerance in (0, 1).
+        let ratio = |r, t| Claim {
+            ratio: Some(r),
+            tolerance: Some(t),
+            ..claim(Expect::Ratio)
+        };
+        assert!(ok(&ratio(1e-9, 0.5)) && !ok(&ratio(0.0, 0.5)));
+        assert!(ok(&ratio(1.5, 1e-9)) && !ok(&ratio(1.5, 0.0)) && !ok(&ratio(f64::INFINITY, 0.2)));
+        // A reason of 1 to 400 characters.
+        let outside = |why: String| Claim {
+            outside_model: Some(why),
+            ..claim(Expect::Higher)
+        };
+        assert!(ok(&outside("x".repeat(400))) && !ok(&outside("x".repeat(401))));
+        assert!(ok(&outside("x".into())) && !ok(&outside(String::new())));
+        // What each kind is read against.
+        assert_eq!(claim(Expect::Higher).reference(2.0), [0.0, 0.0]);
+        assert_eq!(claim(Expect::Equivalent).reference(2.0), [-2.0, 2.0]);
+        assert_eq!(
+            Claim {
+                expect: Expect::Wider,
+                ..claim(Expect::Higher)
+            }
+            .reference(2.0),
+            [1.0, 1.0]
+        );
+        let band = claim(Expect::Ratio).reference(2.0);
+        assert!((band[0] - 1.2).abs() < 1e-12 && (band[1] - 1.8).abs() < 1e-12);
+        let within = Claim {
+            against: None,
+            range: Some([3.0, 4.0]),
+            ..claim(Expect::Within)
+        };
+        assert_eq!(within.reference(2.0), [3.0, 4.0]);
+    }
 }
