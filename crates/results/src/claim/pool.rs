@@ -364,6 +364,9 @@ mod tests {
             (within.clone(), (2.1, 3.0), Contradicted),
             (within.clone(), (0.5, 1.5), Inconclusive),
             (within.clone(), (1.5, 2.5), Inconclusive),
+            // Touching the range from outside is not beyond it.
+            (within.clone(), (0.5, 1.0), Inconclusive),
+            (within.clone(), (2.0, 2.5), Inconclusive),
             (claim(Expect::Ratio), (1.21, 1.79), Supported),
             (claim(Expect::Ratio), (1.0, 1.19), Contradicted),
             (claim(Expect::Ratio), (1.81, 2.0), Contradicted),
@@ -385,6 +388,10 @@ mod tests {
             ((1.1, 2.0), Contradicted),
             ((-2.0, -1.1), Contradicted),
             ((0.5, 1.5), Inconclusive),
+            // At the margin's edge: neither inside it nor beyond it.
+            ((-0.9, 1.0), Inconclusive),
+            ((1.0, 2.0), Inconclusive),
+            ((-2.0, -1.0), Inconclusive),
         ] {
             assert_eq!(interval_verdict(&eq, &t(lo, hi, 1.0)), want, "[{lo}, {hi}]");
         }

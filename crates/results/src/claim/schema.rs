@@ -387,7 +387,12 @@ mod tests {
     #[test]
     fn every_kind_of_claim_validates_at_its_edges_and_names_its_reference() {
         let schemes = [Scheme::Ivf, Scheme::Svf];
-        for expect in [Expect::Higher, Expect::Lower, Expect::Equivalent, Expect::Ratio] {
+        for expect in [
+            Expect::Higher,
+            Expect::Lower,
+            Expect::Equivalent,
+            Expect::Ratio,
+        ] {
             claim(expect).validate(0, &schemes).unwrap();
         }
         let ok = |c: &Claim| c.validate(0, &schemes).is_ok();
