@@ -161,7 +161,8 @@ pub struct Outcome {
     pub subjects: usize,
     /// Trials (or pairs) kept.
     pub n: usize,
-    /// Pairs (or trials) with a censored value: kept, as bounds ([`censored_difference`]).
+    /// Pairs (or trials) with a censored value: kept, as bounds
+    /// ([`censored_difference`](crate::paired::censored_difference)).
     pub censored: usize,
     /// Of those pairs, the ones whose sign is unknown, counted as ties.
     pub ties: usize,

@@ -1,5 +1,5 @@
 //! A claim's data subject by subject ([`ClaimData`], one run's), and its test on one run or on a
-//! pool of runs ([`test`]: a factor level's seeds, subjects nested in seeds and resampled within
+//! pool of runs ([`test()`]: a factor level's seeds, subjects nested in seeds and resampled within
 //! their seed), with the verdict of an interval ([`interval_verdict`]).
 
 use super::{Claim, ClaimRow, Expect, Verdict, MIN_SUBJECTS};
