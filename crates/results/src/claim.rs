@@ -184,8 +184,13 @@ pub struct Outcome {
 /// is judged by its exact signed-rank test; the other claims by where the interval lies
 /// ([`pool::interval_verdict`]).
 pub fn evaluate(claim: &Claim, rows: &[ClaimRow], alpha: f64) -> Outcome {
-    let data = pool::data(claim, rows);
-    let Some(t) = pool::test(claim, &[&data]) else {
+    evaluate_data(claim, &pool::data(claim, rows), alpha)
+}
+
+/// [`evaluate`] on a run's data already gathered ([`pool::data`]), for a caller that keeps them
+/// (to pool them per level later).
+pub fn evaluate_data(claim: &Claim, data: &pool::ClaimData, alpha: f64) -> Outcome {
+    let Some(t) = pool::test(claim, &[data]) else {
         return Outcome::nothing(data.censored, data.ties);
     };
     let verdict = match claim.expect {

@@ -13,7 +13,7 @@ use super::plan::Plan;
 use ivf_results::claim::label::{self, Label};
 use ivf_results::claim::pool::{self, ClaimData};
 use ivf_results::claim::Claim;
-use ivf_results::claim::{evaluate, TrialTable, Verdict};
+use ivf_results::claim::{evaluate_data, TrialTable, Verdict};
 use ivf_results::manifest::FileRows;
 use ivf_results::output::{sha256_hex, OutputDir, OutputOptions};
 use ivf_results::{Error, Result};
@@ -340,8 +340,8 @@ pub fn judge(
                 let rows = table
                     .rows(&claim.metric)
                     .map_err(|e| Error::input(format!("{}: {}", path.display(), e.0)))?;
-                let o = evaluate(claim, &rows, alpha);
                 let data = pool::data(claim, &rows);
+                let o = evaluate_data(claim, &data, alpha);
                 out.push(VerdictRow {
                     experiment: experiment.clone(),
                     sweep: sweep.clone(),
@@ -483,6 +483,7 @@ pub fn levels(rows: &[VerdictRow]) -> Vec<LevelRow> {
             let (effect, ci, p, margin) = t.as_ref().map_or((nan, (nan, nan), nan, nan), |t| {
                 (t.effect, t.ci, t.p, t.margin)
             });
+            let reference = first.spec.reference(margin);
             let mut push: Vec<&str> = cells.iter().map(|r| r.push.as_str()).collect();
             push.sort_unstable();
             push.dedup();
@@ -513,8 +514,8 @@ pub fn levels(rows: &[VerdictRow]) -> Vec<LevelRow> {
                 p,
                 margin,
                 detectable: ivf_results::stats::detectable_effect(ci),
-                reference_lo: first.spec.reference(margin)[0],
-                reference_hi: first.spec.reference(margin)[1],
+                reference_lo: reference[0],
+                reference_hi: reference[1],
                 verdict: t.as_ref().map_or(Verdict::Inconclusive, |t| {
                     pool::interval_verdict(&first.spec, t)
                 }),
